@@ -1,0 +1,130 @@
+"""The ``parksuite`` command line.
+
+Exit codes: 0 success (a feasible plan, a run with status ok), 1 the tool ran and the result is
+negative (no feasible path, a run that collided or timed out), 2 bad input (one line on stderr).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from experiments.io import to_json
+from models import Scenario, ScenarioError, load_scenario
+
+EXIT_OK, EXIT_NEGATIVE, EXIT_BAD_INPUT = 0, 1, 2
+
+
+class InputError(Exception):
+    """Bad command-line input; the message is one line naming the option and the fix."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, no usage dump
+        raise InputError(message)
+
+
+def _pair(text: str) -> tuple[float, float]:
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected X,Y in metres (for example 8.05,3.60), got {text!r}") from None
+    return x, y
+
+
+def _scenario(args: argparse.Namespace) -> Scenario:
+    sc = load_scenario(args.scenario)
+    if getattr(args, "start", None) is not None:
+        sc = sc.with_start(args.start)
+    return sc
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    from planner import plan, scan_start_range
+
+    sc = _scenario(args)
+    result = plan(sc, seed=args.seed)
+    out = result.to_dict()
+    if not args.json:
+        out.pop("sa_history")
+    if args.scan_start:
+        out["start_x_range"] = scan_start_range(sc).to_dict()
+    if args.plot:
+        from experiments.plots import plot_plan
+
+        out["plot"] = str(plot_plan(result, args.plot))
+    if args.json:
+        sys.stdout.write(to_json(out) + "\n")
+    else:
+        sys.stdout.write(_plan_summary(out))
+    return EXIT_OK if result.feasible else EXIT_NEGATIVE
+
+
+def _plan_summary(d: dict) -> str:
+    c = d["curves"]
+    lines = [
+        f"scenario {d['scenario']}: start ({d['start'][0]:.3f}, {d['start'][1]:.3f}) m -> "
+        f"goal ({d['goal'][0]:.3f}, {d['goal'][1]:.3f}) m",
+        "quintic  a0..a5 = " + ", ".join(f"{a:.6g}" for a in d["quintic"]),
+        "sigmoid  b0..b3 = " + ", ".join(f"{b:.4f}" for b in d["sigmoid"]),
+        f"w1 (SA) = {d['w1']:.4f}, J1 = {d['J1']:.6f} at iteration {d['sa_best_iteration']}; "
+        f"exact minimiser w1 = {d['w1_exact']:.4f}, J1 = {d['J1_exact']:.6f}",
+        "curvature |k| start / goal / max (1/m):",
+    ]
+    for name in ("quintic", "sigmoid", "hybrid"):
+        s = c[name]
+        lines.append(f"  {name:8s} {s['kappa_start']:.4f} / {s['kappa_goal']:.4f} / "
+                     f"{s['kappa_max']:.4f}")
+    lines.append(f"curvature limit {d['kappa_limit']:.4f} 1/m: "
+                 f"{'ok' if d['curvature_ok'] else 'EXCEEDED'}")
+    lines.append(f"min clearance {d['min_clearance_m']:.3f} m ({d['nearest_obstacle']}): "
+                 f"{'collision free' if d['collision_free'] else 'COLLISION'}")
+    lines.append(f"path length {d['path_length_m']:.3f} m; feasible: {d['feasible']}"
+                 + (f" ({d['reason']})" if d["reason"] else ""))
+    if "start_x_range" in d:
+        r = d["start_x_range"]
+        lines.append(f"feasible start x: {r['min']:.3f} m ({r['binds_min']}) to "
+                     f"{r['max']:.3f} m ({r['binds_max']}) at y = {r['start_y']:.3f} m")
+    if "plot" in d:
+        lines.append(f"plot: {d['plot']}")
+    return "\n".join(lines) + "\n"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="parksuite", allow_abbrev=False,
+                     description="Parallel-parking planning, tracking and physics validation.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def common(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--scenario", default="paper",
+                       help="built-in name (paper, apollo-kit, max-vehicle) or FILE.toml")
+        p.add_argument("--start", type=_pair, metavar="X,Y", help="start P1 override, m")
+        p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+        p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+
+    p = sub.add_parser("plan", help="plan the hybrid parking path", allow_abbrev=False)
+    common(p)
+    p.add_argument("--plot", metavar="FILE.png", help="write path and curvature figure")
+    p.add_argument("--scan-start", action="store_true",
+                   help="also find the feasible start-x range (Figs. 10-11)")
+    p.set_defaults(func=cmd_plan)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        return args.func(args)
+    except (InputError, ScenarioError) as exc:
+        sys.stderr.write(f"parksuite: error: {exc}\n")
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        sys.stderr.write("parksuite: interrupted\n")
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,64 @@
+"""Figures in the style of the paper's: scene, path, curvature, tracking errors."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Polygon, Rectangle  # noqa: E402
+
+from experiments.io import save_figure  # noqa: E402
+from models import Scenario  # noqa: E402
+from planner import PlanResult, car_corners  # noqa: E402
+
+
+def draw_scene(ax, scenario: Scenario) -> None:
+    """Slot lines, kerb and neighbouring cars (paper Fig. 2)."""
+    s = scenario.slot
+    ax.plot([0, 0, s.length, s.length], [s.depth, 0, 0, s.depth], color="0.3", lw=1.5)
+    for box in scenario.obstacles():
+        ax.add_patch(Rectangle((box.xmin, box.ymin), box.xmax - box.xmin, box.ymax - box.ymin,
+                               color="0.75" if box.name == "kerb" else "tab:gray", alpha=0.6))
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+
+
+def draw_outlines(ax, scenario: Scenario, x, y, yaw, every: int, color: str) -> None:
+    corners = car_corners(scenario.vehicle, np.asarray(x)[::every], np.asarray(y)[::every],
+                          np.asarray(yaw)[::every])
+    for c in corners:
+        ax.add_patch(Polygon(c, closed=True, fill=False, ec=color, lw=0.5, alpha=0.6))
+
+
+def plot_plan(result: PlanResult, path: str | Path) -> Path:
+    """Path and outline (Figs. 3/10/11) and curvature of f, g and h (Figs. 4/6/9)."""
+    sc = result.scenario
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 8))
+    draw_scene(ax1, sc)
+    p = result.path
+    draw_outlines(ax1, sc, p.x, p.y, p.yaw, max(1, len(p) // 25), "tab:blue")
+    ax1.plot(p.x, p.y, "b-", lw=1.5, label=f"hybrid path, w1 = {result.w1:.3f}")
+    ax1.plot(*result.start, "go", label="start P1")
+    ax1.plot(*result.goal, "rs", label="goal P2")
+    ax1.set_xlim(-1.5, sc.slot.length + 3.5)
+    ax1.set_ylim(-0.5, sc.slot.depth + 3.0)
+    ax1.legend(loc="upper left", fontsize=8)
+    ax1.set_title(f"{sc.name}: min clearance {result.clearance.min_clearance_m:.3f} m")
+    xs = np.linspace(result.goal[0], result.start[0], 1000)
+    for name, curve in (("quintic f", result.quintic), ("sigmoid g", result.sigmoid),
+                        ("hybrid h", result.hybrid)):
+        _, d1, d2 = curve.derivs(xs)
+        ax2.plot(xs, np.abs(d2 / (1 + d1**2) ** 1.5), label=name)
+    ax2.axhline(result.kappa_limit, color="r", ls="--", label="limit tan(delta_max)/l")
+    ax2.set_xlabel("x (m)")
+    ax2.set_ylabel("|curvature| (1/m)")
+    ax2.legend(fontsize=8)
+    fig.tight_layout()
+    out = save_figure(fig, path)
+    plt.close(fig)
+    return out

@@ -1,0 +1,357 @@
+"""Vehicle, parking slot, margins and scenario: frozen, validated parameter records.
+
+Frame (SPEC.md, paper Fig. 2): x along the kerb, y away from it. The slot is the box
+x in [0, slot.length], y in [0, slot.depth]; the lane is y > slot.depth; the kerb is at y = 0.
+The reference point is the centre of the rear axle; the car faces +x (yaw 0) at start and goal
+and reverses from the start P1 in the lane to the goal P2 in the slot.
+
+Start and goal, when a scenario does not give them, follow the margins of paper Fig. 2:
+
+- goal  x2 = rear_overhang + e1            (rear end e1 ahead of the slot's rear line)
+- goal  y2 = depth - e2 - width / 2        (lane side e2 inside the slot's lane-side line)
+- start y1 = depth + e3 + width / 2        (kerb side e3 beyond the slot's lane-side line)
+- start x1 = length + rear_overhang + e1   (rear end e1 ahead of the slot's front line)
+
+The paper states no rule for x1; the last line is this project's (it gives 8.20 m for the paper
+car, inside the paper's feasible range 8.01-8.41 m) and is documented as such.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+
+class ScenarioError(ValueError):
+    """Bad scenario input. ``str(err)`` is one line naming the field and the fix."""
+
+    def __init__(self, field_name: str, message: str) -> None:
+        self.field = field_name
+        super().__init__(f"{field_name}: {message}")
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """Car geometry and limits (SI units).
+
+    Attributes
+    ----------
+    wheelbase : float
+        Rear-axle to front-axle distance ``l``, m.
+    front_overhang : float
+        Front axle to front bumper ``l_f``, m.
+    rear_overhang : float
+        Rear axle to rear bumper ``l_r``, m.
+    width : float
+        Body width ``W``, m.
+    max_steer : float
+        Front-wheel (bicycle) steer limit ``delta_max``, rad.
+    max_steer_rate : float
+        Front-wheel steer-rate limit ``w_max``, rad/s (the paper gives none; see SPEC.md).
+    wheel_radius, wheel_width : float
+        Tyre radius and width, m.
+    mass : float
+        Kerb mass, kg.
+    track : float
+        Lateral distance between wheel centres on one axle, m (0: derived as width - wheel_width).
+    max_accel : float
+        Longitudinal acceleration limit used for the speed profile, m/s^2.
+    """
+
+    wheelbase: float = 2.6
+    front_overhang: float = 0.75
+    rear_overhang: float = 0.95
+    width: float = 1.64
+    max_steer: float = 0.5546
+    max_steer_rate: float = 1.0
+    wheel_radius: float = 0.31
+    wheel_width: float = 0.205
+    mass: float = 1500.0
+    track: float = 0.0
+    max_accel: float = 1.0
+
+    @property
+    def length(self) -> float:
+        """Overall length l_f + l + l_r, m."""
+        return self.front_overhang + self.wheelbase + self.rear_overhang
+
+    @property
+    def track_width(self) -> float:
+        """Wheel-centre track, m."""
+        return self.track if self.track > 0 else self.width - self.wheel_width
+
+    @property
+    def kappa_limit(self) -> float:
+        """Largest path curvature the car can follow, tan(delta_max) / l, 1/m."""
+        return math.tan(self.max_steer) / self.wheelbase
+
+
+@dataclass(frozen=True)
+class Slot:
+    """Parallel slot and its neighbours (m).
+
+    ``neighbour_length`` x ``neighbour_width`` are the parked cars behind (x < 0) and ahead
+    (x > length). They stand flush with the slot's ends and with its lane-side line (the worst
+    case the paper's slot-line constraint allows); ``kerb_depth`` is the kerb block below y = 0.
+    """
+
+    length: float = 7.0
+    depth: float = 2.5
+    neighbour_length: float = 4.30
+    neighbour_width: float = 1.64
+    kerb_depth: float = 0.15
+    kerb_height: float = 0.15
+
+
+@dataclass(frozen=True)
+class Margins:
+    """Paper Fig. 2 margins, m: e1 rear end to slot rear line (goal), e2 car side to slot's
+    lane-side line (goal), e3 car side to the slot line (start)."""
+
+    e1: float = 0.25
+    e2: float = 0.20
+    e3: float = 0.30
+
+
+@dataclass(frozen=True)
+class Box:
+    """Axis-aligned obstacle rectangle in the ground plane, m."""
+
+    name: str
+    xmin: float
+    xmax: float
+    ymin: float
+    ymax: float
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One parking problem. ``start``/``goal`` of None are derived from the margins."""
+
+    name: str = "paper"
+    vehicle: Vehicle = field(default_factory=Vehicle)
+    slot: Slot = field(default_factory=Slot)
+    margins: Margins = field(default_factory=Margins)
+    start_xy: tuple[float, float] | None = None
+    goal_xy: tuple[float, float] | None = None
+    speed: float = -1.0  # reference speed, m/s (negative: reversing)
+
+    @property
+    def goal(self) -> tuple[float, float]:
+        """Rear-axle goal P2, m."""
+        if self.goal_xy is not None:
+            return self.goal_xy
+        v, s, e = self.vehicle, self.slot, self.margins
+        return (v.rear_overhang + e.e1, s.depth - e.e2 - v.width / 2)
+
+    @property
+    def start(self) -> tuple[float, float]:
+        """Rear-axle start P1, m."""
+        if self.start_xy is not None:
+            return self.start_xy
+        v, s, e = self.vehicle, self.slot, self.margins
+        return (s.length + v.rear_overhang + e.e1, s.depth + e.e3 + v.width / 2)
+
+    def obstacles(self) -> tuple[Box, ...]:
+        """Kerb and the two parked neighbours as rectangles (m)."""
+        s = self.slot
+        reach = s.neighbour_length + 1.0
+        return (
+            Box("kerb", -reach, s.length + reach, -s.kerb_depth, 0.0),
+            Box("car_behind", -s.neighbour_length, 0.0, s.depth - s.neighbour_width, s.depth),
+            Box("car_ahead", s.length, s.length + s.neighbour_length,
+                s.depth - s.neighbour_width, s.depth),
+        )
+
+    def with_start(self, start: tuple[float, float]) -> Scenario:
+        """Copy with another start, validated."""
+        out = dataclasses.replace(self, start_xy=(float(start[0]), float(start[1])))
+        validate(out)
+        return out
+
+
+# --------------------------------------------------------------------------- built-ins
+
+def _paper() -> Scenario:
+    return Scenario(name="paper", start_xy=(8.05, 3.60), goal_xy=(1.20, 1.48))
+
+
+def _apollo_kit() -> Scenario:
+    # Apollo D-KIT (paper section 5.2): 1.43 m x 0.89 m. Wheelbase, overhangs and steer limit are
+    # not published in the paper; these are this project's choices: a wheelbase of 0.85 m (59 % of
+    # the length, the paper car's ratio is 60 %) and overhangs split 0.30 front / 0.28 rear; a
+    # steer limit of 0.60 rad (34 deg), usual for small Ackermann platforms. Margins scale with the
+    # slot depth (1.5 / 2.5 = 0.6) of the paper's 0.25 / 0.20 / 0.30 m.
+    vehicle = Vehicle(
+        wheelbase=0.85, front_overhang=0.30, rear_overhang=0.28, width=0.89,
+        max_steer=0.60, max_steer_rate=1.5, wheel_radius=0.16, wheel_width=0.10,
+        mass=300.0, max_accel=0.5,
+    )
+    slot = Slot(length=3.0, depth=1.5, neighbour_length=1.43, neighbour_width=0.89,
+                kerb_depth=0.10, kerb_height=0.10)
+    return Scenario(name="apollo-kit", vehicle=vehicle, slot=slot,
+                    margins=Margins(e1=0.15, e2=0.12, e3=0.18), speed=-0.5)
+
+
+def _max_vehicle() -> Scenario:
+    # Paper Fig. 17: the paper car stretched to 4.45 m x 1.84 m. Wheelbase and steer limit are
+    # kept; the extra 0.15 m of length goes to the overhangs in proportion to their size.
+    base = Vehicle()
+    extra = 4.45 - base.length
+    share = base.front_overhang / (base.front_overhang + base.rear_overhang)
+    vehicle = dataclasses.replace(
+        base, width=1.84,
+        front_overhang=base.front_overhang + extra * share,
+        rear_overhang=base.rear_overhang + extra * (1 - share),
+    )
+    return Scenario(name="max-vehicle", vehicle=vehicle, start_xy=(8.05, 3.60),
+                    goal_xy=(1.20, 1.48))
+
+
+_BUILTINS = {"paper": _paper, "apollo-kit": _apollo_kit, "max-vehicle": _max_vehicle}
+
+
+def builtin_names() -> tuple[str, ...]:
+    """Names of the built-in scenarios."""
+    return tuple(_BUILTINS)
+
+
+def get_scenario(name: str) -> Scenario:
+    """A built-in scenario by name."""
+    try:
+        return _BUILTINS[name]()
+    except KeyError:
+        raise ScenarioError(
+            "scenario", f"unknown scenario {name!r}; use one of {', '.join(_BUILTINS)} "
+            "or a path to a .toml file") from None
+
+
+# --------------------------------------------------------------------------- validation
+
+def _check_positive(field_name: str, value: float) -> None:
+    if not math.isfinite(value) or value <= 0:
+        raise ScenarioError(field_name, f"must be a positive finite number, got {value!r}")
+
+
+def validate(sc: Scenario) -> Scenario:
+    """Raise ScenarioError naming the first bad field; return ``sc`` unchanged if sound."""
+    v, s, e = sc.vehicle, sc.slot, sc.margins
+    for f in dataclasses.fields(Vehicle):
+        if f.name != "track":
+            _check_positive(f"vehicle.{f.name}", getattr(v, f.name))
+    if not math.isfinite(v.track) or v.track < 0:
+        raise ScenarioError("vehicle.track", "must be >= 0 (0 derives it from the width)")
+    if v.max_steer >= math.pi / 2:
+        raise ScenarioError("vehicle.max_steer", f"must be below pi/2 rad, got {v.max_steer}")
+    for f in dataclasses.fields(Slot):
+        _check_positive(f"slot.{f.name}", getattr(s, f.name))
+    for f in dataclasses.fields(Margins):
+        val = getattr(e, f.name)
+        if not math.isfinite(val) or val < 0:
+            raise ScenarioError(f"margins.{f.name}", f"must be a finite number >= 0, got {val!r}")
+    if s.length < v.length:
+        raise ScenarioError("slot.length", f"{s.length} m is shorter than the car "
+                            f"({v.length:.3f} m); lengthen the slot or shorten the car")
+    if s.depth < v.width:
+        raise ScenarioError("slot.depth", f"{s.depth} m is narrower than the car "
+                            f"({v.width:.3f} m); widen the slot or narrow the car")
+    if not math.isfinite(sc.speed) or sc.speed >= 0:
+        raise ScenarioError("speed", f"must be negative (reversing), m/s; got {sc.speed!r}")
+    for label, pt in (("start", sc.start), ("goal", sc.goal)):
+        if len(pt) != 2 or not all(math.isfinite(c) for c in pt):
+            raise ScenarioError(label, f"must be two finite numbers [x, y] in m, got {pt!r}")
+    (x1, y1), (x2, y2) = sc.start, sc.goal
+    if 0.0 <= x1 <= s.length and 0.0 <= y1 <= s.depth:
+        raise ScenarioError("start", f"({x1}, {y1}) lies inside the slot; the start must be in "
+                            f"the lane, y > {s.depth} m")
+    if x1 <= x2:
+        raise ScenarioError("start", f"x = {x1} m is behind the goal (x = {x2} m); the car "
+                            "reverses, so the start must lie ahead of the goal (larger x)")
+    if not (0.0 < x2 < s.length and 0.0 < y2 < s.depth):
+        raise ScenarioError("goal", f"({x2}, {y2}) lies outside the slot "
+                            f"[0, {s.length}] x [0, {s.depth}] m")
+    return sc
+
+
+# --------------------------------------------------------------------------- TOML files
+
+_TOP_KEYS = {"base", "name", "start", "goal", "speed", "vehicle", "slot", "margins"}
+_SECTIONS = {"vehicle": Vehicle, "slot": Slot, "margins": Margins}
+
+
+def _number(field_name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ScenarioError(field_name, f"must be a number, got {type(value).__name__} "
+                            f"{value!r}")
+    return float(value)
+
+
+def _point(field_name: str, value: Any) -> tuple[float, float]:
+    if not isinstance(value, list) or len(value) != 2:
+        raise ScenarioError(field_name, f"must be a list [x, y] in metres, got {value!r}")
+    return (_number(f"{field_name}[0]", value[0]), _number(f"{field_name}[1]", value[1]))
+
+
+def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario:
+    """Build a scenario from the TOML shape: a ``base`` built-in plus overrides."""
+    unknown = set(data) - _TOP_KEYS
+    if unknown:
+        key = sorted(unknown)[0]
+        raise ScenarioError(key, f"unknown key in {source}; allowed: "
+                            f"{', '.join(sorted(_TOP_KEYS))}")
+    if "base" not in data:
+        raise ScenarioError("base", f"missing in {source}; add base = \"paper\" (or "
+                            f"{', '.join(_BUILTINS)})")
+    if not isinstance(data["base"], str):
+        raise ScenarioError("base", f"must be a string, got {data['base']!r}")
+    sc = get_scenario(data["base"])
+    changes: dict[str, Any] = {}
+    for section, cls in _SECTIONS.items():
+        if section not in data:
+            continue
+        table = data[section]
+        if not isinstance(table, dict):
+            raise ScenarioError(section, f"must be a table [{section}], got {table!r}")
+        allowed = {f.name for f in dataclasses.fields(cls)}
+        bad = set(table) - allowed
+        if bad:
+            key = sorted(bad)[0]
+            raise ScenarioError(f"{section}.{key}", f"unknown key; allowed: "
+                                f"{', '.join(sorted(allowed))}")
+        values = {k: _number(f"{section}.{k}", val) for k, val in table.items()}
+        changes[section] = dataclasses.replace(getattr(sc, section), **values)
+    if "name" in data:
+        if not isinstance(data["name"], str):
+            raise ScenarioError("name", f"must be a string, got {data['name']!r}")
+        changes["name"] = data["name"]
+    else:
+        changes["name"] = Path(source).stem if source != "<dict>" else sc.name
+    if "speed" in data:
+        changes["speed"] = _number("speed", data["speed"])
+    # A changed car or slot re-derives start/goal unless the file gives them.
+    geometry_changed = any(k in data for k in _SECTIONS)
+    changes["start_xy"] = _point("start", data["start"]) if "start" in data else (
+        None if geometry_changed else sc.start_xy)
+    changes["goal_xy"] = _point("goal", data["goal"]) if "goal" in data else (
+        None if geometry_changed else sc.goal_xy)
+    return validate(dataclasses.replace(sc, **changes))
+
+
+def load_scenario(spec: str) -> Scenario:
+    """A built-in name, or a path to a TOML scenario file."""
+    if spec in _BUILTINS:
+        return validate(get_scenario(spec))
+    path = Path(spec)
+    if path.suffix != ".toml":
+        get_scenario(spec)  # raises the 'unknown scenario' error
+    if not path.is_file():
+        raise ScenarioError("scenario", f"file {spec!r} not found")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError("scenario", f"{spec} is not valid TOML ({exc})") from None
+    return scenario_from_dict(data, source=str(path))

@@ -1,0 +1,30 @@
+"""Parallel-parking path planner: quintic + improved sigmoid, blended and tuned by simulated
+annealing (paper section 3)."""
+
+from planner.annealing import AnnealResult, StopReason, anneal
+from planner.curves import Hybrid, PlannerError, Quintic, Sigmoid, curvature
+from planner.footprint import Clearance, car_corners, clearance, clearance_bruteforce
+from planner.path import Path, sample_path
+from planner.plan import CurveStats, PlanResult, StartRange, plan, scan_start_range
+
+__all__ = [
+    "AnnealResult",
+    "Clearance",
+    "CurveStats",
+    "Hybrid",
+    "Path",
+    "PlanResult",
+    "PlannerError",
+    "Quintic",
+    "Sigmoid",
+    "StartRange",
+    "StopReason",
+    "anneal",
+    "car_corners",
+    "clearance",
+    "clearance_bruteforce",
+    "curvature",
+    "plan",
+    "sample_path",
+    "scan_start_range",
+]

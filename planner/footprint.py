@@ -1,0 +1,171 @@
+"""Car outline along a path (paper Eq. 2) and its clearance to rectangular obstacles.
+
+:func:`clearance` is the fast, vectorised check used by the planner: separating-axis test for
+overlap, and the exact convex-polygon distance (minimum over vertex-edge pairs) otherwise.
+:func:`clearance_bruteforce` is an independent slow reference (polygon clipping for overlap and
+dense boundary sampling for distance), used to test the fast one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from models import Box, Vehicle
+
+
+def car_corners(vehicle: Vehicle, x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """Outline corners a, b, c, d of Eq. (2) for rear-axle poses, shape (n, 4, 2), m.
+
+    a front-left, b rear-left, c rear-right, d front-right (counter-clockwise order a-b-c-d).
+    """
+    x, y, yaw = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw))
+    c, s = np.cos(yaw), np.sin(yaw)
+    front = vehicle.wheelbase + vehicle.front_overhang
+    rear = vehicle.rear_overhang
+    half = vehicle.width / 2.0
+    lon = np.array([front, -rear, -rear, front])
+    lat = np.array([half, half, -half, -half])
+    px = x[:, None] + lon[None, :] * c[:, None] - lat[None, :] * s[:, None]
+    py = y[:, None] + lon[None, :] * s[:, None] + lat[None, :] * c[:, None]
+    return np.stack([px, py], axis=-1)
+
+
+@dataclass(frozen=True)
+class Clearance:
+    """Result of a footprint check.
+
+    Attributes
+    ----------
+    min_clearance_m : float
+        Smallest distance between the car outline and any obstacle over all poses, m; negative
+        when they overlap (minus the smallest separating-axis overlap, a penetration depth).
+    per_pose_m : numpy.ndarray
+        Clearance of each pose, m.
+    nearest_obstacle : str
+        Name of the obstacle at the minimum.
+    first_collision : int or None
+        Index of the first pose that overlaps an obstacle.
+    """
+
+    min_clearance_m: float
+    per_pose_m: np.ndarray
+    nearest_obstacle: str
+    first_collision: int | None
+
+    @property
+    def collision_free(self) -> bool:
+        return self.first_collision is None
+
+
+def _box_corners(box: Box) -> np.ndarray:
+    return np.array([[box.xmin, box.ymin], [box.xmax, box.ymin],
+                     [box.xmax, box.ymax], [box.xmin, box.ymax]])
+
+
+def _point_segment_dist(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance from points p (..., 2) to segments a-b (..., 2), broadcast."""
+    ab = b - a
+    t = np.clip(np.sum((p - a) * ab, axis=-1) / np.maximum(np.sum(ab * ab, axis=-1), 1e-300),
+                0.0, 1.0)
+    d = p - (a + t[..., None] * ab)
+    return np.sqrt(np.sum(d * d, axis=-1))
+
+
+def _clearance_one_box(corners: np.ndarray, box: Box) -> np.ndarray:
+    """Signed clearance of each car outline (n, 4, 2) to one box."""
+    bc = _box_corners(box)
+    # Separating-axis overlap: axes x, y and the car's two edge normals.
+    e1 = corners[:, 1] - corners[:, 0]
+    e2 = corners[:, 2] - corners[:, 1]
+    n = corners.shape[0]
+    axes = np.stack([np.broadcast_to([1.0, 0.0], (n, 2)), np.broadcast_to([0.0, 1.0], (n, 2)),
+                     e1 / np.linalg.norm(e1, axis=1, keepdims=True),
+                     e2 / np.linalg.norm(e2, axis=1, keepdims=True)], axis=1)  # (n, 4, 2)
+    pc = np.einsum("nkd,nvd->nkv", axes, corners)  # (n, axes, verts)
+    pb = np.einsum("nkd,vd->nkv", axes, bc)
+    overlap = (np.minimum(pc.max(-1), pb.max(-1)) - np.maximum(pc.min(-1), pb.min(-1)))
+    min_overlap = overlap.min(axis=1)  # > 0 on every axis <=> interiors intersect
+    # Exact distance for disjoint convex polygons: min over vertex-edge pairs both ways.
+    car_a, car_b = corners, np.roll(corners, -1, axis=1)
+    box_a, box_b = bc, np.roll(bc, -1, axis=0)
+    d1 = _point_segment_dist(bc[None, :, None, :], car_a[:, None, :, :], car_b[:, None, :, :])
+    d2 = _point_segment_dist(corners[:, :, None, :], box_a[None, None], box_b[None, None])
+    dist = np.minimum(d1.reshape(n, -1).min(axis=1), d2.reshape(n, -1).min(axis=1))
+    return np.where(min_overlap > 0.0, -min_overlap, dist)
+
+
+def clearance(vehicle: Vehicle, obstacles: Sequence[Box], x: np.ndarray, y: np.ndarray,
+              yaw: np.ndarray) -> Clearance:
+    """Clearance of the car outline at rear-axle poses (x, y, yaw) to ``obstacles``."""
+    corners = car_corners(vehicle, x, y, yaw)
+    per_box = np.stack([_clearance_one_box(corners, b) for b in obstacles])  # (boxes, n)
+    per_pose = per_box.min(axis=0)
+    i_box, i_pose = np.unravel_index(np.argmin(per_box), per_box.shape)
+    hits = np.nonzero(per_pose < 0.0)[0]
+    return Clearance(float(per_box[i_box, i_pose]), per_pose, obstacles[i_box].name,
+                     int(hits[0]) if hits.size else None)
+
+
+# --------------------------------------------------------------------------- brute force
+
+def _clip_polygon(poly: list[tuple[float, float]], box: Box) -> list[tuple[float, float]]:
+    """Sutherland-Hodgman clip of a polygon by an axis-aligned box."""
+    def clip(pts, inside, cut):
+        out = []
+        for i, cur in enumerate(pts):
+            prev = pts[i - 1]
+            if inside(cur):
+                if not inside(prev):
+                    out.append(cut(prev, cur))
+                out.append(cur)
+            elif inside(prev):
+                out.append(cut(prev, cur))
+        return out
+
+    def cut_x(xc):
+        return lambda p, q: (xc, p[1] + (q[1] - p[1]) * (xc - p[0]) / (q[0] - p[0]))
+
+    def cut_y(yc):
+        return lambda p, q: (p[0] + (q[0] - p[0]) * (yc - p[1]) / (q[1] - p[1]), yc)
+
+    pts = poly
+    for inside, cut in ((lambda p: p[0] >= box.xmin, cut_x(box.xmin)),
+                        (lambda p: p[0] <= box.xmax, cut_x(box.xmax)),
+                        (lambda p: p[1] >= box.ymin, cut_y(box.ymin)),
+                        (lambda p: p[1] <= box.ymax, cut_y(box.ymax))):
+        if not pts:
+            break
+        pts = clip(pts, inside, cut)
+    return pts
+
+
+def _area(poly: list[tuple[float, float]]) -> float:
+    return 0.5 * abs(sum(p[0] * q[1] - q[0] * p[1] for p, q in zip(poly, poly[1:] + poly[:1],
+                                                                  strict=True)))
+
+
+def _boundary_points(poly: np.ndarray, per_edge: int) -> np.ndarray:
+    t = np.linspace(0.0, 1.0, per_edge, endpoint=False)[:, None]
+    return np.concatenate([a + t * (b - a) for a, b in zip(poly, np.roll(poly, -1, axis=0),
+                                                           strict=True)])
+
+
+def clearance_bruteforce(vehicle: Vehicle, box: Box, x: float, y: float, yaw: float,
+                         per_edge: int = 20000) -> tuple[bool, float]:
+    """Reference check of one pose against one box: (overlaps, distance_m).
+
+    Overlap means a clipped intersection of positive area (touching is not overlap); distance
+    is the minimum, over densely sampled points of the car's boundary, of the point-to-box
+    distance (accurate to about the sampling step, edge length / per_edge).
+    """
+    car = car_corners(vehicle, x, y, yaw)[0]
+    inter = _clip_polygon([tuple(p) for p in car], box)
+    if len(inter) >= 3 and _area(inter) > 1e-12:
+        return True, 0.0
+    pts = _boundary_points(car, per_edge)
+    dx = np.maximum(np.maximum(box.xmin - pts[:, 0], pts[:, 0] - box.xmax), 0.0)
+    dy = np.maximum(np.maximum(box.ymin - pts[:, 1], pts[:, 1] - box.ymax), 0.0)
+    return False, float(np.hypot(dx, dy).min())

@@ -1,0 +1,286 @@
+"""Planning a parallel-parking path (paper section 3): fit f and g, blend them with the w1 found
+by simulated annealing on J1 (Eq. 16), check curvature and obstacles, scan the feasible start x.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import optimize
+
+from models import Scenario
+from planner.annealing import AnnealResult, anneal
+from planner.curves import Hybrid, PlannerError, Quintic, Sigmoid, curvature
+from planner.footprint import Clearance, clearance
+from planner.path import Path, sample_path
+
+W2 = 2.0  # Eq. (16) weight of the end curvatures
+W3 = 13.0  # Eq. (16) weight of the maximum curvature
+N_GRID = 2001  # x samples on which J1 is evaluated
+
+
+@dataclass(frozen=True)
+class CurveStats:
+    """Curvature summary of one curve, 1/m (absolute values)."""
+
+    kappa_start: float
+    kappa_goal: float
+    kappa_max: float
+
+
+class J1Objective:
+    """J1(w1) = w2 (|k_start| + |k_goal|) + w3 k_max on a fixed x grid.
+
+    f and g do not depend on w1, so their first and second derivatives are computed once;
+    each evaluation is two axpy's and one curvature pass over the grid.
+    """
+
+    def __init__(self, f: Quintic, g: Sigmoid, x_start: float, x_goal: float,
+                 n: int = N_GRID) -> None:
+        self.f, self.g = f, g
+        self.x = np.linspace(x_goal, x_start, n)
+        _, self.f1, self.f2 = f.derivs(self.x)
+        _, self.g1, self.g2 = g.derivs(self.x)
+        self.d1 = self.f1 - self.g1
+        self.d2 = self.f2 - self.g2
+
+    def kappa(self, w1: float) -> np.ndarray:
+        return curvature(self.g1 + w1 * self.d1, self.g2 + w1 * self.d2)
+
+    def __call__(self, w1: float) -> float:
+        k = np.abs(self.kappa(w1))
+        return W2 * (k[0] + k[-1]) + W3 * k.max()
+
+    def exact(self, w1: float) -> float:
+        """J1 with k_max refined off the grid by a bounded scalar maximisation."""
+        return W2 * (abs(self.kappa(w1)[0]) + abs(self.kappa(w1)[-1])) + W3 * self.kappa_max(w1)
+
+    def kappa_max(self, w1: float) -> float:
+        k = np.abs(self.kappa(w1))
+        i = int(np.argmax(k))
+        lo, hi = self.x[max(i - 1, 0)], self.x[min(i + 1, self.x.size - 1)]
+        h = Hybrid(self.f, self.g, w1)
+        res = optimize.minimize_scalar(lambda x: -abs(float(h.curvature(x))), bounds=(lo, hi),
+                                       method="bounded", options={"xatol": 1e-10})
+        return max(float(k[i]), -float(res.fun))
+
+    def minimise_exact(self) -> tuple[float, float]:
+        """Global minimiser of J1 on [0, 1]: dense scan, then bounded Brent on the bracket."""
+        ws = np.linspace(0.0, 1.0, 401)
+        vals = [self(w) for w in ws]
+        i = int(np.argmin(vals))
+        lo, hi = ws[max(i - 1, 0)], ws[min(i + 1, ws.size - 1)]
+        res = optimize.minimize_scalar(self.exact, bounds=(lo, hi), method="bounded",
+                                       options={"xatol": 1e-9})
+        return float(res.x), float(res.fun)
+
+
+def curve_stats(x: np.ndarray, d1: np.ndarray, d2: np.ndarray) -> CurveStats:
+    """Curvature at the start (x[-1]), goal (x[0]) and maximum over the grid, 1/m."""
+    k = np.abs(curvature(d1, d2))
+    return CurveStats(float(k[-1]), float(k[0]), float(k.max()))
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """Everything :func:`plan` found. ``reason`` is None when ``feasible``."""
+
+    scenario: Scenario
+    start: tuple[float, float]
+    goal: tuple[float, float]
+    quintic: Quintic
+    sigmoid: Sigmoid
+    hybrid: Hybrid
+    sa: AnnealResult
+    w1_exact: float
+    J1_exact: float
+    curves: dict[str, CurveStats]
+    kappa_limit: float
+    clearance: Clearance
+    path: Path
+
+    @property
+    def w1(self) -> float:
+        return self.hybrid.w1
+
+    @property
+    def J1(self) -> float:
+        return self.sa.fun
+
+    @property
+    def curvature_ok(self) -> bool:
+        return self.curves["hybrid"].kappa_max <= self.kappa_limit
+
+    @property
+    def collision_free(self) -> bool:
+        return self.clearance.collision_free
+
+    @property
+    def feasible(self) -> bool:
+        return self.curvature_ok and self.collision_free
+
+    @property
+    def reason(self) -> str | None:
+        parts = []
+        if not self.curvature_ok:
+            k = self.curves["hybrid"].kappa_max
+            parts.append(f"curvature: max |kappa| {k:.4f} 1/m exceeds the limit "
+                         f"{self.kappa_limit:.4f} 1/m by {k - self.kappa_limit:.4f} 1/m")
+        if not self.collision_free:
+            i = self.clearance.first_collision
+            parts.append(f"obstacle: the car overlaps {self.clearance.nearest_obstacle} by "
+                         f"{-self.clearance.min_clearance_m:.3f} m, first at path sample {i} "
+                         f"(s = {self.path.s[i]:.2f} m)")
+        return "; ".join(parts) or None
+
+    def to_dict(self) -> dict:
+        """The JSON shape of ``parksuite plan --json``."""
+        return {
+            "scenario": self.scenario.name,
+            "start": list(self.start),
+            "goal": list(self.goal),
+            "quintic": list(self.quintic.coeffs),
+            "sigmoid": list(self.sigmoid.b),
+            "w1": self.w1,
+            "J1": self.J1,
+            "w1_exact": self.w1_exact,
+            "J1_exact": self.J1_exact,
+            "sa_best_iteration": self.sa.best_iteration,
+            "sa_history": list(self.sa.history),
+            "curves": {k: vars(v) for k, v in self.curves.items()},
+            "kappa_limit": self.kappa_limit,
+            "curvature_ok": self.curvature_ok,
+            "min_clearance_m": self.clearance.min_clearance_m,
+            "nearest_obstacle": self.clearance.nearest_obstacle,
+            "collision_free": self.collision_free,
+            "feasible": self.feasible,
+            "reason": self.reason,
+            "path_length_m": self.path.length,
+        }
+
+
+def fit_curves(start: tuple[float, float], goal: tuple[float, float]) -> tuple[Quintic, Sigmoid]:
+    """The quintic and sigmoid between ``start`` and ``goal``."""
+    return Quintic.fit(start, goal), Sigmoid.fit(start, goal)
+
+
+def plan(scenario: Scenario, *, seed: int = 0, ds: float = 0.01) -> PlanResult:
+    """Plan the hybrid path of ``scenario`` with w1 from simulated annealing (Table 1)."""
+    start, goal = scenario.start, scenario.goal
+    f, g = fit_curves(start, goal)
+    obj = J1Objective(f, g, start[0], goal[0])
+    sa = anneal(obj, (0.0, 1.0), seed=seed)
+    w1_exact, j1_exact = obj.minimise_exact()
+    hybrid = Hybrid(f, g, sa.x)
+    xs = obj.x
+    curves = {
+        "quintic": curve_stats(xs, obj.f1, obj.f2),
+        "sigmoid": curve_stats(xs, obj.g1, obj.g2),
+        "hybrid": CurveStats(*(float(v) for v in _hybrid_stats(obj, sa.x))),
+    }
+    path = sample_path(hybrid, start[0], goal[0], ds=ds)
+    clr = clearance(scenario.vehicle, scenario.obstacles(), path.x, path.y, path.yaw)
+    return PlanResult(scenario, start, goal, f, g, hybrid, sa, w1_exact, j1_exact, curves,
+                      scenario.vehicle.kappa_limit, clr, path)
+
+
+def _hybrid_stats(obj: J1Objective, w1: float) -> tuple[float, float, float]:
+    k = np.abs(obj.kappa(w1))
+    return k[-1], k[0], obj.kappa_max(w1)
+
+
+# --------------------------------------------------------------------------- start range
+
+@dataclass(frozen=True)
+class StartRange:
+    """Feasible start x (m) with goal and start y fixed, and what binds at each end."""
+
+    min: float
+    max: float
+    binds_min: str  # "curvature", "obstacle", "sigmoid" (no curve) or "scan_bound"
+    binds_max: str
+    start_y: float
+    resolution_m: float
+
+    def to_dict(self) -> dict:
+        return {"min": self.min, "max": self.max, "binds_min": self.binds_min,
+                "binds_max": self.binds_max, "start_y": self.start_y,
+                "resolution_m": self.resolution_m}
+
+
+def start_feasibility(scenario: Scenario, x1: float, y1: float,
+                      w1: float | None = None) -> str | None:
+    """None when the start (x1, y1) gives a feasible hybrid path; otherwise the failing
+    constraint. The blend is ``w1`` if given, else that start's optimal w1 (exact minimiser of
+    J1)."""
+    goal = scenario.goal
+    try:
+        f, g = fit_curves((x1, y1), goal)
+    except PlannerError:
+        return "sigmoid"
+    obj = J1Objective(f, g, x1, goal[0], n=801)
+    if w1 is None:
+        w1, _ = obj.minimise_exact()
+    if obj.kappa_max(w1) > scenario.vehicle.kappa_limit:
+        return "curvature"
+    path = sample_path(Hybrid(f, g, w1), x1, goal[0], ds=0.02)
+    clr = clearance(scenario.vehicle, scenario.obstacles(), path.x, path.y, path.yaw)
+    return None if clr.collision_free else "obstacle"
+
+
+def scan_start_range(scenario: Scenario, *, resolution: float = 1e-3,
+                     w1: float | None = None) -> StartRange:
+    """Interval of start x where curvature and obstacle constraints hold (paper Figs. 10-11).
+
+    Each start uses its own optimal w1 unless ``w1`` fixes the blend for all of them.
+    A coarse scan finds the feasible run containing the scenario's start (or the longest one);
+    bisection then locates each end to ``resolution`` m.
+    """
+    x_nom, y1 = scenario.start
+    x_goal = scenario.goal[0]
+    length = scenario.slot.length
+    lo_bound, hi_bound = x_goal + 0.5 * length, x_goal + 2.0 * length
+    xs = np.arange(lo_bound, hi_bound + 1e-12, length / 100.0)
+    status = [start_feasibility(scenario, float(x), y1, w1) for x in xs]
+    ok = np.array([s is None for s in status])
+    if not ok.any():
+        raise PlannerError(f"no feasible start x in [{lo_bound:.2f}, {hi_bound:.2f}] m at "
+                           f"y = {y1:.3f} m")
+    runs, i = [], 0
+    while i < ok.size:
+        if ok[i]:
+            j = i
+            while j + 1 < ok.size and ok[j + 1]:
+                j += 1
+            runs.append((i, j))
+            i = j + 1
+        else:
+            i += 1
+    containing = [r for r in runs if xs[r[0]] <= x_nom <= xs[r[1]]]
+    i0, i1 = containing[0] if containing else max(runs, key=lambda r: r[1] - r[0])
+
+    def edge(inside: float, outside: float) -> tuple[float, str]:
+        why = start_feasibility(scenario, outside, y1, w1)
+        while abs(outside - inside) > resolution / 2:
+            mid = 0.5 * (inside + outside)
+            res = start_feasibility(scenario, mid, y1, w1)
+            if res is None:
+                inside = mid
+            else:
+                outside, why = mid, res
+        return inside, why
+
+    if i0 == 0:
+        x_min, b_min = float(xs[0]), "scan_bound"
+    else:
+        x_min, b_min = edge(float(xs[i0]), float(xs[i0 - 1]))
+    if i1 == ok.size - 1:
+        x_max, b_max = float(xs[-1]), "scan_bound"
+    else:
+        x_max, b_max = edge(float(xs[i1]), float(xs[i1 + 1]))
+    return StartRange(math.ceil(x_min / resolution - 1e-9) * resolution if b_min != "scan_bound"
+                      else x_min,
+                      math.floor(x_max / resolution + 1e-9) * resolution if b_max != "scan_bound"
+                      else x_max, b_min, b_max, y1, resolution)

@@ -1,0 +1,90 @@
+"""Fast footprint check against the brute-force polygon reference, and the start range."""
+
+import numpy as np
+import pytest
+
+from models import Box, get_scenario
+from planner import car_corners, clearance, clearance_bruteforce, plan, scan_start_range
+
+V = get_scenario("paper").vehicle
+BOX = Box("test", 0.0, 2.0, 0.0, 1.0)
+
+
+def test_corners_match_eq_2():
+    x, y, th = 3.0, 2.0, 0.3
+    c = car_corners(V, x, y, th)[0]
+    lf, l, lr, w = V.front_overhang, V.wheelbase, V.rear_overhang, V.width
+    xa = x + (l + lf) * np.cos(th) - w * np.sin(th) / 2
+    ya = y + (l + lf) * np.sin(th) + w * np.cos(th) / 2
+    xc = x - lr * np.cos(th) + w * np.sin(th) / 2
+    yc = y - lr * np.sin(th) - w * np.cos(th) / 2
+    assert c[0] == pytest.approx([xa, ya])
+    assert c[2] == pytest.approx([xc, yc])
+
+
+def test_random_poses_agree_with_bruteforce():
+    rng = np.random.default_rng(7)
+    n = 300
+    x = rng.uniform(-5, 7, n)
+    y = rng.uniform(-4, 5, n)
+    th = rng.uniform(-np.pi, np.pi, n)
+    fast = clearance(V, [BOX], x, y, th).per_pose_m
+    for i in range(n):
+        hit, dist = clearance_bruteforce(V, BOX, x[i], y[i], th[i])
+        if hit:
+            assert fast[i] < 0
+        else:
+            assert fast[i] >= -1e-12
+            assert fast[i] == pytest.approx(dist, abs=5e-4)
+
+
+@pytest.mark.parametrize("gap", [0.0, 1e-6, 0.05])
+def test_touching_cases(gap):
+    # car's rear bumper exactly `gap` beyond the box's right face, yaw 0
+    x = BOX.xmax + V.rear_overhang + gap
+    fast = clearance(V, [BOX], [x], [0.5], [0.0]).per_pose_m[0]
+    hit, dist = clearance_bruteforce(V, BOX, x, 0.5, 0.0)
+    assert not hit
+    assert fast == pytest.approx(gap, abs=1e-9)
+    assert dist == pytest.approx(gap, abs=1e-6)
+    # a corner touching a box corner at 45 degrees
+    th = np.pi / 4
+    cx, cy = car_corners(V, 0.0, 0.0, th)[0, 1]  # rear-left corner at origin pose
+    dx, dy = BOX.xmax + gap / np.sqrt(2) - cx, BOX.ymax + gap / np.sqrt(2) - cy
+    # shift so the rear-left corner sits just beyond the box's top-right corner
+    fast = clearance(V, [BOX], [dx], [dy], [th]).per_pose_m[0]
+    hit, dist = clearance_bruteforce(V, BOX, dx, dy, th)
+    assert hit == (fast < 0)
+
+
+def test_overlap_detected_and_first_collision():
+    x = np.array([BOX.xmax + V.rear_overhang + 0.2, BOX.xmax + V.rear_overhang - 0.1])
+    clr = clearance(V, [BOX], x, [0.5, 0.5], [0.0, 0.0])
+    assert clr.first_collision == 1
+    assert clr.min_clearance_m == pytest.approx(-0.1, abs=1e-9)
+
+
+def test_paper_plan_feasible_and_start_range():
+    sc = get_scenario("paper")
+    res = plan(sc)
+    assert res.feasible and res.reason is None
+    rng = scan_start_range(sc)
+    assert rng.binds_min == "curvature" and rng.binds_max == "obstacle"
+    assert rng.min < 8.05 < rng.max
+    # the ends really are ends: a step outside fails, a step inside passes
+    from planner.plan import start_feasibility
+
+    assert start_feasibility(sc, rng.min - 2e-3, 3.6) == "curvature"
+    assert start_feasibility(sc, rng.min + 1e-3, 3.6) is None
+    assert start_feasibility(sc, rng.max + 2e-3, 3.6) == "obstacle"
+    assert start_feasibility(sc, rng.max - 1e-3, 3.6) is None
+
+
+def test_max_vehicle_still_parks_and_a_bigger_one_does_not():
+    import dataclasses
+
+    sc = get_scenario("max-vehicle")
+    assert plan(sc).feasible
+    wider = dataclasses.replace(sc, vehicle=dataclasses.replace(sc.vehicle, width=2.10))
+    res = plan(wider)
+    assert not res.collision_free and "obstacle" in res.reason
