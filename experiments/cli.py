@@ -7,6 +7,7 @@ negative (no feasible path, a run that collided or timed out), 2 bad input (one 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Sequence
 
@@ -92,6 +93,79 @@ def _plan_summary(d: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+TRACK_KEYS = (
+    "controller", "sim", "scenario", "status", "reason", "max_lateral_error_m",
+    "mean_lateral_error_m", "final_lateral_error_m", "total_lateral_error_m", "max_steer_rad",
+    "max_steer_error_rad", "mean_steer_error_rad", "final_steer_error_rad", "max_yaw_error_rad",
+    "mean_yaw_error_rad", "final_yaw_rad", "final_position_error_m", "min_clearance_m", "J2",
+    "J3", "duration_s", "Np", "Nc", "ld", "mpc_step_ms_median", "mpc_step_ms_p99")
+
+
+def cmd_track(args: argparse.Namespace) -> int:
+    from sim import track
+
+    sc = _scenario(args)
+    if args.np is not None and not 2 <= args.np <= 200:
+        raise InputError(f"--np: prediction horizon must be an integer in [2, 200], got {args.np}")
+    if args.ld is not None and (args.ld == 0 or abs(args.ld) > 20):
+        raise InputError(f"--ld: preview distance must be non-zero and within 20 m, got {args.ld}")
+    plant_options = {}
+    if args.sim == "mujoco":
+        plant_options = {"video": args.video, "camera": args.camera, "seed": args.seed}
+    elif args.video:
+        raise InputError("--video: needs --sim mujoco")
+    result = track(sc, args.controller, sim=args.sim, np_=args.np or 46,
+                   ld=args.ld if args.ld is not None else -0.5, seed=args.seed,
+                   plant_options=plant_options)
+    out = result.to_dict()
+    if args.plot:
+        from experiments.plots import plot_tracking
+
+        out["plot"] = str(plot_tracking(result, sc, args.plot))
+    if args.json:
+        sys.stdout.write(to_json(out) + "\n")
+    else:
+        sys.stdout.write(_track_summary(out))
+    return EXIT_OK if result.status.value == "ok" else EXIT_NEGATIVE
+
+
+def _track_summary(d: dict) -> str:
+    head = (f"{d['controller']} on {d['scenario']} ({d['sim']}): {d['status']}"
+            + (f" ({d['reason']})" if d.get("reason") else ""))
+    lines = [head]
+    for key, val in d.items():
+        if key in ("controller", "sim", "scenario", "status", "reason") or val is None:
+            continue
+        lines.append(f"  {key:26s} {val:.6g}" if isinstance(val, float) else
+                     f"  {key:26s} {val}")
+    return "\n".join(lines) + "\n"
+
+
+def cmd_tune(args: argparse.Namespace) -> int:
+    from experiments.tuning import table2, tune_ld, tune_np
+    from planner import plan
+
+    sc = _scenario(args)
+    pr = plan(sc, seed=args.seed)
+    res = (tune_np if args.parameter == "np" else tune_ld)(sc, seed=args.seed, plan_result=pr)
+    out = {"scenario": sc.name, **res.to_dict()}
+    if args.parameter == "np":
+        out["Nc"] = max(1, round(0.2 * res.best))
+        if args.table2:
+            out["table2"] = table2(sc, plan_result=pr)
+    if args.json:
+        sys.stdout.write(to_json(out) + "\n")
+    else:
+        sys.stdout.write(
+            f"{out['parameter']} on {sc.name}: best {out['best']} (fitness {out['fitness']:.6g}, "
+            f"iteration {out['best_iteration']}), {out['n_simulations']} distinct simulations "
+            f"({out['failed_runs']} not ok), {out['n_evaluations']} evaluations\n")
+        for row in out.get("table2", []):
+            sys.stdout.write(f"  ({row['Np']}, {row['Nc']}): max {row['max_lateral_error_m']:.6f}"
+                             f" m, total {row['total_lateral_error_m']:.6f} m\n")
+    return EXIT_OK if math.isfinite(res.fitness) else EXIT_NEGATIVE
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="parksuite", allow_abbrev=False,
                      description="Parallel-parking planning, tracking and physics validation.")
@@ -110,6 +184,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scan-start", action="store_true",
                    help="also find the feasible start-x range (Figs. 10-11)")
     p.set_defaults(func=cmd_plan)
+
+    p = sub.add_parser("track", help="plan, then track the path in closed loop",
+                       allow_abbrev=False)
+    common(p)
+    p.add_argument("--controller", choices=("mpc", "pp"), default="mpc")
+    p.add_argument("--sim", choices=("kinematic", "mujoco"), default="kinematic")
+    p.add_argument("--np", type=int, help="MPC prediction horizon Np (Nc = round(0.2 Np))")
+    p.add_argument("--ld", type=float, help="pure-pursuit preview distance, m (default -0.5)")
+    p.add_argument("--plot", metavar="FILE.png", help="write the tracking figure")
+    p.add_argument("--video", metavar="FILE.mp4", help="render the MuJoCo run off-screen")
+    p.add_argument("--camera", choices=("top", "chase"), default="top")
+    p.set_defaults(func=cmd_track)
+
+    p = sub.add_parser("tune", help="tune Np or ld by simulated annealing", allow_abbrev=False)
+    p.add_argument("parameter", choices=("np", "ld"))
+    common(p)
+    p.add_argument("--table2", action="store_true", help="also run the Table 2 sweep (np)")
+    p.set_defaults(func=cmd_tune)
     return parser
 
 

@@ -62,3 +62,33 @@ def plot_plan(result: PlanResult, path: str | Path) -> Path:
     out = save_figure(fig, path)
     plt.close(fig)
     return out
+
+
+def plot_tracking(result, scenario: Scenario, path: str | Path) -> Path:
+    """Trace over the scene (Fig. 14), steer, yaw and lateral error (Figs. 15-16)."""
+    s = result.series
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7))
+    ax = axes[0, 0]
+    draw_scene(ax, scenario)
+    draw_outlines(ax, scenario, s["x"], s["y"], s["yaw"], max(1, len(s["t"]) // 20),
+                  "tab:orange")
+    ax.plot(s["x"], s["y"], "-", color="tab:orange", label="driven")
+    ax.set_xlim(-1.0, scenario.slot.length + 3.0)
+    ax.set_title(f"{result.info.get('controller')} ({result.info.get('sim')}): "
+                 f"{result.status.value}")
+    t = s["t"]
+    axes[0, 1].plot(t, s["steer_ref"], "k--", label="reference")
+    axes[0, 1].plot(t, s["steer"], label="actual")
+    axes[0, 1].set_ylabel("front-wheel angle (rad)")
+    axes[0, 1].legend(fontsize=8)
+    axes[1, 0].plot(t, s["lat_err"] * 1e3)
+    axes[1, 0].set_ylabel("lateral error (mm)")
+    axes[1, 1].plot(t, s["yaw_err"])
+    axes[1, 1].set_ylabel("yaw error (rad)")
+    for a in (axes[0, 1], axes[1, 0], axes[1, 1]):
+        a.set_xlabel("t (s)")
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    out = save_figure(fig, path)
+    plt.close(fig)
+    return out

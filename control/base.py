@@ -1,0 +1,34 @@
+"""What a tracker sees and what it returns."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Observation:
+    """Measured state at a control instant (rear-axle pose, SI units)."""
+
+    t: float  # s
+    x: float  # m
+    y: float  # m
+    yaw: float  # rad
+    v: float  # m/s, signed along the heading (negative: reversing)
+    steer: float  # rad, actual bicycle front-wheel angle
+
+
+@dataclass(frozen=True)
+class Command:
+    """A tracker's output: bicycle steer angle and the speed target for the PID.
+
+    ``solver_status`` is "solved" for MPC steps that solved, OSQP's status text otherwise, and
+    "n/a" for controllers without a solver. ``failed`` marks a step that fell back to the
+    previous plan; ``give_up`` asks the loop to stop (too many consecutive failures).
+    """
+
+    steer: float  # rad
+    speed: float  # m/s
+    solver_status: str = "n/a"
+    solve_ms: float = 0.0
+    failed: bool = False
+    give_up: bool = False

@@ -1,0 +1,252 @@
+"""Linear time-varying-reference MPC on the kinematic bicycle model (paper section 4.1),
+solved with OSQP.
+
+Model (Eq. 1) with state xi = (x, y, yaw) and control u = (v, delta), linearised about the
+reference point (Eqs. 21-23). SPEC's fixes: B's steering column is v_r / (l cos^2 delta_r) and
+u is ordered (v, delta). Discretised with A_k = I + T A, B_k = T B (Eqs. 24-25), augmented
+with the previous control error (Eqs. 26-29), condensed over Np steps with Nc increments
+(Eqs. 30-32). Because A has a single non-zero column and a zero bottom row, A^2 = 0 and every
+power has a closed form, (I + T A)^i = I + i T A; the prediction matrices are built from it
+without matrix powers (tested against a brute-force rollout).
+
+Cost (Eq. 33): sum_i ||eta(k+i)||_Q^2 + sum_j ||du(k+j)||_R^2 + rho eps^2, with eta the state
+error. Constraints: the applied control's increments lie within the steer-rate and
+acceleration limits (Eq. 36); the absolute controls lie within |delta| <= delta_max and
+|v| <= v_max (Eq. 35), softened by the slack eps >= 0 so the QP is never infeasible when the
+reference itself approaches a bound.
+
+Chosen weights (the paper gives none): Q = diag(10, 10, 5) (m^-2, m^-2, rad^-2),
+R = diag(0.1, 0.5) ((m/s)^-2, rad^-2), rho = 1000.
+
+Solver accuracy: a condensed MPC at OSQP's default eps = 1e-3 is not accurate; over the QPs
+of the paper's closed loop its first move differed from a tight interior-point solve
+(Clarabel, 1e-10) by up to 1.5e-3 (rad or m/s). At eps_abs = eps_rel = 1e-9 (the setting here,
+no polishing, which would print to stdout) the difference is 2e-10, for about 0.12 ms of
+update and solve; benchmarks/bench_mpc.py repeats the measurement.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+
+from control.base import Command, Observation
+from control.reference import Reference
+
+_SOLVED = "solved"
+
+
+@dataclass(frozen=True)
+class MPCConfig:
+    """MPC settings. Units: s, m, rad; weights as in the module docstring."""
+
+    np_: int = 46  # prediction horizon Np, steps
+    nc: int = 9  # control horizon Nc, steps
+    dt: float = 0.05  # sample time T, s
+    q: tuple[float, float, float] = (10.0, 10.0, 5.0)
+    r: tuple[float, float] = (0.1, 0.5)
+    rho: float = 1000.0
+    slack_max: float = 1.0
+    v_max: float = 2.0  # |v| bound, m/s
+    eps: float = 1e-9  # OSQP eps_abs = eps_rel
+    max_iter: int = 4000
+    max_failures: int = 5  # consecutive solver failures before the run ends
+
+    def __post_init__(self) -> None:
+        if self.np_ < 1 or self.nc < 1 or self.nc > self.np_:
+            raise ValueError(f"np/nc: need 1 <= Nc <= Np, got Np={self.np_}, Nc={self.nc}")
+        if not self.dt > 0:
+            raise ValueError(f"dt: must be positive seconds, got {self.dt}")
+
+    @classmethod
+    def from_np(cls, np_: int, **kw) -> MPCConfig:
+        """Np with Nc = round(0.2 Np) (Eq. 38)."""
+        return cls(np_=int(np_), nc=max(1, int(round(0.2 * np_))), **kw)
+
+
+def linearise(ref_state: np.ndarray, ref_u: np.ndarray, wheelbase: float,
+              dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Continuous A's non-zero column a (3,), and discrete A_k (3, 3), B_k (3, 2)."""
+    yaw = ref_state[2]
+    v, delta = ref_u
+    a = np.array([-v * math.sin(yaw), v * math.cos(yaw), 0.0])
+    ak = np.eye(3)
+    ak[:, 2] += dt * a
+    c = math.cos(delta)
+    bk = dt * np.array([[math.cos(yaw), 0.0],
+                        [math.sin(yaw), 0.0],
+                        [math.tan(delta) / wheelbase, v / (wheelbase * c * c)]])
+    return a, ak, bk
+
+
+@functools.lru_cache(maxsize=64)
+def _layout(np_: int, nc: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Cached index arrays of the condensed matrices for (Np, Nc)."""
+    r = np.arange(1, np_ + 1, dtype=float)
+    i = np.arange(np_, dtype=float)
+    # Theta block (row r-1, column j) holds M[r - 1 - j], or zero (index np_) above the diagonal
+    blk = np.arange(np_)[:, None] - np.arange(nc)[None, :]
+    blk = np.where(blk >= 0, blk, np_)
+    # element (3 row + a, 2 col + b) of Theta -> flat index into the padded (np_ + 1, 3, 2) stack
+    rows = np.arange(3 * np_)
+    cols = np.arange(2 * nc)
+    flat = (blk[rows[:, None] // 3, cols[None, :] // 2] * 6 + (rows[:, None] % 3) * 2
+            + (cols[None, :] % 2))
+    return r, i, flat, np.zeros((np_ + 1, 3, 2))
+
+
+def prediction_matrices(a: np.ndarray, bk: np.ndarray, dt: float, np_: int,
+                        nc: int) -> tuple[np.ndarray, np.ndarray]:
+    """Psi (3 Np, 5) and Theta (3 Np, 2 Nc) of Eq. (32) in closed form.
+
+    ``a`` is the yaw column of the continuous A, ``bk`` the discrete B_k. With A_c = a e_3',
+    A_k^r = I + r T A_c, so C A~^r = [A_k^r, S_r B_k] with S_r B_k = r B_k + r (r - 1) / 2 T
+    A_c B_k, and C A~^i B~ = (i + 1) B_k + i (i + 1) / 2 T A_c B_k.
+    """
+    r, i, flat, pad = _layout(np_, nc)
+    outer = np.outer(a, bk[2])  # A_c B_k
+    psi = np.empty((np_, 3, 5))
+    psi[:, :, :3] = np.eye(3)
+    psi[:, :, 2] += (dt * r)[:, None] * a[None, :]
+    psi[:, :, 3:] = r[:, None, None] * bk + (0.5 * dt * r * (r - 1))[:, None, None] * outer
+    m = pad.copy()
+    m[:np_] = (i + 1)[:, None, None] * bk + (0.5 * dt * i * (i + 1))[:, None, None] * outer
+    return psi.reshape(3 * np_, 5), m.ravel()[flat]
+
+
+class MPCController:
+    """Condensed MPC with one OSQP object, set up once and ``update()``d every step.
+
+    Parameters
+    ----------
+    reference : Reference
+    wheelbase, max_steer, max_steer_rate, max_accel : float
+        Vehicle values: m, rad, rad/s, m/s^2.
+    config : MPCConfig
+    """
+
+    def __init__(self, reference: Reference, *, wheelbase: float, max_steer: float,
+                 max_steer_rate: float, max_accel: float,
+                 config: MPCConfig | None = None) -> None:
+        self.ref = reference
+        self.cfg = cfg = config or MPCConfig()
+        self.l = wheelbase
+        self.u_max = np.array([cfg.v_max, max_steer])
+        self.du_max = np.array([max_accel * cfg.dt, max_steer_rate * cfg.dt])
+        nc, nz = cfg.nc, 2 * cfg.nc + 1
+        self._qbar = np.tile(np.asarray(cfg.q, dtype=float), cfg.np_)
+        self._rbar = np.tile(np.asarray(cfg.r, dtype=float), nc)
+        # Constraint matrix (constant): [I 0; S -1; S 1; 0 1] with S the cumulative sum.
+        eye = sp.eye(2 * nc, format="csc")
+        cum = sp.csc_matrix(np.kron(np.tril(np.ones((nc, nc))), np.eye(2)))
+        col = sp.csc_matrix(np.ones((2 * nc, 1)))
+        zero = sp.csc_matrix((2 * nc, 1))
+        amat = sp.vstack([sp.hstack([eye, zero]), sp.hstack([cum, -col]),
+                          sp.hstack([cum, col]),
+                          sp.hstack([sp.csc_matrix((1, 2 * nc)), sp.eye(1)])], format="csc")
+        pat = sp.triu(np.ones((nz, nz)), format="csc")
+        pat.data[:] = 0.0
+        self._p_rows, self._p_cols = self._pattern(pat)
+        self._nz = nz
+        big = np.inf
+        self._l = np.concatenate([np.tile(-self.du_max, nc), np.full(2 * nc, -big),
+                                  np.zeros(2 * nc), [0.0]])
+        self._u = np.concatenate([np.tile(self.du_max, nc), np.zeros(2 * nc),
+                                  np.full(2 * nc, big), [cfg.slack_max]])
+        self._h = np.zeros((nz, nz))
+        self._h[-1, -1] = 2.0 * cfg.rho
+        self._g = np.zeros(nz)
+        self._rdiag = np.diag(self._rbar)
+        self._du_lo, self._du_hi = np.tile(-self.du_max, nc), np.tile(self.du_max, nc)
+        self._u_hi = np.tile(self.u_max, nc)
+        p0 = sp.csc_matrix((np.eye(nz)[self._p_rows, self._p_cols],
+                            pat.indices, pat.indptr), shape=(nz, nz))
+        self._solver = osqp.OSQP()
+        self._solver.setup(p0, np.zeros(nz), amat, self._l, self._u, verbose=False,
+                           eps_abs=cfg.eps, eps_rel=cfg.eps, polishing=False, warm_starting=True,
+                           max_iter=cfg.max_iter)
+        self.reset()
+
+    @staticmethod
+    def _pattern(pat: sp.csc_matrix) -> tuple[np.ndarray, np.ndarray]:
+        cols = np.repeat(np.arange(pat.shape[1]), np.diff(pat.indptr))
+        return pat.indices.copy(), cols
+
+    def reset(self) -> None:
+        self.ref.reset()
+        self._u_prev: np.ndarray | None = None
+        self._ur_prev = np.zeros(2)
+        self._plan = np.zeros(2 * self.cfg.nc)
+        self._failures = 0
+        self.last_qp: dict | None = None
+
+    def build_qp(self, obs: Observation, u_prev: np.ndarray, ur_prev: np.ndarray | None
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Dense (H, g, lower, upper, u_ref0) of the QP at this observation.
+
+        H and g define 1/2 z' H z + g' z over z = (dU, eps). The control error is taken against
+        the moving reference, u~(k+j) = u(k+j) - u_r(k+j), so the applied control is
+        u(k+j) = u_r(k+j) + u~(k-1) + sum of increments, and the rate bounds on the applied
+        control shift each increment's box by the reference's own change.
+        """
+        cfg = self.cfg
+        nc = cfg.nc
+        _, s, _ = self.ref.nearest(obs.x, obs.y)
+        xr, ur = self.ref.horizon(s, cfg.np_, cfg.dt)
+        if ur_prev is None:
+            ur_prev = ur[0]
+        a, _, bk = linearise(xr[0], ur[0], self.l, cfg.dt)
+        psi, theta = prediction_matrices(a, bk, cfg.dt, cfg.np_, nc)
+        phi = np.empty(5)
+        phi[:3] = (obs.x - xr[0, 0], obs.y - xr[0, 1],
+                   (obs.yaw - xr[0, 2] + math.pi) % (2 * math.pi) - math.pi)
+        u_err = u_prev - ur_prev
+        phi[3:] = u_err
+        qt = self._qbar[:, None] * theta
+        h = self._h
+        h[:-1, :-1] = theta.T @ qt
+        h[:-1, :-1] += self._rdiag
+        h[:-1, :-1] *= 2.0
+        g = self._g
+        g[:-1] = 2.0 * (qt.T @ (psi @ phi))
+        dref = ur[:nc] - np.vstack([ur_prev, ur[: nc - 1]])  # reference change at each move
+        base = (ur[:nc] + u_err).ravel()  # applied u(k+j) with zero increments
+        lo, hi = self._l.copy(), self._u.copy()
+        dref = dref.ravel()
+        lo[: 2 * nc] = self._du_lo - dref
+        hi[: 2 * nc] = self._du_hi - dref
+        hi[2 * nc: 4 * nc] = self._u_hi - base
+        lo[4 * nc: 6 * nc] = -self._u_hi - base
+        return h.copy(), g.copy(), lo, hi, ur[0]
+
+    def step(self, obs: Observation) -> Command:
+        """One control step: linearise, build, update, solve; never returns NaN."""
+        t0 = time.perf_counter()
+        first = self._u_prev is None
+        u_prev = np.array([obs.v, obs.steer]) if first else self._u_prev
+        h, g, lo, hi, ur0 = self.build_qp(obs, u_prev, None if first else self._ur_prev)
+        self.last_qp = {"H": h, "g": g, "l": lo, "u": hi}
+        solver = self._solver
+        solver.update(Px=h[self._p_rows, self._p_cols], q=g, l=lo, u=hi)
+        res = solver.solve(raise_error=False)
+        status = res.info.status
+        ok = status == _SOLVED and bool(np.all(np.isfinite(res.x)))
+        if ok:
+            self._plan = res.x[:-1].copy()
+            self._failures = 0
+        else:  # the shifted previous plan: its next increment, then hold
+            self._plan = np.concatenate([self._plan[2:], np.zeros(2)])
+            self._failures += 1
+        ur_prev = ur0 if first else self._ur_prev
+        u = ur0 + (u_prev - ur_prev) + self._plan[:2]
+        u = np.clip(u, -self.u_max, self.u_max)
+        self._u_prev, self._ur_prev = u, ur0
+        ms = (time.perf_counter() - t0) * 1e3
+        return Command(steer=float(u[1]), speed=float(u[0]), solver_status=status, solve_ms=ms,
+                       failed=not ok, give_up=self._failures >= self.cfg.max_failures)

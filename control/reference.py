@@ -1,0 +1,151 @@
+"""Time-parameterised reference along a planned path.
+
+The path is driven at the scenario's reference speed with a trapezoidal profile (accelerate
+from rest and stop at the goal at ``accel``). The reference front-wheel angle is
+delta_ref = atan(l kappa): the car faces +x with yaw = atan(h'(x)) and reverses (v < 0), so
+d(yaw)/dt = -|v| kappa = v kappa, and Eq. (1), d(yaw)/dt = v tan(delta) / l, gives
+tan(delta) = l kappa.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner import Path
+
+
+@dataclass(frozen=True)
+class SpeedProfile:
+    """Trapezoidal |speed| over a path of ``length`` m: ``cruise`` m/s, ``accel`` m/s^2."""
+
+    length: float
+    cruise: float
+    accel: float
+
+    @property
+    def _phases(self) -> tuple[float, float, float]:
+        """(peak speed m/s, accel time s, cruise time s)."""
+        peak = min(self.cruise, math.sqrt(self.accel * self.length))
+        t_acc = peak / self.accel
+        s_cruise = self.length - peak * t_acc
+        return peak, t_acc, max(s_cruise, 0.0) / peak
+
+    @property
+    def duration(self) -> float:
+        _, t_acc, t_cru = self._phases
+        return 2 * t_acc + t_cru
+
+    def s_and_speed(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Distance travelled (m) and |speed| (m/s) at time(s) t (s)."""
+        peak, ta, tc = self._phases
+        a = self.accel
+        t = np.asarray(t, dtype=float)
+        t1 = np.clip(t, 0.0, ta)
+        t2 = np.clip(t - ta, 0.0, tc)
+        t3 = np.clip(t - ta - tc, 0.0, ta)
+        return (0.5 * a * (t1 * t1 - t3 * t3) + peak * (t2 + t3), a * (t1 - t3))
+
+    def s_at(self, t: np.ndarray) -> np.ndarray:
+        """Distance travelled at time t (s), m."""
+        return self.s_and_speed(t)[0]
+
+    def speed_at(self, t: np.ndarray) -> np.ndarray:
+        """|speed| at time t (s), m/s."""
+        return self.s_and_speed(t)[1]
+
+    def t_at(self, s: float) -> float:
+        """Inverse of :meth:`s_at` (s)."""
+        peak, ta, tc = self._phases
+        a = self.accel
+        s = min(max(s, 0.0), self.length)
+        s_acc = 0.5 * a * ta * ta
+        if s <= s_acc:
+            return math.sqrt(2 * s / a)
+        if s <= s_acc + peak * tc:
+            return ta + (s - s_acc) / peak
+        rem = max(self.length - s, 0.0)
+        return self.duration - math.sqrt(2 * rem / a)
+
+
+class Reference:
+    """Reference states and controls along ``path`` for a car of ``wheelbase`` m.
+
+    ``speed`` is signed (negative: reversing); states are (x, y, yaw), controls (v, delta).
+    """
+
+    def __init__(self, path: Path, speed: float, accel: float, wheelbase: float) -> None:
+        self.path = path
+        self.direction = math.copysign(1.0, speed)
+        self.profile = SpeedProfile(path.length, abs(speed), accel)
+        self.wheelbase = wheelbase
+        self.delta = np.arctan(wheelbase * path.kappa)
+        self._xy = np.stack([path.x, path.y], axis=1)
+        self._table = np.stack([path.x, path.y, path.yaw, self.delta], axis=1)
+        self._ds = path.s[1] - path.s[0]  # samples are uniform in s
+        self._last = 0
+
+    @property
+    def duration(self) -> float:
+        return self.profile.duration
+
+    def reset(self) -> None:
+        self._last = 0
+
+    def nearest(self, x: float, y: float, window: int = 200) -> tuple[int, float, float]:
+        """Nearest path point, searched forward from the last match.
+
+        Returns (index, s, signed lateral error). The lateral error is the signed distance from
+        the point (x, y) to the path, positive to the left of the path tangent at yaw
+        (the +x-facing heading), measured on the segment through the nearest sample.
+        """
+        n = self._xy.shape[0]
+        lo = max(self._last - 20, 0)
+        hi = min(self._last + window, n)
+        d = self._xy[lo:hi] - (x, y)
+        i = lo + int(np.argmin(np.einsum("ij,ij->i", d, d)))
+        self._last = i
+        return (i, *self._project(i, x, y))
+
+    def _project(self, i: int, x: float, y: float) -> tuple[float, float]:
+        p = self.path
+        j = min(i, len(p) - 2)
+        dx, dy = p.x[j + 1] - p.x[j], p.y[j + 1] - p.y[j]
+        seg = math.hypot(dx, dy)
+        tx, ty = dx / seg, dy / seg  # unit tangent in the travel direction
+        rx, ry = x - p.x[j], y - p.y[j]
+        along = min(max(rx * tx + ry * ty, -p.s[j]), p.length - p.s[j])
+        # the heading faces against travel when reversing; the left of the heading is
+        # (-sin yaw, cos yaw) = -direction * (-ty, tx)
+        lateral = self.direction * (-ty * rx + tx * ry)
+        return p.s[j] + along, lateral
+
+    def at_s(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(x, y, yaw, delta_ref) at arc length(s) s, m."""
+        out = self._interp(np.asarray(s, dtype=float))
+        return out[..., 0], out[..., 1], out[..., 2], out[..., 3]
+
+    def _interp(self, s: np.ndarray) -> np.ndarray:
+        """Linear interpolation of (x, y, yaw, delta) on the uniform s grid."""
+        n = self._table.shape[0]
+        u = np.clip(s / self._ds, 0.0, n - 1.0)
+        i0 = np.minimum(u.astype(np.intp), n - 2)
+        w = (u - i0)[..., None]
+        return self._table[i0] * (1.0 - w) + self._table[i0 + 1] * w
+
+    def horizon(self, s_now: float, n: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Reference states (n + 1, 3) at t(s_now) + i dt and controls (n + 1, 2), i = 0..n.
+
+        The reference speed of sample i is the zero-order-hold speed that carries the car from
+        sample i to sample i + 1, (s_{i+1} - s_i) / dt, so that a car at rest at the start of the
+        profile is asked to move (the profile's instantaneous speed there is zero).
+        """
+        t0 = self.profile.t_at(s_now)
+        s, _ = self.profile.s_and_speed(t0 + dt * np.arange(n + 2))
+        table = self._interp(s[:-1])
+        u = np.empty((n + 1, 2))
+        u[:, 0] = (self.direction / dt) * np.diff(s)
+        u[:, 1] = table[:, 3]
+        return table[:, :3], u

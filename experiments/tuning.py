@@ -1,0 +1,103 @@
+"""Simulated-annealing tuning of the trackers (paper sections 4.2-4.3).
+
+- Np over the integers [25, 55] with Nc = round(0.2 Np), fitness J2 (Eq. 37), Table 1
+  settings; each distinct Np is simulated once (memoised).
+- Pure-pursuit preview distance ld over [-3.0, -0.05] m, fitness J3 (Eq. 40); a run that
+  does not end ok (a short preview goes unstable and collides) scores +inf. Trial values are
+  quantised to 1 cm so that repeats are memoised; the paper's own answer (-0.5 m) is on that
+  grid.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from models import Scenario
+from planner import AnnealResult, PlanResult, anneal, plan
+from sim import track
+
+NP_BOUNDS = (25, 55)
+LD_BOUNDS = (-3.0, -0.05)  # m; at -0.05 m the paper car's loop is already unstable
+LD_STEP = 0.01  # m
+TABLE2_NP = (46, 25, 35, 45, 55)
+
+
+@dataclass(frozen=True)
+class TuneResult:
+    """Best value, its fitness and the annealer's record."""
+
+    parameter: str
+    best: float
+    fitness: float
+    best_iteration: int
+    history: tuple[float, ...]
+    n_simulations: int
+    failed_runs: int
+    sa: AnnealResult
+
+    def to_dict(self) -> dict:
+        return {"parameter": self.parameter, "best": self.best, "fitness": self.fitness,
+                "best_iteration": self.best_iteration, "history": list(self.history),
+                "n_simulations": self.n_simulations, "failed_runs": self.failed_runs,
+                "n_evaluations": self.sa.n_evaluations}
+
+
+class _Memo:
+    """Memoised closed-loop fitness; a run that does not end ``ok`` scores +inf."""
+
+    def __init__(self, run: Callable[[float], dict], key: str) -> None:
+        self.run, self.key = run, key
+        self.cache: dict[float, float] = {}
+        self.failed = 0
+
+    def __call__(self, value: float) -> float:
+        if value not in self.cache:
+            d = self.run(value)
+            ok = d["status"] == "ok"
+            self.failed += not ok
+            self.cache[value] = d[self.key] if ok else float("inf")
+        return self.cache[value]
+
+
+def tune_np(scenario: Scenario, *, seed: int = 0, plan_result: PlanResult | None = None,
+            sim: str = "kinematic") -> TuneResult:
+    """Np by SA on J2 (Table 1 settings)."""
+    pr = plan_result or plan(scenario, seed=seed)
+    memo = _Memo(lambda n: track(scenario, "mpc", sim=sim, np_=int(n), plan_result=pr)
+                 .to_dict(), "J2")
+    res = anneal(memo, NP_BOUNDS, seed=seed, integer=True)
+    return TuneResult("Np", int(res.x), res.fun, res.best_iteration, res.history,
+                      len(memo.cache), memo.failed, res)
+
+
+def tune_ld(scenario: Scenario, *, seed: int = 0, plan_result: PlanResult | None = None,
+            sim: str = "kinematic") -> TuneResult:
+    """Preview distance by SA on J3 (Table 1 settings), on a 1 cm grid."""
+    pr = plan_result or plan(scenario, seed=seed)
+
+    def run(ld: float) -> dict:
+        return track(scenario, "pp", sim=sim, ld=ld, plan_result=pr).to_dict()
+
+    memo = _Memo(run, "J3")
+
+    def energy(ld: float) -> float:
+        return memo(round(round(ld / LD_STEP) * LD_STEP, 6))
+
+    res = anneal(energy, LD_BOUNDS, seed=seed)
+    best = round(round(res.x / LD_STEP) * LD_STEP, 6)
+    return TuneResult("ld", best, res.fun, res.best_iteration, res.history, len(memo.cache),
+                      memo.failed, res)
+
+
+def table2(scenario: Scenario, *, plan_result: PlanResult | None = None, seed: int = 0,
+           horizons: tuple[int, ...] = TABLE2_NP) -> list[dict]:
+    """Paper Table 2: max and total lateral error for each (Np, Nc)."""
+    pr = plan_result or plan(scenario, seed=seed)
+    rows = []
+    for n in horizons:
+        d = track(scenario, "mpc", np_=n, plan_result=pr).to_dict()
+        rows.append({"Np": d["Np"], "Nc": d["Nc"], "status": d["status"],
+                     "max_lateral_error_m": d["max_lateral_error_m"],
+                     "total_lateral_error_m": d["total_lateral_error_m"], "J2": d["J2"]})
+    return rows

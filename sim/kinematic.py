@@ -1,0 +1,82 @@
+"""Kinematic plant: Eq. (1) integrated exactly over arcs, with actuator limits.
+
+Steering follows its command at most ``max_steer_rate`` rad/s and saturates at ``max_steer``;
+the longitudinal model is m dv/dt = F_drive - F_brake sign(v) - c v, with F_drive = drive *
+``max_accel_drive`` * m and a linear drag, so the PID speed loop has a plant (Fig. 13).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from models import Vehicle
+
+
+@dataclass
+class PlantState:
+    t: float = 0.0  # s
+    x: float = 0.0  # m
+    y: float = 0.0  # m
+    yaw: float = 0.0  # rad
+    v: float = 0.0  # m/s
+    steer: float = 0.0  # rad
+
+
+class KinematicPlant:
+    """Bicycle model at ``dt`` (s) substeps.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    start : (x, y, yaw)
+        Initial rear-axle pose, m and rad.
+    dt : float
+        Integration step, s (<= 5 ms).
+    drive_accel : float
+        Acceleration at full drive, m/s^2.
+    brake_decel : float
+        Deceleration at full brake, m/s^2.
+    drag : float
+        Linear drag coefficient c / m, 1/s.
+    """
+
+    def __init__(self, vehicle: Vehicle, start: tuple[float, float, float], *,
+                 dt: float = 0.005, drive_accel: float = 3.0, brake_decel: float = 6.0,
+                 drag: float = 0.3) -> None:
+        if not 0 < dt <= 0.005:
+            raise ValueError(f"dt: integration step must be in (0, 0.005] s, got {dt}")
+        self.vehicle, self.dt = vehicle, dt
+        self.drive_accel, self.brake_decel, self.drag = drive_accel, brake_decel, drag
+        self.state = PlantState(x=start[0], y=start[1], yaw=start[2])
+
+    def advance(self, steer_cmd: float, drive: float, brake: float, duration: float) -> None:
+        """Hold the commands (zero-order hold) for ``duration`` s."""
+        n = max(1, round(duration / self.dt))
+        h = duration / n
+        v_ = self.vehicle
+        st = self.state
+        rate = v_.max_steer_rate * h
+        target = min(max(steer_cmd, -v_.max_steer), v_.max_steer)
+        for _ in range(n):
+            st.steer += min(max(target - st.steer, -rate), rate)
+            acc = drive * self.drive_accel - self.drag * st.v
+            v_new = st.v + acc * h
+            if brake > 0:
+                dec = brake * self.brake_decel * h
+                v_new = (max(v_new - dec, 0.0) if v_new > 0 else min(v_new + dec, 0.0))
+            dist = 0.5 * (st.v + v_new) * h  # signed distance along the heading
+            st.v = v_new
+            curv = math.tan(st.steer) / v_.wheelbase
+            dyaw = dist * curv
+            if abs(dyaw) < 1e-9:
+                st.x += dist * math.cos(st.yaw + 0.5 * dyaw)
+                st.y += dist * math.sin(st.yaw + 0.5 * dyaw)
+            else:  # exact arc of radius 1 / curv
+                st.x += (math.sin(st.yaw + dyaw) - math.sin(st.yaw)) / curv
+                st.y -= (math.cos(st.yaw + dyaw) - math.cos(st.yaw)) / curv
+            st.yaw += dyaw
+            st.t += h
+
+    def pose(self) -> tuple[float, float, float]:
+        return self.state.x, self.state.y, self.state.yaw
