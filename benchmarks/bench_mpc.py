@@ -62,7 +62,7 @@ def main() -> None:
             t0 = time.perf_counter()
             ctrl.step(ob)
             step_times.append(time.perf_counter() - t0)
-            qps.append(ctrl.last_qp)
+            qps.append({k: v.copy() for k, v in ctrl.last_qp.items()})
     ctrl.reset()
     u_prev = None
     for ob in observations:

@@ -40,6 +40,7 @@ from control.base import Command, Observation
 from control.reference import Reference
 
 _SOLVED = "solved"
+_OSQP_INF = 1e30  # OSQP_INFTY
 
 
 @dataclass(frozen=True)
@@ -101,6 +102,14 @@ def _layout(np_: int, nc: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
     return r, i, flat, np.zeros((np_ + 1, 3, 2))
 
 
+def _theta(a: np.ndarray, bk: np.ndarray, dt: float, np_: int, nc: int) -> np.ndarray:
+    r, i, flat, pad = _layout(np_, nc)
+    m = pad.copy()
+    m[:np_] = (i + 1)[:, None, None] * bk + (0.5 * dt * i * (i + 1))[:, None, None] * np.outer(
+        a, bk[2])
+    return m.ravel()[flat]
+
+
 def prediction_matrices(a: np.ndarray, bk: np.ndarray, dt: float, np_: int,
                         nc: int) -> tuple[np.ndarray, np.ndarray]:
     """Psi (3 Np, 5) and Theta (3 Np, 2 Nc) of Eq. (32) in closed form.
@@ -109,15 +118,28 @@ def prediction_matrices(a: np.ndarray, bk: np.ndarray, dt: float, np_: int,
     A_k^r = I + r T A_c, so C A~^r = [A_k^r, S_r B_k] with S_r B_k = r B_k + r (r - 1) / 2 T
     A_c B_k, and C A~^i B~ = (i + 1) B_k + i (i + 1) / 2 T A_c B_k.
     """
-    r, i, flat, pad = _layout(np_, nc)
-    outer = np.outer(a, bk[2])  # A_c B_k
+    r = _layout(np_, nc)[0]
     psi = np.empty((np_, 3, 5))
     psi[:, :, :3] = np.eye(3)
     psi[:, :, 2] += (dt * r)[:, None] * a[None, :]
-    psi[:, :, 3:] = r[:, None, None] * bk + (0.5 * dt * r * (r - 1))[:, None, None] * outer
-    m = pad.copy()
-    m[:np_] = (i + 1)[:, None, None] * bk + (0.5 * dt * i * (i + 1))[:, None, None] * outer
-    return psi.reshape(3 * np_, 5), m.ravel()[flat]
+    psi[:, :, 3:] = r[:, None, None] * bk + (0.5 * dt * r * (r - 1))[:, None, None] * np.outer(
+        a, bk[2])
+    return psi.reshape(3 * np_, 5), _theta(a, bk, dt, np_, nc)
+
+
+def free_response(a: np.ndarray, bk: np.ndarray, dt: float, np_: int,
+                  phi: np.ndarray) -> np.ndarray:
+    """Psi @ phi without forming Psi: the predicted errors with no further increments.
+
+    eta(k+r) = e + r (T a e_yaw + B_k u~) + r (r - 1) / 2 T (B_k[2] . u~) a, r = 1..Np, with
+    phi = (e, u~).
+    """
+    r = _layout(np_, 1)[0]
+    e, u = phi[:3], phi[3:]
+    lin = dt * phi[2] * a + bk @ u
+    quad = (0.5 * dt * float(bk[2] @ u)) * a
+    return (e[None, :] + r[:, None] * lin[None, :] + (r * (r - 1))[:, None] * quad[None, :]
+            ).ravel()
 
 
 class MPCController:
@@ -162,6 +184,7 @@ class MPCController:
         self._h = np.zeros((nz, nz))
         self._h[-1, -1] = 2.0 * cfg.rho
         self._g = np.zeros(nz)
+        self._phi = np.empty(5)
         self._rdiag = np.diag(self._rbar)
         self._du_lo, self._du_hi = np.tile(-self.du_max, nc), np.tile(self.du_max, nc)
         self._u_hi = np.tile(self.u_max, nc)
@@ -171,6 +194,7 @@ class MPCController:
         self._solver.setup(p0, np.zeros(nz), amat, self._l, self._u, verbose=False,
                            eps_abs=cfg.eps, eps_rel=cfg.eps, polishing=False, warm_starting=True,
                            max_iter=cfg.max_iter)
+        self._ext = self._solver._solver
         self.reset()
 
     @staticmethod
@@ -190,6 +214,8 @@ class MPCController:
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Dense (H, g, lower, upper, u_ref0) of the QP at this observation.
 
+        H and g are the controller's own buffers, valid until the next call.
+
         H and g define 1/2 z' H z + g' z over z = (dU, eps). The control error is taken against
         the moving reference, u~(k+j) = u(k+j) - u_r(k+j), so the applied control is
         u(k+j) = u_r(k+j) + u~(k-1) + sum of increments, and the rate bounds on the applied
@@ -202,28 +228,31 @@ class MPCController:
         if ur_prev is None:
             ur_prev = ur[0]
         a, _, bk = linearise(xr[0], ur[0], self.l, cfg.dt)
-        psi, theta = prediction_matrices(a, bk, cfg.dt, cfg.np_, nc)
-        phi = np.empty(5)
-        phi[:3] = (obs.x - xr[0, 0], obs.y - xr[0, 1],
-                   (obs.yaw - xr[0, 2] + math.pi) % (2 * math.pi) - math.pi)
+        theta = _theta(a, bk, cfg.dt, cfg.np_, nc)
+        phi = self._phi
+        phi[0] = obs.x - xr[0, 0]
+        phi[1] = obs.y - xr[0, 1]
+        phi[2] = (obs.yaw - xr[0, 2] + math.pi) % (2 * math.pi) - math.pi
         u_err = u_prev - ur_prev
         phi[3:] = u_err
         qt = self._qbar[:, None] * theta
-        h = self._h
-        h[:-1, :-1] = theta.T @ qt
-        h[:-1, :-1] += self._rdiag
-        h[:-1, :-1] *= 2.0
-        g = self._g
-        g[:-1] = 2.0 * (qt.T @ (psi @ phi))
-        dref = ur[:nc] - np.vstack([ur_prev, ur[: nc - 1]])  # reference change at each move
-        base = (ur[:nc] + u_err).ravel()  # applied u(k+j) with zero increments
-        lo, hi = self._l.copy(), self._u.copy()
+        h, g = self._h, self._g
+        blk = theta.T @ qt
+        blk += self._rdiag
+        h[:-1, :-1] = 2.0 * blk
+        g[:-1] = 2.0 * (free_response(a, bk, cfg.dt, cfg.np_, phi) @ qt)
+        ur_nc = ur[:nc]
+        dref = np.empty((nc, 2))  # reference change at each move
+        dref[0] = ur_nc[0] - ur_prev
+        dref[1:] = ur_nc[1:] - ur_nc[:-1]
         dref = dref.ravel()
+        base = (ur_nc + u_err).ravel()  # applied u(k+j) with zero increments
+        lo, hi = self._l.copy(), self._u.copy()
         lo[: 2 * nc] = self._du_lo - dref
         hi[: 2 * nc] = self._du_hi - dref
         hi[2 * nc: 4 * nc] = self._u_hi - base
         lo[4 * nc: 6 * nc] = -self._u_hi - base
-        return h.copy(), g.copy(), lo, hi, ur[0]
+        return h, g, lo, hi, ur[0]
 
     def step(self, obs: Observation) -> Command:
         """One control step: linearise, build, update, solve; never returns NaN."""
@@ -231,14 +260,18 @@ class MPCController:
         first = self._u_prev is None
         u_prev = np.array([obs.v, obs.steer]) if first else self._u_prev
         h, g, lo, hi, ur0 = self.build_qp(obs, u_prev, None if first else self._ur_prev)
-        self.last_qp = {"H": h, "g": g, "l": lo, "u": hi}
-        solver = self._solver
-        solver.update(Px=h[self._p_rows, self._p_cols], q=g, l=lo, u=hi)
-        res = solver.solve(raise_error=False)
-        status = res.info.status
-        ok = status == _SOLVED and bool(np.all(np.isfinite(res.x)))
+        self.last_qp = {"H": h, "g": g, "l": lo, "u": hi}  # valid until the next step
+        # OSQP's ext solver directly: the Python wrapper's per-call checks and caches cost
+        # ~20 us a step, a tenth of the step; the data are already validated here.
+        ext = self._ext
+        ext.update_data_vec(q=g, l=np.maximum(lo, -_OSQP_INF), u=np.minimum(hi, _OSQP_INF))
+        ext.update_data_mat(P_x=h[self._p_rows, self._p_cols], P_i=None, A_x=None, A_i=None)
+        ext.solve()
+        status = ext.info.status
+        x = ext.solution.x
+        ok = status == _SOLVED and bool(np.all(np.isfinite(x)))
         if ok:
-            self._plan = res.x[:-1].copy()
+            self._plan = x[:-1].copy()
             self._failures = 0
         else:  # the shifted previous plan: its next increment, then hold
             self._plan = np.concatenate([self._plan[2:], np.zeros(2)])

@@ -43,9 +43,9 @@ class SpeedProfile:
         peak, ta, tc = self._phases
         a = self.accel
         t = np.asarray(t, dtype=float)
-        t1 = np.clip(t, 0.0, ta)
-        t2 = np.clip(t - ta, 0.0, tc)
-        t3 = np.clip(t - ta - tc, 0.0, ta)
+        t1 = np.minimum(np.maximum(t, 0.0), ta)
+        t2 = np.minimum(np.maximum(t - ta, 0.0), tc)
+        t3 = np.minimum(np.maximum(t - (ta + tc), 0.0), ta)
         return (0.5 * a * (t1 * t1 - t3 * t3) + peak * (t2 + t3), a * (t1 - t3))
 
     def s_at(self, t: np.ndarray) -> np.ndarray:
@@ -94,7 +94,7 @@ class Reference:
     def reset(self) -> None:
         self._last = 0
 
-    def nearest(self, x: float, y: float, window: int = 200) -> tuple[int, float, float]:
+    def nearest(self, x: float, y: float, window: int = 80) -> tuple[int, float, float]:
         """Nearest path point, searched forward from the last match.
 
         Returns (index, s, signed lateral error). The lateral error is the signed distance from
@@ -102,7 +102,7 @@ class Reference:
         (the +x-facing heading), measured on the segment through the nearest sample.
         """
         n = self._xy.shape[0]
-        lo = max(self._last - 20, 0)
+        lo = max(self._last - 10, 0)
         hi = min(self._last + window, n)
         d = self._xy[lo:hi] - (x, y)
         i = lo + int(np.argmin(np.einsum("ij,ij->i", d, d)))
@@ -130,7 +130,7 @@ class Reference:
     def _interp(self, s: np.ndarray) -> np.ndarray:
         """Linear interpolation of (x, y, yaw, delta) on the uniform s grid."""
         n = self._table.shape[0]
-        u = np.clip(s / self._ds, 0.0, n - 1.0)
+        u = np.minimum(np.maximum(s * (1.0 / self._ds), 0.0), n - 1.0)
         i0 = np.minimum(u.astype(np.intp), n - 2)
         w = (u - i0)[..., None]
         return self._table[i0] * (1.0 - w) + self._table[i0 + 1] * w

@@ -10,9 +10,12 @@ import argparse
 import math
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from experiments.io import to_json
 from models import Scenario, ScenarioError, load_scenario
+from sim import gl
+from sim.gl import RenderError
 
 EXIT_OK, EXIT_NEGATIVE, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -111,7 +114,10 @@ def cmd_track(args: argparse.Namespace) -> int:
         raise InputError(f"--ld: preview distance must be non-zero and within 20 m, got {args.ld}")
     plant_options = {}
     if args.sim == "mujoco":
-        plant_options = {"video": args.video, "camera": args.camera, "seed": args.seed}
+        if args.video and not args.video.endswith(".mp4"):
+            raise InputError(f"--video: expected a FILE.mp4 path, got {args.video!r}")
+        plant_options = {"video": args.video, "camera": args.camera, "seed": args.seed,
+                         "progress": bool(args.video) and sys.stderr.isatty()}
     elif args.video:
         raise InputError("--video: needs --sim mujoco")
     result = track(sc, args.controller, sim=args.sim, np_=args.np or 46,
@@ -166,6 +172,26 @@ def cmd_tune(args: argparse.Namespace) -> int:
     return EXIT_OK if math.isfinite(res.fitness) else EXIT_NEGATIVE
 
 
+def cmd_view(args: argparse.Namespace) -> int:
+    import os
+
+    from models.mjcf import model_dir, write_model
+
+    sc = _scenario(args)
+    folder = model_dir(sc.name) if args.scenario in ("paper", "apollo-kit", "max-vehicle") \
+        else Path(args.out or "results/model") / sc.name
+    scene = write_model(sc, folder)
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        sys.stderr.write(f"parksuite: no display (DISPLAY is unset); the scene is {scene}: open "
+                         f"it on a machine with a screen with: python -m mujoco.viewer "
+                         f"--mjcf={scene}\n")
+        return EXIT_NEGATIVE
+    import mujoco.viewer
+
+    mujoco.viewer.launch_from_path(str(scene))
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="parksuite", allow_abbrev=False,
                      description="Parallel-parking planning, tracking and physics validation.")
@@ -197,6 +223,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--camera", choices=("top", "chase"), default="top")
     p.set_defaults(func=cmd_track)
 
+    p = sub.add_parser("view", help="open the scenario's MuJoCo scene in the viewer",
+                       allow_abbrev=False)
+    p.add_argument("--scenario", default="paper",
+                   help="built-in name (paper, apollo-kit, max-vehicle) or FILE.toml")
+    p.add_argument("--out", help="folder for the model of a TOML scenario")
+    p.set_defaults(func=cmd_view, start=None)
+
     p = sub.add_parser("tune", help="tune Np or ld by simulated annealing", allow_abbrev=False)
     p.add_argument("parameter", choices=("np", "ld"))
     common(p)
@@ -206,11 +239,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    gl.configure()  # MUJOCO_GL must be chosen before anything imports mujoco
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
         return args.func(args)
-    except (InputError, ScenarioError) as exc:
+    except (InputError, ScenarioError, RenderError) as exc:
         sys.stderr.write(f"parksuite: error: {exc}\n")
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:

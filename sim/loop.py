@@ -58,8 +58,8 @@ class RunResult:
     info: dict[str, object] = field(default_factory=dict)
 
     def to_dict(self) -> dict:
-        return {**self.info, "status": self.status.value, "reason": self.reason,
-                **self.metrics}
+        info = {k: v for k, v in self.info.items() if k != "plant"}
+        return {**info, "status": self.status.value, "reason": self.reason, **self.metrics}
 
 
 def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, *,

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import time
+
+import numpy as np
+
 from control import MPCConfig, MPCController, Observation, PurePursuit, Reference
 from models import Scenario
 from planner import PlanResult, clearance, plan
@@ -79,10 +83,32 @@ def track(scenario: Scenario, controller: str = "mpc", *, sim: str = "kinematic"
         plant = MujocoPlant(scenario, plan_result, start, **(plant_options or {}))
     else:
         raise ValueError(f"sim: unknown {sim!r}; use kinematic or mujoco")
+    wall = time.perf_counter()
     result = run_closed_loop(plant, ctrl, make_reference(scenario, plan_result),
                              goal=plan_result.goal)
+    wall = time.perf_counter() - wall
     cfg = getattr(ctrl, "cfg", None)
     info = {"controller": controller, "sim": sim, "scenario": scenario.name,
             "Np": cfg.np_ if cfg else None, "Nc": cfg.nc if cfg else None,
             "ld": ld if controller == "pp" else None}
-    return RunResult(result.status, result.reason, result.metrics, result.series, info)
+    metrics = dict(result.metrics)
+    if sim == "mujoco":
+        metrics.update(_mujoco_metrics(result, plant, wall))
+        info["video"] = plant.close()
+        info["collision_geoms"] = list(plant.collision[:2]) if plant.collision else None
+        info["plant"] = plant
+    return RunResult(result.status, result.reason, metrics, result.series, info)
+
+
+def _mujoco_metrics(result: RunResult, plant, wall_s: float) -> dict[str, float]:
+    s = result.series
+    if "slip_angle" not in s:
+        return {"real_time_factor": 0.0}
+    steer_err = max(float(np.abs(s["steer_left"] - s["steer_left_cmd"]).max()),
+                    float(np.abs(s["steer_right"] - s["steer_right_cmd"]).max()))
+    return {
+        "max_slip_angle_rad": float(np.abs(s["slip_angle"]).max()),
+        "max_wheel_speed_slip": float(np.abs(s["wheel_speed_slip"]).max()),
+        "max_wheel_steer_tracking_error_rad": steer_err,
+        "real_time_factor": float(s["t"][-1] / wall_s) if wall_s > 0 else 0.0,
+    }

@@ -1,0 +1,19 @@
+"""Regenerate the committed MJCF of the built-in scenarios: ``python -m models.generate``."""
+
+from __future__ import annotations
+
+import sys
+
+from models.mjcf import model_dir, write_model
+from models.scenario import builtin_names, get_scenario
+
+
+def main() -> int:
+    for name in builtin_names():
+        path = write_model(get_scenario(name), model_dir(name))
+        sys.stdout.write(f"{path}\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,293 @@
+"""MuJoCo plant: the generated car and scene, driven through its steering, drive and brake
+actuators, with contact-based collision detection, distance queries and off-screen video.
+
+State comes from the ``rear_axle`` site; the controller runs at 20 Hz under zero-order hold
+and the physics at the scene's 2 ms step. Steering: the bicycle command is rate-limited to the
+car's ``max_steer_rate`` and saturated at ``max_steer``, mapped to per-wheel Ackermann angles,
+and each wheel's servo integrates the rate that ramps it to its new angle over the control
+period (the servo's own ``ctrlrange`` bounds that rate).
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from sim import gl
+
+gl.configure()
+
+import mujoco  # noqa: E402
+
+from control import Observation  # noqa: E402
+from models import Scenario  # noqa: E402
+from models.mjcf import ackermann, bicycle_from_wheels, write_model  # noqa: E402
+from planner import PlanResult  # noqa: E402
+from sim.loop import Status  # noqa: E402
+
+OBSTACLES = ("kerb", "car_behind", "car_ahead", "car_behind_cabin", "car_ahead_cabin")
+SETTLE_S = 0.5  # s of settling on the tyres before the run starts
+FRAME_SIZE = (640, 480)  # px, width x height
+FPS = 30
+
+
+def load_model(scenario: Scenario, folder: str | Path | None = None) -> mujoco.MjModel:
+    """Compile the scenario's scene (written to ``folder`` or a temporary one)."""
+    if folder is None:
+        with tempfile.TemporaryDirectory(prefix="parksuite_") as tmp:
+            return mujoco.MjModel.from_xml_path(str(write_model(scenario, tmp)))
+    return mujoco.MjModel.from_xml_path(str(write_model(scenario, folder)))
+
+
+class MujocoPlant:
+    """The closed loop's plant in MuJoCo.
+
+    Parameters
+    ----------
+    scenario, plan_result : the scenario and its plan (the path is drawn in the video).
+    start : (x, y, yaw)
+        Initial rear-axle pose, m and rad.
+    video : str, optional
+        MP4 path; rendered off-screen at ``FPS`` with ``camera``.
+    camera : "top" or "chase"
+    seed : int
+        Seeds the tiny initial perturbation of the wheel spin (kept for determinism checks).
+    timestep : float, optional
+        Physics step override, s (for tests of instability).
+    model : mujoco.MjModel, optional
+        A model to use instead of the scenario's (for tests).
+    progress : bool
+        Show a progress bar while rendering.
+    """
+
+    def __init__(self, scenario: Scenario, plan_result: PlanResult,
+                 start: tuple[float, float, float], *, video: str | None = None,
+                 camera: str = "top", seed: int = 0, timestep: float | None = None,
+                 model: mujoco.MjModel | None = None, progress: bool = False) -> None:
+        self.scenario, self.vehicle = scenario, scenario.vehicle
+        self.m = model if model is not None else load_model(scenario)
+        if timestep is not None:
+            self.m.opt.timestep = timestep
+        self.d = mujoco.MjData(self.m)
+        m = self.m
+        name = lambda kind, n: mujoco.mj_name2id(m, kind, n)  # noqa: E731
+        self._site = name(mujoco.mjtObj.mjOBJ_SITE, "rear_axle")
+        self._chassis = name(mujoco.mjtObj.mjOBJ_BODY, "chassis")
+        self._act = {n: name(mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in (
+            "steer_left", "steer_right", "drive", "brake_fl", "brake_fr", "brake_rl",
+            "brake_rr")}
+        self._jnt = {n: m.jnt_qposadr[name(mujoco.mjtObj.mjOBJ_JOINT, n)]
+                     for n in ("steer_left", "steer_right")}
+        self._wheel_dof = {n: m.jnt_dofadr[name(mujoco.mjtObj.mjOBJ_JOINT, f"wheel_{n}")]
+                           for n in ("rl", "rr")}
+        car_bodies = {b for b in range(m.nbody) if m.body_rootid[b] == self._chassis}
+        self._car_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] in car_bodies
+                           and (m.geom_contype[g] or m.geom_conaffinity[g])}
+        self._obstacles = {name(mujoco.mjtObj.mjOBJ_GEOM, n): n for n in OBSTACLES
+                           if name(mujoco.mjtObj.mjOBJ_GEOM, n) >= 0}
+        self._is_car = np.zeros(m.ngeom, dtype=bool)
+        self._is_car[list(self._car_geoms)] = True
+        self._is_obstacle = np.zeros(m.ngeom, dtype=bool)
+        self._is_obstacle[list(self._obstacles)] = True
+        self._body_geom = name(mujoco.mjtObj.mjOBJ_GEOM, "body_collision")
+        self._tyres = [name(mujoco.mjtObj.mjOBJ_GEOM, f"tyre_{n}") for n in
+                       ("fl", "fr", "rl", "rr")]
+        # distance pairs: the body against every obstacle, the tyres against the low ones
+        # (a tyre can only reach a parked car's cabin through its lower body)
+        low = [g for g, n in self._obstacles.items() if not n.endswith("_cabin")]
+        self._pairs = [(self._body_geom, o) for o in self._obstacles] + [
+            (t, o) for t in self._tyres for o in low]
+        self._fromto = np.zeros(6)
+        self._steer_cmd = 0.0  # rate-limited bicycle command, rad
+        self._t0 = 0.0
+        self.collision: tuple[str, str, float] | None = None
+        self.qpos_log: list[np.ndarray] = []
+        self._place(start, seed)
+        self._video = None
+        if video:
+            self._video = _Video(self, video, camera, plan_result, progress)
+
+    # ------------------------------------------------------------------ setup
+    def _place(self, start: tuple[float, float, float], seed: int) -> None:
+        m, d = self.m, self.d
+        mujoco.mj_resetData(m, d)
+        x, y, yaw = start
+        d.qpos[:3] = (x, y, self.vehicle.wheel_radius)
+        d.qpos[3:7] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+        rng = np.random.default_rng(seed)
+        for dof in self._wheel_dof.values():
+            d.qvel[dof] = 1e-6 * rng.standard_normal()
+        for n in ("brake_fl", "brake_fr", "brake_rl", "brake_rr"):
+            d.ctrl[self._act[n]] = 1.0
+        n_settle = round(SETTLE_S / m.opt.timestep)
+        mujoco.mj_step(m, d, nstep=max(n_settle, 1))
+        self._t0 = d.time
+
+    # ------------------------------------------------------------------ plant API
+    def observe(self) -> Observation:
+        d = self.d
+        pos = d.site_xpos[self._site]
+        mat = d.site_xmat[self._site].reshape(3, 3)
+        yaw = math.atan2(mat[1, 0], mat[0, 0])
+        vel = np.zeros(6)
+        mujoco.mj_objectVelocity(self.m, d, mujoco.mjtObj.mjOBJ_SITE, self._site, vel, 1)
+        steer = bicycle_from_wheels(d.qpos[self._jnt["steer_left"]],
+                                    d.qpos[self._jnt["steer_right"]], self.vehicle.wheelbase,
+                                    self.vehicle.track_width)
+        return Observation(d.time - self._t0, float(pos[0]), float(pos[1]), yaw,
+                           float(vel[3]), steer)
+
+    def advance(self, steer_cmd: float, drive: float, brake: float, duration: float) -> None:
+        v, m, d = self.vehicle, self.m, self.d
+        step = v.max_steer_rate * duration
+        target = min(max(steer_cmd, -v.max_steer), v.max_steer)
+        self._steer_cmd += min(max(target - self._steer_cmd, -step), step)
+        left, right = ackermann(self._steer_cmd, v.wheelbase, v.track_width)
+        for act, goal in ((self._act["steer_left"], left), (self._act["steer_right"], right)):
+            d.ctrl[act] = (goal - d.act[m.actuator_actadr[act]]) / duration
+        self.qpos_log.append(d.qpos.copy())
+        d.ctrl[self._act["drive"]] = drive
+        for n in ("brake_fl", "brake_fr", "brake_rl", "brake_rr"):
+            d.ctrl[self._act[n]] = brake
+        n = max(1, round(duration / m.opt.timestep))
+        if self._video is None:
+            mujoco.mj_step(m, d, nstep=n)
+        else:
+            self._video.step(n)
+
+    def clearance(self) -> tuple[float, str]:
+        """Smallest distance from the car body or a tyre to an obstacle (MuJoCo's
+        mj_geomDistance, 1 m cut-off), m; negative on penetration."""
+        best, which = 1.0, -1
+        m, d, ft = self.m, self.d, self._fromto
+        for g, o in self._pairs:
+            dist = mujoco.mj_geomDistance(m, d, g, o, 1.0, ft)
+            if dist < best:
+                best, which = dist, o
+        return float(best), self._obstacles.get(which, "none")
+
+    def fault(self) -> tuple[Status, str] | None:
+        m, d = self.m, self.d
+        if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0 or not (
+                np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            return Status.DIVERGED, f"MuJoCo reported bad qacc or NaN at t = {self.t:.2f} s"
+        g1, g2 = d.contact.geom1, d.contact.geom2
+        hit = (self._is_car[g1] & self._is_obstacle[g2]) | (self._is_car[g2] &
+                                                           self._is_obstacle[g1])
+        if not hit.any():
+            return None
+        i = int(np.argmax(hit))
+        a, b = (int(g1[i]), int(g2[i])) if self._is_car[g1[i]] else (int(g2[i]), int(g1[i]))
+        self.collision = (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, a),
+                          self._obstacles[b], self.t)
+        return Status.COLLISION, (f"contact {self.collision[0]} - {self.collision[1]} at "
+                                  f"t = {self.t:.2f} s")
+
+    def extra(self) -> dict[str, float]:
+        """Tyre slip at the rear axle: lateral slip angle (rad) and wheel-speed slip."""
+        obs_vel = np.zeros(6)
+        mujoco.mj_objectVelocity(self.m, self.d, mujoco.mjtObj.mjOBJ_SITE, self._site, obs_vel, 1)
+        v_lon, v_lat = float(obs_vel[3]), float(obs_vel[4])
+        slip_angle = math.atan2(v_lat, abs(v_lon)) if abs(v_lon) > 0.05 else 0.0
+        omega = 0.5 * sum(self.d.qvel[dof] for dof in self._wheel_dof.values())
+        surface = omega * self.vehicle.wheel_radius
+        wheel_slip = (surface - v_lon) / abs(v_lon) if abs(v_lon) > 0.05 else 0.0
+        steer_l = float(self.d.qpos[self._jnt["steer_left"]])
+        steer_r = float(self.d.qpos[self._jnt["steer_right"]])
+        cmd_l, cmd_r = ackermann(self._steer_cmd, self.vehicle.wheelbase,
+                                 self.vehicle.track_width)
+        return {"slip_angle": slip_angle, "wheel_speed_slip": wheel_slip,
+                "steer_left": steer_l, "steer_right": steer_r,
+                "steer_left_cmd": cmd_l, "steer_right_cmd": cmd_r}
+
+    @property
+    def t(self) -> float:
+        return self.d.time - self._t0
+
+    def close(self) -> str | None:
+        """Finish the video (if any); return its path."""
+        return self._video.close() if self._video is not None else None
+
+
+class _Video:
+    """Off-screen MP4 of the run, with the planned path and the driven trace drawn."""
+
+    def __init__(self, plant: MujocoPlant, path: str, camera: str, plan_result: PlanResult,
+                 progress: bool) -> None:
+        import imageio.v2 as imageio
+
+        self.plant, self.path, self.camera = plant, str(path), camera
+        try:
+            self.renderer = mujoco.Renderer(plant.m, FRAME_SIZE[1], FRAME_SIZE[0],
+                                            max_geom=20000)
+        except Exception as exc:  # noqa: BLE001 - any GL failure becomes one clear error
+            raise gl.renderer_error(exc) from None
+        Path(self.path).parent.mkdir(parents=True, exist_ok=True)
+        self._tmp = str(Path(self.path).with_name(f".{Path(self.path).stem}.partial.mp4"))
+        self.writer = imageio.get_writer(self._tmp, fps=FPS, codec="libx264", quality=7,
+                                         macro_block_size=8)
+        p = plan_result.path
+        stride = max(1, len(p) // 60)
+        z = 0.02
+        self.plan_pts = np.stack([p.x[::stride], p.y[::stride], np.full(p.x[::stride].size, z)],
+                                 axis=1)
+        self.trace: list[np.ndarray] = []
+        self.next_frame = plant.d.time
+        self.frames = 0
+        self.bar = None
+        if progress:
+            from tqdm import tqdm
+
+            self.bar = tqdm(desc="rendering", unit="frame", leave=False)
+        self._grab()
+
+    def step(self, n: int) -> None:
+        m, d = self.plant.m, self.plant.d
+        end = d.time + n * m.opt.timestep - 1e-9
+        while d.time < end:
+            k = max(1, min(round((self.next_frame - d.time) / m.opt.timestep),
+                           round((end - d.time) / m.opt.timestep) + 1))
+            mujoco.mj_step(m, d, nstep=k)
+            if d.time >= self.next_frame - 1e-9:
+                self._grab()
+
+    def _line(self, scn, a: np.ndarray, b: np.ndarray, rgba, width: float) -> None:
+        if scn.ngeom >= scn.maxgeom:
+            return
+        g = scn.geoms[scn.ngeom]
+        mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3),
+                            np.eye(3).ravel(), np.asarray(rgba, dtype=np.float32))
+        mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_CAPSULE, width, a, b)
+        scn.ngeom += 1
+
+    def _grab(self) -> None:
+        d = self.plant.d
+        pos = d.site_xpos[self.plant._site]
+        self.trace.append(np.array([pos[0], pos[1], 0.03]))
+        self.renderer.update_scene(d, camera=self.camera)
+        scn = self.renderer.scene
+        w = 0.02 * self.plant.vehicle.wheel_radius / 0.31
+        for a, b in zip(self.plan_pts[:-1], self.plan_pts[1:], strict=True):
+            self._line(scn, a, b, (0.1, 0.4, 1.0, 1.0), w)
+        tr = self.trace[:: max(1, len(self.trace) // 80)] + [self.trace[-1]]
+        for a, b in zip(tr[:-1], tr[1:], strict=True):
+            if np.linalg.norm(b - a) > 1e-6:
+                self._line(scn, a, b, (1.0, 0.55, 0.0, 1.0), 1.5 * w)
+        self.writer.append_data(self.renderer.render())
+        self.frames += 1
+        self.next_frame += 1.0 / FPS
+        if self.bar is not None:
+            self.bar.update(1)
+
+    def close(self) -> str:
+        import os
+
+        self.writer.close()
+        self.renderer.close()
+        if self.bar is not None:
+            self.bar.close()
+        os.replace(self._tmp, self.path)
+        return self.path

@@ -1,0 +1,189 @@
+"""MuJoCo: generated models, physics against the bicycle model, parking, failures, video."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from control import PID, split_longitudinal
+from models import builtin_names, get_scenario
+from models.mjcf import ackermann, bicycle_from_wheels, model_dir, write_model
+from planner import plan
+from sim import Status, track
+from sim.mujoco_plant import MujocoPlant, load_model
+
+NAMED = [
+    (mujoco.mjtObj.mjOBJ_BODY, "nbody", 1), (mujoco.mjtObj.mjOBJ_JOINT, "njnt", 0),
+    (mujoco.mjtObj.mjOBJ_GEOM, "ngeom", 0), (mujoco.mjtObj.mjOBJ_SITE, "nsite", 0),
+    (mujoco.mjtObj.mjOBJ_ACTUATOR, "nu", 0), (mujoco.mjtObj.mjOBJ_CAMERA, "ncam", 0),
+    (mujoco.mjtObj.mjOBJ_TENDON, "ntendon", 0), (mujoco.mjtObj.mjOBJ_SENSOR, "nsensor", 0),
+    (mujoco.mjtObj.mjOBJ_MESH, "nmesh", 0), (mujoco.mjtObj.mjOBJ_MATERIAL, "nmat", 0),
+    (mujoco.mjtObj.mjOBJ_LIGHT, "nlight", 0), (mujoco.mjtObj.mjOBJ_EXCLUDE, "nexclude", 0),
+]
+REQUIRED = {
+    mujoco.mjtObj.mjOBJ_SITE: ["rear_axle"],
+    mujoco.mjtObj.mjOBJ_ACTUATOR: ["steer_left", "steer_right", "drive"],
+    mujoco.mjtObj.mjOBJ_JOINT: ["steer_left", "steer_right"],
+    mujoco.mjtObj.mjOBJ_CAMERA: ["top", "chase"],
+    mujoco.mjtObj.mjOBJ_GEOM: ["kerb", "car_behind", "car_ahead"],
+}
+
+
+@pytest.mark.parametrize("name", builtin_names())
+def test_model_compiles_names_everything_and_runs_randomly(name, tmp_path):
+    m = mujoco.MjModel.from_xml_path(str(write_model(get_scenario(name), tmp_path)))
+    for kind, count, first in NAMED:
+        for i in range(first, getattr(m, count)):
+            assert mujoco.mj_id2name(m, kind, i), (kind, i)
+    for kind, names in REQUIRED.items():
+        for n in names:
+            assert mujoco.mj_name2id(m, kind, n) >= 0, n
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(0)
+    lo, hi = m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1]
+    for _ in range(50):  # 5 s in 0.1 s blocks of random controls
+        d.ctrl[:] = rng.uniform(lo, hi)
+        mujoco.mj_step(m, d, nstep=50)
+    assert all(w.number == 0 for w in d.warning)
+    assert np.all(np.isfinite(d.qpos))
+
+
+@pytest.mark.parametrize("name", builtin_names())
+def test_committed_models_are_current(name):
+    folder = model_dir(name)
+    from models.mjcf import car_xml, scene_xml
+
+    sc = get_scenario(name)
+    assert (folder / "car.xml").read_text() == car_xml(sc.vehicle)
+    assert (folder / "scene.xml").read_text() == scene_xml(sc)
+    mujoco.MjModel.from_xml_path(str(folder / "scene.xml"))
+
+
+@pytest.mark.parametrize("delta", [-0.5, -0.2, 0.0, 0.3, 0.55])
+def test_ackermann_roundtrip(delta):
+    left, right = ackermann(delta, 2.6, 1.435)
+    assert bicycle_from_wheels(left, right, 2.6, 1.435) == pytest.approx(delta, abs=1e-12)
+    if delta > 0:
+        assert left > delta > right  # the inner (left) wheel turns more
+
+
+def test_turn_radius_and_speed_match_the_bicycle_model():
+    sc = get_scenario("paper")
+    plant = MujocoPlant(sc, plan(sc), (20.0, 20.0, 0.0))
+    pid = PID()
+    pts, speeds = [], []
+    for _ in range(400):
+        o = plant.observe()
+        drive, brake = split_longitudinal(pid.step(-1.0, o.v, 0.05), o.v)
+        plant.advance(0.4, drive, brake, 0.05)
+        if o.t > 8.0:
+            pts.append((o.x, o.y))
+            speeds.append(o.v)
+    assert plant.fault() is None
+    p = np.array(pts)
+    a = np.c_[2 * p, np.ones(len(p))]
+    c = np.linalg.lstsq(a, (p**2).sum(1), rcond=None)[0]
+    radius = math.sqrt(c[2] + c[0] ** 2 + c[1] ** 2)
+    expected = sc.vehicle.wheelbase / math.tan(0.4)
+    assert radius == pytest.approx(expected, rel=0.01)
+    assert np.abs(np.array(speeds) + 1.0).max() < 0.02
+
+
+@pytest.fixture(scope="module")
+def parked():
+    out = {}
+    for name in ("paper", "apollo-kit"):
+        sc = get_scenario(name)
+        pr = plan(sc)
+        for ctrl in ("mpc", "pp"):
+            out[name, ctrl] = (sc, track(sc, ctrl, sim="mujoco", plan_result=pr))
+    return out
+
+
+# Physics adds tyre compliance, steering-servo lag and a real drivetrain: the tolerances are a
+# few times what the method achieves here (mm-level), well inside the paper's real-vehicle
+# 0.057 m.
+MUJOCO_TOL = {"max_lateral_error_m": 0.02, "final_position_error_m": 0.03}
+
+
+@pytest.mark.parametrize("name", ["paper", "apollo-kit"])
+@pytest.mark.parametrize("ctrl", ["mpc", "pp"])
+def test_parks_in_mujoco(parked, name, ctrl):
+    sc, res = parked[name, ctrl]
+    assert res.status is Status.OK, res.reason
+    assert res.info["collision_geoms"] is None
+    m = res.metrics
+    assert m["min_clearance_m"] > 0
+    for key, tol in MUJOCO_TOL.items():
+        assert m[key] < tol, (key, m[key])
+    x, y = res.series["x"][-1], res.series["y"][-1]
+    v = sc.vehicle
+    assert 0 < x - v.rear_overhang and x + v.wheelbase + v.front_overhang < sc.slot.length
+    assert 0 < y - v.width / 2 and y + v.width / 2 < sc.slot.depth
+    for key in ("max_slip_angle_rad", "max_wheel_speed_slip", "real_time_factor"):
+        assert math.isfinite(m[key])
+    assert m["max_wheel_steer_tracking_error_rad"] < 0.05
+
+
+def test_mujoco_matches_kinematic_closely(parked):
+    sc, res = parked["paper", "mpc"]
+    kin = track(sc, "mpc")
+    assert abs(res.metrics["max_lateral_error_m"] - kin.metrics["max_lateral_error_m"]) < 0.01
+
+
+def test_obstacle_on_the_path_is_a_collision():
+    sc = get_scenario("paper")
+    m = load_model(sc)
+    g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "car_behind")
+    m.geom_pos[g][:2] = (3.0, 2.3)  # into the slot, across the path
+    pr = plan(sc)
+    res = track(sc, "mpc", sim="mujoco", plan_result=pr, plant_options={"model": m})
+    assert res.status is Status.COLLISION
+    assert "car_behind" in res.reason
+    assert res.info["collision_geoms"][1] == "car_behind"
+
+
+@pytest.mark.parametrize("options", [{"timestep": 0.5}])
+def test_instability_is_diverged_not_an_exception(options):
+    sc = get_scenario("paper")
+    res = track(sc, "mpc", sim="mujoco", plant_options=options)
+    assert res.status is Status.DIVERGED
+
+
+def test_absurd_gains_diverge():
+    sc = get_scenario("paper")
+    m = load_model(sc)
+    for n in ("steer_left", "steer_right"):
+        a = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, n)
+        m.actuator_gainprm[a][0] = 1e12
+        m.actuator_biasprm[a][1] = -1e12
+    res = track(sc, "mpc", sim="mujoco", plant_options={"model": m})
+    assert res.status is Status.DIVERGED
+
+
+def test_same_seed_same_qpos_sequence():
+    sc = get_scenario("apollo-kit")
+    pr = plan(sc)
+    a = track(sc, "pp", sim="mujoco", plan_result=pr, seed=3).info["plant"].qpos_log
+    b = track(sc, "pp", sim="mujoco", plan_result=pr, seed=3).info["plant"].qpos_log
+    assert len(a) == len(b) > 100
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+
+
+def test_video_decodes_with_expected_frames(tmp_path):
+    import imageio.v3 as iio
+
+    sc = get_scenario("apollo-kit")
+    out = tmp_path / "kit.mp4"
+    res = track(sc, "pp", sim="mujoco", plant_options={"video": str(out), "camera": "chase"})
+    assert res.status is Status.OK
+    assert res.info["video"] == str(out)
+    frames = iio.imread(out, index=None)
+    duration = res.series["t"][-1] + 0.05  # the last control period is simulated too
+    assert frames.shape[1:] == (480, 640, 3)
+    assert abs(frames.shape[0] - (math.floor(duration * 30) + 1)) <= 2
+    # not blank: each frame has contrast, and the car moves between first and last
+    assert min(f.std() for f in frames[::30]) > 10
+    assert np.abs(frames[0].astype(float) - frames[-1].astype(float)).mean() > 1
+    assert not list(tmp_path.glob(".*partial*"))
