@@ -25,6 +25,7 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_planner.py
 	$(BIN)/python benchmarks/bench_mpc.py
+	$(BIN)/python benchmarks/bench_mujoco.py
 
 clean:
 	rm -rf $(VENV) results

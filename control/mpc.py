@@ -6,8 +6,11 @@ reference point (Eqs. 21-23). SPEC's fixes: B's steering column is v_r / (l cos^
 u is ordered (v, delta). Discretised with A_k = I + T A, B_k = T B (Eqs. 24-25), augmented
 with the previous control error (Eqs. 26-29), condensed over Np steps with Nc increments
 (Eqs. 30-32). Because A has a single non-zero column and a zero bottom row, A^2 = 0 and every
-power has a closed form, (I + T A)^i = I + i T A; the prediction matrices are built from it
-without matrix powers (tested against a brute-force rollout).
+power has a closed form, (I + T A)^i = I + i T A: :func:`prediction_matrices` builds Psi and
+Theta from it without matrix powers (tested against a brute-force rollout), and
+:func:`condensed_cost` goes one step further, forming Theta' Q Theta and Theta' Q Psi phi from
+horizon sums precomputed once per (Np, Nc), so a step costs the same for any Np (tested
+against the explicit products).
 
 Cost (Eq. 33): sum_i ||eta(k+i)||_Q^2 + sum_j ||du(k+j)||_R^2 + rho eps^2, with eta the state
 error. Constraints: the applied control's increments lie within the steer-rate and
@@ -102,6 +105,73 @@ def _layout(np_: int, nc: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
     return r, i, flat, np.zeros((np_ + 1, 3, 2))
 
 
+@functools.lru_cache(maxsize=64)
+def _sums(np_: int, nc: int, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Horizon sums that make the condensed cost independent of Np at run time.
+
+    Theta's block (r, j) is alpha_i B_k + beta_i (A_c B_k) with i = r - 1 - j,
+    alpha_i = i + 1, beta_i = T i (i + 1) / 2 (zero for i < 0), and A_c B_k = a b2' (b2 the
+    yaw row of B_k). With the same Q at every step, Theta' Q Theta and Theta' Q E reduce to
+    the (Nc, Nc) sums S below and the (3, Nc) sums T over the free response's coefficients
+    (1, r, r (r - 1)).
+    """
+    r = np.arange(1, np_ + 1, dtype=float)
+    i = r[:, None] - 1.0 - np.arange(nc, dtype=float)[None, :]
+    alpha = np.where(i >= 0, i + 1.0, 0.0)
+    beta = np.where(i >= 0, 0.5 * dt * i * (i + 1.0), 0.0)
+    s = np.stack([alpha.T @ alpha, alpha.T @ beta, beta.T @ alpha, beta.T @ beta])
+    coef = np.stack([np.ones_like(r), r, r * (r - 1.0)])  # (3, Np)
+    return s, coef @ alpha, coef @ beta
+
+
+def condensed_cost(a: np.ndarray, bk: np.ndarray, dt: float, np_: int, nc: int, q: np.ndarray,
+                   phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(Theta' Q Theta, Theta' Q Psi phi) without forming Theta or Psi (see :func:`_sums`).
+
+    ``q`` is the diagonal of Q (3,); the results are (2 Nc, 2 Nc) and (2 Nc,). The 2x2 and
+    3-vector pieces are formed in scalar arithmetic: at this size numpy's per-call cost
+    dominates.
+    """
+    s_flat, t_alpha, t_beta = _sums_flat(np_, nc, dt)
+    (b00, b01), (b10, b11), (b20, b21) = bk.tolist()
+    a0, a1, a2 = a.tolist()
+    q0, q1, q2 = q.tolist()
+    # B' Q B, B' Q a, a' Q a
+    bqb00 = q0 * b00 * b00 + q1 * b10 * b10 + q2 * b20 * b20
+    bqb01 = q0 * b00 * b01 + q1 * b10 * b11 + q2 * b20 * b21
+    bqb11 = q0 * b01 * b01 + q1 * b11 * b11 + q2 * b21 * b21
+    bqa0 = q0 * b00 * a0 + q1 * b10 * a1 + q2 * b20 * a2
+    bqa1 = q0 * b01 * a0 + q1 * b11 * a1 + q2 * b21 * a2
+    aqa = q0 * a0 * a0 + q1 * a1 * a1 + q2 * a2 * a2
+    blocks = np.array([
+        [bqb00, bqb01, bqb01, bqb11],  # B' Q B
+        [bqa0 * b20, bqa0 * b21, bqa1 * b20, bqa1 * b21],  # (B' Q a) b2'
+        [bqa0 * b20, bqa1 * b20, bqa0 * b21, bqa1 * b21],  # b2 (a' Q B)
+        [aqa * b20 * b20, aqa * b20 * b21, aqa * b21 * b20, aqa * b21 * b21],  # b2 a'Qa b2'
+    ])
+    h = (s_flat @ blocks).reshape(nc, nc, 2, 2).transpose(0, 2, 1, 3).reshape(2 * nc, 2 * nc)
+    e0, e1, e2, u0, u1 = phi.tolist()
+    lin0 = dt * e2 * a0 + b00 * u0 + b01 * u1
+    lin1 = dt * e2 * a1 + b10 * u0 + b11 * u1
+    lin2 = dt * e2 * a2 + b20 * u0 + b21 * u1
+    k = 0.5 * dt * (b20 * u0 + b21 * u1)
+    # free response coefficients (1, r, r (r - 1)) times Q B (3 x 2) and Q a (3,)
+    free = np.array([[e0, e1, e2], [lin0, lin1, lin2], [k * a0, k * a1, k * a2]])
+    qb = np.array([[q0 * b00, q0 * b01], [q1 * b10, q1 * b11], [q2 * b20, q2 * b21]])
+    qa = np.array([q0 * a0, q1 * a1, q2 * a2])
+    g = (t_alpha @ free) @ qb
+    g += np.multiply.outer((t_beta @ free) @ qa, np.array([b20, b21]))
+    return h, g.ravel()
+
+
+@functools.lru_cache(maxsize=64)
+def _sums_flat(np_: int, nc: int, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_sums` laid out for :func:`condensed_cost`: S as (Nc^2, 4), T as (Nc, 3)."""
+    s, t_alpha, t_beta = _sums(np_, nc, dt)
+    return (np.ascontiguousarray(s.reshape(4, nc * nc).T), np.ascontiguousarray(t_alpha.T),
+            np.ascontiguousarray(t_beta.T))
+
+
 def _theta(a: np.ndarray, bk: np.ndarray, dt: float, np_: int, nc: int) -> np.ndarray:
     r, i, flat, pad = _layout(np_, nc)
     m = pad.copy()
@@ -127,21 +197,6 @@ def prediction_matrices(a: np.ndarray, bk: np.ndarray, dt: float, np_: int,
     return psi.reshape(3 * np_, 5), _theta(a, bk, dt, np_, nc)
 
 
-def free_response(a: np.ndarray, bk: np.ndarray, dt: float, np_: int,
-                  phi: np.ndarray) -> np.ndarray:
-    """Psi @ phi without forming Psi: the predicted errors with no further increments.
-
-    eta(k+r) = e + r (T a e_yaw + B_k u~) + r (r - 1) / 2 T (B_k[2] . u~) a, r = 1..Np, with
-    phi = (e, u~).
-    """
-    r = _layout(np_, 1)[0]
-    e, u = phi[:3], phi[3:]
-    lin = dt * phi[2] * a + bk @ u
-    quad = (0.5 * dt * float(bk[2] @ u)) * a
-    return (e[None, :] + r[:, None] * lin[None, :] + (r * (r - 1))[:, None] * quad[None, :]
-            ).ravel()
-
-
 class MPCController:
     """Condensed MPC with one OSQP object, set up once and ``update()``d every step.
 
@@ -162,7 +217,7 @@ class MPCController:
         self.u_max = np.array([cfg.v_max, max_steer])
         self.du_max = np.array([max_accel * cfg.dt, max_steer_rate * cfg.dt])
         nc, nz = cfg.nc, 2 * cfg.nc + 1
-        self._qbar = np.tile(np.asarray(cfg.q, dtype=float), cfg.np_)
+        self._q = np.asarray(cfg.q, dtype=float)
         self._rbar = np.tile(np.asarray(cfg.r, dtype=float), nc)
         # Constraint matrix (constant): [I 0; S -1; S 1; 0 1] with S the cumulative sum.
         eye = sp.eye(2 * nc, format="csc")
@@ -224,23 +279,23 @@ class MPCController:
         cfg = self.cfg
         nc = cfg.nc
         _, s, _ = self.ref.nearest(obs.x, obs.y)
-        xr, ur = self.ref.horizon(s, cfg.np_, cfg.dt)
+        # The reference runs Np samples ahead of the nearest point, but with the Jacobians
+        # frozen there (Eq. 25) only its first state and its controls over the Nc moves enter
+        # the QP: the predicted errors are relative to the moving reference by construction.
+        xr, ur = self.ref.horizon(s, nc, cfg.dt)
         if ur_prev is None:
             ur_prev = ur[0]
         a, _, bk = linearise(xr[0], ur[0], self.l, cfg.dt)
-        theta = _theta(a, bk, cfg.dt, cfg.np_, nc)
         phi = self._phi
         phi[0] = obs.x - xr[0, 0]
         phi[1] = obs.y - xr[0, 1]
         phi[2] = (obs.yaw - xr[0, 2] + math.pi) % (2 * math.pi) - math.pi
         u_err = u_prev - ur_prev
         phi[3:] = u_err
-        qt = self._qbar[:, None] * theta
+        tqt, tqe = condensed_cost(a, bk, cfg.dt, cfg.np_, nc, self._q, phi)
         h, g = self._h, self._g
-        blk = theta.T @ qt
-        blk += self._rdiag
-        h[:-1, :-1] = 2.0 * blk
-        g[:-1] = 2.0 * (free_response(a, bk, cfg.dt, cfg.np_, phi) @ qt)
+        h[:-1, :-1] = 2.0 * (tqt + self._rdiag)
+        g[:-1] = 2.0 * tqe
         ur_nc = ur[:nc]
         dref = np.empty((nc, 2))  # reference change at each move
         dref[0] = ur_nc[0] - ur_prev

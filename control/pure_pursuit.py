@@ -14,8 +14,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from control.base import Command, Observation
 from control.reference import Reference
 
@@ -60,8 +58,8 @@ class PurePursuit:
         p = self.ref.path
         over = s - p.length
         if over <= 0.0:
-            px, py, _, _ = self.ref.at_s(np.array(s))
-            return float(px), float(py)
+            px, py, _, _ = self.ref.point_at(s)
+            return px, py
         tx, ty = p.x[-1] - p.x[-2], p.y[-1] - p.y[-2]
         norm = math.hypot(tx, ty)
         return float(p.x[-1] + over * tx / norm), float(p.y[-1] + over * ty / norm)

@@ -84,7 +84,9 @@ class Reference:
         self.delta = np.arctan(wheelbase * path.kappa)
         self._xy = np.stack([path.x, path.y], axis=1)
         self._table = np.stack([path.x, path.y, path.yaw, self.delta], axis=1)
-        self._ds = path.s[1] - path.s[0]  # samples are uniform in s
+        self._ds = float(path.s[1] - path.s[0])  # samples are uniform in s
+        self._xl, self._yl, self._sl = path.x.tolist(), path.y.tolist(), path.s.tolist()
+        self._rows = self._table.tolist()
         self._last = 0
 
     @property
@@ -94,33 +96,50 @@ class Reference:
     def reset(self) -> None:
         self._last = 0
 
-    def nearest(self, x: float, y: float, window: int = 80) -> tuple[int, float, float]:
-        """Nearest path point, searched forward from the last match.
+    def nearest(self, x: float, y: float) -> tuple[int, float, float]:
+        """Nearest path sample, by descent from the last match (a car moves a few samples per
+        control step), with a full search when the descent ends far from the path.
 
         Returns (index, s, signed lateral error). The lateral error is the signed distance from
-        the point (x, y) to the path, positive to the left of the path tangent at yaw
-        (the +x-facing heading), measured on the segment through the nearest sample.
+        the point (x, y) to the path, positive to the left of the car's heading (the +x-facing
+        tangent of y(x)), measured on the segment through the nearest sample.
         """
-        n = self._xy.shape[0]
-        lo = max(self._last - 10, 0)
-        hi = min(self._last + window, n)
-        d = self._xy[lo:hi] - (x, y)
-        i = lo + int(np.argmin(np.einsum("ij,ij->i", d, d)))
+        xs, ys = self._xl, self._yl
+        n = len(xs)
+        i = self._last
+        d = (xs[i] - x) ** 2 + (ys[i] - y) ** 2
+        while i + 1 < n and (xs[i + 1] - x) ** 2 + (ys[i + 1] - y) ** 2 < d:
+            i += 1
+            d = (xs[i] - x) ** 2 + (ys[i] - y) ** 2
+        while i > 0 and (xs[i - 1] - x) ** 2 + (ys[i - 1] - y) ** 2 < d:
+            i -= 1
+            d = (xs[i] - x) ** 2 + (ys[i] - y) ** 2
+        if d > 0.25:  # more than 0.5 m away: the descent may have stopped in a local minimum
+            diff = self._xy - (x, y)
+            i = int(np.argmin(np.einsum("ij,ij->i", diff, diff)))
         self._last = i
         return (i, *self._project(i, x, y))
 
     def _project(self, i: int, x: float, y: float) -> tuple[float, float]:
-        p = self.path
-        j = min(i, len(p) - 2)
-        dx, dy = p.x[j + 1] - p.x[j], p.y[j + 1] - p.y[j]
+        xs, ys, ss = self._xl, self._yl, self._sl
+        j = min(i, len(xs) - 2)
+        dx, dy = xs[j + 1] - xs[j], ys[j + 1] - ys[j]
         seg = math.hypot(dx, dy)
         tx, ty = dx / seg, dy / seg  # unit tangent in the travel direction
-        rx, ry = x - p.x[j], y - p.y[j]
-        along = min(max(rx * tx + ry * ty, -p.s[j]), p.length - p.s[j])
-        # the heading faces against travel when reversing; the left of the heading is
-        # (-sin yaw, cos yaw) = -direction * (-ty, tx)
+        rx, ry = x - xs[j], y - ys[j]
+        along = min(max(rx * tx + ry * ty, -ss[j]), ss[-1] - ss[j])
+        # the heading faces against travel when reversing: its left is direction * (-ty, tx)
         lateral = self.direction * (-ty * rx + tx * ry)
-        return p.s[j] + along, lateral
+        return ss[j] + along, lateral
+
+    def point_at(self, s: float) -> tuple[float, float, float, float]:
+        """(x, y, yaw, delta_ref) at one arc length s (m), as Python floats."""
+        n = len(self._xl)
+        u = min(max(s / self._ds, 0.0), n - 1.0)
+        i = min(int(u), n - 2)
+        w = u - i
+        row0, row1 = self._rows[i], self._rows[i + 1]
+        return tuple(a + w * (b - a) for a, b in zip(row0, row1, strict=True))
 
     def at_s(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(x, y, yaw, delta_ref) at arc length(s) s, m."""
@@ -143,9 +162,15 @@ class Reference:
         profile is asked to move (the profile's instantaneous speed there is zero).
         """
         t0 = self.profile.t_at(s_now)
-        s, _ = self.profile.s_and_speed(t0 + dt * np.arange(n + 2))
-        table = self._interp(s[:-1])
+        s = self.profile.s_at(t0 + dt * np.arange(n + 2))
+        sh = s[:-1]
+        p = self.path
+        states = np.empty((n + 1, 3))
+        states[:, 0] = np.interp(sh, p.s, p.x)
+        states[:, 1] = np.interp(sh, p.s, p.y)
+        states[:, 2] = np.interp(sh, p.s, p.yaw)
         u = np.empty((n + 1, 2))
-        u[:, 0] = (self.direction / dt) * np.diff(s)
-        u[:, 1] = table[:, 3]
-        return table[:, :3], u
+        u[:, 0] = np.diff(s)
+        u[:, 0] *= self.direction / dt
+        u[:, 1] = np.interp(sh, p.s, self.delta)
+        return states, u

@@ -90,14 +90,14 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
             status, reason = fault
             break
         _, s, lat = reference.nearest(obs.x, obs.y)
-        _, _, yaw_r, delta_r = reference.at_s(np.array(s))
+        _, _, yaw_r, delta_r = reference.point_at(s)
         clr, clr_name = plant.clearance()
         cmd = controller.step(obs)
         for key, val in (("t", obs.t), ("x", obs.x), ("y", obs.y), ("yaw", obs.yaw),
                          ("v", obs.v), ("v_cmd", cmd.speed), ("steer", obs.steer),
-                         ("steer_cmd", cmd.steer), ("steer_ref", float(delta_r)),
-                         ("lat_err", lat), ("yaw_err", obs.yaw - float(yaw_r)),
-                         ("steer_err", obs.steer - float(delta_r)), ("s", s),
+                         ("steer_cmd", cmd.steer), ("steer_ref", delta_r),
+                         ("lat_err", lat), ("yaw_err", obs.yaw - yaw_r),
+                         ("steer_err", obs.steer - delta_r), ("s", s),
                          ("clearance", clr), ("solve_ms", cmd.solve_ms),
                          ("solver_ok", not cmd.failed)):
             rec[key].append(val)

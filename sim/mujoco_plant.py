@@ -83,13 +83,8 @@ class MujocoPlant:
                      for n in ("steer_left", "steer_right")}
         self._wheel_dof = {n: m.jnt_dofadr[name(mujoco.mjtObj.mjOBJ_JOINT, f"wheel_{n}")]
                            for n in ("rl", "rr")}
-        car_bodies = {b for b in range(m.nbody) if m.body_rootid[b] == self._chassis}
-        self._car_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] in car_bodies
-                           and (m.geom_contype[g] or m.geom_conaffinity[g])}
         self._obstacles = {name(mujoco.mjtObj.mjOBJ_GEOM, n): n for n in OBSTACLES
                            if name(mujoco.mjtObj.mjOBJ_GEOM, n) >= 0}
-        self._is_car = np.zeros(m.ngeom, dtype=bool)
-        self._is_car[list(self._car_geoms)] = True
         self._is_obstacle = np.zeros(m.ngeom, dtype=bool)
         self._is_obstacle[list(self._obstacles)] = True
         self._body_geom = name(mujoco.mjtObj.mjOBJ_GEOM, "body_collision")
@@ -101,6 +96,7 @@ class MujocoPlant:
         self._pairs = [(self._body_geom, o) for o in self._obstacles] + [
             (t, o) for t in self._tyres for o in low]
         self._fromto = np.zeros(6)
+        self._vel = np.zeros(6)  # site velocity (angular, linear) in the site frame
         self._steer_cmd = 0.0  # rate-limited bicycle command, rad
         self._t0 = 0.0
         self.collision: tuple[str, str, float] | None = None
@@ -132,7 +128,7 @@ class MujocoPlant:
         pos = d.site_xpos[self._site]
         mat = d.site_xmat[self._site].reshape(3, 3)
         yaw = math.atan2(mat[1, 0], mat[0, 0])
-        vel = np.zeros(6)
+        vel = self._vel
         mujoco.mj_objectVelocity(self.m, d, mujoco.mjtObj.mjOBJ_SITE, self._site, vel, 1)
         steer = bicycle_from_wheels(d.qpos[self._jnt["steer_left"]],
                                     d.qpos[self._jnt["steer_right"]], self.vehicle.wheelbase,
@@ -174,13 +170,15 @@ class MujocoPlant:
         if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0 or not (
                 np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
             return Status.DIVERGED, f"MuJoCo reported bad qacc or NaN at t = {self.t:.2f} s"
-        g1, g2 = d.contact.geom1, d.contact.geom2
-        hit = (self._is_car[g1] & self._is_obstacle[g2]) | (self._is_car[g2] &
-                                                           self._is_obstacle[g1])
+        # obstacles are static and collide with nothing but the car (contype/conaffinity 2),
+        # so any contact with an obstacle geom is the car touching it
+        pairs = d.contact.geom
+        hit = self._is_obstacle[pairs]
         if not hit.any():
             return None
-        i = int(np.argmax(hit))
-        a, b = (int(g1[i]), int(g2[i])) if self._is_car[g1[i]] else (int(g2[i]), int(g1[i]))
+        i = int(np.argmax(hit.any(axis=1)))
+        g1, g2 = int(pairs[i, 0]), int(pairs[i, 1])
+        a, b = (g2, g1) if self._is_obstacle[g1] else (g1, g2)
         self.collision = (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, a),
                           self._obstacles[b], self.t)
         return Status.COLLISION, (f"contact {self.collision[0]} - {self.collision[1]} at "
@@ -188,9 +186,7 @@ class MujocoPlant:
 
     def extra(self) -> dict[str, float]:
         """Tyre slip at the rear axle: lateral slip angle (rad) and wheel-speed slip."""
-        obs_vel = np.zeros(6)
-        mujoco.mj_objectVelocity(self.m, self.d, mujoco.mjtObj.mjOBJ_SITE, self._site, obs_vel, 1)
-        v_lon, v_lat = float(obs_vel[3]), float(obs_vel[4])
+        v_lon, v_lat = float(self._vel[3]), float(self._vel[4])  # from observe(), same state
         slip_angle = math.atan2(v_lat, abs(v_lon)) if abs(v_lon) > 0.05 else 0.0
         omega = 0.5 * sum(self.d.qvel[dof] for dof in self._wheel_dof.values())
         surface = omega * self.vehicle.wheel_radius

@@ -43,9 +43,14 @@ def test_prediction_matrices_equal_bruteforce_rollout(np_, nc):
     c = np.hstack([np.eye(3), np.zeros((3, 2))])
     psi_pow = np.vstack([c @ np.linalg.matrix_power(at, r) for r in range(1, np_ + 1)])
     assert psi == pytest.approx(psi_pow, abs=1e-10)
-    from control.mpc import free_response
+    # the structured cost equals the explicit products of Eq. (34)
+    from control.mpc import condensed_cost
 
-    assert free_response(a, bk, 0.05, np_, phi0) == pytest.approx(psi @ phi0, abs=1e-12)
+    q = np.array([10.0, 10.0, 5.0])
+    qbar = np.tile(q, np_)
+    h, g = condensed_cost(a, bk, 0.05, np_, nc, q, phi0)
+    assert h == pytest.approx(theta.T @ (qbar[:, None] * theta), rel=1e-12, abs=1e-12)
+    assert g == pytest.approx(theta.T @ (qbar * (psi @ phi0)), rel=1e-12, abs=1e-12)
 
 
 def test_linearised_step_matches_nonlinear_to_second_order():
