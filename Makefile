@@ -16,7 +16,7 @@ $(STAMP): $(BIN)/python pyproject.toml
 
 run: $(STAMP)
 	mkdir -p results
-	$(BIN)/parksuite plan --scenario paper --scan-start --plot results/plan_paper.png
+	$(BIN)/parksuite validate --out results
 
 test: $(STAMP)
 	$(BIN)/ruff check .

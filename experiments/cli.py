@@ -192,6 +192,20 @@ def cmd_view(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_validate(args: argparse.Namespace) -> int:
+    from experiments.validate import Validation
+
+    def log(msg: str) -> None:
+        sys.stderr.write(f"parksuite: {msg}\n")
+
+    val = Validation(args.out, seed=args.seed, quick=args.quick, video=not args.no_video,
+                     log=log)
+    val.run()
+    sys.stdout.write(f"report: {Path(args.out) / 'report.md'}\n"
+                     f"results: {Path(args.out) / 'results.json'}\n")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="parksuite", allow_abbrev=False,
                      description="Parallel-parking planning, tracking and physics validation.")
@@ -222,6 +236,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--video", metavar="FILE.mp4", help="render the MuJoCo run off-screen")
     p.add_argument("--camera", choices=("top", "chase"), default="top")
     p.set_defaults(func=cmd_track)
+
+    p = sub.add_parser("validate", help="reproduce the paper's figures and tables, the Apollo "
+                       "kit in MuJoCo and robustness sweeps; write a report", allow_abbrev=False)
+    p.add_argument("--out", default="results", help="output folder (default results)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--quick", action="store_true", help="skip the SA tuning of Np and ld")
+    p.add_argument("--no-video", action="store_true", help="do not render MP4s")
+    p.set_defaults(func=cmd_validate)
 
     p = sub.add_parser("view", help="open the scenario's MuJoCo scene in the viewer",
                        allow_abbrev=False)

@@ -92,3 +92,93 @@ def plot_tracking(result, scenario: Scenario, path: str | Path) -> Path:
     out = save_figure(fig, path)
     plt.close(fig)
     return out
+
+
+def _finish(fig, path: str | Path) -> Path:
+    fig.tight_layout()
+    out = save_figure(fig, path)
+    plt.close(fig)
+    return out
+
+
+def plot_curvatures(curves: dict[str, tuple[np.ndarray, np.ndarray]], limit: float,
+                    title: str, path: str | Path) -> Path:
+    """|curvature| against x for several curves, with the limit (Figs. 4, 5, 6, 9)."""
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for label, (x, k) in curves.items():
+        ax.plot(x, np.abs(k), label=label)
+    ax.axhline(limit, color="r", ls="--", label=f"limit {limit:.4f} 1/m")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("|curvature| (1/m)")
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    return _finish(fig, path)
+
+
+def plot_sa(history: list[float], w_grid: np.ndarray, j_grid: np.ndarray, w1: float,
+            w1_paper: float, j_paper: float, path: str | Path) -> Path:
+    """SA best-so-far history (Fig. 8) and the J1(w1) landscape."""
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
+    a.plot(np.arange(1, len(history) + 1), history, "o-", ms=3)
+    a.set_xlabel("iteration (temperature step)")
+    a.set_ylabel("best J1")
+    a.set_title("simulated annealing on w1 (Fig. 8)")
+    b.plot(w_grid, j_grid)
+    b.plot([w1], [np.interp(w1, w_grid, j_grid)], "go", label=f"ours w1 = {w1:.3f}")
+    b.plot([w1_paper], [np.interp(w1_paper, w_grid, j_grid)], "rs",
+           label=f"paper w1 = {w1_paper} (its J1 {j_paper})")
+    b.set_ylim(min(j_grid) - 0.05, min(j_grid) + 0.6)
+    b.set_xlabel("w1")
+    b.set_ylabel("J1 (Eq. 16)")
+    b.legend(fontsize=8)
+    return _finish(fig, path)
+
+
+def plot_start_range(scenario: Scenario, ends: dict[str, tuple], path: str | Path) -> Path:
+    """Car outlines along the paths from the ends of the feasible start range (Figs. 10-11).
+
+    ``ends`` maps a label to (sampled path, k_max 1/m, clearance m).
+    """
+    fig, axes = plt.subplots(1, len(ends), figsize=(6 * len(ends), 4))
+    for ax, (label, (p, kmax, clr)) in zip(np.atleast_1d(axes), ends.items(), strict=True):
+        draw_scene(ax, scenario)
+        draw_outlines(ax, scenario, p.x, p.y, p.yaw, max(1, len(p) // 25), "tab:blue")
+        ax.plot(p.x, p.y, "b-")
+        ax.set_xlim(-1.0, scenario.slot.length + 3.0)
+        ax.set_ylim(-0.5, scenario.slot.depth + 3.0)
+        ax.set_title(f"{label}: k_max {kmax:.4f} 1/m (limit {scenario.vehicle.kappa_limit:.4f}),"
+                     f" clearance {clr:.3f} m", fontsize=9)
+    return _finish(fig, path)
+
+
+def plot_series(runs: dict[str, object], key: str, ylabel: str, title: str, path: str | Path,
+                scale: float = 1.0, reference: str | None = None) -> Path:
+    """One time series of several runs (Figs. 12, 13, 15, 16)."""
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for label, res in runs.items():
+        s = res.series
+        ax.plot(s["t"], s[key] * scale, label=label)
+    if reference:
+        first = next(iter(runs.values())).series
+        ax.plot(first["t"], first[reference] * scale, "k--", label="reference")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return _finish(fig, path)
+
+
+def plot_sweep(x: list[float], ys: dict[str, list[float]], xlabel: str, ylabel: str,
+               title: str, path: str | Path, logy: bool = False) -> Path:
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for label, y in ys.items():
+        ax.plot(x, y, "o-", label=label)
+    if logy:
+        ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return _finish(fig, path)

@@ -210,24 +210,35 @@ class StartRange:
                 "resolution_m": self.resolution_m}
 
 
-def start_feasibility(scenario: Scenario, x1: float, y1: float,
-                      w1: float | None = None) -> str | None:
-    """None when the start (x1, y1) gives a feasible hybrid path; otherwise the failing
-    constraint. The blend is ``w1`` if given, else that start's optimal w1 (exact minimiser of
-    J1)."""
+def start_check(scenario: Scenario, x1: float, y1: float, w1: float | None = None
+                ) -> tuple[str | None, Hybrid | None, float, Clearance | None]:
+    """Check one start: (failing constraint or None, hybrid, k_max, clearance).
+
+    The blend is ``w1`` if given, else that start's optimal w1 (exact minimiser of J1). Same
+    grids as :func:`plan` (J1 on ``N_GRID`` points, the path at 1 cm).
+    """
     goal = scenario.goal
     try:
         f, g = fit_curves((x1, y1), goal)
     except PlannerError:
-        return "sigmoid"
-    obj = J1Objective(f, g, x1, goal[0], n=801)
+        return "sigmoid", None, math.nan, None
+    obj = J1Objective(f, g, x1, goal[0])
     if w1 is None:
         w1, _ = obj.minimise_exact()
-    if obj.kappa_max(w1) > scenario.vehicle.kappa_limit:
-        return "curvature"
-    path = sample_path(Hybrid(f, g, w1), x1, goal[0], ds=0.02)
+    hybrid = Hybrid(f, g, w1)
+    kmax = obj.kappa_max(w1)
+    path = sample_path(hybrid, x1, goal[0])
     clr = clearance(scenario.vehicle, scenario.obstacles(), path.x, path.y, path.yaw)
-    return None if clr.collision_free else "obstacle"
+    if kmax > scenario.vehicle.kappa_limit:
+        return "curvature", hybrid, kmax, clr
+    return (None if clr.collision_free else "obstacle"), hybrid, kmax, clr
+
+
+def start_feasibility(scenario: Scenario, x1: float, y1: float,
+                      w1: float | None = None) -> str | None:
+    """None when the start (x1, y1) gives a feasible hybrid path; otherwise the failing
+    constraint (see :func:`start_check`)."""
+    return start_check(scenario, x1, y1, w1)[0]
 
 
 def scan_start_range(scenario: Scenario, *, resolution: float = 1e-3,
@@ -280,7 +291,9 @@ def scan_start_range(scenario: Scenario, *, resolution: float = 1e-3,
         x_max, b_max = float(xs[-1]), "scan_bound"
     else:
         x_max, b_max = edge(float(xs[i1]), float(xs[i1 + 1]))
-    return StartRange(math.ceil(x_min / resolution - 1e-9) * resolution if b_min != "scan_bound"
-                      else x_min,
-                      math.floor(x_max / resolution + 1e-9) * resolution if b_max != "scan_bound"
-                      else x_max, b_min, b_max, y1, resolution)
+    # snap inward onto the resolution grid: both ends stay feasible
+    if b_min != "scan_bound":
+        x_min = math.ceil(x_min / resolution - 1e-9) * resolution
+    if b_max != "scan_bound":
+        x_max = math.floor(x_max / resolution + 1e-9) * resolution
+    return StartRange(round(x_min, 9), round(x_max, 9), b_min, b_max, y1, resolution)

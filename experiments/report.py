@@ -1,0 +1,276 @@
+"""Markdown report: every number the paper reports beside the project's, with the reason for
+each difference. Works on partial results (stages not yet run are listed as pending)."""
+
+from __future__ import annotations
+
+PAPER = {
+    "quintic": [1.3407, 0.3752, -0.3587, 0.1399, -0.0183, 0.00078445],
+    "sigmoid": [12.7444, -0.4156, 1.9219, -0.8286],
+    "w1": 0.887, "J1": 3.105708, "sa_iteration": 30,
+    "start_range": (8.01, 8.41),
+    "np": 46, "nc": 9, "J2": 4.021, "np_iteration": 24,
+    "table2": {46: (0.0072, 0.6119), 25: (0.0075, 0.6591), 35: (0.0074, 0.6344),
+               45: (0.0072, 0.6192), 55: (0.0073, 0.6336)},
+    "ld": -0.5,
+    "mpc": {"max_lateral_error_m": 0.0072, "mean_lateral_error_m": 0.0043,
+            "final_lateral_error_m": 0.0036, "max_steer_rad": 0.5173,
+            "max_steer_error_rad": 0.0685, "mean_steer_error_rad": 0.0361,
+            "final_steer_error_rad": -0.0035, "max_yaw_error_rad": 0.0339,
+            "mean_yaw_error_rad": 0.0111, "final_yaw_rad": -0.0054},
+    "pp": {"max_lateral_error_m": 0.0087, "mean_lateral_error_m": 0.0056,
+           "final_lateral_error_m": 0.0045, "max_steer_rad": 0.5262,
+           "max_steer_error_rad": 0.2002, "mean_steer_error_rad": 0.0596,
+           "final_steer_error_rad": 0.0745, "max_yaw_error_rad": 0.0367,
+           "mean_yaw_error_rad": 0.0291, "final_yaw_rad": -0.0059},
+    "apollo_max_error_m": 0.057,
+}
+
+
+def _f(v, digits: int = 4) -> str:
+    if v is None:
+        return "n/a"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.{digits}g}" if abs(v) < 1e-3 and v != 0 else f"{v:.{digits}f}"
+    return str(v)
+
+
+def _table(header: list[str], rows: list[list]) -> list[str]:
+    out = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    out += ["| " + " | ".join(_f(c) if not isinstance(c, str) else c for c in r) + " |"
+            for r in rows]
+    return out + [""]
+
+
+def _range(d: dict) -> str:
+    return f"{d['min']:.3f} ({d['binds_min']}) to {d['max']:.3f} m ({d['binds_max']})"
+
+
+def _planner(r: dict) -> list[str]:
+    p = r["plan"]
+    lines = ["## Path planning (paper section 3)", ""]
+    lines += _table(["item", "paper", "parksuite", "note"], [
+        ["quintic from (8.15, 3.60), Eq. 11, a0..a5",
+         ", ".join(f"{c:.6g}" for c in PAPER["quintic"]),
+         ", ".join(f"{c:.6g}" for c in r["quintic_8.15"]), "fixed by the six constraints"],
+        ["sigmoid from (8.05, 3.60), Eq. 14, b0..b3",
+         ", ".join(f"{c:.4f}" for c in PAPER["sigmoid"]),
+         ", ".join(f"{c:.4f}" for c in r["sigmoid_8.05"]), "4x4 Newton solve, geometric guess"],
+        ["quintic breaks the limit (Fig. 5)", "(8.05, 3.60), (8.15, 3.70)",
+         ", ".join(f"({k})" for k, v in r["fig5"].items() if v["breaks_limit"]),
+         "limit tan(0.5546) / 2.6 = 0.2383 1/m"],
+        ["w1 by SA (Fig. 8)", _f(PAPER["w1"], 3), f"{p['w1']:.4f} (exact {p['w1_exact']:.4f})",
+         "J1 is flat near its minimum; see below"],
+        ["J1 at the optimum", _f(PAPER["J1"], 6), f"{p['J1']:.6f} (exact {p['J1_exact']:.6f})",
+         f"our J1 at the paper's w1 = 0.887 is {r['J1_at_paper_w1']:.6f}"],
+        ["SA iteration of the best", str(PAPER["sa_iteration"]), str(p["sa_best_iteration"]),
+         "seeded; depends on the random stream"],
+        ["feasible start x (Figs. 10-11)", "8.01 to 8.41 m",
+         _range(r["start_range"]["optimal_w1"]),
+         f"w1 re-optimised per start; with w1 fixed at 0.887: "
+         f"{r['start_range']['paper_w1_0.887']['min']:.3f} to "
+         f"{r['start_range']['paper_w1_0.887']['max']:.3f} m"],
+        ["hybrid from (8.05, 3.60): k start / goal / max (1/m)", "not given",
+         f"{p['curves']['hybrid']['kappa_start']:.4f} / {p['curves']['hybrid']['kappa_goal']:.4f}"
+         f" / {p['curves']['hybrid']['kappa_max']:.4f}", "below the 0.2383 limit"],
+    ])
+    lines += [
+        "Why w1 differs: Eq. (16) evaluated on the paper's own curves has its minimum at "
+        f"w1 = {p['w1_exact']:.3f} (J1 = {p['J1_exact']:.4f}); J1(0.887) = "
+        f"{r['J1_at_paper_w1']:.4f} is within 0.1 % of it, so the paper's value is not pinned "
+        "down by its own definition, and the paper's fitness 3.1057 is below the minimum of "
+        "Eq. (16), so its J1 must differ in a detail the text does not give. We report the "
+        "definition's minimiser and do not tune it toward 0.887.", "",
+        "Why the lower start limit differs: it is where the hybrid's k_max reaches the limit, "
+        f"and so moves with w1 ({r['start_range']['optimal_w1']['min']:.3f} m at the optimal "
+        f"w1, {r['start_range']['paper_w1_0.887']['min']:.3f} m at the paper's 0.887); the "
+        "upper limit is set by the front slot corner (paper 8.41 m, ours "
+        f"{r['start_range']['optimal_w1']['max']:.3f} m).", "",
+        "Figures: `figures/fig03_path.png`, `figures/fig04_06_09_curvature.png`, "
+        "`figures/fig05_quintic_starts.png`, `figures/fig08_sa_w1.png`, "
+        "`figures/fig10_11_start_range.png`.", ""]
+    return lines
+
+
+def _vehicle(r: dict) -> list[str]:
+    lo, hi = r["wheelbase_interval_quintic_m"]
+    lines = ["## Vehicle table (paper Table 3, missing: re-derived)", ""]
+    lines += _table(["quantity", "derivation", "value", "chosen"], [
+        ["wheelbase", "quintic 8.15 meets, 8.05 breaks tan(delta_max)/l",
+         f"{lo:.3f} < l <= {hi:.3f} m", f"{r['chosen']['wheelbase']} m"],
+        ["wheelbase", "hybrid lower start limit 8.01 m binds (optimal w1 / w1 = 0.887)",
+         f"{r['wheelbase_from_hybrid_limit_8.01_optimal_w1_m']:.3f} / "
+         f"{r['wheelbase_from_hybrid_limit_8.01_paper_w1_m']:.3f} m", ""],
+        ["rear overhang", "goal x 1.20 - e1", f"{r['rear_overhang_m']:.3f} m",
+         f"{r['chosen']['rear_overhang']} m"],
+        ["width", "2 (Lp - e2 - goal y)", f"{r['width_m']:.3f} m", f"{r['chosen']['width']} m"],
+        ["front overhang", "start 8.41 m just clears the front slot corner",
+         f"{r['front_overhang_clearing_8.41_m']:.3f} m", f"{r['chosen']['front_overhang']} m"],
+        ["start y", "Lp + e3 + W/2", f"{r['start_y_from_e3_m']:.3f} m", "paper uses 3.60 m"],
+    ])
+    lines += ["The paper's lower start limit of 8.01 m is consistent with the quintic interval "
+              "only with the paper's own w1 = 0.887 (l = "
+              f"{r['wheelbase_from_hybrid_limit_8.01_paper_w1_m']:.3f} m); with the optimal w1 of "
+              "Eq. (16) the same limit would need a longer wheelbase than the quintic allows. "
+              "SPEC's 2.6 m sits inside both constraints.", ""]
+    return lines
+
+
+def _tracking(r: dict) -> list[str]:
+    lines = ["## Tracking, kinematic loop (paper sections 4 and 5.1)", "",
+             "Steer-rate limit w_max = 1.0 rad/s (the paper gives none), T = 0.05 s, "
+             "reference speed 1 m/s reversing with a trapezoidal profile (0.5 m/s^2).", ""]
+    if "tune_np" in r:
+        tn, tl = r["tune_np"], r["tune_ld"]
+        lines += _table(["item", "paper", "parksuite", "note"], [
+            ["Np by SA (J2, Eq. 37)", f"{PAPER['np']} (Nc {PAPER['nc']})",
+             f"{tn['best']} (Nc {tn['Nc']})", f"{tn['n_simulations']} distinct simulations"],
+            ["J2 at the best", _f(PAPER["J2"], 3), _f(tn["fitness"], 4),
+             "J2 = int |e| / 0.35 dt; the paper's 4.021 cannot come from mm errors over 10 s"],
+            ["SA iteration of the best", str(PAPER["np_iteration"]), str(tn["best_iteration"]),
+             ""],
+            ["preview distance ld by SA (J3, Eq. 40)", _f(PAPER["ld"], 2), _f(tl["best"], 2),
+             "J3 falls as |ld| shrinks until the loop goes unstable; see the note"],
+        ])
+        lines += ["Why Np and ld differ: in a noise-free kinematic loop the tracking error is "
+                  "sub-millimetre for every Np in [25, 55] (Table 2 below), so J2 is flat and the "
+                  "SA's pick carries no weight; for pure pursuit J3 = 10 E_tot + var(delta) keeps "
+                  "falling as the preview shortens until the loop turns unstable, so the SA "
+                  "lands next to that edge. The paper's -0.5 m is used for the comparisons "
+                  "below, as in the paper.", ""]
+    rows = []
+    for t in r["table2"]:
+        paper = PAPER["table2"].get(t["Np"], (None, None))
+        rows.append([f"({t['Np']}, {t['Nc']})", _f(paper[0]), _f(t["max_lateral_error_m"]),
+                     _f(paper[1]), _f(t["total_lateral_error_m"])])
+    lines += ["Table 2 (max and total lateral error):", ""]
+    lines += _table(["(Np, Nc)", "paper max (m)", "ours max (m)", "paper total (m)",
+                     "ours total (m)"], rows)
+    keys = list(PAPER["mpc"])
+    rows = [[k, _f(PAPER["mpc"][k]), _f(r["mpc"][k]), _f(PAPER["pp"][k]), _f(r["pp"][k])]
+            for k in keys]
+    lines += ["MPC (Np 46, Nc 9) against pure pursuit (ld -0.5 m), Figs. 14-16:", ""]
+    lines += _table(["metric", "paper MPC", "ours MPC", "paper PP", "ours PP"], rows)
+    lines += [
+        f"MPC step: median {r['mpc']['mpc_step_ms_median']:.3f} ms, p99 "
+        f"{r['mpc']['mpc_step_ms_p99']:.3f} ms. Our errors are below the paper's: with the "
+        "steer-rate limit at 1 rad/s and no sensor noise the kinematic loop tracks to "
+        "sub-millimetre (the sweep below shows how the error grows as w_max falls). The "
+        "steering-angle errors are dominated by the first samples, where the hybrid path "
+        "starts with non-zero curvature (k_start = 0.040 1/m, delta_ref = 0.104 rad) and the "
+        "car starts with straight wheels.", "",
+        "Figures: `figures/fig12_np.png`, `figures/fig13_speed.png`, "
+        "`figures/fig14a_mpc.png`, `figures/fig14b_pp.png`, `figures/fig15b_steer.png`, "
+        "`figures/fig16a_lateral.png`, `figures/fig16b_steer_err.png`, "
+        "`figures/fig16c_yaw.png`.", ""]
+    return lines
+
+
+def _steer_rate(r: dict) -> list[str]:
+    rows = [[_f(x["w_max_rad_s"], 2), x["mpc"]["status"], _f(x["mpc"]["max_lateral_error_m"]),
+             x["pp"]["status"], _f(x["pp"]["max_lateral_error_m"])] for x in r["rows"]]
+    return (["## Sensitivity to the steer-rate limit w_max (kinematic)", ""]
+            + _table(["w_max (rad/s)", "MPC status", "MPC max lat. error (m)", "PP status",
+                      "PP max lat. error (m)"], rows)
+            + ["Figure: `figures/sweep_w_max.png`.", ""])
+
+
+def _start_errors(r: dict) -> list[str]:
+    rows = [[k, f"({v['start'][0]:.2f}, {v['start'][1]:.2f})", v["feasible"],
+             _f(v["kappa_max"]), v["status"], _f(v["max_lateral_error_m"])]
+            for k, v in r.items()]
+    return (["## Start positioning errors of 0.1 m (Fig. 5's question, hybrid path + MPC)", ""]
+            + _table(["error", "start", "plan feasible", "k_max (1/m)", "MPC status",
+                      "max lat. error (m)"], rows))
+
+
+def _max_vehicle(r: dict) -> list[str]:
+    return ["## Largest car (Fig. 17): 4.45 x 1.84 m", "",
+            f"Plan: feasible {_f(r['plan']['feasible'])}, min clearance "
+            f"{r['plan']['min_clearance_m']:.3f} m ({r['plan']['nearest_obstacle']}); kinematic "
+            f"MPC {r['kinematic']['status']}, MuJoCo MPC {r['mujoco']['status']} (max lateral "
+            f"error {r['mujoco']['max_lateral_error_m']:.4f} m); 0.1 m wider, the plan is "
+            f"feasible: {_f(r['wider_by_0.1m_plan_feasible'])}. Paper: 4.45 x 1.84 m is the "
+            "largest car that parks.", "", "Figure: `figures/fig17_max_vehicle.png`.", ""]
+
+
+def _mujoco_table(r: dict, title: str, paper_note: str) -> list[str]:
+    keys = ["status", "max_lateral_error_m", "mean_lateral_error_m", "final_position_error_m",
+            "max_steer_error_rad", "max_yaw_error_rad", "final_yaw_rad", "min_clearance_m",
+            "max_slip_angle_rad", "max_wheel_speed_slip", "max_wheel_steer_tracking_error_rad",
+            "real_time_factor"]
+    rows = [[k, _f(r["mpc_kinematic"].get(k)), _f(r["mpc"].get(k)), _f(r["pp_kinematic"].get(k)),
+             _f(r["pp"].get(k))] for k in keys]
+    return ([f"## {title}", ""]
+            + _table(["metric", "MPC kinematic", "MPC MuJoCo", "PP kinematic", "PP MuJoCo"],
+                     rows) + [paper_note, ""])
+
+
+def _video(r: dict) -> str:
+    v = r.get("video")
+    if not v:
+        return ""
+    return (f" Video `{v['path']}`: {v['frames']} frames at 640x480, 30 fps, run and rendered "
+            f"in {v['wall_s']:.1f} s ({v['frames_per_s']:.1f} frames/s including the physics).")
+
+
+def _friction(r: dict) -> list[str]:
+    rows = [[_f(x["friction"], 2), x["mpc"]["status"], _f(x["mpc"]["max_lateral_error_m"]),
+             _f(x["mpc"]["max_slip_angle_rad"]), x["pp"]["status"],
+             _f(x["pp"]["max_lateral_error_m"])] for x in r["rows"]]
+    return (["## MuJoCo robustness: tyre-road friction", ""]
+            + _table(["friction", "MPC status", "MPC max lat. error (m)", "MPC max slip (rad)",
+                      "PP status", "PP max lat. error (m)"], rows)
+            + ["Cornering at 1 m/s on a 6 m radius needs a friction of only about 0.02, but "
+               "pulling away the PID saturates at full drive (3 m/s^2 on the rear wheels, "
+               "which carry about 45 % of the weight) and no traction control is modelled: "
+               "once the friction cannot carry that, the rear wheels spin, the car slides and "
+               "the run ends in a collision, reported as such. Above that, friction does not "
+               "change the results (no tyre saturates).", ""])
+
+
+def render_report(results: dict) -> str:
+    """The report for whatever stages ``results`` holds."""
+    lines = ["# parksuite validation report", "",
+             "Paper: \"Parallel Parking Path Planning and Tracking Control Based on Simulated "
+             "Annealing Algorithm\"; method as distilled in SPEC.md. Every figure the paper "
+             "reports is beside ours; where they differ the reason is given. Seed "
+             f"{results.get('seed')}" + (" (quick run: no SA tuning of Np and ld)"
+                                         if results.get("quick") else "") + ".", ""]
+    sections = [("planner", _planner), ("vehicle", _vehicle), ("tracking", _tracking),
+                ("steer_rate", _steer_rate), ("start_errors", _start_errors),
+                ("max_vehicle", _max_vehicle)]
+    for key, fn in sections:
+        if key in results:
+            lines += fn(results[key])
+    if "mujoco" in results:
+        lines += _mujoco_table(results["mujoco"], "Physics: paper scenario in MuJoCo",
+                               "The paper's simulation is kinematic only; MuJoCo adds tyre "
+                               "contact, steering-servo dynamics and a drivetrain. Real-time "
+                               "factors are for headless runs. Figure "
+                               "`figures/mujoco_paper_mpc.png`." + _video(results["mujoco"]))
+    if "apollo_kit" in results:
+        r = results["apollo_kit"]
+        worst = max(r["mpc"]["max_lateral_error_m"], r["pp"]["max_lateral_error_m"])
+        lines += _mujoco_table(
+            r, "Apollo kit (1.43 x 0.89 m car, 3.0 x 1.5 m slot) in MuJoCo",
+            f"Paper (real vehicle): max tracking error {PAPER['apollo_max_error_m']} m. Ours in "
+            f"MuJoCo: MPC {r['mpc']['max_lateral_error_m']:.4f} m, PP "
+            f"{r['pp']['max_lateral_error_m']:.4f} m (worst {worst:.4f} m). A simulated kit "
+            "has no localisation noise, actuator delay or uneven ground, which the real "
+            "test had. Planned start ("
+            f"{r['plan']['start'][0]:.3f}, {r['plan']['start'][1]:.3f}) m, goal "
+            f"({r['plan']['goal'][0]:.3f}, {r['plan']['goal'][1]:.3f}) m, both derived from the "
+            f"margins; feasible start x {r['start_range']['min']:.3f} to "
+            f"{r['start_range']['max']:.3f} m." + _video(r))
+    if "friction" in results:
+        lines += _friction(results["friction"])
+    pending = [k for k, _ in sections if k not in results] + [
+        k for k in ("mujoco", "apollo_kit", "friction") if k not in results]
+    if pending:
+        lines += [f"Pending stages: {', '.join(pending)}.", ""]
+    if results.get("stages"):
+        lines += ["Stage times (s): " + ", ".join(f"{k} {v}" for k, v in
+                                                  results["stages"].items()), ""]
+    return "\n".join(lines) + "\n"

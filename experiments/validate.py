@@ -1,0 +1,289 @@
+"""The full validation run (``parksuite validate``, ``make run``): every figure and table of the
+paper reproduced beside the paper's numbers, the vehicle table re-derived, the Apollo-kit
+scenario in MuJoCo, robustness sweeps, and a Markdown report.
+
+Stages run in order; after each one ``results.json`` is rewritten atomically, so an interrupted
+run keeps what it finished. Figures go to ``figures/`` beside it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from experiments import plots
+from experiments.io import write_atomic, write_json
+from experiments.report import render_report
+from experiments.tuning import table2, tune_ld, tune_np
+from models import Scenario, get_scenario
+from planner import Quintic, plan, sample_path, scan_start_range
+from planner.curves import curvature
+from planner.plan import J1Objective, fit_curves, start_check
+from sim import track
+
+PAPER_GOAL = (1.20, 1.48)
+FIG5_STARTS = [(8.05, 3.60), (8.15, 3.60), (8.15, 3.70), (8.25, 3.60), (8.15, 3.50)]
+W_MAX_SWEEP = [0.5, 0.75, 1.0, 1.5, 2.0]  # rad/s
+START_ERRORS = {"+x": (0.1, 0.0), "-x": (-0.1, 0.0), "+y": (0.0, 0.1), "-y": (0.0, -0.1)}
+FRICTION_SWEEP = [1.0, 0.3, 0.1, 0.05, 0.02]
+PAPER_W1 = 0.887
+
+
+class Validation:
+    """Runs the stages and keeps their results."""
+
+    def __init__(self, out: str | Path, *, seed: int = 0, quick: bool = False,
+                 video: bool = True, log: Callable[[str], None] | None = None) -> None:
+        self.out = Path(out)
+        self.fig_dir = self.out / "figures"
+        self.seed, self.quick, self.video = seed, quick, video
+        self.log = log or (lambda msg: None)
+        self.results: dict = {"seed": seed, "quick": quick, "stages": {}}
+        self.paper = get_scenario("paper")
+        self.paper_plan = plan(self.paper, seed=seed)
+
+    def fig(self, name: str) -> Path:
+        return self.fig_dir / name
+
+    def run(self) -> dict:
+        stages = [("planner", self.stage_planner), ("vehicle", self.stage_vehicle),
+                  ("tracking", self.stage_tracking), ("steer_rate", self.stage_steer_rate),
+                  ("start_errors", self.stage_start_errors),
+                  ("max_vehicle", self.stage_max_vehicle), ("mujoco", self.stage_mujoco),
+                  ("apollo_kit", self.stage_apollo_kit), ("friction", self.stage_friction)]
+        for name, fn in stages:
+            t0 = time.perf_counter()
+            self.log(f"stage {name} ...")
+            self.results[name] = fn()
+            self.results["stages"][name] = round(time.perf_counter() - t0, 2)
+            self.save()
+        return self.results
+
+    def save(self) -> None:
+        write_json(self.out / "results.json", self.results)
+        write_atomic(self.out / "report.md", render_report(self.results))
+
+    # ------------------------------------------------------------------ planner (sec. 3)
+    def stage_planner(self) -> dict:
+        sc, pr = self.paper, self.paper_plan
+        vehicle = sc.vehicle
+        q815 = Quintic.fit((8.15, 3.60), PAPER_GOAL)
+        fig5, curves5 = {}, {}
+        for st in FIG5_STARTS:
+            f = Quintic.fit(st, PAPER_GOAL)
+            x = np.linspace(PAPER_GOAL[0], st[0], 4001)
+            _, d1, d2 = f.derivs(x)
+            k = curvature(d1, d2)
+            fig5[f"{st[0]:.2f},{st[1]:.2f}"] = {
+                "kappa_max": float(np.abs(k).max()),
+                "breaks_limit": bool(np.abs(k).max() > vehicle.kappa_limit)}
+            curves5[f"quintic from {st}"] = (x, k)
+        plots.plot_curvatures(curves5, vehicle.kappa_limit, "Fig. 5: quintic from nearby starts",
+                              self.fig("fig05_quintic_starts.png"))
+        x = np.linspace(PAPER_GOAL[0], sc.start[0], 4001)
+        curves = {name: (x, curvature(*c.derivs(x)[1:])) for name, c in (
+            ("quintic f", pr.quintic), ("sigmoid g", pr.sigmoid), ("hybrid h", pr.hybrid))}
+        plots.plot_curvatures(curves, vehicle.kappa_limit,
+                              "Figs. 4, 6, 9: curvature from (8.05, 3.60)",
+                              self.fig("fig04_06_09_curvature.png"))
+        plots.plot_plan(pr, self.fig("fig03_path.png"))
+        obj = J1Objective(pr.quintic, pr.sigmoid, sc.start[0], sc.goal[0])
+        w_grid = np.linspace(0.0, 1.0, 501)
+        j_grid = np.array([obj.exact(w) for w in w_grid])
+        plots.plot_sa(list(pr.sa.history), w_grid, j_grid, pr.w1, PAPER_W1, 3.105708,
+                      self.fig("fig08_sa_w1.png"))
+        ranges = {"optimal_w1": scan_start_range(sc).to_dict(),
+                  "paper_w1_0.887": scan_start_range(sc, w1=PAPER_W1).to_dict()}
+        r = ranges["optimal_w1"]
+        ends = {}
+        for x1 in (r["min"], r["max"]):
+            _, hybrid, kmax, clr = start_check(sc, x1, 3.60)
+            ends[f"start x = {x1:.3f} m"] = (sample_path(hybrid, x1, sc.goal[0]), kmax,
+                                             clr.min_clearance_m)
+        plots.plot_start_range(sc, ends, self.fig("fig10_11_start_range.png"))
+        d = pr.to_dict()
+        d.pop("sa_history")
+        return {
+            "quintic_8.15": list(q815.coeffs),
+            "sigmoid_8.05": list(pr.sigmoid.b),
+            "fig5": fig5,
+            "plan": d,
+            "J1_at_paper_w1": float(obj.exact(PAPER_W1)),
+            "sa_history": list(pr.sa.history),
+            "start_range": ranges,
+        }
+
+    # ------------------------------------------------------------------ vehicle table
+    def stage_vehicle(self) -> dict:
+        """Re-derive SPEC's inferred vehicle from the paper's own thresholds."""
+        sc = self.paper
+        v = sc.vehicle
+        tan_d = math.tan(v.max_steer)
+        k815 = self.results["planner"]["fig5"]["8.15,3.60"]["kappa_max"]
+        k805 = self.results["planner"]["fig5"]["8.05,3.60"]["kappa_max"]
+        out = {"wheelbase_interval_quintic_m": [tan_d / k805, tan_d / k815]}
+        for label, w1 in (("optimal_w1", None), ("paper_w1", PAPER_W1)):
+            f, g = fit_curves((8.01, 3.60), PAPER_GOAL)
+            obj = J1Objective(f, g, 8.01, PAPER_GOAL[0])
+            w = obj.minimise_exact()[0] if w1 is None else w1
+            out[f"wheelbase_from_hybrid_limit_8.01_{label}_m"] = tan_d / obj.kappa_max(w)
+        out["rear_overhang_m"] = PAPER_GOAL[0] - sc.margins.e1
+        out["width_m"] = 2.0 * (sc.slot.depth - sc.margins.e2 - PAPER_GOAL[1])
+        # front overhang at which the start 8.41 m just clears the front slot corner
+        lo, hi = 0.3, 1.5
+        for _ in range(40):
+            mid = 0.5 * (lo + hi)
+            car = dataclasses.replace(v, front_overhang=mid)
+            res = plan(dataclasses.replace(sc, vehicle=car, start_xy=(8.41, 3.60)),
+                       seed=self.seed)
+            lo, hi = (mid, hi) if res.collision_free else (lo, mid)
+        out["front_overhang_clearing_8.41_m"] = lo
+        out["start_y_from_e3_m"] = sc.slot.depth + sc.margins.e3 + out["width_m"] / 2
+        out["chosen"] = {"wheelbase": v.wheelbase, "front_overhang": v.front_overhang,
+                         "rear_overhang": v.rear_overhang, "width": v.width,
+                         "length": v.length}
+        return out
+
+    # ------------------------------------------------------------------ tracking (sec. 4)
+    def stage_tracking(self) -> dict:
+        sc, pr = self.paper, self.paper_plan
+        out: dict = {}
+        if not self.quick:
+            tn = tune_np(sc, seed=self.seed, plan_result=pr)
+            tl = tune_ld(sc, seed=self.seed, plan_result=pr)
+            out["tune_np"] = {**tn.to_dict(), "Nc": max(1, round(0.2 * tn.best))}
+            out["tune_ld"] = tl.to_dict()
+        out["table2"] = table2(sc, plan_result=pr)
+        runs_np = {f"Np = {n}": track(sc, "mpc", np_=n, plan_result=pr) for n in (25, 35, 46, 55)}
+        plots.plot_series(runs_np, "lat_err", "lateral error (mm)",
+                          "Fig. 12: MPC lateral error for several Np", self.fig("fig12_np.png"),
+                          scale=1e3)
+        mpc = track(sc, "mpc", np_=46, plan_result=pr)
+        pp = track(sc, "pp", ld=-0.5, plan_result=pr)
+        runs = {"MPC (Np 46)": mpc, "PP (ld -0.5 m)": pp}
+        plots.plot_series({"MPC": mpc}, "v", "speed (m/s)", "Fig. 13: PID speed tracking",
+                          self.fig("fig13_speed.png"), reference=None)
+        plots.plot_tracking(mpc, sc, self.fig("fig14a_mpc.png"))
+        plots.plot_tracking(pp, sc, self.fig("fig14b_pp.png"))
+        plots.plot_series(runs, "steer", "front-wheel angle (rad)", "Fig. 15b: front-wheel angle",
+                          self.fig("fig15b_steer.png"), reference="steer_ref")
+        plots.plot_series(runs, "lat_err", "lateral error (mm)", "Fig. 16a: lateral error",
+                          self.fig("fig16a_lateral.png"), scale=1e3)
+        plots.plot_series(runs, "steer_err", "front-wheel angle error (rad)",
+                          "Fig. 16b: front-wheel angle error", self.fig("fig16b_steer_err.png"))
+        plots.plot_series(runs, "yaw_err", "yaw error (rad)", "Fig. 16c: yaw error",
+                          self.fig("fig16c_yaw.png"))
+        out["mpc"] = mpc.to_dict()
+        out["pp"] = pp.to_dict()
+        if not self.quick:
+            out["mpc_tuned"] = track(sc, "mpc", np_=int(out["tune_np"]["best"]),
+                                     plan_result=pr).to_dict()
+            out["pp_tuned"] = track(sc, "pp", ld=out["tune_ld"]["best"],
+                                    plan_result=pr).to_dict()
+        return out
+
+    def stage_steer_rate(self) -> dict:
+        """Sensitivity of the kinematic loop to the front-wheel rate limit w_max."""
+        sc, pr = self.paper, self.paper_plan
+        rows = []
+        for w in W_MAX_SWEEP:
+            car = dataclasses.replace(sc.vehicle, max_steer_rate=w)
+            scw = dataclasses.replace(sc, vehicle=car)
+            row = {"w_max_rad_s": w}
+            for ctrl in ("mpc", "pp"):
+                d = track(scw, ctrl, plan_result=pr).to_dict()
+                row[ctrl] = {"status": d["status"], "max_lateral_error_m":
+                             d["max_lateral_error_m"], "max_steer_error_rad":
+                             d["max_steer_error_rad"]}
+            rows.append(row)
+        plots.plot_sweep(W_MAX_SWEEP, {c.upper(): [r[c]["max_lateral_error_m"] * 1e3
+                                                   for r in rows] for c in ("mpc", "pp")},
+                         "w_max (rad/s)", "max lateral error (mm)",
+                         "sensitivity to the steer-rate limit", self.fig("sweep_w_max.png"),
+                         logy=True)
+        return {"rows": rows}
+
+    def stage_start_errors(self) -> dict:
+        """Fig. 5's positioning errors (0.1 m each way) planned and tracked (MPC, kinematic)."""
+        sc = self.paper
+        rows = {}
+        for label, (dx, dy) in START_ERRORS.items():
+            s2 = sc.with_start((sc.start[0] + dx, sc.start[1] + dy))
+            pr = plan(s2, seed=self.seed)
+            d = track(s2, "mpc", plan_result=pr).to_dict()
+            rows[label] = {"start": list(s2.start), "feasible": pr.feasible,
+                           "reason": pr.reason, "w1": pr.w1,
+                           "kappa_max": pr.curves["hybrid"].kappa_max,
+                           "status": d["status"],
+                           "max_lateral_error_m": d["max_lateral_error_m"],
+                           "final_position_error_m": d["final_position_error_m"]}
+        return rows
+
+    def stage_max_vehicle(self) -> dict:
+        sc = get_scenario("max-vehicle")
+        pr = plan(sc, seed=self.seed)
+        plots.plot_plan(pr, self.fig("fig17_max_vehicle.png"))
+        out = {"plan": {"feasible": pr.feasible, "min_clearance_m": pr.clearance.min_clearance_m,
+                        "nearest_obstacle": pr.clearance.nearest_obstacle}}
+        for sim in ("kinematic", "mujoco"):
+            out[sim] = track(sc, "mpc", sim=sim, plan_result=pr).to_dict()
+        wider = dataclasses.replace(sc, vehicle=dataclasses.replace(sc.vehicle, width=1.94))
+        out["wider_by_0.1m_plan_feasible"] = plan(wider, seed=self.seed).feasible
+        return out
+
+    # ------------------------------------------------------------------ MuJoCo
+    def _mujoco_runs(self, sc: Scenario, video_name: str | None) -> dict:
+        pr = self.paper_plan if sc.name == "paper" else plan(sc, seed=self.seed)
+        out = {}
+        for ctrl in ("mpc", "pp"):
+            res = track(sc, ctrl, sim="mujoco", plan_result=pr)  # headless: honest RTF
+            out[ctrl] = res.to_dict()
+            out[f"{ctrl}_kinematic"] = track(sc, ctrl, plan_result=pr).to_dict()
+            if ctrl == "mpc":
+                plots.plot_tracking(res, sc, self.fig(f"mujoco_{sc.name}_mpc.png"))
+        if video_name and self.video:
+            t0 = time.perf_counter()
+            res = track(sc, "mpc", sim="mujoco", plan_result=pr,
+                        plant_options={"video": str(self.out / video_name), "camera": "top"})
+            wall = time.perf_counter() - t0
+            frames = math.floor((res.series["t"][-1] + 0.05) * 30) + 1
+            out["video"] = {"path": video_name, "frames": frames, "wall_s": wall,
+                            "frames_per_s": frames / wall, "status": res.status.value}
+        return out
+
+    def stage_mujoco(self) -> dict:
+        return self._mujoco_runs(self.paper, "paper_mpc_top.mp4")
+
+    def stage_apollo_kit(self) -> dict:
+        sc = get_scenario("apollo-kit")
+        pr = plan(sc, seed=self.seed)
+        out = {"plan": {k: v for k, v in pr.to_dict().items() if k != "sa_history"},
+               "vehicle": dataclasses.asdict(sc.vehicle),
+               "start_range": scan_start_range(sc).to_dict()}
+        out.update(self._mujoco_runs(sc, "apollo_kit_mpc_top.mp4"))
+        return out
+
+    def stage_friction(self) -> dict:
+        """MuJoCo robustness: tyre-road friction."""
+        from sim.mujoco_plant import load_model
+
+        sc, pr = self.paper, self.paper_plan
+        rows = []
+        for mu in FRICTION_SWEEP:
+            m = load_model(sc)
+            for g in range(m.ngeom):
+                if m.geom_contype[g] & 1:  # tyres and ground
+                    m.geom_friction[g][0] = mu
+            row = {"friction": mu}
+            for ctrl in ("mpc", "pp"):
+                d = track(sc, ctrl, sim="mujoco", plan_result=pr,
+                          plant_options={"model": m}).to_dict()
+                row[ctrl] = {k: d[k] for k in ("status", "max_lateral_error_m",
+                                               "final_position_error_m", "max_slip_angle_rad")}
+            rows.append(row)
+        return {"rows": rows}
