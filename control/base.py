@@ -29,6 +29,7 @@ class Command:
     steer: float  # rad
     speed: float  # m/s
     solver_status: str = "n/a"
+    solver_code: int = 0  # OSQP's status value (1: solved); 0 without a solver
     solve_ms: float = 0.0
     failed: bool = False
     give_up: bool = False

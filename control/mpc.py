@@ -336,5 +336,6 @@ class MPCController:
         u = np.clip(u, -self.u_max, self.u_max)
         self._u_prev, self._ur_prev = u, ur0
         ms = (time.perf_counter() - t0) * 1e3
-        return Command(steer=float(u[1]), speed=float(u[0]), solver_status=status, solve_ms=ms,
-                       failed=not ok, give_up=self._failures >= self.cfg.max_failures)
+        return Command(steer=float(u[1]), speed=float(u[0]), solver_status=status,
+                       solver_code=int(ext.info.status_val), solve_ms=ms, failed=not ok,
+                       give_up=self._failures >= self.cfg.max_failures)

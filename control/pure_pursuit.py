@@ -30,13 +30,16 @@ class PurePursuit:
         rad; the output is clipped to +/- this.
     preview : float
         Preview distance ld, m (negative: reversing, as in the paper).
+    dt : float
+        Control period, s (the speed command holds for it).
     """
 
     def __init__(self, reference: Reference, *, wheelbase: float, max_steer: float,
-                 preview: float = -0.5) -> None:
+                 preview: float = -0.5, dt: float = 0.05) -> None:
         if preview == 0 or not math.isfinite(preview):
             raise ValueError(f"preview: must be a non-zero distance in m, got {preview}")
         self.ref, self.l, self.max_steer, self.preview = reference, wheelbase, max_steer, preview
+        self.dt = dt
 
     def reset(self) -> None:
         self.ref.reset()
@@ -48,9 +51,7 @@ class PurePursuit:
         e = -math.sin(obs.yaw) * dx + math.cos(obs.yaw) * dy
         delta = math.atan(2.0 * self.l * e / (self.preview * self.preview))
         delta = min(max(delta, -self.max_steer), self.max_steer)
-        t = self.ref.profile.t_at(s)
-        speed = self.ref.direction * float(self.ref.profile.speed_at(t + 0.05))
-        return Command(steer=delta, speed=speed)
+        return Command(steer=delta, speed=self.ref.speed_command(s, self.dt))
 
     def _preview_point(self, s: float) -> tuple[float, float]:
         """Path point at arc length s; beyond the goal, the straight extension of the path

@@ -52,10 +52,6 @@ class SpeedProfile:
         """Distance travelled at time t (s), m."""
         return self.s_and_speed(t)[0]
 
-    def speed_at(self, t: np.ndarray) -> np.ndarray:
-        """|speed| at time t (s), m/s."""
-        return self.s_and_speed(t)[1]
-
     def t_at(self, s: float) -> float:
         """Inverse of :meth:`s_at` (s)."""
         peak, ta, tc = self._phases
@@ -83,10 +79,9 @@ class Reference:
         self.wheelbase = wheelbase
         self.delta = np.arctan(wheelbase * path.kappa)
         self._xy = np.stack([path.x, path.y], axis=1)
-        self._table = np.stack([path.x, path.y, path.yaw, self.delta], axis=1)
         self._ds = float(path.s[1] - path.s[0])  # samples are uniform in s
         self._xl, self._yl, self._sl = path.x.tolist(), path.y.tolist(), path.s.tolist()
-        self._rows = self._table.tolist()
+        self._rows = np.stack([path.x, path.y, path.yaw, self.delta], axis=1).tolist()
         self._last = 0
 
     @property
@@ -141,18 +136,12 @@ class Reference:
         row0, row1 = self._rows[i], self._rows[i + 1]
         return tuple(a + w * (b - a) for a, b in zip(row0, row1, strict=True))
 
-    def at_s(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(x, y, yaw, delta_ref) at arc length(s) s, m."""
-        out = self._interp(np.asarray(s, dtype=float))
-        return out[..., 0], out[..., 1], out[..., 2], out[..., 3]
-
-    def _interp(self, s: np.ndarray) -> np.ndarray:
-        """Linear interpolation of (x, y, yaw, delta) on the uniform s grid."""
-        n = self._table.shape[0]
-        u = np.minimum(np.maximum(s * (1.0 / self._ds), 0.0), n - 1.0)
-        i0 = np.minimum(u.astype(np.intp), n - 2)
-        w = (u - i0)[..., None]
-        return self._table[i0] * (1.0 - w) + self._table[i0 + 1] * w
+    def speed_command(self, s_now: float, dt: float) -> float:
+        """Signed zero-order-hold speed over the next ``dt`` s from the point at ``s_now``:
+        (s(t + dt) - s(t)) / dt on the profile, m/s (non-zero at rest at the start)."""
+        t0 = self.profile.t_at(s_now)
+        s0, s1 = self.profile.s_at(np.array([t0, t0 + dt]))
+        return self.direction * float(s1 - s0) / dt
 
     def horizon(self, s_now: float, n: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """Reference states (n + 1, 3) at t(s_now) + i dt and controls (n + 1, 2), i = 0..n.

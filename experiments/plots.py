@@ -16,6 +16,13 @@ from models import Scenario  # noqa: E402
 from planner import PlanResult, car_corners  # noqa: E402
 
 
+def _finish(fig, path: str | Path) -> Path:
+    fig.tight_layout()
+    out = save_figure(fig, path)
+    plt.close(fig)
+    return out
+
+
 def draw_scene(ax, scenario: Scenario) -> None:
     """Slot lines, kerb and neighbouring cars (paper Fig. 2)."""
     s = scenario.slot
@@ -58,10 +65,7 @@ def plot_plan(result: PlanResult, path: str | Path) -> Path:
     ax2.set_xlabel("x (m)")
     ax2.set_ylabel("|curvature| (1/m)")
     ax2.legend(fontsize=8)
-    fig.tight_layout()
-    out = save_figure(fig, path)
-    plt.close(fig)
-    return out
+    return _finish(fig, path)
 
 
 def plot_tracking(result, scenario: Scenario, path: str | Path) -> Path:
@@ -88,17 +92,7 @@ def plot_tracking(result, scenario: Scenario, path: str | Path) -> Path:
     for a in (axes[0, 1], axes[1, 0], axes[1, 1]):
         a.set_xlabel("t (s)")
         a.grid(alpha=0.3)
-    fig.tight_layout()
-    out = save_figure(fig, path)
-    plt.close(fig)
-    return out
-
-
-def _finish(fig, path: str | Path) -> Path:
-    fig.tight_layout()
-    out = save_figure(fig, path)
-    plt.close(fig)
-    return out
+    return _finish(fig, path)
 
 
 def plot_curvatures(curves: dict[str, tuple[np.ndarray, np.ndarray]], limit: float,

@@ -77,6 +77,3 @@ class KinematicPlant:
                 st.y -= (math.cos(st.yaw + dyaw) - math.cos(st.yaw)) / curv
             st.yaw += dyaw
             st.t += h
-
-    def pose(self) -> tuple[float, float, float]:
-        return self.state.x, self.state.y, self.state.yaw

@@ -76,7 +76,7 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
     timeout = timeout if timeout is not None else reference.duration + 15.0
     rec: dict[str, list] = {k: [] for k in (
         "t", "x", "y", "yaw", "v", "v_cmd", "steer", "steer_cmd", "steer_ref", "lat_err",
-        "yaw_err", "steer_err", "s", "clearance", "solve_ms", "solver_ok")}
+        "yaw_err", "steer_err", "s", "clearance", "solve_ms", "solver_ok", "solver_code")}
     extras: dict[str, list] = {}
     status, reason = Status.TIMEOUT, f"did not reach the goal within {timeout:.1f} s"
     path_len = reference.path.length
@@ -99,7 +99,7 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
                          ("lat_err", lat), ("yaw_err", obs.yaw - yaw_r),
                          ("steer_err", obs.steer - delta_r), ("s", s),
                          ("clearance", clr), ("solve_ms", cmd.solve_ms),
-                         ("solver_ok", not cmd.failed)):
+                         ("solver_ok", not cmd.failed), ("solver_code", cmd.solver_code)):
             rec[key].append(val)
         for key, val in plant.extra().items():
             extras.setdefault(key, []).append(val)

@@ -18,7 +18,7 @@ import numpy as np
 
 from sim import gl
 
-gl.configure()
+gl.check()  # before MuJoCo reads MUJOCO_GL at import
 
 import mujoco  # noqa: E402
 
@@ -32,6 +32,7 @@ OBSTACLES = ("kerb", "car_behind", "car_ahead", "car_behind_cabin", "car_ahead_c
 SETTLE_S = 0.5  # s of settling on the tyres before the run starts
 FRAME_SIZE = (640, 480)  # px, width x height
 FPS = 30
+CLEARANCE_CUTOFF_M = 1.0  # distance queries report at most this, m
 
 
 def load_model(scenario: Scenario, folder: str | Path | None = None) -> mujoco.MjModel:
@@ -90,11 +91,16 @@ class MujocoPlant:
         self._body_geom = name(mujoco.mjtObj.mjOBJ_GEOM, "body_collision")
         self._tyres = [name(mujoco.mjtObj.mjOBJ_GEOM, f"tyre_{n}") for n in
                        ("fl", "fr", "rl", "rr")]
-        # distance pairs: the body against every obstacle, the tyres against the low ones
-        # (a tyre can only reach a parked car's cabin through its lower body)
+        # Distance pairs: the body against every obstacle, the steered front tyres (which can
+        # reach past the body outline) against the low ones. The rear tyres lie inside the
+        # body's footprint and below its top, so the body reaches any obstacle first.
         low = [g for g, n in self._obstacles.items() if not n.endswith("_cabin")]
-        self._pairs = [(self._body_geom, o) for o in self._obstacles] + [
-            (t, o) for t in self._tyres for o in low]
+        pairs = [(self._body_geom, o) for o in self._obstacles] + [
+            (t, o) for t in self._tyres[:2] for o in low]
+        self._pa = np.array([a for a, _ in pairs])
+        self._pb = np.array([b for _, b in pairs])
+        # bounding-sphere gap below which the exact query is needed (1 m cut-off)
+        self._rsum = m.geom_rbound[self._pa] + m.geom_rbound[self._pb] + CLEARANCE_CUTOFF_M
         self._fromto = np.zeros(6)
         self._vel = np.zeros(6)  # site velocity (angular, linear) in the site frame
         self._steer_cmd = 0.0  # rate-limited bicycle command, rad
@@ -155,14 +161,20 @@ class MujocoPlant:
             self._video.step(n)
 
     def clearance(self) -> tuple[float, str]:
-        """Smallest distance from the car body or a tyre to an obstacle (MuJoCo's
-        mj_geomDistance, 1 m cut-off), m; negative on penetration."""
-        best, which = 1.0, -1
+        """Smallest distance from the car body or a front tyre to an obstacle, m (MuJoCo's
+        mj_geomDistance, cut off at ``CLEARANCE_CUTOFF_M``); negative on penetration.
+
+        Pairs whose bounding spheres are further apart than the cut-off are skipped.
+        """
         m, d, ft = self.m, self.d, self._fromto
-        for g, o in self._pairs:
-            dist = mujoco.mj_geomDistance(m, d, g, o, 1.0, ft)
+        xpos = d.geom_xpos
+        gap = np.linalg.norm(xpos[self._pa] - xpos[self._pb], axis=1) - self._rsum
+        best, which = CLEARANCE_CUTOFF_M, -1
+        for k in np.flatnonzero(gap < 0.0).tolist():
+            dist = mujoco.mj_geomDistance(m, d, int(self._pa[k]), int(self._pb[k]),
+                                          CLEARANCE_CUTOFF_M, ft)
             if dist < best:
-                best, which = dist, o
+                best, which = dist, int(self._pb[k])
         return float(best), self._obstacles.get(which, "none")
 
     def fault(self) -> tuple[Status, str] | None:

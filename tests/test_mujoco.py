@@ -187,3 +187,17 @@ def test_video_decodes_with_expected_frames(tmp_path):
     assert min(f.std() for f in frames[::30]) > 10
     assert np.abs(frames[0].astype(float) - frames[-1].astype(float)).mean() > 1
     assert not list(tmp_path.glob(".*partial*"))
+
+
+def test_bad_gl_backend_is_one_line_error(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "MUJOCO_GL": "bogus"}
+    r = subprocess.run([sys.executable, "-m", "experiments.cli", "track", "--sim", "mujoco",
+                        "--video", str(tmp_path / "v.mp4")], capture_output=True, text=True,
+                       env=env)
+    assert r.returncode == 2
+    assert r.stderr.count("\n") == 1 and "MUJOCO_GL" in r.stderr
+    assert "Traceback" not in r.stderr

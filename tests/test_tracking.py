@@ -67,6 +67,12 @@ def test_bounds_hold_at_every_step(runs, name, ctrl):
         assert np.abs(np.diff(s["v_cmd"])).max() <= v.max_accel * dt + 1e-6
 
 
+def test_solver_status_recorded(runs):
+    s = runs["paper", "mpc"][1].series
+    assert np.all(s["solver_code"] == 1) and s["solver_ok"].all()
+    assert np.all(runs["paper", "pp"][1].series["solver_code"] == 0)
+
+
 def test_mpc_beats_pp_on_lateral_error(runs):
     for name in ("paper", "apollo-kit"):
         assert (runs[name, "mpc"][1].metrics["max_lateral_error_m"]
@@ -92,6 +98,9 @@ def test_forced_solver_failure_is_a_status():
     assert res.status is Status.SOLVER_FAILED
     assert "maximum iterations" in res.reason
     assert np.all(np.isfinite(res.series["steer_cmd"]))
+    # every step records its solver status; the last ones are the failures
+    assert res.series["solver_code"].size == res.series["t"].size
+    assert not res.series["solver_ok"][-5:].any() and np.all(res.series["solver_code"][-5:] != 1)
 
 
 def test_collision_is_a_status():
