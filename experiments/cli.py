@@ -14,6 +14,7 @@ from pathlib import Path
 
 from experiments.io import to_json
 from models import Scenario, ScenarioError, load_scenario
+from planner import PlannerError
 from sim import gl
 from sim.gl import RenderError
 
@@ -49,7 +50,13 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from planner import plan, scan_start_range
 
     sc = _scenario(args)
-    result = plan(sc, seed=args.seed)
+    try:
+        result = plan(sc, seed=args.seed)
+    except PlannerError as exc:  # no curve at all: a negative result, not bad input
+        out = {"scenario": sc.name, "start": list(sc.start), "goal": list(sc.goal),
+               "feasible": False, "reason": str(exc)}
+        sys.stdout.write(to_json(out) + "\n" if args.json else f"no path: {exc}\n")
+        return EXIT_NEGATIVE
     out = result.to_dict()
     if not args.json:
         out.pop("sa_history")
@@ -269,6 +276,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (InputError, ScenarioError, RenderError) as exc:
         sys.stderr.write(f"parksuite: error: {exc}\n")
         return EXIT_BAD_INPUT
+    except PlannerError as exc:
+        sys.stderr.write(f"parksuite: no path: {exc}\n")
+        return EXIT_NEGATIVE
     except KeyboardInterrupt:
         sys.stderr.write("parksuite: interrupted\n")
         return 130

@@ -49,7 +49,7 @@ BACKENDS = ("egl", "osmesa", "glfw")  # MuJoCo's values on Linux
 def check() -> str:
     """The backend in use; RenderError (one line) when MUJOCO_GL names none MuJoCo knows."""
     backend = configure()
-    if backend.lower() not in BACKENDS:
+    if "MUJOCO_GL" in os.environ and backend.lower() not in BACKENDS:
         raise RenderError(f"MUJOCO_GL: unknown backend {backend!r}; use egl (Mesa, no display "
                           "needed), osmesa (apt-get install libosmesa6) or glfw (a display)")
     return backend

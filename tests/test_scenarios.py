@@ -130,3 +130,14 @@ def test_cli_deterministic_across_processes():
                             "--seed", "5"], capture_output=True, text=True).stdout
             for _ in range(2)]
     assert outs[0] == outs[1]
+
+
+def test_cli_no_curve_is_a_negative_result():
+    r = subprocess.run([sys.executable, "-m", "experiments.cli", "plan", "--json", "--start",
+                        "1.21,3.6"], capture_output=True, text=True)
+    assert r.returncode == 1, r.stderr
+    d = json.loads(r.stdout)
+    assert d["feasible"] is False and "residual" in d["reason"]
+    r = subprocess.run([sys.executable, "-m", "experiments.cli", "track", "--start", "1.21,3.6"],
+                       capture_output=True, text=True)
+    assert r.returncode == 1 and "Traceback" not in r.stderr and "residual" in r.stderr
