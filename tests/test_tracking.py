@@ -147,3 +147,18 @@ def test_cli_track_json_and_exit_codes(tmp_path):
                         "--start", "8.6,3.6"], capture_output=True, text=True)
     assert r.returncode == 1
     assert json.loads(r.stdout)["status"] == "collision"
+
+
+@pytest.mark.parametrize("sim", ["kinematic", "mujoco"])
+def test_same_numbers_across_processes(sim):
+    outs = []
+    for _ in range(2):
+        r = subprocess.run([sys.executable, "-m", "experiments.cli", "track", "--json",
+                            "--sim", sim, "--scenario", "apollo-kit", "--seed", "2"],
+                           capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        d = json.loads(r.stdout)
+        for key in (*TIMING, "real_time_factor"):
+            d.pop(key, None)
+        outs.append(d)
+    assert outs[0] == outs[1]
