@@ -80,6 +80,11 @@ class MujocoPlant:
         self._act = {n: name(mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in (
             "steer_left", "steer_right", "drive", "brake_fl", "brake_fr", "brake_rl",
             "brake_rr")}
+        self._steer_act = (self._act["steer_left"], self._act["steer_right"])
+        self._steer_actadr = tuple(int(m.actuator_actadr[a]) for a in self._steer_act)
+        self._drive_act = self._act["drive"]
+        self._brake_act = np.array([self._act[f"brake_{n}"] for n in ("fl", "fr", "rl", "rr")])
+        self._wheel_cmd = (0.0, 0.0)  # Ackermann wheel targets, rad
         self._jnt = {n: m.jnt_qposadr[name(mujoco.mjtObj.mjOBJ_JOINT, n)]
                      for n in ("steer_left", "steer_right")}
         self._wheel_dof = {n: m.jnt_dofadr[name(mujoco.mjtObj.mjOBJ_JOINT, f"wheel_{n}")]
@@ -97,10 +102,17 @@ class MujocoPlant:
         low = [g for g, n in self._obstacles.items() if not n.endswith("_cabin")]
         pairs = [(self._body_geom, o) for o in self._obstacles] + [
             (t, o) for t in self._tyres[:2] for o in low]
-        self._pa = np.array([a for a, _ in pairs])
-        self._pb = np.array([b for _, b in pairs])
-        # bounding-sphere gap below which the exact query is needed (1 m cut-off)
-        self._rsum = m.geom_rbound[self._pa] + m.geom_rbound[self._pb] + CLEARANCE_CUTOFF_M
+        boxes = {b.name: b for b in scenario.obstacles()}
+        self._pairs = []
+        for g, o in pairs:
+            name_o = self._obstacles[o]
+            b = boxes[name_o.removesuffix("_cabin")]
+            self._pairs.append((g, o, (b.xmin, b.xmax, b.ymin, b.ymax)))
+        v = self.vehicle
+        reach = v.wheel_radius  # a steered front tyre can stick out up to about r
+        front, rear, half = v.wheelbase + v.front_overhang, v.rear_overhang, v.width / 2 + reach
+        self._foot = (np.array([front, front, -rear, -rear]),
+                      np.array([half, -half, half, -half]))
         self._fromto = np.zeros(6)
         self._vel = np.zeros(6)  # site velocity (angular, linear) in the site frame
         self._steer_cmd = 0.0  # rate-limited bicycle command, rad
@@ -143,20 +155,21 @@ class MujocoPlant:
                            float(vel[3]), steer)
 
     def advance(self, steer_cmd: float, drive: float, brake: float, duration: float) -> None:
-        v, m, d = self.vehicle, self.m, self.d
+        v, d = self.vehicle, self.d
         step = v.max_steer_rate * duration
         target = min(max(steer_cmd, -v.max_steer), v.max_steer)
         self._steer_cmd += min(max(target - self._steer_cmd, -step), step)
-        left, right = ackermann(self._steer_cmd, v.wheelbase, v.track_width)
-        for act, goal in ((self._act["steer_left"], left), (self._act["steer_right"], right)):
-            d.ctrl[act] = (goal - d.act[m.actuator_actadr[act]]) / duration
+        self._wheel_cmd = ackermann(self._steer_cmd, v.wheelbase, v.track_width)
+        act = d.act
+        ctrl = d.ctrl
+        for i, (a, goal) in enumerate(zip(self._steer_act, self._wheel_cmd, strict=True)):
+            ctrl[a] = (goal - act[self._steer_actadr[i]]) / duration
         self.qpos_log.append(d.qpos.copy())
-        d.ctrl[self._act["drive"]] = drive
-        for n in ("brake_fl", "brake_fr", "brake_rl", "brake_rr"):
-            d.ctrl[self._act[n]] = brake
-        n = max(1, round(duration / m.opt.timestep))
+        ctrl[self._drive_act] = drive
+        ctrl[self._brake_act] = brake
+        n = max(1, round(duration / self.m.opt.timestep))
         if self._video is None:
-            mujoco.mj_step(m, d, nstep=n)
+            mujoco.mj_step(self.m, d, nstep=n)
         else:
             self._video.step(n)
 
@@ -164,17 +177,26 @@ class MujocoPlant:
         """Smallest distance from the car body or a front tyre to an obstacle, m (MuJoCo's
         mj_geomDistance, cut off at ``CLEARANCE_CUTOFF_M``); negative on penetration.
 
-        Pairs whose bounding spheres are further apart than the cut-off are skipped.
+        A pair is queried only when the car's ground-plane bounding box comes within the
+        cut-off of the obstacle's (obstacles are axis-aligned boxes that do not move).
         """
         m, d, ft = self.m, self.d, self._fromto
-        xpos = d.geom_xpos
-        gap = np.linalg.norm(xpos[self._pa] - xpos[self._pb], axis=1) - self._rsum
+        x, y = d.xpos[self._chassis, 0], d.xpos[self._chassis, 1]
+        mat = d.xmat[self._chassis]
+        c, s_ = mat[0], mat[3]  # cos yaw, sin yaw
+        # the car's footprint (plus steered-tyre reach) as an AABB around the chassis frame
+        fx = self._foot[0] * c - self._foot[1] * s_
+        fy = self._foot[0] * s_ + self._foot[1] * c
+        xmin, xmax = x + min(fx), x + max(fx)
+        ymin, ymax = y + min(fy), y + max(fy)
         best, which = CLEARANCE_CUTOFF_M, -1
-        for k in np.flatnonzero(gap < 0.0).tolist():
-            dist = mujoco.mj_geomDistance(m, d, int(self._pa[k]), int(self._pb[k]),
-                                          CLEARANCE_CUTOFF_M, ft)
+        for g, o, (bx0, bx1, by0, by1) in self._pairs:
+            if (bx0 - xmax > CLEARANCE_CUTOFF_M or xmin - bx1 > CLEARANCE_CUTOFF_M
+                    or by0 - ymax > CLEARANCE_CUTOFF_M or ymin - by1 > CLEARANCE_CUTOFF_M):
+                continue
+            dist = mujoco.mj_geomDistance(m, d, g, o, CLEARANCE_CUTOFF_M, ft)
             if dist < best:
-                best, which = dist, int(self._pb[k])
+                best, which = dist, o
         return float(best), self._obstacles.get(which, "none")
 
     def fault(self) -> tuple[Status, str] | None:
@@ -200,16 +222,14 @@ class MujocoPlant:
         """Tyre slip at the rear axle: lateral slip angle (rad) and wheel-speed slip."""
         v_lon, v_lat = float(self._vel[3]), float(self._vel[4])  # from observe(), same state
         slip_angle = math.atan2(v_lat, abs(v_lon)) if abs(v_lon) > 0.05 else 0.0
-        omega = 0.5 * sum(self.d.qvel[dof] for dof in self._wheel_dof.values())
+        qvel = self.d.qvel
+        omega = 0.5 * (qvel[self._wheel_dof["rl"]] + qvel[self._wheel_dof["rr"]])
         surface = omega * self.vehicle.wheel_radius
         wheel_slip = (surface - v_lon) / abs(v_lon) if abs(v_lon) > 0.05 else 0.0
-        steer_l = float(self.d.qpos[self._jnt["steer_left"]])
-        steer_r = float(self.d.qpos[self._jnt["steer_right"]])
-        cmd_l, cmd_r = ackermann(self._steer_cmd, self.vehicle.wheelbase,
-                                 self.vehicle.track_width)
         return {"slip_angle": slip_angle, "wheel_speed_slip": wheel_slip,
-                "steer_left": steer_l, "steer_right": steer_r,
-                "steer_left_cmd": cmd_l, "steer_right_cmd": cmd_r}
+                "steer_left": float(self.d.qpos[self._jnt["steer_left"]]),
+                "steer_right": float(self.d.qpos[self._jnt["steer_right"]]),
+                "steer_left_cmd": self._wheel_cmd[0], "steer_right_cmd": self._wheel_cmd[1]}
 
     @property
     def t(self) -> float:
