@@ -83,7 +83,9 @@ def main() -> None:
     print(f"  MuJoCo + MPC               : {mpc:8.1f} x real time   (target >= 100 x); "
           f"{mpc / kin:.2f} of the baseline")
     print(f"  MuJoCo + pure pursuit      : {pp:8.1f} x real time")
-    print(f"  physics alone (9.65 s, 2 ms steps): {9.65 / physics:8.1f} x real time")
+    print(f"  physics alone (9.65 s, 2 ms steps): {9.65 / physics:8.1f} x real time; MuJoCo + MPC "
+          f"runs at {mpc / (9.65 / physics):.2f} of it (this ratio is steadier than the "
+          "absolute factors on a shared machine)")
     print(f"rendering 640x480, top camera: {fps_render:.1f} frames/s render only, "
           f"{fps_total:.1f} frames/s with H.264 encoding   (target >= 20)")
 
