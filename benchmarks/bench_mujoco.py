@@ -39,11 +39,15 @@ def _rtf(sc, pr, controller: str, sim: str) -> float:
 
 
 def _physics_share(sc, pr) -> float:
-    plant = MujocoPlant(sc, pr, (*pr.start, 0.0))
-    n = round(9.65 / plant.m.opt.timestep)
-    t0 = time.perf_counter()
-    mujoco.mj_step(plant.m, plant.d, nstep=n)
-    return time.perf_counter() - t0
+    """Median wall time of 9.65 s of physics alone (the paper run's duration), s."""
+    times = []
+    for _ in range(REPEATS):
+        plant = MujocoPlant(sc, pr, (*pr.start, 0.0))
+        n = round(9.65 / plant.m.opt.timestep)
+        t0 = time.perf_counter()
+        mujoco.mj_step(plant.m, plant.d, nstep=n)
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
 
 
 def _render_fps(sc, pr) -> tuple[float, float]:
@@ -84,8 +88,7 @@ def main() -> None:
           f"{mpc / kin:.2f} of the baseline")
     print(f"  MuJoCo + pure pursuit      : {pp:8.1f} x real time")
     print(f"  physics alone (9.65 s, 2 ms steps): {9.65 / physics:8.1f} x real time; MuJoCo + MPC "
-          f"runs at {mpc / (9.65 / physics):.2f} of it (this ratio is steadier than the "
-          "absolute factors on a shared machine)")
+          f"runs at {mpc / (9.65 / physics):.2f} of it")
     print(f"rendering 640x480, top camera: {fps_render:.1f} frames/s render only, "
           f"{fps_total:.1f} frames/s with H.264 encoding   (target >= 20)")
 

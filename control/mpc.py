@@ -23,9 +23,11 @@ R = diag(0.1, 0.5) ((m/s)^-2, rad^-2), rho = 1000.
 
 Solver accuracy: a condensed MPC at OSQP's default eps = 1e-3 is not accurate; over the QPs
 of the paper's closed loop its first move differed from a tight interior-point solve
-(Clarabel, 1e-10) by up to 1.5e-3 (rad or m/s). At eps_abs = eps_rel = 1e-9 (the setting here,
-no polishing, which would print to stdout) the difference is 2e-10, for about 0.12 ms of
-update and solve; benchmarks/bench_mpc.py repeats the measurement.
+(Clarabel, 1e-10) by 1.5e-3 to 4e-3 (rad or m/s). At eps_abs = eps_rel = 1e-9 with a
+convergence check every 15 iterations (the settings here; no polishing, which would print to
+stdout) the difference is 2e-10, for about 0.09 ms of update and solve; at 1e-8 a cold start
+can still be 4e-6 off along the weakly penalised speed increment. benchmarks/bench_mpc.py
+repeats the measurement.
 """
 
 from __future__ import annotations
@@ -59,6 +61,7 @@ class MPCConfig:
     slack_max: float = 1.0
     v_max: float = 2.0  # |v| bound, m/s
     eps: float = 1e-9  # OSQP eps_abs = eps_rel
+    check_termination: int = 15  # OSQP iterations between convergence checks
     max_iter: int = 4000
     max_failures: int = 5  # consecutive solver failures before the run ends
 
@@ -74,19 +77,25 @@ class MPCConfig:
         return cls(np_=int(np_), nc=max(1, int(round(0.2 * np_))), **kw)
 
 
+def jacobians(yaw: float, v: float, delta: float, wheelbase: float,
+              dt: float) -> tuple[tuple[float, float, float], tuple[float, ...]]:
+    """Continuous A's yaw column a = (a0, a1, a2) and the discrete B_k row by row
+    (b00, b01, b10, b11, b20, b21), as floats, at the reference (yaw, v, delta)."""
+    c = math.cos(delta)
+    a = (-v * math.sin(yaw), v * math.cos(yaw), 0.0)
+    b = (dt * math.cos(yaw), 0.0, dt * math.sin(yaw), 0.0, dt * math.tan(delta) / wheelbase,
+         dt * v / (wheelbase * c * c))
+    return a, b
+
+
 def linearise(ref_state: np.ndarray, ref_u: np.ndarray, wheelbase: float,
               dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Continuous A's non-zero column a (3,), and discrete A_k (3, 3), B_k (3, 2)."""
-    yaw = ref_state[2]
-    v, delta = ref_u
-    a = np.array([-v * math.sin(yaw), v * math.cos(yaw), 0.0])
+    a, b = jacobians(float(ref_state[2]), float(ref_u[0]), float(ref_u[1]), wheelbase, dt)
+    a = np.array(a)
     ak = np.eye(3)
     ak[:, 2] += dt * a
-    c = math.cos(delta)
-    bk = dt * np.array([[math.cos(yaw), 0.0],
-                        [math.sin(yaw), 0.0],
-                        [math.tan(delta) / wheelbase, v / (wheelbase * c * c)]])
-    return a, ak, bk
+    return a, ak, np.array(b).reshape(3, 2)
 
 
 @functools.lru_cache(maxsize=64)
@@ -132,10 +141,18 @@ def condensed_cost(a: np.ndarray, bk: np.ndarray, dt: float, np_: int, nc: int, 
     3-vector pieces are formed in scalar arithmetic: at this size numpy's per-call cost
     dominates.
     """
+    return _condensed(tuple(a.tolist()), tuple(bk.ravel().tolist()), dt, np_, nc,
+                      tuple(q.tolist()), phi)
+
+
+def _condensed(a: tuple[float, float, float], b: tuple[float, ...], dt: float, np_: int,
+               nc: int, q: tuple[float, float, float],
+               phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`condensed_cost` on floats (a, B_k row by row, diag Q)."""
     s_flat, t_alpha, t_beta = _sums_flat(np_, nc, dt)
-    (b00, b01), (b10, b11), (b20, b21) = bk.tolist()
-    a0, a1, a2 = a.tolist()
-    q0, q1, q2 = q.tolist()
+    b00, b01, b10, b11, b20, b21 = b
+    a0, a1, a2 = a
+    q0, q1, q2 = q
     # B' Q B, B' Q a, a' Q a
     bqb00 = q0 * b00 * b00 + q1 * b10 * b10 + q2 * b20 * b20
     bqb01 = q0 * b00 * b01 + q1 * b10 * b11 + q2 * b20 * b21
@@ -217,7 +234,7 @@ class MPCController:
         self.u_max = np.array([cfg.v_max, max_steer])
         self.du_max = np.array([max_accel * cfg.dt, max_steer_rate * cfg.dt])
         nc, nz = cfg.nc, 2 * cfg.nc + 1
-        self._q = np.asarray(cfg.q, dtype=float)
+        self._q = tuple(float(v) for v in cfg.q)
         self._rbar = np.tile(np.asarray(cfg.r, dtype=float), nc)
         # Constraint matrix (constant): [I 0; S -1; S 1; 0 1] with S the cumulative sum.
         eye = sp.eye(2 * nc, format="csc")
@@ -248,7 +265,7 @@ class MPCController:
         self._solver = osqp.OSQP()
         self._solver.setup(p0, np.zeros(nz), amat, self._l, self._u, verbose=False,
                            eps_abs=cfg.eps, eps_rel=cfg.eps, polishing=False, warm_starting=True,
-                           max_iter=cfg.max_iter)
+                           max_iter=cfg.max_iter, check_termination=cfg.check_termination)
         self._ext = self._solver._solver
         self.reset()
 
@@ -285,14 +302,14 @@ class MPCController:
         xr, ur = self.ref.horizon(s, nc, cfg.dt)
         if ur_prev is None:
             ur_prev = ur[0]
-        a, _, bk = linearise(xr[0], ur[0], self.l, cfg.dt)
+        a, b = jacobians(float(xr[0, 2]), float(ur[0, 0]), float(ur[0, 1]), self.l, cfg.dt)
         phi = self._phi
         phi[0] = obs.x - xr[0, 0]
         phi[1] = obs.y - xr[0, 1]
         phi[2] = (obs.yaw - xr[0, 2] + math.pi) % (2 * math.pi) - math.pi
         u_err = u_prev - ur_prev
         phi[3:] = u_err
-        tqt, tqe = condensed_cost(a, bk, cfg.dt, cfg.np_, nc, self._q, phi)
+        tqt, tqe = _condensed(a, b, cfg.dt, cfg.np_, nc, self._q, phi)
         h, g = self._h, self._g
         h[:-1, :-1] = 2.0 * (tqt + self._rdiag)
         g[:-1] = 2.0 * tqe
