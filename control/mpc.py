@@ -58,7 +58,7 @@ class MPCConfig:
     q: tuple[float, float, float] = (10.0, 10.0, 5.0)
     r: tuple[float, float] = (0.1, 0.5)
     rho: float = 1000.0
-    slack_max: float = 1.0
+    slack_max: float = 1.0  # upper bound of the slack eps, in the units of the bound it relaxes
     v_max: float = 2.0  # |v| bound, m/s
     eps: float = 1e-9  # OSQP eps_abs = eps_rel
     check_termination: int = 15  # OSQP iterations between convergence checks
