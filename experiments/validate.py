@@ -26,11 +26,11 @@ from planner.curves import curvature
 from planner.plan import J1Objective, fit_curves, start_check
 from sim import track
 
-PAPER_GOAL = (1.20, 1.48)
-FIG5_STARTS = [(8.05, 3.60), (8.15, 3.60), (8.15, 3.70), (8.25, 3.60), (8.15, 3.50)]
+PAPER_GOAL = (1.20, 1.48)  # m
+FIG5_STARTS = [(8.05, 3.60), (8.15, 3.60), (8.15, 3.70), (8.25, 3.60), (8.15, 3.50)]  # m
 W_MAX_SWEEP = [0.5, 0.75, 1.0, 1.5, 2.0]  # rad/s
-START_ERRORS = {"+x": (0.1, 0.0), "-x": (-0.1, 0.0), "+y": (0.0, 0.1), "-y": (0.0, -0.1)}
-FRICTION_SWEEP = [1.0, 0.3, 0.1, 0.05, 0.02]
+START_ERRORS = {"+x": (0.1, 0.0), "-x": (-0.1, 0.0), "+y": (0.0, 0.1), "-y": (0.0, -0.1)}  # m
+FRICTION_SWEEP = [1.0, 0.3, 0.1, 0.05, 0.02]  # tyre-road sliding friction, dimensionless
 PAPER_W1 = 0.887
 
 
