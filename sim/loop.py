@@ -113,11 +113,11 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
             break
         if cmd.give_up:
             status, reason = Status.SOLVER_FAILED, (
-                f"MPC solver failed {controller.cfg.max_failures} times in a row at "
-                f"t = {obs.t:.2f} s (last status: {cmd.solver_status})")
+                f"the MPC solver failed on too many consecutive steps, up to t = {obs.t:.2f} s "
+                f"(last status: {cmd.solver_status})")
             break
         at_end = s >= path_len - 0.01
-        if at_end and abs(obs.v) < STOP_SPEED and obs.t > 1.0:
+        if at_end and abs(obs.v) < STOP_SPEED:
             status, reason = Status.OK, None
             break
         if obs.t >= timeout:
