@@ -134,8 +134,7 @@ class MujocoPlant:
         rng = np.random.default_rng(seed)
         for dof in self._wheel_dof.values():
             d.qvel[dof] = 1e-6 * rng.standard_normal()
-        for n in ("brake_fl", "brake_fr", "brake_rl", "brake_rr"):
-            d.ctrl[self._act[n]] = 1.0
+        d.ctrl[self._brake_act] = 1.0
         n_settle = round(SETTLE_S / m.opt.timestep)
         mujoco.mj_step(m, d, nstep=max(n_settle, 1))
         self._t0 = d.time

@@ -5,6 +5,7 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from conftest import park_all
 
 from control import PID, split_longitudinal
 from models import builtin_names, get_scenario
@@ -92,13 +93,7 @@ def test_turn_radius_and_speed_match_the_bicycle_model():
 
 @pytest.fixture(scope="module")
 def parked():
-    out = {}
-    for name in ("paper", "apollo-kit"):
-        sc = get_scenario(name)
-        pr = plan(sc)
-        for ctrl in ("mpc", "pp"):
-            out[name, ctrl] = (sc, track(sc, ctrl, sim="mujoco", plan_result=pr))
-    return out
+    return park_all("mujoco")
 
 
 # Physics adds tyre compliance, steering-servo lag and a real drivetrain: the tolerances are a

@@ -8,6 +8,7 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import park_all
 
 from control import MPCConfig
 from models import get_scenario
@@ -25,13 +26,7 @@ TOL = {"mpc": {"max_lateral_error_m": 0.003, "final_position_error_m": 0.02},
 
 @pytest.fixture(scope="module")
 def runs():
-    out = {}
-    for name in ("paper", "apollo-kit"):
-        sc = get_scenario(name)
-        pr = plan(sc)
-        for ctrl in ("mpc", "pp"):
-            out[name, ctrl] = (sc, track(sc, ctrl, plan_result=pr))
-    return out
+    return park_all("kinematic")
 
 
 @pytest.mark.parametrize("name", ["paper", "apollo-kit"])
