@@ -61,7 +61,9 @@ class MPCConfig:
     slack_max: float = 1.0  # upper bound of the slack eps, in the units of the bound it relaxes
     v_max: float = 2.0  # |v| bound, m/s
     eps: float = 1e-9  # OSQP eps_abs = eps_rel
-    check_termination: int = 15  # OSQP iterations between convergence checks
+    check_termination: int = 5  # OSQP iterations between convergence checks
+    alpha: float = 1.0  # OSQP's ADMM relaxation (its default 1.6 takes 3x the iterations here)
+    scaling: int = 0  # OSQP's Ruiz scaling passes (0: off; see the module docstring)
     max_iter: int = 4000
     max_failures: int = 5  # consecutive solver failures before the run ends
 
@@ -145,11 +147,16 @@ def condensed_cost(a: np.ndarray, bk: np.ndarray, dt: float, np_: int, nc: int, 
                       tuple(q.tolist()), phi)
 
 
-def _condensed(a: tuple[float, float, float], b: tuple[float, ...], dt: float, np_: int,
-               nc: int, q: tuple[float, float, float],
-               phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`condensed_cost` on floats (a, B_k row by row, diag Q)."""
-    s_flat, t_alpha, t_beta = _sums_flat(np_, nc, dt)
+def _cost_pieces(a: tuple[float, float, float], b: tuple[float, ...], dt: float,
+                 q: tuple[float, float, float], phi: tuple[float, ...]
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """The per-step pieces of :func:`condensed_cost`, in scalar arithmetic (at this size
+    numpy's per-call cost dominates).
+
+    Returns ``blocks`` (4, 4) and ``w`` (6, 2) with Theta' Q Theta = S @ blocks (block (j, k)
+    in row j Nc + k, row by row) and Theta' Q Psi phi = [T_alpha | T_beta] @ w, S and T the
+    horizon sums of :func:`_sums_flat`.
+    """
     b00, b01, b10, b11, b20, b21 = b
     a0, a1, a2 = a
     q0, q1, q2 = q
@@ -166,18 +173,32 @@ def _condensed(a: tuple[float, float, float], b: tuple[float, ...], dt: float, n
         [bqa0 * b20, bqa1 * b20, bqa0 * b21, bqa1 * b21],  # b2 (a' Q B)
         [aqa * b20 * b20, aqa * b20 * b21, aqa * b21 * b20, aqa * b21 * b21],  # b2 a'Qa b2'
     ])
-    h = (s_flat @ blocks).reshape(nc, nc, 2, 2).transpose(0, 2, 1, 3).reshape(2 * nc, 2 * nc)
-    e0, e1, e2, u0, u1 = phi.tolist()
-    lin0 = dt * e2 * a0 + b00 * u0 + b01 * u1
-    lin1 = dt * e2 * a1 + b10 * u0 + b11 * u1
-    lin2 = dt * e2 * a2 + b20 * u0 + b21 * u1
+    e0, e1, e2, u0, u1 = phi
+    # free response coefficients (1, r, r (r - 1)) of the three state errors
+    f0 = (e0, e1, e2)
+    f1 = (dt * e2 * a0 + b00 * u0 + b01 * u1, dt * e2 * a1 + b10 * u0 + b11 * u1,
+          dt * e2 * a2 + b20 * u0 + b21 * u1)
     k = 0.5 * dt * (b20 * u0 + b21 * u1)
-    # free response coefficients (1, r, r (r - 1)) times Q B (3 x 2) and Q a (3,)
-    free = np.array([[e0, e1, e2], [lin0, lin1, lin2], [k * a0, k * a1, k * a2]])
-    qb = np.array([[q0 * b00, q0 * b01], [q1 * b10, q1 * b11], [q2 * b20, q2 * b21]])
-    qa = np.array([q0 * a0, q1 * a1, q2 * a2])
-    g = (t_alpha @ free) @ qb
-    g += np.multiply.outer((t_beta @ free) @ qa, np.array([b20, b21]))
+    f2 = (k * a0, k * a1, k * a2)
+    # each coefficient row times Q B (-> T_alpha) and times Q a, then b2' (-> T_beta)
+    rows = []
+    for f in (f0, f1, f2):
+        rows.append((q0 * f[0] * b00 + q1 * f[1] * b10 + q2 * f[2] * b20,
+                     q0 * f[0] * b01 + q1 * f[1] * b11 + q2 * f[2] * b21))
+    for f in (f0, f1, f2):
+        fqa = q0 * f[0] * a0 + q1 * f[1] * a1 + q2 * f[2] * a2
+        rows.append((fqa * b20, fqa * b21))
+    return blocks, np.array(rows)
+
+
+def _condensed(a: tuple[float, float, float], b: tuple[float, ...], dt: float, np_: int,
+               nc: int, q: tuple[float, float, float],
+               phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`condensed_cost` on floats (a, B_k row by row, diag Q)."""
+    s_flat, t_alpha, t_beta = _sums_flat(np_, nc, dt)
+    blocks, w = _cost_pieces(a, b, dt, q, tuple(phi.tolist()))
+    h = (s_flat @ blocks).reshape(nc, nc, 2, 2).transpose(0, 2, 1, 3).reshape(2 * nc, 2 * nc)
+    g = np.hstack([t_alpha, t_beta]) @ w
     return h, g.ravel()
 
 
@@ -231,11 +252,10 @@ class MPCController:
         self.ref = reference
         self.cfg = cfg = config or MPCConfig()
         self.l = wheelbase
-        self.u_max = np.array([cfg.v_max, max_steer])
-        self.du_max = np.array([max_accel * cfg.dt, max_steer_rate * cfg.dt])
+        self.u_max = (cfg.v_max, max_steer)
+        self.du_max = (max_accel * cfg.dt, max_steer_rate * cfg.dt)
         nc, nz = cfg.nc, 2 * cfg.nc + 1
         self._q = tuple(float(v) for v in cfg.q)
-        self._rbar = np.tile(np.asarray(cfg.r, dtype=float), nc)
         # Constraint matrix (constant): [I 0; S -1; S 1; 0 1] with S the cumulative sum.
         eye = sp.eye(2 * nc, format="csc")
         cum = sp.csc_matrix(np.kron(np.tril(np.ones((nc, nc))), np.eye(2)))
@@ -245,27 +265,34 @@ class MPCController:
                           sp.hstack([cum, col]),
                           sp.hstack([sp.csc_matrix((1, 2 * nc)), sp.eye(1)])], format="csc")
         pat = sp.triu(np.ones((nz, nz)), format="csc")
-        pat.data[:] = 0.0
         self._p_rows, self._p_cols = self._pattern(pat)
+        self._p_indptr, self._p_indices = pat.indptr, pat.indices
         self._nz = nz
-        big = np.inf
-        self._l = np.concatenate([np.tile(-self.du_max, nc), np.full(2 * nc, -big),
-                                  np.zeros(2 * nc), [0.0]])
-        self._u = np.concatenate([np.tile(self.du_max, nc), np.zeros(2 * nc),
-                                  np.full(2 * nc, big), [cfg.slack_max]])
-        self._h = np.zeros((nz, nz))
-        self._h[-1, -1] = 2.0 * cfg.rho
-        self._g = np.zeros(nz)
-        self._phi = np.empty(5)
-        self._rdiag = np.diag(self._rbar)
-        self._du_lo, self._du_hi = np.tile(-self.du_max, nc), np.tile(self.du_max, nc)
-        self._u_hi = np.tile(self.u_max, nc)
-        p0 = sp.csc_matrix((np.eye(nz)[self._p_rows, self._p_cols],
-                            pat.indices, pat.indptr), shape=(nz, nz))
+        self._p_take, self._p_const = self._p_map(nc, cfg)
+        s_flat = _sums_flat(cfg.np_, nc, cfg.dt)
+        # 2 S with a zero row, which the slack column of P reads (see _p_map)
+        self._s2 = np.vstack([2.0 * s_flat[0], np.zeros((1, 4))])
+        # 2 [T_alpha | T_beta] with a zero row: its product's last row is the slack's q = 0
+        self._t2 = np.vstack([2.0 * np.hstack(s_flat[1:]), np.zeros((1, 6))])
+        self._hflat = np.empty((nc * nc + 1, 4))
+        self._px = np.empty(self._p_take.size)
+        self._g2 = np.empty((nc + 1, 2))
+        self._g = self._g2.ravel()[:nz]  # a view: q of the QP, slack entry last
+        du_lo = np.tile(-np.asarray(self.du_max), nc)
+        self._du_lo, self._du_hi = du_lo, -du_lo
+        self._u_hi = np.tile(np.asarray(self.u_max), nc)
+        self._u_lo = -self._u_hi
+        self._lo = np.concatenate([du_lo, np.full(2 * nc, -_OSQP_INF), np.zeros(2 * nc), [0.0]])
+        self._hi = np.concatenate([-du_lo, np.zeros(2 * nc), np.full(2 * nc, _OSQP_INF),
+                                   [cfg.slack_max]])
+        self._dref = np.empty(2 * nc)
+        p0 = sp.csc_matrix((np.eye(nz)[self._p_rows, self._p_cols], pat.indices, pat.indptr),
+                           shape=(nz, nz))
         self._solver = osqp.OSQP()
-        self._solver.setup(p0, np.zeros(nz), amat, self._l, self._u, verbose=False,
+        self._solver.setup(p0, np.zeros(nz), amat, self._lo, self._hi, verbose=False,
                            eps_abs=cfg.eps, eps_rel=cfg.eps, polishing=False, warm_starting=True,
-                           max_iter=cfg.max_iter, check_termination=cfg.check_termination)
+                           max_iter=cfg.max_iter, check_termination=cfg.check_termination,
+                           alpha=cfg.alpha, scaling=cfg.scaling)
         self._ext = self._solver._solver
         self.reset()
 
@@ -274,74 +301,112 @@ class MPCController:
         cols = np.repeat(np.arange(pat.shape[1]), np.diff(pat.indptr))
         return pat.indices.copy(), cols
 
+    def _p_map(self, nc: int, cfg: MPCConfig) -> tuple[np.ndarray, np.ndarray]:
+        """Where each stored entry of P (upper triangle, CSC order) comes from.
+
+        The (Nc^2 + 1, 4) product 2 S @ blocks holds, in row j Nc + k, the 2x2 block (j, k) of
+        2 Theta' Q Theta row by row; its last row is zero. Entry (r, c) of P reads element
+        (r // 2 Nc + c // 2) * 4 + 2 (r % 2) + c % 2 of it, the slack's column the zero row,
+        and the constant part 2 R (diagonal) and 2 rho (slack) is added.
+        """
+        rows, cols = self._p_rows, self._p_cols
+        m = 2 * nc
+        inside = (rows < m) & (cols < m)
+        take = np.where(inside, ((rows // 2) * nc + cols // 2) * 4 + 2 * (rows % 2) + cols % 2,
+                        nc * nc * 4)
+        const = np.zeros(rows.size)
+        r_diag = np.tile(np.asarray(cfg.r, dtype=float), nc)
+        diag = (rows == cols) & inside
+        const[diag] = 2.0 * r_diag[rows[diag]]
+        const[(rows == m) & (cols == m)] = 2.0 * cfg.rho
+        return take, const
+
     def reset(self) -> None:
         self.ref.reset()
-        self._u_prev: np.ndarray | None = None
-        self._ur_prev = np.zeros(2)
+        self._u_prev: tuple[float, float] | None = None
+        self._ur_prev = (0.0, 0.0)
         self._plan = np.zeros(2 * self.cfg.nc)
         self._failures = 0
-        self.last_qp: dict | None = None
+        self._has_qp = False
 
-    def build_qp(self, obs: Observation, u_prev: np.ndarray, ur_prev: np.ndarray | None
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Dense (H, g, lower, upper, u_ref0) of the QP at this observation.
+    @property
+    def last_qp(self) -> dict[str, np.ndarray] | None:
+        """The last step's QP as dense arrays: 1/2 z' H z + g' z, l <= A z <= u over
+        z = (dU, eps), with OSQP's infinity as +/- inf; None before the first step."""
+        if not self._has_qp:
+            return None
+        nz = self._nz
+        upper = sp.csc_matrix((self._px, self._p_indices, self._p_indptr),
+                              shape=(nz, nz)).toarray()
+        h = upper + np.triu(upper, 1).T
+        lo, hi = self._lo.copy(), self._hi.copy()
+        lo[lo <= -_OSQP_INF], hi[hi >= _OSQP_INF] = -np.inf, np.inf
+        return {"H": h, "g": self._g.copy(), "l": lo, "u": hi}
 
-        H and g are the controller's own buffers, valid until the next call.
+    def build_qp(self, obs: Observation, u_prev: tuple[float, float],
+                 ur_prev: tuple[float, float] | None
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple[float, float]]:
+        """The QP at this observation in OSQP's form: (P's upper triangle in CSC order, q,
+        l, u, the first reference control). The arrays are the controller's own buffers,
+        valid until the next call; :attr:`last_qp` gives them densely.
 
-        H and g define 1/2 z' H z + g' z over z = (dU, eps). The control error is taken against
+        The cost is 1/2 z' P z + q' z over z = (dU, eps). The control error is taken against
         the moving reference, u~(k+j) = u(k+j) - u_r(k+j), so the applied control is
         u(k+j) = u_r(k+j) + u~(k-1) + sum of increments, and the rate bounds on the applied
         control shift each increment's box by the reference's own change.
         """
         cfg = self.cfg
-        nc = cfg.nc
+        nc, dt = cfg.nc, cfg.dt
         _, s, _ = self.ref.nearest(obs.x, obs.y)
         # The reference runs Np samples ahead of the nearest point, but with the Jacobians
         # frozen there (Eq. 25) only its first state and its controls over the Nc moves enter
         # the QP: the predicted errors are relative to the moving reference by construction.
-        xr, ur = self.ref.horizon(s, nc, cfg.dt)
+        (xr, yr, yawr), speeds, steers = self.ref.lookahead(s, nc, dt)
+        ur0 = (speeds[0], steers[0])
         if ur_prev is None:
-            ur_prev = ur[0]
-        a, b = jacobians(float(xr[0, 2]), float(ur[0, 0]), float(ur[0, 1]), self.l, cfg.dt)
-        phi = self._phi
-        phi[0] = obs.x - xr[0, 0]
-        phi[1] = obs.y - xr[0, 1]
-        phi[2] = (obs.yaw - xr[0, 2] + math.pi) % (2 * math.pi) - math.pi
-        u_err = u_prev - ur_prev
-        phi[3:] = u_err
-        tqt, tqe = _condensed(a, b, cfg.dt, cfg.np_, nc, self._q, phi)
-        h, g = self._h, self._g
-        h[:-1, :-1] = 2.0 * (tqt + self._rdiag)
-        g[:-1] = 2.0 * tqe
-        ur_nc = ur[:nc]
-        dref = np.empty((nc, 2))  # reference change at each move
-        dref[0] = ur_nc[0] - ur_prev
-        dref[1:] = ur_nc[1:] - ur_nc[:-1]
-        dref = dref.ravel()
-        base = (ur_nc + u_err).ravel()  # applied u(k+j) with zero increments
-        lo, hi = self._l.copy(), self._u.copy()
-        lo[: 2 * nc] = self._du_lo - dref
-        hi[: 2 * nc] = self._du_hi - dref
-        hi[2 * nc: 4 * nc] = self._u_hi - base
-        lo[4 * nc: 6 * nc] = -self._u_hi - base
-        return h, g, lo, hi, ur[0]
+            ur_prev = ur0
+        a, b = jacobians(yawr, ur0[0], ur0[1], self.l, dt)
+        e_v, e_d = u_prev[0] - ur_prev[0], u_prev[1] - ur_prev[1]
+        phi = (obs.x - xr, obs.y - yr, (obs.yaw - yawr + math.pi) % (2 * math.pi) - math.pi,
+               e_v, e_d)
+        blocks, w = _cost_pieces(a, b, dt, self._q, phi)
+        np.matmul(self._s2, blocks, out=self._hflat)
+        px = self._px
+        np.take(self._hflat, self._p_take, out=px)
+        px += self._p_const
+        np.matmul(self._t2, w, out=self._g2)
+        # reference controls interleaved (v, delta) per move, and their change at each move
+        ur = np.array([speeds, steers]).T.ravel()
+        dref = self._dref
+        dref[0], dref[1] = ur[0] - ur_prev[0], ur[1] - ur_prev[1]
+        np.subtract(ur[2:], ur[:-2], out=dref[2:])
+        base = ur  # applied u(k+j) with zero increments: u_r(k+j) + u~(k-1)
+        base[0::2] += e_v
+        base[1::2] += e_d
+        lo, hi, m = self._lo, self._hi, 2 * nc
+        np.subtract(self._du_lo, dref, out=lo[:m])
+        np.subtract(self._du_hi, dref, out=hi[:m])
+        np.subtract(self._u_hi, base, out=hi[m: 2 * m])
+        np.subtract(self._u_lo, base, out=lo[2 * m: 3 * m])
+        return px, self._g, lo, hi, ur0
 
     def step(self, obs: Observation) -> Command:
         """One control step: linearise, build, update, solve; never returns NaN."""
         t0 = time.perf_counter()
         first = self._u_prev is None
-        u_prev = np.array([obs.v, obs.steer]) if first else self._u_prev
-        h, g, lo, hi, ur0 = self.build_qp(obs, u_prev, None if first else self._ur_prev)
-        self.last_qp = {"H": h, "g": g, "l": lo, "u": hi}  # valid until the next step
+        u_prev = (obs.v, obs.steer) if first else self._u_prev
+        px, g, lo, hi, ur0 = self.build_qp(obs, u_prev, None if first else self._ur_prev)
+        self._has_qp = True
         # OSQP's ext solver directly: the Python wrapper's per-call checks and caches cost
         # ~20 us a step, a tenth of the step; the data are already validated here.
         ext = self._ext
-        ext.update_data_vec(q=g, l=np.maximum(lo, -_OSQP_INF), u=np.minimum(hi, _OSQP_INF))
-        ext.update_data_mat(P_x=h[self._p_rows, self._p_cols], P_i=None, A_x=None, A_i=None)
+        ext.update_data_vec(q=g, l=lo, u=hi)
+        ext.update_data_mat(P_x=px, P_i=None, A_x=None, A_i=None)
         ext.solve()
-        status = ext.info.status
+        info = ext.info
+        status = info.status
         x = ext.solution.x
-        ok = status == _SOLVED and bool(np.all(np.isfinite(x)))
+        ok = status == _SOLVED and math.isfinite(float(x.sum()))
         if ok:
             self._plan = x[:-1].copy()
             self._failures = 0
@@ -349,10 +414,12 @@ class MPCController:
             self._plan = np.concatenate([self._plan[2:], np.zeros(2)])
             self._failures += 1
         ur_prev = ur0 if first else self._ur_prev
-        u = ur0 + (u_prev - ur_prev) + self._plan[:2]
-        u = np.clip(u, -self.u_max, self.u_max)
+        (v_max, steer_max), plan = self.u_max, self._plan
+        v = ur0[0] + (u_prev[0] - ur_prev[0]) + float(plan[0])
+        d = ur0[1] + (u_prev[1] - ur_prev[1]) + float(plan[1])
+        u = (min(max(v, -v_max), v_max), min(max(d, -steer_max), steer_max))
         self._u_prev, self._ur_prev = u, ur0
         ms = (time.perf_counter() - t0) * 1e3
-        return Command(steer=float(u[1]), speed=float(u[0]), solver_status=status,
-                       solver_code=int(ext.info.status_val), solve_ms=ms, failed=not ok,
+        return Command(steer=u[1], speed=u[0], solver_status=status,
+                       solver_code=int(info.status_val), solve_ms=ms, failed=not ok,
                        give_up=self._failures >= self.cfg.max_failures)

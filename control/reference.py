@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -25,7 +26,7 @@ class SpeedProfile:
     cruise: float
     accel: float
 
-    @property
+    @cached_property
     def _phases(self) -> tuple[float, float, float]:
         """(peak speed m/s, accel time s, cruise time s)."""
         peak = min(self.cruise, math.sqrt(self.accel * self.length))
@@ -51,6 +52,30 @@ class SpeedProfile:
     def s_at(self, t: np.ndarray) -> np.ndarray:
         """Distance travelled at time t (s), m."""
         return self.s_and_speed(t)[0]
+
+    def s_samples(self, t0: float, dt: float, n: int) -> list[float]:
+        """Distance travelled (m) at t0 + i dt, i = 0..n-1 (s), as Python floats.
+
+        The same function as :meth:`s_at`, evaluated phase by phase in scalar arithmetic: for
+        the dozen samples of a control horizon, numpy's per-call cost would dominate.
+        """
+        peak, ta, tc = self._phases
+        a = self.accel
+        t_cruise_end = ta + tc
+        s_acc = 0.5 * a * (ta * ta)
+        out = []
+        for i in range(n):
+            t = t0 + i * dt
+            if t <= 0.0:
+                out.append(0.0)
+            elif t <= ta:
+                out.append(0.5 * a * (t * t))
+            elif t <= t_cruise_end:
+                out.append(s_acc + peak * (t - ta))
+            else:
+                t3 = min(t - t_cruise_end, ta)
+                out.append(0.5 * a * (ta * ta - t3 * t3) + peak * (tc + t3))
+        return out
 
     def t_at(self, s: float) -> float:
         """Inverse of :meth:`s_at` (s)."""
@@ -82,6 +107,7 @@ class Reference:
         self._ds = float(path.s[1] - path.s[0])  # samples are uniform in s
         self._xl, self._yl, self._sl = path.x.tolist(), path.y.tolist(), path.s.tolist()
         self._rows = np.stack([path.x, path.y, path.yaw, self.delta], axis=1).tolist()
+        self._dl = self.delta.tolist()
         self._last = 0
 
     @property
@@ -139,9 +165,8 @@ class Reference:
     def speed_command(self, s_now: float, dt: float) -> float:
         """Signed zero-order-hold speed over the next ``dt`` s from the point at ``s_now``:
         (s(t + dt) - s(t)) / dt on the profile, m/s (non-zero at rest at the start)."""
-        t0 = self.profile.t_at(s_now)
-        s0, s1 = self.profile.s_at(np.array([t0, t0 + dt]))
-        return self.direction * float(s1 - s0) / dt
+        s0, s1 = self.profile.s_samples(self.profile.t_at(s_now), dt, 2)
+        return self.direction * (s1 - s0) / dt
 
     def horizon(self, s_now: float, n: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """Reference states (n + 1, 3) at t(s_now) + i dt and controls (n + 1, 2), i = 0..n.
@@ -163,3 +188,22 @@ class Reference:
         u[:, 0] *= self.direction / dt
         u[:, 1] = np.interp(sh, p.s, self.delta)
         return states, u
+
+    def lookahead(self, s_now: float, n: int, dt: float
+                  ) -> tuple[tuple[float, float, float], list[float], list[float]]:
+        """What the MPC needs of :meth:`horizon`, in scalar arithmetic: the first reference
+        state (x, y, yaw) and the reference speeds and steer angles of samples 0..n-1, as
+        Python floats (equal to ``horizon(s_now, n, dt)`` to rounding)."""
+        s = self.profile.s_samples(self.profile.t_at(s_now), dt, n + 1)
+        k = self.direction / dt
+        speeds = [k * (s[i + 1] - s[i]) for i in range(n)]
+        d, last, inv_ds = self._dl, len(self._dl) - 2, 1.0 / self._ds
+        steers = []
+        for si in s[:-1]:  # 0 <= si <= length: linear interpolation of delta on the samples
+            u = si * inv_ds
+            i = int(u)
+            if i > last:
+                i = last
+            steers.append(d[i] + (u - i) * (d[i + 1] - d[i]))
+        x, y, yaw, _ = self.point_at(s[0])
+        return (x, y, yaw), speeds, steers

@@ -30,6 +30,8 @@ class Status(enum.Enum):
 
 
 class Plant(Protocol):
+    extra_keys: tuple[str, ...]  # names of the values extra() returns
+
     def observe(self) -> Observation: ...
 
     def advance(self, steer_cmd: float, drive: float, brake: float, duration: float) -> None: ...
@@ -38,7 +40,7 @@ class Plant(Protocol):
 
     def fault(self) -> tuple[Status, str] | None: ...
 
-    def extra(self) -> dict[str, float]: ...
+    def extra(self) -> tuple[float, ...]: ...
 
 
 class Controller(Protocol):
@@ -74,17 +76,16 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
     controller.reset()
     reference.reset()
     timeout = timeout if timeout is not None else reference.duration + 15.0
-    rec: dict[str, list] = {k: [] for k in (
-        "t", "x", "y", "yaw", "v", "v_cmd", "steer", "steer_cmd", "steer_ref", "lat_err",
-        "yaw_err", "steer_err", "s", "clearance", "solve_ms", "solver_ok", "solver_code")}
-    extras: dict[str, list] = {}
+    keys = ("t", "x", "y", "yaw", "v", "v_cmd", "steer", "steer_cmd", "steer_ref", "lat_err",
+            "yaw_err", "steer_err", "s", "clearance", "solve_ms", "solver_ok", "solver_code")
+    rows: list[tuple] = []  # one record per step, in the order of keys
+    extras: list[tuple] = []  # plant.extra() per step, in the order of plant.extra_keys
     status, reason = Status.TIMEOUT, f"did not reach the goal within {timeout:.1f} s"
     path_len = reference.path.length
     while True:
         obs = plant.observe()
         fault = plant.fault()
-        values = (obs.x, obs.y, obs.yaw, obs.v, obs.steer)
-        if fault is None and not all(math.isfinite(v) for v in values):
+        if fault is None and not math.isfinite(obs.x + obs.y + obs.yaw + obs.v + obs.steer):
             fault = (Status.DIVERGED, f"non-finite state at t = {obs.t:.2f} s")
         if fault is not None:
             status, reason = fault
@@ -93,16 +94,10 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
         _, _, yaw_r, delta_r = reference.point_at(s)
         clr, clr_name = plant.clearance()
         cmd = controller.step(obs)
-        for key, val in (("t", obs.t), ("x", obs.x), ("y", obs.y), ("yaw", obs.yaw),
-                         ("v", obs.v), ("v_cmd", cmd.speed), ("steer", obs.steer),
-                         ("steer_cmd", cmd.steer), ("steer_ref", delta_r),
-                         ("lat_err", lat), ("yaw_err", obs.yaw - yaw_r),
-                         ("steer_err", obs.steer - delta_r), ("s", s),
-                         ("clearance", clr), ("solve_ms", cmd.solve_ms),
-                         ("solver_ok", not cmd.failed), ("solver_code", cmd.solver_code)):
-            rec[key].append(val)
-        for key, val in plant.extra().items():
-            extras.setdefault(key, []).append(val)
+        rows.append((obs.t, obs.x, obs.y, obs.yaw, obs.v, cmd.speed, obs.steer, cmd.steer,
+                     delta_r, lat, obs.yaw - yaw_r, obs.steer - delta_r, s, clr, cmd.solve_ms,
+                     not cmd.failed, cmd.solver_code))
+        extras.append(plant.extra())
         if clr < 0.0:
             status, reason = Status.COLLISION, (f"car overlaps {clr_name} by {-clr:.3f} m at "
                                                 f"t = {obs.t:.2f} s")
@@ -127,7 +122,11 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
         if at_end and abs(cmd.speed) < 1e-3:
             drive, brake = 0.0, 1.0  # hold the car at the goal
         plant.advance(cmd.steer, drive, brake, dt)
-    series = {k: np.asarray(v, dtype=float) for k, v in {**rec, **extras}.items()}
+    table = np.array(rows, dtype=float).reshape(len(rows), len(keys))
+    series = {k: table[:, i].copy() for i, k in enumerate(keys)}
+    if plant.extra_keys:
+        extra = np.array(extras, dtype=float).reshape(len(extras), len(plant.extra_keys))
+        series.update({k: extra[:, i].copy() for i, k in enumerate(plant.extra_keys)})
     metrics = compute_metrics(series, goal, dt)
     return RunResult(status, reason, metrics, series)
 

@@ -111,9 +111,20 @@ class MujocoPlant:
         v = self.vehicle
         reach = v.wheel_radius  # a steered front tyre can stick out up to about r
         front, rear, half = v.wheelbase + v.front_overhang, v.rear_overhang, v.width / 2 + reach
-        self._foot = (np.array([front, front, -rear, -rear]),
-                      np.array([half, -half, half, -half]))
+        # the footprint (plus steered-tyre reach) in the chassis frame: centre and half-sizes
+        self._foot = (0.5 * (front - rear), 0.5 * (front + rear), half)
         self._fromto = np.zeros(6)
+        # live views into MjData, fetched once (each attribute access builds a new array)
+        d = self.d
+        self._site_pos, self._site_mat = d.site_xpos[self._site], d.site_xmat[self._site]
+        self._chassis_pos, self._chassis_mat = d.xpos[self._chassis], d.xmat[self._chassis]
+        self._qpos, self._qvel, self._ctrl, self._actv = d.qpos, d.qvel, d.ctrl, d.act
+        self._steer_q = (int(self._jnt["steer_left"]), int(self._jnt["steer_right"]))
+        self._rear_dof = (int(self._wheel_dof["rl"]), int(self._wheel_dof["rr"]))
+        self._warnings = tuple(d.warning[w] for w in (
+            mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
+            mujoco.mjtWarning.mjWARN_BADQPOS))
+        self._obj_site = mujoco.mjtObj.mjOBJ_SITE
         self._vel = np.zeros(6)  # site velocity (angular, linear) in the site frame
         self._steer_cmd = 0.0  # rate-limited bicycle command, rad
         self._t0 = 0.0
@@ -141,34 +152,31 @@ class MujocoPlant:
 
     # ------------------------------------------------------------------ plant API
     def observe(self) -> Observation:
-        d = self.d
-        pos = d.site_xpos[self._site]
-        mat = d.site_xmat[self._site].reshape(3, 3)
-        yaw = math.atan2(mat[1, 0], mat[0, 0])
+        mat, pos, qpos, v = self._site_mat, self._site_pos, self._qpos, self.vehicle
         vel = self._vel
-        mujoco.mj_objectVelocity(self.m, d, mujoco.mjtObj.mjOBJ_SITE, self._site, vel, 1)
-        steer = bicycle_from_wheels(d.qpos[self._jnt["steer_left"]],
-                                    d.qpos[self._jnt["steer_right"]], self.vehicle.wheelbase,
-                                    self.vehicle.track_width)
-        return Observation(d.time - self._t0, float(pos[0]), float(pos[1]), yaw,
-                           float(vel[3]), steer)
+        mujoco.mj_objectVelocity(self.m, self.d, self._obj_site, self._site, vel, 1)
+        left, right = self._steer_q
+        steer = bicycle_from_wheels(float(qpos[left]), float(qpos[right]), v.wheelbase,
+                                    v.track_width)
+        return Observation(self.d.time - self._t0, float(pos[0]), float(pos[1]),
+                           math.atan2(mat[3], mat[0]), float(vel[3]), steer)
 
     def advance(self, steer_cmd: float, drive: float, brake: float, duration: float) -> None:
-        v, d = self.vehicle, self.d
+        v = self.vehicle
         step = v.max_steer_rate * duration
         target = min(max(steer_cmd, -v.max_steer), v.max_steer)
         self._steer_cmd += min(max(target - self._steer_cmd, -step), step)
-        self._wheel_cmd = ackermann(self._steer_cmd, v.wheelbase, v.track_width)
-        act = d.act
-        ctrl = d.ctrl
-        for i, (a, goal) in enumerate(zip(self._steer_act, self._wheel_cmd, strict=True)):
-            ctrl[a] = (goal - act[self._steer_actadr[i]]) / duration
-        self.qpos_log.append(d.qpos.copy())
+        self._wheel_cmd = left, right = ackermann(self._steer_cmd, v.wheelbase, v.track_width)
+        act, ctrl = self._actv, self._ctrl
+        (a_left, a_right), (s_left, s_right) = self._steer_act, self._steer_actadr
+        ctrl[a_left] = (left - act[s_left]) / duration
+        ctrl[a_right] = (right - act[s_right]) / duration
+        self.qpos_log.append(self._qpos.copy())
         ctrl[self._drive_act] = drive
         ctrl[self._brake_act] = brake
         n = max(1, round(duration / self.m.opt.timestep))
         if self._video is None:
-            mujoco.mj_step(self.m, d, nstep=n)
+            mujoco.mj_step(self.m, self.d, nstep=n)
         else:
             self._video.step(n)
 
@@ -180,18 +188,16 @@ class MujocoPlant:
         cut-off of the obstacle's (obstacles are axis-aligned boxes that do not move).
         """
         m, d, ft = self.m, self.d, self._fromto
-        x, y = d.xpos[self._chassis, 0], d.xpos[self._chassis, 1]
-        mat = d.xmat[self._chassis]
-        c, s_ = mat[0], mat[3]  # cos yaw, sin yaw
-        # the car's footprint (plus steered-tyre reach) as an AABB around the chassis frame
-        fx = self._foot[0] * c - self._foot[1] * s_
-        fy = self._foot[0] * s_ + self._foot[1] * c
-        xmin, xmax = x + min(fx), x + max(fx)
-        ymin, ymax = y + min(fy), y + max(fy)
+        pos, mat = self._chassis_pos, self._chassis_mat
+        c, s_ = float(mat[0]), float(mat[3])  # cos yaw, sin yaw
+        centre, half_x, half_y = self._foot
+        # the footprint's ground-plane AABB: centre and half-extents of the rotated rectangle
+        cx, cy = float(pos[0]) + centre * c, float(pos[1]) + centre * s_
+        ex = abs(c) * half_x + abs(s_) * half_y + CLEARANCE_CUTOFF_M
+        ey = abs(s_) * half_x + abs(c) * half_y + CLEARANCE_CUTOFF_M
         best, which = CLEARANCE_CUTOFF_M, -1
         for g, o, (bx0, bx1, by0, by1) in self._pairs:
-            if (bx0 - xmax > CLEARANCE_CUTOFF_M or xmin - bx1 > CLEARANCE_CUTOFF_M
-                    or by0 - ymax > CLEARANCE_CUTOFF_M or ymin - by1 > CLEARANCE_CUTOFF_M):
+            if bx0 > cx + ex or bx1 < cx - ex or by0 > cy + ey or by1 < cy - ey:
                 continue
             dist = mujoco.mj_geomDistance(m, d, g, o, CLEARANCE_CUTOFF_M, ft)
             if dist < best:
@@ -200,8 +206,11 @@ class MujocoPlant:
 
     def fault(self) -> tuple[Status, str] | None:
         m, d = self.m, self.d
-        if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0 or not (
-                np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+        # MuJoCo warns (and resets the state) on a bad qacc, qvel or qpos; the dot products
+        # catch any non-finite value it did not
+        bad = sum(w.number for w in self._warnings)
+        qpos, qvel = self._qpos, self._qvel
+        if bad or not math.isfinite(float(np.dot(qpos, qpos)) + float(np.dot(qvel, qvel))):
             return Status.DIVERGED, f"MuJoCo reported bad qacc or NaN at t = {self.t:.2f} s"
         # obstacles are static and collide with nothing but the car (contype/conaffinity 2),
         # so any contact with an obstacle geom is the car touching it
@@ -217,18 +226,21 @@ class MujocoPlant:
         return Status.COLLISION, (f"contact {self.collision[0]} - {self.collision[1]} at "
                                   f"t = {self.t:.2f} s")
 
-    def extra(self) -> dict[str, float]:
-        """Tyre slip at the rear axle: lateral slip angle (rad) and wheel-speed slip."""
+    extra_keys = ("slip_angle", "wheel_speed_slip", "steer_left", "steer_right",
+                  "steer_left_cmd", "steer_right_cmd")
+
+    def extra(self) -> tuple[float, ...]:
+        """Values of :attr:`extra_keys`: tyre slip at the rear axle (lateral slip angle, rad,
+        and wheel-speed slip), and the actual and commanded wheel steer angles, rad."""
         v_lon, v_lat = float(self._vel[3]), float(self._vel[4])  # from observe(), same state
-        slip_angle = math.atan2(v_lat, abs(v_lon)) if abs(v_lon) > 0.05 else 0.0
-        qvel = self.d.qvel
-        omega = 0.5 * (qvel[self._wheel_dof["rl"]] + qvel[self._wheel_dof["rr"]])
-        surface = omega * self.vehicle.wheel_radius
-        wheel_slip = (surface - v_lon) / abs(v_lon) if abs(v_lon) > 0.05 else 0.0
-        return {"slip_angle": slip_angle, "wheel_speed_slip": wheel_slip,
-                "steer_left": float(self.d.qpos[self._jnt["steer_left"]]),
-                "steer_right": float(self.d.qpos[self._jnt["steer_right"]]),
-                "steer_left_cmd": self._wheel_cmd[0], "steer_right_cmd": self._wheel_cmd[1]}
+        moving = abs(v_lon) > 0.05
+        slip_angle = math.atan2(v_lat, abs(v_lon)) if moving else 0.0
+        qvel, (rl, rr) = self._qvel, self._rear_dof
+        surface = 0.5 * float(qvel[rl] + qvel[rr]) * self.vehicle.wheel_radius
+        wheel_slip = (surface - v_lon) / abs(v_lon) if moving else 0.0
+        qpos, (left, right) = self._qpos, self._steer_q
+        return (slip_angle, wheel_slip, float(qpos[left]), float(qpos[right]),
+                *self._wheel_cmd)
 
     @property
     def t(self) -> float:

@@ -37,8 +37,10 @@ class KinematicLoopPlant:
     def fault(self) -> tuple[Status, str] | None:
         return None
 
-    def extra(self) -> dict[str, float]:
-        return {}
+    extra_keys: tuple[str, ...] = ()
+
+    def extra(self) -> tuple[float, ...]:
+        return ()
 
 
 PROFILE_ACCEL_SHARE = 0.5  # the speed profile uses this share of the car's acceleration limit
@@ -102,7 +104,7 @@ def track(scenario: Scenario, controller: str = "mpc", *, sim: str = "kinematic"
 
 def _mujoco_metrics(result: RunResult, plant, wall_s: float) -> dict[str, float]:
     s = result.series
-    if "slip_angle" not in s:
+    if "slip_angle" not in s or s["slip_angle"].size == 0:
         return {"real_time_factor": 0.0}
     steer_err = max(float(np.abs(s["steer_left"] - s["steer_left_cmd"]).max()),
                     float(np.abs(s["steer_right"] - s["steer_right_cmd"]).max()))
