@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 
-@dataclass(frozen=True)
-class Observation:
-    """Measured state at a control instant (rear-axle pose, SI units)."""
+class Observation(NamedTuple):
+    """Measured state at a control instant (rear-axle pose, SI units).
+
+    The per-step messages are immutable named tuples: building one costs a fraction of a
+    frozen dataclass, and the loop builds two every 50 ms of simulated time."""
 
     t: float  # s
     x: float  # m
@@ -17,8 +19,7 @@ class Observation:
     steer: float  # rad, actual bicycle front-wheel angle
 
 
-@dataclass(frozen=True)
-class Command:
+class Command(NamedTuple):
     """A tracker's output: bicycle steer angle and the speed target for the PID.
 
     ``solver_status`` is "solved" for MPC steps that solved, OSQP's status text otherwise, and

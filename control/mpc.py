@@ -153,9 +153,10 @@ def _cost_pieces(a: tuple[float, float, float], b: tuple[float, ...], dt: float,
     """The per-step pieces of :func:`condensed_cost`, in scalar arithmetic (at this size
     numpy's per-call cost dominates).
 
-    Returns ``blocks`` (4, 4) and ``w`` (6, 2) with Theta' Q Theta = S @ blocks (block (j, k)
-    in row j Nc + k, row by row) and Theta' Q Psi phi = [T_alpha | T_beta] @ w, S and T the
-    horizon sums of :func:`_sums_flat`.
+    Returns ``blocks`` (the (4, 4) matrix row by row, then 1.0) and ``w`` (the (6, 2) matrix
+    row by row), flat lists, with Theta' Q Theta = S @ blocks (block (j, k) in row j Nc + k,
+    row by row) and Theta' Q Psi phi = [T_alpha | T_beta] @ w, S and T the horizon sums of
+    :func:`_sums_flat`.
     """
     b00, b01, b10, b11, b20, b21 = b
     a0, a1, a2 = a
@@ -167,12 +168,13 @@ def _cost_pieces(a: tuple[float, float, float], b: tuple[float, ...], dt: float,
     bqa0 = q0 * b00 * a0 + q1 * b10 * a1 + q2 * b20 * a2
     bqa1 = q0 * b01 * a0 + q1 * b11 * a1 + q2 * b21 * a2
     aqa = q0 * a0 * a0 + q1 * a1 * a1 + q2 * a2 * a2
-    blocks = np.array([
-        [bqb00, bqb01, bqb01, bqb11],  # B' Q B
-        [bqa0 * b20, bqa0 * b21, bqa1 * b20, bqa1 * b21],  # (B' Q a) b2'
-        [bqa0 * b20, bqa1 * b20, bqa0 * b21, bqa1 * b21],  # b2 (a' Q B)
-        [aqa * b20 * b20, aqa * b20 * b21, aqa * b21 * b20, aqa * b21 * b21],  # b2 a'Qa b2'
-    ])
+    blocks = [
+        bqb00, bqb01, bqb01, bqb11,  # B' Q B
+        bqa0 * b20, bqa0 * b21, bqa1 * b20, bqa1 * b21,  # (B' Q a) b2'
+        bqa0 * b20, bqa1 * b20, bqa0 * b21, bqa1 * b21,  # b2 (a' Q B)
+        aqa * b20 * b20, aqa * b20 * b21, aqa * b21 * b20, aqa * b21 * b21,  # b2 a'Qa b2'
+        1.0,  # picks the constant part of P (see qp_maps)
+    ]
     e0, e1, e2, u0, u1 = phi
     # free response coefficients (1, r, r (r - 1)) of the three state errors
     f0 = (e0, e1, e2)
@@ -181,14 +183,14 @@ def _cost_pieces(a: tuple[float, float, float], b: tuple[float, ...], dt: float,
     k = 0.5 * dt * (b20 * u0 + b21 * u1)
     f2 = (k * a0, k * a1, k * a2)
     # each coefficient row times Q B (-> T_alpha) and times Q a, then b2' (-> T_beta)
-    rows = []
+    w = []
     for f in (f0, f1, f2):
-        rows.append((q0 * f[0] * b00 + q1 * f[1] * b10 + q2 * f[2] * b20,
-                     q0 * f[0] * b01 + q1 * f[1] * b11 + q2 * f[2] * b21))
+        w += (q0 * f[0] * b00 + q1 * f[1] * b10 + q2 * f[2] * b20,
+              q0 * f[0] * b01 + q1 * f[1] * b11 + q2 * f[2] * b21)
     for f in (f0, f1, f2):
         fqa = q0 * f[0] * a0 + q1 * f[1] * a1 + q2 * f[2] * a2
-        rows.append((fqa * b20, fqa * b21))
-    return blocks, np.array(rows)
+        w += (fqa * b20, fqa * b21)
+    return blocks, w
 
 
 def _condensed(a: tuple[float, float, float], b: tuple[float, ...], dt: float, np_: int,
@@ -197,6 +199,7 @@ def _condensed(a: tuple[float, float, float], b: tuple[float, ...], dt: float, n
     """:func:`condensed_cost` on floats (a, B_k row by row, diag Q)."""
     s_flat, t_alpha, t_beta = _sums_flat(np_, nc, dt)
     blocks, w = _cost_pieces(a, b, dt, q, tuple(phi.tolist()))
+    blocks, w = np.array(blocks[:16]).reshape(4, 4), np.array(w).reshape(6, 2)
     h = (s_flat @ blocks).reshape(nc, nc, 2, 2).transpose(0, 2, 1, 3).reshape(2 * nc, 2 * nc)
     g = np.hstack([t_alpha, t_beta]) @ w
     return h, g.ravel()
@@ -235,6 +238,61 @@ def prediction_matrices(a: np.ndarray, bk: np.ndarray, dt: float, np_: int,
     return psi.reshape(3 * np_, 5), _theta(a, bk, dt, np_, nc)
 
 
+def qp_maps(cfg: MPCConfig, du_max: tuple[float, float], u_max: tuple[float, float],
+            p_rows: np.ndarray, p_cols: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Constant matrices that turn a step's few numbers into OSQP's data with one product each.
+
+    - ``kp`` (nnz(P), 17): P's upper triangle in CSC order (entry e at row ``p_rows[e]``,
+      column ``p_cols[e]``) from the 16 entries of :func:`_cost_pieces`' blocks and a 1 that
+      picks the constant 2 R (diagonal) and 2 rho (slack). P's (2 Nc) square part is
+      2 (Theta' Q Theta + R) with Theta' Q Theta's block (j, k) = sum_i S[j Nc + k, i] blocks_i.
+    - ``kq`` (2 Nc + 1, 12): q = 2 Theta' Q Psi phi from :func:`_cost_pieces`' w; the slack's
+      entry is zero.
+    - ``kb`` (2 (6 Nc + 1), 2 Nc + 5): the stacked (l, u) from (u_r(k-1), u_r(k + j) for
+      j < Nc interleaved (v, delta), u~(k-1), 1): the increment boxes shifted by the
+      reference's change, the absolute bounds less the applied control at zero increments
+      (u_r(k + j) + u~(k-1)), OSQP's infinity where a side is open, and the slack's box.
+    """
+    nc, m = cfg.nc, 2 * cfg.nc
+    s_flat, t_alpha, t_beta = _sums_flat(cfg.np_, nc, cfg.dt)
+    rows, cols = np.asarray(p_rows), np.asarray(p_cols)
+    kp = np.zeros((rows.size, 17))
+    for e, (r, c) in enumerate(zip(rows, cols, strict=True)):
+        if r < m and c < m:
+            jk, ab = (r // 2) * nc + c // 2, 2 * (r % 2) + c % 2
+            kp[e, ab:16:4] = 2.0 * s_flat[jk]
+            if r == c:
+                kp[e, 16] = 2.0 * cfg.r[r % 2]
+        elif r == m and c == m:
+            kp[e, 16] = 2.0 * cfg.rho
+    kq = np.zeros((m + 1, 12))
+    t = np.hstack([t_alpha, t_beta])  # (Nc, 6)
+    for j in range(nc):
+        for c in range(2):
+            kq[2 * j + c, c::2] = 2.0 * t[j]
+    n_rows = 3 * m + 1
+    kb = np.zeros((2 * n_rows, m + 5))
+    one = m + 4  # column of the constant 1
+    du = np.tile(np.asarray(du_max, dtype=float), nc)
+    um = np.tile(np.asarray(u_max, dtype=float), nc)
+    lo, hi = kb[:n_rows], kb[n_rows:]
+    for i in range(m):
+        # dref_i = u_r,i - u_r,i-2 (u_r,-2.. -1 = u_r(k-1)): columns 0..1 hold u_r(k-1)
+        for side, box in ((lo, -du[i]), (hi, du[i])):
+            side[i, 2 + i] -= 1.0
+            side[i, i] += 1.0
+            side[i, one] = box
+        # base_i = u_r,i + u~_(i % 2): hi = u_max - base, lo = -u_max - base
+        for side, row, box in ((hi, m + i, um[i]), (lo, 2 * m + i, -um[i])):
+            side[row, 2 + i] = -1.0
+            side[row, m + 2 + i % 2] = -1.0
+            side[row, one] = box
+        lo[m + i, one] = -_OSQP_INF
+        hi[2 * m + i, one] = _OSQP_INF
+    lo[3 * m, one], hi[3 * m, one] = 0.0, cfg.slack_max
+    return kp, kq, kb
+
+
 class MPCController:
     """Condensed MPC with one OSQP object, set up once and ``update()``d every step.
 
@@ -268,24 +326,13 @@ class MPCController:
         self._p_rows, self._p_cols = self._pattern(pat)
         self._p_indptr, self._p_indices = pat.indptr, pat.indices
         self._nz = nz
-        self._p_take, self._p_const = self._p_map(nc, cfg)
-        s_flat = _sums_flat(cfg.np_, nc, cfg.dt)
-        # 2 S with a zero row, which the slack column of P reads (see _p_map)
-        self._s2 = np.vstack([2.0 * s_flat[0], np.zeros((1, 4))])
-        # 2 [T_alpha | T_beta] with a zero row: its product's last row is the slack's q = 0
-        self._t2 = np.vstack([2.0 * np.hstack(s_flat[1:]), np.zeros((1, 6))])
-        self._hflat = np.empty((nc * nc + 1, 4))
-        self._px = np.empty(self._p_take.size)
-        self._g2 = np.empty((nc + 1, 2))
-        self._g = self._g2.ravel()[:nz]  # a view: q of the QP, slack entry last
-        du_lo = np.tile(-np.asarray(self.du_max), nc)
-        self._du_lo, self._du_hi = du_lo, -du_lo
-        self._u_hi = np.tile(np.asarray(self.u_max), nc)
-        self._u_lo = -self._u_hi
-        self._lo = np.concatenate([du_lo, np.full(2 * nc, -_OSQP_INF), np.zeros(2 * nc), [0.0]])
-        self._hi = np.concatenate([-du_lo, np.zeros(2 * nc), np.full(2 * nc, _OSQP_INF),
-                                   [cfg.slack_max]])
-        self._dref = np.empty(2 * nc)
+        self._kp, self._kq, self._kb = qp_maps(cfg, self.du_max, self.u_max, self._p_rows,
+                                               self._p_cols)
+        self._px = np.empty(self._kp.shape[0])
+        self._g = np.empty(nz)
+        self._bounds = np.empty(self._kb.shape[0])  # (l, u) of the QP, one buffer
+        self._lo, self._hi = self._bounds[: 6 * nc + 1], self._bounds[6 * nc + 1:]
+        np.matmul(self._kb, np.r_[np.zeros(self._kb.shape[1] - 1), 1.0], out=self._bounds)
         p0 = sp.csc_matrix((np.eye(nz)[self._p_rows, self._p_cols], pat.indices, pat.indptr),
                            shape=(nz, nz))
         self._solver = osqp.OSQP()
@@ -300,26 +347,6 @@ class MPCController:
     def _pattern(pat: sp.csc_matrix) -> tuple[np.ndarray, np.ndarray]:
         cols = np.repeat(np.arange(pat.shape[1]), np.diff(pat.indptr))
         return pat.indices.copy(), cols
-
-    def _p_map(self, nc: int, cfg: MPCConfig) -> tuple[np.ndarray, np.ndarray]:
-        """Where each stored entry of P (upper triangle, CSC order) comes from.
-
-        The (Nc^2 + 1, 4) product 2 S @ blocks holds, in row j Nc + k, the 2x2 block (j, k) of
-        2 Theta' Q Theta row by row; its last row is zero. Entry (r, c) of P reads element
-        (r // 2 Nc + c // 2) * 4 + 2 (r % 2) + c % 2 of it, the slack's column the zero row,
-        and the constant part 2 R (diagonal) and 2 rho (slack) is added.
-        """
-        rows, cols = self._p_rows, self._p_cols
-        m = 2 * nc
-        inside = (rows < m) & (cols < m)
-        take = np.where(inside, ((rows // 2) * nc + cols // 2) * 4 + 2 * (rows % 2) + cols % 2,
-                        nc * nc * 4)
-        const = np.zeros(rows.size)
-        r_diag = np.tile(np.asarray(cfg.r, dtype=float), nc)
-        diag = (rows == cols) & inside
-        const[diag] = 2.0 * r_diag[rows[diag]]
-        const[(rows == m) & (cols == m)] = 2.0 * cfg.rho
-        return take, const
 
     def reset(self) -> None:
         self.ref.reset()
@@ -361,8 +388,8 @@ class MPCController:
         # The reference runs Np samples ahead of the nearest point, but with the Jacobians
         # frozen there (Eq. 25) only its first state and its controls over the Nc moves enter
         # the QP: the predicted errors are relative to the moving reference by construction.
-        (xr, yr, yawr), speeds, steers = self.ref.lookahead(s, nc, dt)
-        ur0 = (speeds[0], steers[0])
+        (xr, yr, yawr), ur = self.ref.lookahead(s, nc, dt)
+        ur0 = (ur[0], ur[1])
         if ur_prev is None:
             ur_prev = ur0
         a, b = jacobians(yawr, ur0[0], ur0[1], self.l, dt)
@@ -370,24 +397,11 @@ class MPCController:
         phi = (obs.x - xr, obs.y - yr, (obs.yaw - yawr + math.pi) % (2 * math.pi) - math.pi,
                e_v, e_d)
         blocks, w = _cost_pieces(a, b, dt, self._q, phi)
-        np.matmul(self._s2, blocks, out=self._hflat)
-        px = self._px
-        np.take(self._hflat, self._p_take, out=px)
-        px += self._p_const
-        np.matmul(self._t2, w, out=self._g2)
-        # reference controls interleaved (v, delta) per move, and their change at each move
-        ur = np.array([speeds, steers]).T.ravel()
-        dref = self._dref
-        dref[0], dref[1] = ur[0] - ur_prev[0], ur[1] - ur_prev[1]
-        np.subtract(ur[2:], ur[:-2], out=dref[2:])
-        base = ur  # applied u(k+j) with zero increments: u_r(k+j) + u~(k-1)
-        base[0::2] += e_v
-        base[1::2] += e_d
-        lo, hi, m = self._lo, self._hi, 2 * nc
-        np.subtract(self._du_lo, dref, out=lo[:m])
-        np.subtract(self._du_hi, dref, out=hi[:m])
-        np.subtract(self._u_hi, base, out=hi[m: 2 * m])
-        np.subtract(self._u_lo, base, out=lo[2 * m: 3 * m])
+        np.matmul(self._kp, np.array(blocks), out=self._px)
+        np.matmul(self._kq, np.array(w), out=self._g)
+        # bounds from (u_r(k-1), u_r(k..k+Nc-1) interleaved, u~(k-1), 1)
+        np.matmul(self._kb, np.array([*ur_prev, *ur, e_v, e_d, 1.0]), out=self._bounds)
+        px, lo, hi = self._px, self._lo, self._hi
         return px, self._g, lo, hi, ur0
 
     def step(self, obs: Observation) -> Command:

@@ -190,20 +190,21 @@ class Reference:
         return states, u
 
     def lookahead(self, s_now: float, n: int, dt: float
-                  ) -> tuple[tuple[float, float, float], list[float], list[float]]:
+                  ) -> tuple[tuple[float, float, float], list[float]]:
         """What the MPC needs of :meth:`horizon`, in scalar arithmetic: the first reference
-        state (x, y, yaw) and the reference speeds and steer angles of samples 0..n-1, as
-        Python floats (equal to ``horizon(s_now, n, dt)`` to rounding)."""
+        state (x, y, yaw) and the reference controls of samples 0..n-1 interleaved
+        (v_0, delta_0, v_1, delta_1, ...), as Python floats (equal to
+        ``horizon(s_now, n, dt)`` to rounding)."""
         s = self.profile.s_samples(self.profile.t_at(s_now), dt, n + 1)
         k = self.direction / dt
-        speeds = [k * (s[i + 1] - s[i]) for i in range(n)]
         d, last, inv_ds = self._dl, len(self._dl) - 2, 1.0 / self._ds
-        steers = []
-        for si in s[:-1]:  # 0 <= si <= length: linear interpolation of delta on the samples
-            u = si * inv_ds
+        controls = []
+        for j in range(n):  # 0 <= s <= length: linear interpolation of delta on the samples
+            sj = s[j]
+            u = sj * inv_ds
             i = int(u)
             if i > last:
                 i = last
-            steers.append(d[i] + (u - i) * (d[i + 1] - d[i]))
+            controls += (k * (s[j + 1] - sj), d[i] + (u - i) * (d[i + 1] - d[i]))
         x, y, yaw, _ = self.point_at(s[0])
-        return (x, y, yaw), speeds, steers
+        return (x, y, yaw), controls

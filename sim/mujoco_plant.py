@@ -121,10 +121,9 @@ class MujocoPlant:
         self._qpos, self._qvel, self._ctrl, self._actv = d.qpos, d.qvel, d.ctrl, d.act
         self._steer_q = (int(self._jnt["steer_left"]), int(self._jnt["steer_right"]))
         self._rear_dof = (int(self._wheel_dof["rl"]), int(self._wheel_dof["rr"]))
-        self._warnings = tuple(d.warning[w] for w in (
-            mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
-            mujoco.mjtWarning.mjWARN_BADQPOS))
+        self._warnings = d.warning.number  # live counters of every MuJoCo warning
         self._obj_site = mujoco.mjtObj.mjOBJ_SITE
+        self._nstep: dict[float, int] = {}  # physics steps per control period of each length
         self._vel = np.zeros(6)  # site velocity (angular, linear) in the site frame
         self._steer_cmd = 0.0  # rate-limited bicycle command, rad
         self._t0 = 0.0
@@ -174,7 +173,9 @@ class MujocoPlant:
         self.qpos_log.append(self._qpos.copy())
         ctrl[self._drive_act] = drive
         ctrl[self._brake_act] = brake
-        n = max(1, round(duration / self.m.opt.timestep))
+        n = self._nstep.get(duration)
+        if n is None:
+            n = self._nstep[duration] = max(1, round(duration / self.m.opt.timestep))
         if self._video is None:
             mujoco.mj_step(self.m, self.d, nstep=n)
         else:
@@ -206,12 +207,13 @@ class MujocoPlant:
 
     def fault(self) -> tuple[Status, str] | None:
         m, d = self.m, self.d
-        # MuJoCo warns (and resets the state) on a bad qacc, qvel or qpos; the dot products
-        # catch any non-finite value it did not
-        bad = sum(w.number for w in self._warnings)
-        qpos, qvel = self._qpos, self._qvel
-        if bad or not math.isfinite(float(np.dot(qpos, qpos)) + float(np.dot(qvel, qvel))):
-            return Status.DIVERGED, f"MuJoCo reported bad qacc or NaN at t = {self.t:.2f} s"
+        # MuJoCo checks ctrl, qpos, qvel and qacc on every step and warns (and resets the state)
+        # on a NaN, an infinity or a huge value, so its warning counters see any bad state;
+        # a full contact or constraint buffer is as fatal to the run
+        if self._warnings.any():
+            names = ", ".join(mujoco.mjtWarning(int(i)).name.removeprefix("mjWARN_")
+                              for i in np.flatnonzero(self._warnings))
+            return Status.DIVERGED, f"MuJoCo warned {names} by t = {self.t:.2f} s"
         # obstacles are static and collide with nothing but the car (contype/conaffinity 2),
         # so any contact with an obstacle geom is the car touching it
         pairs = d.contact.geom

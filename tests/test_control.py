@@ -106,6 +106,51 @@ def test_qp_matches_independent_dense_solve(i, offset, steer):
     assert mpc._plan[:2] == pytest.approx(ref.x[:2], abs=1e-6)
 
 
+@pytest.mark.parametrize("i,offset,steer,np_,nc", [(300, 0.01, 0.2, 46, 9),
+                                                  (150, -0.05, -0.4, 25, 5),
+                                                  (600, 0.1, 0.5, 12, 12)])
+def test_qp_data_equal_the_paper_form(i, offset, steer, np_, nc):
+    """The QP the controller hands OSQP equals Eqs. (32)-(36) written out densely: H and g
+    from Psi and Theta, the increment boxes and the softened absolute bounds."""
+    cfg = MPCConfig(np_=np_, nc=nc)
+    pr, mpc = _controller(cfg)
+    obs = Observation(0.0, pr.path.x[i], pr.path.y[i] + offset, pr.path.yaw[i] + 0.02, -0.9,
+                      steer)
+    mpc.ref._last = i
+    mpc.step(obs)  # the first step: u(k-1) is the measured (v, steer), u_r(k-1) = u_r(k)
+    qp = mpc.last_qp
+    # the same QP from the dense matrices, with the numpy reference horizon
+    ref = Reference(pr.path, SC.speed, 0.5, V.wheelbase)
+    ref._last = i
+    _, s, _ = ref.nearest(obs.x, obs.y)
+    xr, ur = ref.horizon(s, nc, cfg.dt)
+    a, _, bk = linearise(xr[0], ur[0], V.wheelbase, cfg.dt)
+    yaw_err = (obs.yaw - xr[0, 2] + math.pi) % (2 * math.pi) - math.pi
+    u_err = np.array([obs.v, steer]) - ur[0]
+    phi = np.array([obs.x - xr[0, 0], obs.y - xr[0, 1], yaw_err, *u_err])
+    psi, theta = prediction_matrices(a, bk, cfg.dt, np_, nc)
+    qbar = np.tile(cfg.q, np_)
+    h = np.zeros((2 * nc + 1, 2 * nc + 1))
+    h[:-1, :-1] = 2 * (theta.T @ (qbar[:, None] * theta) + np.diag(np.tile(cfg.r, nc)))
+    h[-1, -1] = 2 * cfg.rho
+    g = np.concatenate([2 * theta.T @ (qbar * (psi @ phi)), [0.0]])
+    scale = np.abs(h).max()
+    assert qp["H"] == pytest.approx(h, abs=1e-12 * scale)
+    assert qp["g"] == pytest.approx(g, abs=1e-12 * max(np.abs(g).max(), 1.0))
+    du_max = np.tile([V.max_accel * cfg.dt, V.max_steer_rate * cfg.dt], nc)
+    u_max = np.tile([cfg.v_max, V.max_steer], nc)
+    dref = (ur[:nc] - np.vstack([ur[:1], ur[: nc - 1]])).ravel()
+    base = (ur[:nc] + u_err).ravel()
+    m = 2 * nc
+    assert qp["l"][:m] == pytest.approx(-du_max - dref, abs=1e-12)
+    assert qp["u"][:m] == pytest.approx(du_max - dref, abs=1e-12)
+    assert np.all(qp["l"][m: 2 * m] == -np.inf)
+    assert qp["u"][m: 2 * m] == pytest.approx(u_max - base, abs=1e-12)
+    assert qp["l"][2 * m: 3 * m] == pytest.approx(-u_max - base, abs=1e-12)
+    assert np.all(qp["u"][2 * m: 3 * m] == np.inf)
+    assert (qp["l"][-1], qp["u"][-1]) == (0.0, cfg.slack_max)
+
+
 def _straight_path(length=8.0, y0=0.0, curvature=0.0):
     # reversing along -x from x = length; constant curvature of y(x) as an arc
     ds = 0.01

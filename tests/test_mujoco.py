@@ -146,6 +146,20 @@ def test_instability_is_diverged_not_an_exception(options):
     assert res.status is Status.DIVERGED
 
 
+@pytest.mark.parametrize("where", ["qvel", "drive"])
+def test_a_non_finite_value_is_diverged(where):
+    sc = get_scenario("paper")
+    pr = plan(sc)
+    plant = MujocoPlant(sc, pr, (*pr.start, 0.0))
+    assert plant.fault() is None
+    if where == "qvel":
+        plant.d.qvel[0] = np.nan
+    plant.advance(0.0, np.nan if where == "drive" else 0.0, 0.0, 0.05)
+    status, reason = plant.fault()
+    assert status is Status.DIVERGED
+    assert ("BADQVEL" if where == "qvel" else "BADCTRL") in reason
+
+
 def test_absurd_gains_diverge():
     sc = get_scenario("paper")
     m = load_model(sc)
