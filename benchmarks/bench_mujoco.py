@@ -1,9 +1,12 @@
 """Benchmark: the headless MuJoCo closed loop of ``paper`` and off-screen rendering.
 
-Prints the median real-time factor of the MPC and pure-pursuit loops in MuJoCo over several
-runs, against the kinematic MPC loop (the baseline, run in the same process), the share of a
-MuJoCo-MPC run spent in physics, and the median frame rate of rendering 640x480 frames with the
-``top`` camera (render only, and render + H.264 encode).
+Prints the median real-time factor of the MPC and pure-pursuit loops in MuJoCo, against the
+kinematic MPC loop (the baseline, run in the same process) and against the same simulated time
+of physics alone, and the median frame rate of rendering 640x480 frames with the ``top`` camera
+(render only, and render + H.264 encode).
+
+The machines this runs on change speed by up to 1.6x from one second to the next, so the runs
+are interleaved: each round runs every variant once, and the ratios are taken within a round.
 """
 
 from __future__ import annotations
@@ -24,30 +27,24 @@ from planner import plan  # noqa: E402
 from sim import track  # noqa: E402
 from sim.mujoco_plant import FPS, FRAME_SIZE, MujocoPlant  # noqa: E402
 
-REPEATS = 7
+ROUNDS = 15
 
 
 def _rtf(sc, pr, controller: str, sim: str) -> float:
-    values = []
-    for _ in range(REPEATS):
-        t0 = time.perf_counter()
-        res = track(sc, controller, sim=sim, plan_result=pr)
-        wall = time.perf_counter() - t0
-        values.append(res.metrics["duration_s"] / wall if sim == "kinematic"
-                      else res.metrics["real_time_factor"])
-    return statistics.median(values)
+    t0 = time.perf_counter()
+    res = track(sc, controller, sim=sim, plan_result=pr)
+    wall = time.perf_counter() - t0
+    return res.metrics["duration_s"] / wall if sim == "kinematic" else res.metrics[
+        "real_time_factor"]
 
 
-def _physics_share(sc, pr) -> float:
-    """Median wall time of 9.65 s of physics alone (the paper run's duration), s."""
-    times = []
-    for _ in range(REPEATS):
-        plant = MujocoPlant(sc, pr, (*pr.start, 0.0))
-        n = round(9.65 / plant.m.opt.timestep)
-        t0 = time.perf_counter()
-        mujoco.mj_step(plant.m, plant.d, nstep=n)
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+def _physics_rtf(sc, pr, duration_s: float) -> float:
+    """Real-time factor of ``duration_s`` of physics alone (the run's, stepped in one call)."""
+    plant = MujocoPlant(sc, pr, (*pr.start, 0.0))
+    n = round(duration_s / plant.m.opt.timestep)
+    t0 = time.perf_counter()
+    mujoco.mj_step(plant.m, plant.d, nstep=n)
+    return duration_s / (time.perf_counter() - t0)
 
 
 def _render_fps(sc, pr) -> tuple[float, float]:
@@ -75,20 +72,27 @@ def _render_fps(sc, pr) -> tuple[float, float]:
 def main() -> None:
     sc = get_scenario("paper")
     pr = plan(sc)
-    track(sc, "mpc", sim="mujoco", plan_result=pr)  # warm caches
-    kin = _rtf(sc, pr, "mpc", "kinematic")
-    mpc = _rtf(sc, pr, "mpc", "mujoco")
-    pp = _rtf(sc, pr, "pp", "mujoco")
-    physics = _physics_share(sc, pr)
+    duration = track(sc, "mpc", sim="mujoco", plan_result=pr).metrics["duration_s"]  # warm-up
+    rounds = {"kin": [], "mpc": [], "pp": [], "phys": []}
+    for _ in range(ROUNDS):
+        rounds["kin"].append(_rtf(sc, pr, "mpc", "kinematic"))
+        rounds["mpc"].append(_rtf(sc, pr, "mpc", "mujoco"))
+        rounds["pp"].append(_rtf(sc, pr, "pp", "mujoco"))
+        rounds["phys"].append(_physics_rtf(sc, pr, duration))
+    med = {k: statistics.median(v) for k, v in rounds.items()}
+    ratio = lambda a, b: statistics.median(  # noqa: E731
+        x / y for x, y in zip(rounds[a], rounds[b], strict=True))
     fps_render, fps_total = _render_fps(sc, pr)
-    print(f"closed loop on paper, medians of {REPEATS} runs (real-time factor = simulated s "
-          "per wall s)")
-    print(f"  kinematic + MPC (baseline) : {kin:8.1f} x real time")
-    print(f"  MuJoCo + MPC               : {mpc:8.1f} x real time   (target >= 100 x); "
-          f"{mpc / kin:.2f} of the baseline")
-    print(f"  MuJoCo + pure pursuit      : {pp:8.1f} x real time")
-    print(f"  physics alone (9.65 s, 2 ms steps): {9.65 / physics:8.1f} x real time; MuJoCo + MPC "
-          f"runs at {mpc / (9.65 / physics):.2f} of it")
+    print(f"closed loop on paper, medians of {ROUNDS} interleaved rounds (real-time factor = "
+          "simulated s per wall s)")
+    print(f"  kinematic + MPC (baseline) : {med['kin']:8.1f} x real time")
+    print(f"  MuJoCo + MPC               : {med['mpc']:8.1f} x real time   (target >= 100 x); "
+          f"{ratio('mpc', 'kin'):.2f} of the baseline; slowest round {min(rounds['mpc']):.1f} x, "
+          f"fastest {max(rounds['mpc']):.1f} x")
+    print(f"  MuJoCo + pure pursuit      : {med['pp']:8.1f} x real time")
+    print(f"  physics alone ({duration:.2f} s at 2 ms steps): {med['phys']:8.1f} x real time; "
+          f"MuJoCo + MPC runs at {ratio('mpc', 'phys'):.2f} of it, pure pursuit at "
+          f"{ratio('pp', 'phys'):.2f}")
     print(f"rendering 640x480, top camera: {fps_render:.1f} frames/s render only, "
           f"{fps_total:.1f} frames/s with H.264 encoding   (target >= 20)")
 

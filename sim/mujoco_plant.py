@@ -10,6 +10,8 @@ period (the servo's own ``ctrlrange`` bounds that rate).
 
 from __future__ import annotations
 
+import copy
+import functools
 import math
 import tempfile
 from pathlib import Path
@@ -36,11 +38,19 @@ CLEARANCE_CUTOFF_M = 1.0  # distance queries report at most this, m
 
 
 def load_model(scenario: Scenario, folder: str | Path | None = None) -> mujoco.MjModel:
-    """Compile the scenario's scene (written to ``folder`` or a temporary one)."""
+    """Compile the scenario's scene: written to ``folder``, or from a per-process cache of
+    compiled scenes (a fresh copy each call, so callers may change it freely)."""
     if folder is None:
-        with tempfile.TemporaryDirectory(prefix="parksuite_") as tmp:
-            return mujoco.MjModel.from_xml_path(str(write_model(scenario, tmp)))
+        return copy.copy(_compiled(scenario))
     return mujoco.MjModel.from_xml_path(str(write_model(scenario, folder)))
+
+
+@functools.lru_cache(maxsize=16)
+def _compiled(scenario: Scenario) -> mujoco.MjModel:
+    """The scenario's scene compiled once (writing and compiling it costs ~0.1 s, a copy ~1 ms);
+    callers get copies through :func:`load_model`."""
+    with tempfile.TemporaryDirectory(prefix="parksuite_") as tmp:
+        return mujoco.MjModel.from_xml_path(str(write_model(scenario, tmp)))
 
 
 class MujocoPlant:
@@ -91,8 +101,6 @@ class MujocoPlant:
                            for n in ("rl", "rr")}
         self._obstacles = {name(mujoco.mjtObj.mjOBJ_GEOM, n): n for n in OBSTACLES
                            if name(mujoco.mjtObj.mjOBJ_GEOM, n) >= 0}
-        self._is_obstacle = np.zeros(m.ngeom, dtype=bool)
-        self._is_obstacle[list(self._obstacles)] = True
         self._body_geom = name(mujoco.mjtObj.mjOBJ_GEOM, "body_collision")
         self._tyres = [name(mujoco.mjtObj.mjOBJ_GEOM, f"tyre_{n}") for n in
                        ("fl", "fr", "rl", "rr")]
@@ -122,6 +130,8 @@ class MujocoPlant:
         self._steer_q = (int(self._jnt["steer_left"]), int(self._jnt["steer_right"]))
         self._rear_dof = (int(self._wheel_dof["rl"]), int(self._wheel_dof["rr"]))
         self._warnings = d.warning.number  # live counters of every MuJoCo warning
+        self._no_warnings = bytes(self._warnings.nbytes)
+        self._obstacle_set = frozenset(self._obstacles)
         self._obj_site = mujoco.mjtObj.mjOBJ_SITE
         self._nstep: dict[float, int] = {}  # physics steps per control period of each length
         self._vel = np.zeros(6)  # site velocity (angular, linear) in the site frame
@@ -185,8 +195,10 @@ class MujocoPlant:
         """Smallest distance from the car body or a front tyre to an obstacle, m (MuJoCo's
         mj_geomDistance, cut off at ``CLEARANCE_CUTOFF_M``); negative on penetration.
 
-        A pair is queried only when the car's ground-plane bounding box comes within the
-        cut-off of the obstacle's (obstacles are axis-aligned boxes that do not move).
+        A pair is queried only when the gap between the car's ground-plane bounding box and the
+        obstacle's (obstacles are axis-aligned boxes that do not move), a lower bound on their
+        distance, is below the smallest distance found so far, which is also the query's
+        cut-off.
         """
         m, d, ft = self.m, self.d, self._fromto
         pos, mat = self._chassis_pos, self._chassis_mat
@@ -194,13 +206,16 @@ class MujocoPlant:
         centre, half_x, half_y = self._foot
         # the footprint's ground-plane AABB: centre and half-extents of the rotated rectangle
         cx, cy = float(pos[0]) + centre * c, float(pos[1]) + centre * s_
-        ex = abs(c) * half_x + abs(s_) * half_y + CLEARANCE_CUTOFF_M
-        ey = abs(s_) * half_x + abs(c) * half_y + CLEARANCE_CUTOFF_M
+        ex = abs(c) * half_x + abs(s_) * half_y
+        ey = abs(s_) * half_x + abs(c) * half_y
+        x0, x1, y0, y1 = cx - ex, cx + ex, cy - ey, cy + ey
         best, which = CLEARANCE_CUTOFF_M, -1
         for g, o, (bx0, bx1, by0, by1) in self._pairs:
-            if bx0 > cx + ex or bx1 < cx - ex or by0 > cy + ey or by1 < cy - ey:
+            gx = bx0 - x1 if bx0 > x1 else (x0 - bx1 if x0 > bx1 else 0.0)
+            gy = by0 - y1 if by0 > y1 else (y0 - by1 if y0 > by1 else 0.0)
+            if gx * gx + gy * gy >= best * best:
                 continue
-            dist = mujoco.mj_geomDistance(m, d, g, o, CLEARANCE_CUTOFF_M, ft)
+            dist = mujoco.mj_geomDistance(m, d, g, o, best, ft)
             if dist < best:
                 best, which = dist, o
         return float(best), self._obstacles.get(which, "none")
@@ -210,19 +225,17 @@ class MujocoPlant:
         # MuJoCo checks ctrl, qpos, qvel and qacc on every step and warns (and resets the state)
         # on a NaN, an infinity or a huge value, so its warning counters see any bad state;
         # a full contact or constraint buffer is as fatal to the run
-        if self._warnings.any():
+        if self._warnings.tobytes() != self._no_warnings:  # a cheap any() on 7 counters
             names = ", ".join(mujoco.mjtWarning(int(i)).name.removeprefix("mjWARN_")
                               for i in np.flatnonzero(self._warnings))
             return Status.DIVERGED, f"MuJoCo warned {names} by t = {self.t:.2f} s"
         # obstacles are static and collide with nothing but the car (contype/conaffinity 2),
         # so any contact with an obstacle geom is the car touching it
-        pairs = d.contact.geom
-        hit = self._is_obstacle[pairs]
-        if not hit.any():
+        geoms = d.contact.geom.ravel().tolist()  # (geom1, geom2) of each contact, flat
+        if self._obstacle_set.isdisjoint(geoms):
             return None
-        i = int(np.argmax(hit.any(axis=1)))
-        g1, g2 = int(pairs[i, 0]), int(pairs[i, 1])
-        a, b = (g2, g1) if self._is_obstacle[g1] else (g1, g2)
+        i = next(k for k, g in enumerate(geoms) if g in self._obstacle_set)
+        a, b = geoms[i + 1 if i % 2 == 0 else i - 1], geoms[i]  # (car geom, obstacle geom)
         self.collision = (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, a),
                           self._obstacles[b], self.t)
         return Status.COLLISION, (f"contact {self.collision[0]} - {self.collision[1]} at "
