@@ -139,9 +139,10 @@ def condensed_cost(a: np.ndarray, bk: np.ndarray, dt: float, np_: int, nc: int, 
                    phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(Theta' Q Theta, Theta' Q Psi phi) without forming Theta or Psi (see :func:`_sums`).
 
-    ``q`` is the diagonal of Q (3,); the results are (2 Nc, 2 Nc) and (2 Nc,). The 2x2 and
-    3-vector pieces are formed in scalar arithmetic: at this size numpy's per-call cost
-    dominates.
+    ``a`` and ``bk`` are the bicycle model's (see :func:`linearise`): the products skip
+    their structural zeros (a[2], bk[0, 1], bk[1, 1]). ``q`` is the diagonal of Q (3,); the
+    results are (2 Nc, 2 Nc) and (2 Nc,). The 2x2 and 3-vector pieces are formed in scalar
+    arithmetic: at this size numpy's per-call cost dominates.
     """
     return _condensed(tuple(a.tolist()), tuple(bk.ravel().tolist()), dt, np_, nc,
                       tuple(q.tolist()), phi)
@@ -149,7 +150,7 @@ def condensed_cost(a: np.ndarray, bk: np.ndarray, dt: float, np_: int, nc: int, 
 
 def _cost_pieces(a: tuple[float, float, float], b: tuple[float, ...], dt: float,
                  q: tuple[float, float, float], phi: tuple[float, ...]
-                 ) -> tuple[np.ndarray, np.ndarray]:
+                 ) -> tuple[list[float], list[float]]:
     """The per-step pieces of :func:`condensed_cost`, in scalar arithmetic (at this size
     numpy's per-call cost dominates).
 
@@ -158,37 +159,38 @@ def _cost_pieces(a: tuple[float, float, float], b: tuple[float, ...], dt: float,
     row by row) and Theta' Q Psi phi = [T_alpha | T_beta] @ w, S and T the horizon sums of
     :func:`_sums_flat`.
     """
-    b00, b01, b10, b11, b20, b21 = b
-    a0, a1, a2 = a
+    # B_k's speed column is (T cos yaw, T sin yaw, T tan(delta) / l) and its steer column
+    # (0, 0, T v / (l cos^2 delta)); A's yaw column has no yaw entry (a2 = 0). The zeros are
+    # dropped from the products below.
+    b00, _, b10, _, b20, b21 = b
+    a0, a1, _ = a
     q0, q1, q2 = q
-    # B' Q B, B' Q a, a' Q a
+    # B' Q B, B' Q a, a' Q a (B' Q a's steer entry is zero)
     bqb00 = q0 * b00 * b00 + q1 * b10 * b10 + q2 * b20 * b20
-    bqb01 = q0 * b00 * b01 + q1 * b10 * b11 + q2 * b20 * b21
-    bqb11 = q0 * b01 * b01 + q1 * b11 * b11 + q2 * b21 * b21
-    bqa0 = q0 * b00 * a0 + q1 * b10 * a1 + q2 * b20 * a2
-    bqa1 = q0 * b01 * a0 + q1 * b11 * a1 + q2 * b21 * a2
-    aqa = q0 * a0 * a0 + q1 * a1 * a1 + q2 * a2 * a2
+    bqb01 = q2 * b20 * b21
+    bqb11 = q2 * b21 * b21
+    bqa0 = q0 * b00 * a0 + q1 * b10 * a1
+    aqa = q0 * a0 * a0 + q1 * a1 * a1
     blocks = [
         bqb00, bqb01, bqb01, bqb11,  # B' Q B
-        bqa0 * b20, bqa0 * b21, bqa1 * b20, bqa1 * b21,  # (B' Q a) b2'
-        bqa0 * b20, bqa1 * b20, bqa0 * b21, bqa1 * b21,  # b2 (a' Q B)
+        bqa0 * b20, bqa0 * b21, 0.0, 0.0,  # (B' Q a) b2'
+        bqa0 * b20, 0.0, bqa0 * b21, 0.0,  # b2 (a' Q B)
         aqa * b20 * b20, aqa * b20 * b21, aqa * b21 * b20, aqa * b21 * b21,  # b2 a'Qa b2'
         1.0,  # picks the constant part of P (see qp_maps)
     ]
     e0, e1, e2, u0, u1 = phi
-    # free response coefficients (1, r, r (r - 1)) of the three state errors
-    f0 = (e0, e1, e2)
-    f1 = (dt * e2 * a0 + b00 * u0 + b01 * u1, dt * e2 * a1 + b10 * u0 + b11 * u1,
-          dt * e2 * a2 + b20 * u0 + b21 * u1)
-    k = 0.5 * dt * (b20 * u0 + b21 * u1)
-    f2 = (k * a0, k * a1, k * a2)
-    # each coefficient row times Q B (-> T_alpha) and times Q a, then b2' (-> T_beta)
-    w = []
-    for f in (f0, f1, f2):
-        w += (q0 * f[0] * b00 + q1 * f[1] * b10 + q2 * f[2] * b20,
-              q0 * f[0] * b01 + q1 * f[1] * b11 + q2 * f[2] * b21)
-    for f in (f0, f1, f2):
-        fqa = q0 * f[0] * a0 + q1 * f[1] * a1 + q2 * f[2] * a2
+    # free response coefficients (1, r, r (r - 1)) of the three state errors, each times
+    # Q B (-> T_alpha) and times Q a, then b2' (-> T_beta)
+    lin0 = dt * e2 * a0 + b00 * u0
+    lin1 = dt * e2 * a1 + b10 * u0
+    lin2 = b20 * u0 + b21 * u1
+    k = 0.5 * dt * lin2
+    qb20, qb21 = q2 * b20, q2 * b21  # (Q B)'s yaw row
+    w = [q0 * e0 * b00 + q1 * e1 * b10 + qb20 * e2, qb21 * e2,
+         q0 * lin0 * b00 + q1 * lin1 * b10 + qb20 * lin2, qb21 * lin2,
+         k * (q0 * a0 * b00 + q1 * a1 * b10), 0.0]
+    for fqa in (q0 * e0 * a0 + q1 * e1 * a1, q0 * lin0 * a0 + q1 * lin1 * a1,
+                k * (q0 * a0 * a0 + q1 * a1 * a1)):
         w += (fqa * b20, fqa * b21)
     return blocks, w
 

@@ -159,8 +159,8 @@ class Reference:
         u = min(max(s / self._ds, 0.0), n - 1.0)
         i = min(int(u), n - 2)
         w = u - i
-        row0, row1 = self._rows[i], self._rows[i + 1]
-        return tuple(a + w * (b - a) for a, b in zip(row0, row1, strict=True))
+        (x0, y0, yaw0, d0), (x1, y1, yaw1, d1) = self._rows[i], self._rows[i + 1]
+        return x0 + w * (x1 - x0), y0 + w * (y1 - y0), yaw0 + w * (yaw1 - yaw0), d0 + w * (d1 - d0)
 
     def speed_command(self, s_now: float, dt: float) -> float:
         """Signed zero-order-hold speed over the next ``dt`` s from the point at ``s_now``:

@@ -69,7 +69,7 @@ class MujocoPlant:
     timestep : float, optional
         Physics step override, s (for tests of instability).
     model : mujoco.MjModel, optional
-        A model to use instead of the scenario's (for tests).
+        A model to use (a copy of it) instead of the scenario's (for tests).
     progress : bool
         Show a progress bar while rendering.
     """
@@ -79,9 +79,14 @@ class MujocoPlant:
                  camera: str = "top", seed: int = 0, timestep: float | None = None,
                  model: mujoco.MjModel | None = None, progress: bool = False) -> None:
         self.scenario, self.vehicle = scenario, scenario.vehicle
-        self.m = model if model is not None else load_model(scenario)
+        self.m = copy.copy(model) if model is not None else load_model(scenario)
         if timestep is not None:
             self.m.opt.timestep = timestep
+        # The loop reads the state from MjData directly, so the model's sensors (kept for the
+        # viewer) need not be computed, and a single free body needs no island discovery;
+        # neither changes the trajectory (checked bit for bit), both save physics time.
+        self.m.opt.disableflags |= (mujoco.mjtDisableBit.mjDSBL_SENSOR
+                                    | mujoco.mjtDisableBit.mjDSBL_ISLAND)
         self.d = mujoco.MjData(self.m)
         m = self.m
         name = lambda kind, n: mujoco.mj_name2id(m, kind, n)  # noqa: E731
