@@ -55,20 +55,21 @@ def main() -> None:
 
     # --- parksuite step, replayed (warm-started, as in the loop)
     ctrl = make_controller("mpc", sc, pr)
-    step_times, build_times, qps = [], [], []
+    step_times, build_times, qps, iters = [], [], [], []
     for _ in range(3):
         ctrl.reset()
         for ob in observations:
             t0 = time.perf_counter()
             ctrl.step(ob)
             step_times.append(time.perf_counter() - t0)
+            iters.append(ctrl._ext.info.iter)
             qps.append({k: v.copy() for k, v in ctrl.last_qp.items()})
     ctrl.reset()
     u_prev = None
     for ob in observations:
         up = np.array([ob.v, ob.steer]) if u_prev is None else u_prev
         t0 = time.perf_counter()
-        ctrl.build_qp(ob, up, None)
+        ctrl.build_qp(ob, (float(up[0]), float(up[1])), None)
         build_times.append(time.perf_counter() - t0)
         u_prev = up
     qps = qps[: len(observations)]
@@ -102,6 +103,8 @@ def main() -> None:
     print(f"    of which building matrices: {med_build * 1e3:.3f} ms "
           f"({100 * med_build / med_step:.0f} %), OSQP update + solve: "
           f"{(med_step - med_build) * 1e3:.3f} ms ({100 * (1 - med_build / med_step):.0f} %)")
+    print(f"    OSQP iterations per step: median {statistics.median(iters):.0f}, "
+          f"max {max(iters)}")
     print(f"  cvxpy, Problem rebuilt each step: median {med_cvx * 1e3:.3f} ms")
     print(f"  ratio cvxpy / parksuite: {med_cvx / med_step:.1f} x   (target >= 20 x)")
     for eps, err in errors.items():

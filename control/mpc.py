@@ -10,7 +10,9 @@ power has a closed form, (I + T A)^i = I + i T A: :func:`prediction_matrices` bu
 Theta from it without matrix powers (tested against a brute-force rollout), and
 :func:`condensed_cost` goes one step further, forming Theta' Q Theta and Theta' Q Psi phi from
 horizon sums precomputed once per (Np, Nc), so a step costs the same for any Np (tested
-against the explicit products).
+against the explicit products). The controller goes further still: :func:`qp_maps` turns a
+step's few numbers into OSQP's P, q, l and u with one matrix product each (tested against the
+dense QP of Eqs. 32-36).
 
 Cost (Eq. 33): sum_i ||eta(k+i)||_Q^2 + sum_j ||du(k+j)||_R^2 + rho eps^2, with eta the state
 error. Constraints: the applied control's increments lie within the steer-rate and
@@ -21,13 +23,17 @@ reference itself approaches a bound.
 Chosen weights (the paper gives none): Q = diag(10, 10, 5) (m^-2, m^-2, rad^-2),
 R = diag(0.1, 0.5) ((m/s)^-2, rad^-2), rho = 1000.
 
-Solver accuracy: a condensed MPC at OSQP's default eps = 1e-3 is not accurate; over the QPs
+Solver settings: a condensed MPC at OSQP's default eps = 1e-3 is not accurate; over the QPs
 of the paper's closed loop its first move differed from a tight interior-point solve
-(Clarabel, 1e-10) by 1.5e-3 to 4e-3 (rad or m/s). At eps_abs = eps_rel = 1e-9 with a
-convergence check every 15 iterations (the settings here; no polishing, which would print to
-stdout) the difference is 2e-10, for about 0.09 ms of update and solve; at 1e-8 a cold start
-can still be 4e-6 off along the weakly penalised speed increment. benchmarks/bench_mpc.py
-repeats the measurement.
+(Clarabel, 1e-10) by 1e-3 to 4e-3 (rad or m/s). At eps_abs = eps_rel = 1e-9 (no polishing,
+which would print to stdout) the difference is below 1e-9. With OSQP's default
+over-relaxation alpha = 1.6 the warm-started solves took a median 45 iterations; with
+alpha = 1 (plain ADMM) they take a median 5 (a step where the active set changes, as when
+the car stops, up to a few hundred), at the same accuracy, and without Ruiz
+scaling an update skips re-scaling the data (the QP is small and well scaled: 1e-9 either
+way). Convergence is checked every 5 iterations. An update and solve costs about 15 us, most
+of it the KKT refactorisation that a new P needs. benchmarks/bench_mpc.py repeats the accuracy
+measurement.
 """
 
 from __future__ import annotations
