@@ -248,7 +248,9 @@ def render_report(results: dict) -> str:
         lines += _mujoco_table(results["mujoco"], "Physics: paper scenario in MuJoCo",
                                "The paper's simulation is kinematic only; MuJoCo adds tyre "
                                "contact, steering-servo dynamics and a drivetrain. Real-time "
-                               "factors are for headless runs. Figure "
+                               "factors are for single headless runs, which this kind of machine's "
+                               "speed drift moves by up to 1.6x (benchmarks/bench_mujoco.py "
+                               "gives medians over interleaved rounds). Figure "
                                "`figures/mujoco_paper_mpc.png`." + _video(results["mujoco"]))
     if "apollo_kit" in results:
         r = results["apollo_kit"]
