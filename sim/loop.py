@@ -17,6 +17,9 @@ E_HAT = 0.35  # Eq. (37) lateral error threshold, m
 W4, W5 = 10.0, 1.0  # Eq. (40) weights
 DIVERGE_LATERAL_M = 1.5  # lateral error beyond which a run is "diverged", m
 STOP_SPEED = 0.02  # |v| below which the car counts as stopped, m/s
+# the per-step series every run records (plants add their own extra_keys)
+SERIES_KEYS = ("t", "x", "y", "yaw", "v", "v_cmd", "steer", "steer_cmd", "steer_ref", "lat_err",
+               "yaw_err", "steer_err", "s", "clearance", "solve_ms", "solver_ok", "solver_code")
 
 
 class Status(enum.Enum):
@@ -76,15 +79,14 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
     controller.reset()
     reference.reset()
     timeout = timeout if timeout is not None else reference.duration + 15.0
-    keys = ("t", "x", "y", "yaw", "v", "v_cmd", "steer", "steer_cmd", "steer_ref", "lat_err",
-            "yaw_err", "steer_err", "s", "clearance", "solve_ms", "solver_ok", "solver_code")
-    rows: list[tuple] = []  # one record per step, in the order of keys
+    rows: list[tuple] = []  # one record per step, in the order of SERIES_KEYS
     extras: list[tuple] = []  # plant.extra() per step, in the order of plant.extra_keys
     status, reason = Status.TIMEOUT, f"did not reach the goal within {timeout:.1f} s"
     path_len = reference.path.length
     while True:
         obs = plant.observe()
         fault = plant.fault()
+        # one sum: NaN or inf in any term (or an overflow, as divergent) makes it non-finite
         if fault is None and not math.isfinite(obs.x + obs.y + obs.yaw + obs.v + obs.steer):
             fault = (Status.DIVERGED, f"non-finite state at t = {obs.t:.2f} s")
         if fault is not None:
@@ -122,8 +124,8 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
         if at_end and abs(cmd.speed) < 1e-3:
             drive, brake = 0.0, 1.0  # hold the car at the goal
         plant.advance(cmd.steer, drive, brake, dt)
-    table = np.array(rows, dtype=float).reshape(len(rows), len(keys))
-    series = {k: table[:, i].copy() for i, k in enumerate(keys)}
+    table = np.array(rows, dtype=float).reshape(len(rows), len(SERIES_KEYS))
+    series = {k: table[:, i].copy() for i, k in enumerate(SERIES_KEYS)}
     if plant.extra_keys:
         extra = np.array(extras, dtype=float).reshape(len(extras), len(plant.extra_keys))
         series.update({k: extra[:, i].copy() for i, k in enumerate(plant.extra_keys)})
