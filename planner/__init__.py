@@ -3,7 +3,13 @@ annealing (paper section 3)."""
 
 from planner.annealing import AnnealResult, StopReason, anneal
 from planner.curves import Hybrid, PlannerError, Quintic, Sigmoid, curvature
-from planner.footprint import Clearance, car_corners, clearance, clearance_bruteforce
+from planner.footprint import (
+    Clearance,
+    car_corners,
+    clearance,
+    clearance_bruteforce,
+    pose_clearance,
+)
 from planner.path import Path, sample_path
 from planner.plan import CurveStats, PlanResult, StartRange, plan, scan_start_range
 
@@ -25,6 +31,7 @@ __all__ = [
     "clearance_bruteforce",
     "curvature",
     "plan",
+    "pose_clearance",
     "sample_path",
     "scan_start_range",
 ]

@@ -2,12 +2,15 @@
 
 :func:`clearance` is the fast, vectorised check used by the planner: separating-axis test for
 overlap, and the exact convex-polygon distance (minimum over vertex-edge pairs) otherwise.
+:func:`pose_clearance` is the same check for one pose in scalar arithmetic, for closed loops
+that ask once per step (numpy's per-call cost dominates at one pose).
 :func:`clearance_bruteforce` is an independent slow reference (polygon clipping for overlap and
-dense boundary sampling for distance), used to test the fast one.
+dense boundary sampling for distance), used to test the fast ones.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -107,6 +110,57 @@ def clearance(vehicle: Vehicle, obstacles: Sequence[Box], x: np.ndarray, y: np.n
     hits = np.nonzero(per_pose < 0.0)[0]
     return Clearance(float(per_box[i_box, i_pose]), per_pose, obstacles[i_box].name,
                      int(hits[0]) if hits.size else None)
+
+
+def pose_clearance(vehicle: Vehicle, obstacles: Sequence[Box], x: float, y: float,
+                   yaw: float) -> tuple[float, str]:
+    """:func:`clearance` of one rear-axle pose: (clearance m, nearest obstacle's name).
+
+    Both shapes are rectangles, so each is an axis-aligned box in its own frame: the distance
+    between the disjoint outlines is the smallest distance from a vertex of one to the other,
+    each a point-to-box distance (the car's in the car frame). On overlap the clearance is
+    minus the smallest separating-axis overlap over the axes x, y and the car's two axes, as
+    in :func:`clearance`.
+    """
+    c, s = math.cos(yaw), math.sin(yaw)
+    front = vehicle.wheelbase + vehicle.front_overhang
+    rear, half = vehicle.rear_overhang, vehicle.width / 2.0
+    centre_lon, half_lon = 0.5 * (front - rear), 0.5 * (front + rear)
+    cx, cy = x + centre_lon * c, y + centre_lon * s  # the outline's centre
+    corners = [(x + lon * c - lat * s, y + lon * s + lat * c)
+               for lon, lat in ((front, half), (-rear, half), (-rear, -half), (front, -half))]
+    ex = abs(c) * half_lon + abs(s) * half  # the outline's half-extents along x and y
+    ey = abs(s) * half_lon + abs(c) * half
+    best, name = math.inf, ""
+    for box in obstacles:
+        bx, by = 0.5 * (box.xmin + box.xmax), 0.5 * (box.ymin + box.ymax)
+        hx, hy = 0.5 * (box.xmax - box.xmin), 0.5 * (box.ymax - box.ymin)
+        dx, dy = bx - cx, by - cy
+        # Separating-axis overlaps on x, y and the car's longitudinal and lateral axes: the
+        # length of the intersection of the projections [-r_car, r_car] and
+        # [d - r_box, d + r_box], d the projected centre offset.
+        overlap = math.inf
+        for r_car, r_box, d in ((ex, hx, dx), (ey, hy, dy),
+                                (half_lon, abs(c) * hx + abs(s) * hy, dx * c + dy * s),
+                                (half, abs(s) * hx + abs(c) * hy, -dx * s + dy * c)):
+            overlap = min(overlap, min(r_car, d + r_box) - max(-r_car, d - r_box))
+        if overlap > 0.0:
+            value = -overlap
+        else:
+            value = math.inf
+            for px, py in corners:  # car vertices to the box
+                gx = max(box.xmin - px, px - box.xmax, 0.0)
+                gy = max(box.ymin - py, py - box.ymax, 0.0)
+                value = min(value, math.hypot(gx, gy))
+            for qx in (box.xmin, box.xmax):  # box vertices to the car, in the car frame
+                for qy in (box.ymin, box.ymax):
+                    rx, ry = qx - cx, qy - cy
+                    gx = max(abs(rx * c + ry * s) - half_lon, 0.0)
+                    gy = max(abs(-rx * s + ry * c) - half, 0.0)
+                    value = min(value, math.hypot(gx, gy))
+        if value < best:
+            best, name = value, box.name
+    return best, name
 
 
 # --------------------------------------------------------------------------- brute force

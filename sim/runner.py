@@ -8,7 +8,7 @@ import numpy as np
 
 from control import MPCConfig, MPCController, Observation, PurePursuit, Reference
 from models import Scenario
-from planner import PlanResult, clearance, plan
+from planner import PlanResult, plan, pose_clearance
 from sim.kinematic import KinematicPlant
 from sim.loop import RunResult, Status, run_closed_loop
 
@@ -31,8 +31,7 @@ class KinematicLoopPlant:
 
     def clearance(self) -> tuple[float, str]:
         s = self.plant.state
-        c = clearance(self.scenario.vehicle, self._obstacles, [s.x], [s.y], [s.yaw])
-        return c.min_clearance_m, c.nearest_obstacle
+        return pose_clearance(self.scenario.vehicle, self._obstacles, s.x, s.y, s.yaw)
 
     def fault(self) -> tuple[Status, str] | None:
         return None

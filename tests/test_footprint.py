@@ -4,7 +4,14 @@ import numpy as np
 import pytest
 
 from models import Box, get_scenario
-from planner import car_corners, clearance, clearance_bruteforce, plan, scan_start_range
+from planner import (
+    car_corners,
+    clearance,
+    clearance_bruteforce,
+    plan,
+    pose_clearance,
+    scan_start_range,
+)
 
 V = get_scenario("paper").vehicle
 BOX = Box("test", 0.0, 2.0, 0.0, 1.0)
@@ -36,6 +43,28 @@ def test_random_poses_agree_with_bruteforce():
         else:
             assert fast[i] >= -1e-12
             assert fast[i] == pytest.approx(dist, abs=5e-4)
+
+
+def test_single_pose_check_equals_the_vectorised_one_and_the_bruteforce():
+    """pose_clearance (scalar) against clearance (vectorised) on random poses, overlapping
+    and not, over several boxes; and against the brute force on a subset."""
+    rng = np.random.default_rng(11)
+    boxes = [*get_scenario("paper").obstacles(), BOX, Box("thin", 3.0, 3.05, -1.0, 2.0)]
+    n_overlap = 0
+    for i in range(1500):
+        x, y, th = rng.uniform(-3, 10), rng.uniform(-3, 5), rng.uniform(-np.pi, np.pi)
+        ref = clearance(V, boxes, [x], [y], [th])
+        value, name = pose_clearance(V, boxes, x, y, th)
+        assert value == pytest.approx(ref.min_clearance_m, abs=1e-12)
+        assert name == ref.nearest_obstacle
+        n_overlap += value < 0
+        if i % 15 == 0:
+            hit, dist = clearance_bruteforce(V, BOX, x, y, th, per_edge=4000)
+            single, _ = pose_clearance(V, [BOX], x, y, th)
+            assert hit == (single < 0)
+            if not hit:
+                assert single == pytest.approx(dist, abs=3e-3)
+    assert 100 < n_overlap < 1400  # both branches exercised
 
 
 @pytest.mark.parametrize("gap", [0.0, 1e-6, 0.05])
