@@ -420,7 +420,7 @@ class MPCController:
         px, g, lo, hi, ur0 = self.build_qp(obs, u_prev, None if first else self._ur_prev)
         self._has_qp = True
         # OSQP's ext solver directly: the Python wrapper's per-call checks and caches cost
-        # ~20 us a step, a tenth of the step; the data are already validated here.
+        # ~20 us a step, more than the solve itself; the data are already validated here.
         ext = self._ext
         ext.update_data_vec(q=g, l=lo, u=hi)
         ext.update_data_mat(P_x=px, P_i=None, A_x=None, A_i=None)
