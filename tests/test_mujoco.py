@@ -61,6 +61,20 @@ def test_committed_models_are_current(name):
     mujoco.MjModel.from_xml_path(str(folder / "scene.xml"))
 
 
+def test_cached_models_are_independent_copies(tmp_path):
+    sc = get_scenario("paper")
+    a, b = load_model(sc), load_model(sc)
+    a.opt.timestep = 0.01
+    a.actuator_gainprm[0][0] = 1.0
+    assert b.opt.timestep == load_model(sc).opt.timestep == 0.002
+    assert b.actuator_gainprm[0][0] == load_model(sc).actuator_gainprm[0][0] != 1.0
+    # the cached compile equals a fresh one from the written files
+    fresh = load_model(sc, tmp_path)
+    assert fresh.nq == b.nq and fresh.ngeom == b.ngeom
+    assert np.array_equal(fresh.geom_size, b.geom_size)
+    assert np.array_equal(fresh.body_mass, b.body_mass)
+
+
 @pytest.mark.parametrize("delta", [-0.5, -0.2, 0.0, 0.3, 0.55])
 def test_ackermann_roundtrip(delta):
     left, right = ackermann(delta, 2.6, 1.435)
