@@ -150,8 +150,12 @@ def condensed_cost(a: np.ndarray, bk: np.ndarray, dt: float, np_: int, nc: int, 
     results are (2 Nc, 2 Nc) and (2 Nc,). The 2x2 and 3-vector pieces are formed in scalar
     arithmetic: at this size numpy's per-call cost dominates.
     """
-    return _condensed(tuple(a.tolist()), tuple(bk.ravel().tolist()), dt, np_, nc,
-                      tuple(q.tolist()), phi)
+    s_flat, t_alpha, t_beta = _sums_flat(np_, nc, dt)
+    blocks, w = _cost_pieces(tuple(a.tolist()), tuple(bk.ravel().tolist()), dt,
+                             tuple(q.tolist()), tuple(phi.tolist()))
+    blocks, w = np.array(blocks[:16]).reshape(4, 4), np.array(w).reshape(6, 2)
+    h = (s_flat @ blocks).reshape(nc, nc, 2, 2).transpose(0, 2, 1, 3).reshape(2 * nc, 2 * nc)
+    return h, (np.hstack([t_alpha, t_beta]) @ w).ravel()
 
 
 def _cost_pieces(a: tuple[float, float, float], b: tuple[float, ...], dt: float,
@@ -201,21 +205,10 @@ def _cost_pieces(a: tuple[float, float, float], b: tuple[float, ...], dt: float,
     return blocks, w
 
 
-def _condensed(a: tuple[float, float, float], b: tuple[float, ...], dt: float, np_: int,
-               nc: int, q: tuple[float, float, float],
-               phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`condensed_cost` on floats (a, B_k row by row, diag Q)."""
-    s_flat, t_alpha, t_beta = _sums_flat(np_, nc, dt)
-    blocks, w = _cost_pieces(a, b, dt, q, tuple(phi.tolist()))
-    blocks, w = np.array(blocks[:16]).reshape(4, 4), np.array(w).reshape(6, 2)
-    h = (s_flat @ blocks).reshape(nc, nc, 2, 2).transpose(0, 2, 1, 3).reshape(2 * nc, 2 * nc)
-    g = np.hstack([t_alpha, t_beta]) @ w
-    return h, g.ravel()
-
-
 @functools.lru_cache(maxsize=64)
 def _sums_flat(np_: int, nc: int, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`_sums` laid out for :func:`condensed_cost`: S as (Nc^2, 4), T as (Nc, 3)."""
+    """:func:`_sums` laid out for :func:`condensed_cost` and :func:`qp_maps`: S as (Nc^2, 4),
+    T as (Nc, 3)."""
     s, t_alpha, t_beta = _sums(np_, nc, dt)
     return (np.ascontiguousarray(s.reshape(4, nc * nc).T), np.ascontiguousarray(t_alpha.T),
             np.ascontiguousarray(t_beta.T))
@@ -362,13 +355,12 @@ class MPCController:
         self._ur_prev = (0.0, 0.0)
         self._plan = np.zeros(2 * self.cfg.nc)
         self._failures = 0
-        self._has_qp = False
 
     @property
     def last_qp(self) -> dict[str, np.ndarray] | None:
         """The last step's QP as dense arrays: 1/2 z' H z + g' z, l <= A z <= u over
         z = (dU, eps), with OSQP's infinity as +/- inf; None before the first step."""
-        if not self._has_qp:
+        if self._u_prev is None:  # no step since the reset
             return None
         nz = self._nz
         upper = sp.csc_matrix((self._px, self._p_indices, self._p_indptr),
@@ -418,7 +410,6 @@ class MPCController:
         first = self._u_prev is None
         u_prev = (obs.v, obs.steer) if first else self._u_prev
         px, g, lo, hi, ur0 = self.build_qp(obs, u_prev, None if first else self._ur_prev)
-        self._has_qp = True
         # OSQP's ext solver directly: the Python wrapper's per-call checks and caches cost
         # ~20 us a step, more than the solve itself; the data are already validated here.
         ext = self._ext

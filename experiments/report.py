@@ -158,8 +158,9 @@ def _tracking(r: dict) -> list[str]:
         "steer-rate limit at 1 rad/s and no sensor noise the kinematic loop tracks to "
         "sub-millimetre (the sweep below shows how the error grows as w_max falls). The "
         "steering-angle errors are dominated by the first samples, where the hybrid path "
-        "starts with non-zero curvature (k_start = 0.040 1/m, delta_ref = 0.104 rad) and the "
-        "car starts with straight wheels.", "",
+        f"starts with non-zero curvature (k_start = {r['start_curvature']['kappa']:.3f} 1/m, "
+        f"delta_ref = {r['start_curvature']['delta_ref_rad']:.3f} rad) and the car starts with "
+        "straight wheels.", "",
         "Figures: `figures/fig12_np.png`, `figures/fig13_speed.png`, "
         "`figures/fig14a_mpc.png`, `figures/fig14b_pp.png`, `figures/fig15b_steer.png`, "
         "`figures/fig16a_lateral.png`, `figures/fig16b_steer_err.png`, "

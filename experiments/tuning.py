@@ -71,6 +71,11 @@ def tune_np(scenario: Scenario, *, seed: int = 0, plan_result: PlanResult | None
                       len(memo.cache), memo.failed, res)
 
 
+def _on_grid(ld: float) -> float:
+    """ld rounded to the LD_STEP grid (and to 1e-6 m, so equal grid points are equal keys)."""
+    return round(round(ld / LD_STEP) * LD_STEP, 6)
+
+
 def tune_ld(scenario: Scenario, *, seed: int = 0, plan_result: PlanResult | None = None,
             sim: str = "kinematic") -> TuneResult:
     """Preview distance by SA on J3 (Table 1 settings), on a 1 cm grid."""
@@ -80,12 +85,8 @@ def tune_ld(scenario: Scenario, *, seed: int = 0, plan_result: PlanResult | None
         return track(scenario, "pp", sim=sim, ld=ld, plan_result=pr).to_dict()
 
     memo = _Memo(run, "J3")
-
-    def energy(ld: float) -> float:
-        return memo(round(round(ld / LD_STEP) * LD_STEP, 6))
-
-    res = anneal(energy, LD_BOUNDS, seed=seed)
-    best = round(round(res.x / LD_STEP) * LD_STEP, 6)
+    res = anneal(lambda ld: memo(_on_grid(ld)), LD_BOUNDS, seed=seed)
+    best = _on_grid(res.x)
     return TuneResult("ld", best, res.fun, res.best_iteration, res.history, len(memo.cache),
                       memo.failed, res)
 

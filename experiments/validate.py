@@ -18,7 +18,7 @@ import numpy as np
 
 from experiments import plots
 from experiments.io import write_atomic, write_json
-from experiments.report import render_report
+from experiments.report import PAPER, render_report
 from experiments.tuning import table2, tune_ld, tune_np
 from models import Scenario, get_scenario
 from planner import Quintic, plan, sample_path, scan_start_range
@@ -31,7 +31,7 @@ FIG5_STARTS = [(8.05, 3.60), (8.15, 3.60), (8.15, 3.70), (8.25, 3.60), (8.15, 3.
 W_MAX_SWEEP = [0.5, 0.75, 1.0, 1.5, 2.0]  # rad/s
 START_ERRORS = {"+x": (0.1, 0.0), "-x": (-0.1, 0.0), "+y": (0.0, 0.1), "-y": (0.0, -0.1)}  # m
 FRICTION_SWEEP = [1.0, 0.3, 0.1, 0.05, 0.02]  # tyre-road sliding friction, dimensionless
-PAPER_W1 = 0.887
+PAPER_W1 = PAPER["w1"]
 
 
 class Validation:
@@ -95,7 +95,7 @@ class Validation:
         obj = J1Objective(pr.quintic, pr.sigmoid, sc.start[0], sc.goal[0])
         w_grid = np.linspace(0.0, 1.0, 501)
         j_grid = np.array([obj.exact(w) for w in w_grid])
-        plots.plot_sa(list(pr.sa.history), w_grid, j_grid, pr.w1, PAPER_W1, 3.105708,
+        plots.plot_sa(list(pr.sa.history), w_grid, j_grid, pr.w1, PAPER_W1, PAPER["J1"],
                       self.fig("fig08_sa_w1.png"))
         ranges = {"optimal_w1": scan_start_range(sc).to_dict(),
                   "paper_w1_0.887": scan_start_range(sc, w1=PAPER_W1).to_dict()}
@@ -163,7 +163,7 @@ class Validation:
         plots.plot_series(runs_np, "lat_err", "lateral error (mm)",
                           "Fig. 12: MPC lateral error for several Np", self.fig("fig12_np.png"),
                           scale=1e3)
-        mpc = track(sc, "mpc", np_=46, plan_result=pr)
+        mpc = runs_np["Np = 46"]
         pp = track(sc, "pp", ld=-0.5, plan_result=pr)
         runs = {"MPC (Np 46)": mpc, "PP (ld -0.5 m)": pp}
         plots.plot_series({"MPC": mpc}, "v", "speed (m/s)", "Fig. 13: PID speed tracking",
@@ -180,6 +180,10 @@ class Validation:
                           self.fig("fig16c_yaw.png"))
         out["mpc"] = mpc.to_dict()
         out["pp"] = pp.to_dict()
+        # the path's curvature where the car starts, with its wheels straight
+        k0 = pr.curves["hybrid"].kappa_start
+        out["start_curvature"] = {"kappa": k0,
+                                  "delta_ref_rad": math.atan(sc.vehicle.wheelbase * k0)}
         if not self.quick:
             out["mpc_tuned"] = track(sc, "mpc", np_=int(out["tune_np"]["best"]),
                                      plan_result=pr).to_dict()

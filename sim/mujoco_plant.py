@@ -92,18 +92,19 @@ class MujocoPlant:
         name = lambda kind, n: mujoco.mj_name2id(m, kind, n)  # noqa: E731
         self._site = name(mujoco.mjtObj.mjOBJ_SITE, "rear_axle")
         self._chassis = name(mujoco.mjtObj.mjOBJ_BODY, "chassis")
-        self._act = {n: name(mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in (
+        act = {n: name(mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in (
             "steer_left", "steer_right", "drive", "brake_fl", "brake_fr", "brake_rl",
             "brake_rr")}
-        self._steer_act = (self._act["steer_left"], self._act["steer_right"])
+        self._steer_act = (act["steer_left"], act["steer_right"])
         self._steer_actadr = tuple(int(m.actuator_actadr[a]) for a in self._steer_act)
-        self._drive_act = self._act["drive"]
-        self._brake_act = np.array([self._act[f"brake_{n}"] for n in ("fl", "fr", "rl", "rr")])
+        self._drive_act = act["drive"]
+        self._brake_act = np.array([act[f"brake_{n}"] for n in ("fl", "fr", "rl", "rr")])
         self._wheel_cmd = (0.0, 0.0)  # Ackermann wheel targets, rad
-        self._jnt = {n: m.jnt_qposadr[name(mujoco.mjtObj.mjOBJ_JOINT, n)]
-                     for n in ("steer_left", "steer_right")}
-        self._wheel_dof = {n: m.jnt_dofadr[name(mujoco.mjtObj.mjOBJ_JOINT, f"wheel_{n}")]
-                           for n in ("rl", "rr")}
+        # qpos addresses of the steering joints, dof addresses of the rear wheels
+        self._steer_q = tuple(int(m.jnt_qposadr[name(mujoco.mjtObj.mjOBJ_JOINT, n)])
+                              for n in ("steer_left", "steer_right"))
+        self._rear_dof = tuple(int(m.jnt_dofadr[name(mujoco.mjtObj.mjOBJ_JOINT, f"wheel_{n}")])
+                               for n in ("rl", "rr"))
         self._obstacles = {name(mujoco.mjtObj.mjOBJ_GEOM, n): n for n in OBSTACLES
                            if name(mujoco.mjtObj.mjOBJ_GEOM, n) >= 0}
         self._body_geom = name(mujoco.mjtObj.mjOBJ_GEOM, "body_collision")
@@ -132,13 +133,10 @@ class MujocoPlant:
         self._site_pos, self._site_mat = d.site_xpos[self._site], d.site_xmat[self._site]
         self._chassis_pos, self._chassis_mat = d.xpos[self._chassis], d.xmat[self._chassis]
         self._qpos, self._qvel, self._ctrl, self._actv = d.qpos, d.qvel, d.ctrl, d.act
-        self._steer_q = (int(self._jnt["steer_left"]), int(self._jnt["steer_right"]))
-        self._rear_dof = (int(self._wheel_dof["rl"]), int(self._wheel_dof["rr"]))
         self._warnings = d.warning.number  # live counters of every MuJoCo warning
         self._no_warnings = bytes(self._warnings.nbytes)
-        self._obstacle_set = frozenset(self._obstacles)
         self._obj_site = mujoco.mjtObj.mjOBJ_SITE
-        self._nstep: dict[float, int] = {}  # physics steps per control period of each length
+        self._timestep = self.m.opt.timestep  # physics step, s
         self._vel = np.zeros(6)  # site velocity (angular, linear) in the site frame
         self._steer_cmd = 0.0  # rate-limited bicycle command, rad
         self._t0 = 0.0
@@ -157,7 +155,7 @@ class MujocoPlant:
         d.qpos[:3] = (x, y, self.vehicle.wheel_radius)
         d.qpos[3:7] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
         rng = np.random.default_rng(seed)
-        for dof in self._wheel_dof.values():
+        for dof in self._rear_dof:
             d.qvel[dof] = 1e-6 * rng.standard_normal()
         d.ctrl[self._brake_act] = 1.0
         n_settle = round(SETTLE_S / m.opt.timestep)
@@ -188,9 +186,7 @@ class MujocoPlant:
         self.qpos_log.append(self._qpos.copy())
         ctrl[self._drive_act] = drive
         ctrl[self._brake_act] = brake
-        n = self._nstep.get(duration)
-        if n is None:
-            n = self._nstep[duration] = max(1, round(duration / self.m.opt.timestep))
+        n = max(1, round(duration / self._timestep))
         if self._video is None:
             mujoco.mj_step(self.m, self.d, nstep=n)
         else:
@@ -237,9 +233,9 @@ class MujocoPlant:
         # obstacles are static and collide with nothing but the car (contype/conaffinity 2),
         # so any contact with an obstacle geom is the car touching it
         geoms = d.contact.geom.ravel().tolist()  # (geom1, geom2) of each contact, flat
-        if self._obstacle_set.isdisjoint(geoms):
+        if self._obstacles.keys().isdisjoint(geoms):
             return None
-        i = next(k for k, g in enumerate(geoms) if g in self._obstacle_set)
+        i = next(k for k, g in enumerate(geoms) if g in self._obstacles)
         a, b = geoms[i + 1 if i % 2 == 0 else i - 1], geoms[i]  # (car geom, obstacle geom)
         self.collision = (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, a),
                           self._obstacles[b], self.t)
@@ -304,11 +300,10 @@ class _Video:
         self._grab()
 
     def step(self, n: int) -> None:
-        m, d = self.plant.m, self.plant.d
-        end = d.time + n * m.opt.timestep - 1e-9
+        m, d, h = self.plant.m, self.plant.d, self.plant._timestep
+        end = d.time + n * h - 1e-9
         while d.time < end:
-            k = max(1, min(round((self.next_frame - d.time) / m.opt.timestep),
-                           round((end - d.time) / m.opt.timestep) + 1))
+            k = max(1, min(round((self.next_frame - d.time) / h), round((end - d.time) / h) + 1))
             mujoco.mj_step(m, d, nstep=k)
             if d.time >= self.next_frame - 1e-9:
                 self._grab()
@@ -324,10 +319,11 @@ class _Video:
 
     def _grab(self) -> None:
         d = self.plant.d
-        pos = d.site_xpos[self.plant._site]
+        pos = self.plant._site_pos
         self.trace.append(np.array([pos[0], pos[1], 0.03]))
         self.renderer.update_scene(d, camera=self.camera)
         scn = self.renderer.scene
+        # line width: 0.02 m for the full-size car's 0.31 m wheels, scaled with the wheel
         w = 0.02 * self.plant.vehicle.wheel_radius / 0.31
         for a, b in zip(self.plan_pts[:-1], self.plan_pts[1:], strict=True):
             self._line(scn, a, b, (0.1, 0.4, 1.0, 1.0), w)
