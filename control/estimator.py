@@ -71,56 +71,79 @@ class BicycleEKF:
         self.l, self.dt, self.history = wheelbase, dt, history
         self.noise = noise.floored()
         n = self.noise
-        self.R = np.diag([n.position_sigma_m**2, n.position_sigma_m**2,
-                          n.heading_sigma_rad**2])
-        self.H = np.array([[1.0, 0, 0, 1, 0], [0, 1, 0, 0, 1], [0, 0, 1, 0, 0]])
-        x0 = np.array([initial[0], initial[1], initial[2], 0.0, 0.0])
-        P0 = np.zeros((5, 5))
-        P0[:3, :3] = self.R
+        self._r = (n.position_sigma_m**2, n.position_sigma_m**2, n.heading_sigma_rad**2)
+        x0 = [float(initial[0]), float(initial[1]), float(initial[2]), 0.0, 0.0]
+        P0 = [[0.0] * 5 for _ in range(5)]
+        for i in range(3):
+            P0[i][i] = self._r[i]
         self.step_index = 0
         # per step k: the estimate at k (before that step's fix) and the input from k to k+1
-        self._states: dict[int, tuple[np.ndarray, np.ndarray]] = {0: (x0, P0)}
+        self._states: dict[int, tuple[list[float], list[list[float]]]] = {0: (x0, P0)}
         self._inputs: dict[int, tuple[float, float]] = {}
-        self.x, self.P = x0.copy(), P0.copy()
+        self._x, self._P = x0, P0
 
-    def _predict(self, x: np.ndarray, P: np.ndarray, v: float, delta: float
-                 ) -> tuple[np.ndarray, np.ndarray]:
+    def _predict(self, x: list[float], P: list[list[float]], v: float, delta: float
+                 ) -> tuple[list[float], list[list[float]]]:
+        # scalar arithmetic on Python floats: a 5-state filter is cheaper without numpy
         n, dt, wb = self.noise, self.dt, self.l
         k = math.tan(delta) / wb
         d = v * dt
         yaw_mid = x[2] + 0.5 * d * k
         c, s = math.cos(yaw_mid), math.sin(yaw_mid)
-        xn = x.copy()
-        xn[0] += d * c
-        xn[1] += d * s
-        xn[2] += d * k
+        xn = [x[0] + d * c, x[1] + d * s, x[2] + d * k, x[3], x[4]]
         # F = I + fa e0 e2^T + fb e1 e2^T: F P F^T by row then column operations
         fa, fb = -d * s, d * c
-        P = P.copy()
-        P[0] += fa * P[2]
-        P[1] += fb * P[2]
-        P[:, 0] += fa * P[:, 2]
-        P[:, 1] += fb * P[:, 2]
+        p2 = P[2]
+        r0 = [a + fa * b for a, b in zip(P[0], p2, strict=True)]
+        r1 = [a + fb * b for a, b in zip(P[1], p2, strict=True)]
+        Pn = [r0, r1, list(p2), list(P[3]), list(P[4])]
+        for row in Pn:
+            row[0] += fa * row[2]
+            row[1] += fb * row[2]
         # input Jacobian columns: d (x, y, yaw) / d d and / d k
-        g1 = np.array([c - 0.5 * d * k * s, s + 0.5 * d * k * c, k])
-        g2 = np.array([-0.5 * d * d * s, 0.5 * d * d * c, d])
+        g1 = (c - 0.5 * d * k * s, s + 0.5 * d * k * c, k)
+        g2 = (-0.5 * d * d * s, 0.5 * d * d * c, d)
         sd = math.hypot(n.speed_sigma_m_s, n.speed_scale_sigma * abs(v)) * dt  # sigma of d, m
         sk = n.steer_sigma_rad / (wb * math.cos(delta) ** 2)  # sigma of k, 1/m
-        P[:3, :3] += (sd * sd) * np.outer(g1, g1) + (sk * sk) * np.outer(g2, g2)
+        qd, qk = sd * sd, sk * sk
+        for i in range(3):
+            row, a1, a2 = Pn[i], qd * g1[i], qk * g2[i]
+            for j in range(3):
+                row[j] += a1 * g1[j] + a2 * g2[j]
         qb = n.bias_walk_m_per_sqrt_s**2 * dt
-        P[3, 3] += qb
-        P[4, 4] += qb
-        return xn, P
+        Pn[3][3] += qb
+        Pn[4][4] += qb
+        return xn, Pn
 
-    def _update(self, x: np.ndarray, P: np.ndarray, z: tuple[float, float, float]
-                ) -> tuple[np.ndarray, np.ndarray]:
+    def _update(self, x: list[float], P: list[list[float]], z: tuple[float, float, float]
+                ) -> tuple[list[float], list[list[float]]]:
         # H = [I3 | bias columns]: H P is rows (0 + 3, 1 + 4, 2) of P
-        HP = np.stack([P[0] + P[3], P[1] + P[4], P[2]])
-        S = np.stack([HP[:, 0] + HP[:, 3], HP[:, 1] + HP[:, 4], HP[:, 2]], axis=1) + self.R
-        y = np.array([z[0] - x[0] - x[3], z[1] - x[1] - x[4], _wrap(z[2] - x[2])])
-        K = np.linalg.solve(S, HP).T
-        P = P - K @ HP
-        return x + K @ y, 0.5 * (P + P.T)
+        HP = ([a + b for a, b in zip(P[0], P[3], strict=True)],
+              [a + b for a, b in zip(P[1], P[4], strict=True)], P[2])
+        r = self._r
+        s00, s01, s02 = HP[0][0] + HP[0][3] + r[0], HP[0][1] + HP[0][4], HP[0][2]
+        s11, s12 = HP[1][1] + HP[1][4] + r[1], HP[1][2]
+        s22 = HP[2][2] + r[2]
+        # S^-1 by cofactors (S is symmetric positive definite)
+        c00, c01, c02 = s11 * s22 - s12 * s12, s02 * s12 - s01 * s22, s01 * s12 - s02 * s11
+        c11, c12 = s00 * s22 - s02 * s02, s01 * s02 - s00 * s12
+        c22 = s00 * s11 - s01 * s01
+        inv_det = 1.0 / (s00 * c00 + s01 * c01 + s02 * c02)
+        Si = ((c00 * inv_det, c01 * inv_det, c02 * inv_det),
+              (c01 * inv_det, c11 * inv_det, c12 * inv_det),
+              (c02 * inv_det, c12 * inv_det, c22 * inv_det))
+        y = (z[0] - x[0] - x[3], z[1] - x[1] - x[4], _wrap(z[2] - x[2]))
+        # K = (HP)^T S^-1, one row per state
+        K = [[HP[0][i] * Si[0][j] + HP[1][i] * Si[1][j] + HP[2][i] * Si[2][j]
+              for j in range(3)] for i in range(5)]
+        xn = [x[i] + K[i][0] * y[0] + K[i][1] * y[1] + K[i][2] * y[2] for i in range(5)]
+        Pn = [[P[i][j] - K[i][0] * HP[0][j] - K[i][1] * HP[1][j] - K[i][2] * HP[2][j]
+               for j in range(5)] for i in range(5)]
+        for i in range(5):  # symmetrise
+            for j in range(i + 1, 5):
+                m = 0.5 * (Pn[i][j] + Pn[j][i])
+                Pn[i][j] = Pn[j][i] = m
+        return xn, Pn
 
     def step(self, v: float, delta: float, fixes: list[tuple[int, float, float, float]]
              ) -> None:
@@ -133,8 +156,8 @@ class BicycleEKF:
         if fixes and min(f[0] for f in fixes) <= k:
             self.apply_fixes(fixes)  # rolls back and re-predicts through k + 1
         else:
-            self.x, self.P = self._predict(self.x, self.P, v, delta)
-            self._states[k + 1] = (self.x, self.P)
+            self._x, self._P = self._predict(self._x, self._P, v, delta)
+            self._states[k + 1] = (self._x, self._P)
             self.apply_fixes(fixes)
         old = k + 1 - self.history
         self._states.pop(old, None)
@@ -159,14 +182,25 @@ class BicycleEKF:
             for z in by_step.get(j, ()):
                 x, P = self._update(x, P, z)
             self._states[j] = (x, P)
-        self.x, self.P = x, P
+        self._x, self._P = x, P
 
     def observation(self, t: float, v: float, steer: float) -> Observation:
         """The estimate as the controllers' Observation (odometry speed, measured steer)."""
-        return Observation(t, float(self.x[0]), float(self.x[1]), float(self.x[2]), v, steer)
+        x = self._x
+        return Observation(t, x[0], x[1], x[2], v, steer)
+
+    @property
+    def x(self) -> np.ndarray:
+        """The state estimate [x, y, yaw, bx, by] (m, m, rad, m, m)."""
+        return np.array(self._x)
+
+    @property
+    def P(self) -> np.ndarray:
+        """The estimate's covariance, 5 x 5."""
+        return np.array(self._P)
 
     @property
     def pose_sigma(self) -> tuple[float, float, float]:
         """1-sigma uncertainty of x, y (m) and yaw (rad)."""
-        d = np.diag(self.P)
-        return (math.sqrt(d[0]), math.sqrt(d[1]), math.sqrt(d[2]))
+        P = self._P
+        return (math.sqrt(P[0][0]), math.sqrt(P[1][1]), math.sqrt(P[2][2]))

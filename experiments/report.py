@@ -280,18 +280,25 @@ def _real_car(r: dict) -> list[str]:
     m4 = r["localisation_scaled"]["x4"]["measured_p50_m"]
     slope = (m4 - m2) / 2.0  # measured p50 per unit of the multiplier, m
     need = 2.0 + (paper - m2) / slope if slope > 0 else float("nan")
-    lines += [f"Where the real kit's {paper} m falls: {mpc['paper_percentile_measured']:.0f} % of "
-              f"our MPC runs measure less (true: {mpc['paper_percentile_true']:.0f} %), so it "
-              "lies inside our distribution. The max lateral error here is mostly the start-pose "
-              "error (the lateral error at t = 0, before any tracking); localisation and "
-              "actuation alone give a few mm. Without a start error the localisation noise "
-              f"would have to be about {need:.0f} times the RTK specification (about "
+    pct = mpc["paper_percentile_measured"]
+    where = ("inside our distribution" if 5.0 <= pct <= 95.0 else
+             "outside our distribution (beyond its " + ("95th" if pct > 95 else "5th")
+             + " percentile)")
+    src = r["sources"]
+    start_p50, run_p50 = src["start"]["true_p50_m"], mpc["true_p50_m"]
+    act, act_comp = src["actuation"], src["actuation, latency compensated"]
+    lines += [f"Where the real kit's {paper} m falls: {pct:.0f} % of our MPC runs measure less "
+              f"(true: {mpc['paper_percentile_true']:.0f} %), so it lies {where}. The start-"
+              f"pose error alone gives a true median of {start_p50:.3f} m against "
+              f"{run_p50:.3f} m for the whole profile (the max lateral error includes the "
+              "error at t = 0, before any tracking). Without a start error the localisation "
+              f"noise would have to be about {need:.0f} times the RTK specification (about "
               f"{need * r['profile']['localisation']['position_sigma_m']:.2f} m, 1 sigma; "
               "extrapolated linearly from the x2 and x4 rows) for a measured median of "
-              f"{paper} m. Actuation alone fails every run: with 50 ms of command latency the "
-              "MPC limit-cycles around the goal (the car creeps back and forth and never "
-              "stops); with latency compensation on it parks. Figure "
-              "`figures/real_car_apollo_kit.png`.", ""]
+              f"{paper} m. Actuation alone: {act['passed']}/{act['n']} pass "
+              f"({', '.join(act['statuses'])}); with latency compensation on: "
+              f"{act_comp['passed']}/{act_comp['n']} ({', '.join(act_comp['statuses'])}). "
+              "Figure `figures/real_car_apollo_kit.png`.", ""]
     return lines
 
 

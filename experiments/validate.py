@@ -346,8 +346,8 @@ class Validation:
                 "true_all": true.tolist(), "measured_all": meas.tolist()}
 
     def stage_real_car(self) -> dict:
-        """The Apollo kit in MuJoCo under ``apollo-kit-real`` (MPC, PP, MPC with latency
-        compensation), the paper car under the same profile scaled by length, and each error
+        """The Apollo kit in MuJoCo under ``apollo-kit-real`` (MPC and PP, each with and without
+        latency compensation), the paper car under the same profile scaled by length, and each error
         source alone."""
         n = max(6, REAL_CAR_SEEDS // 3) if self.quick else REAL_CAR_SEEDS
         seeds = range(self.seed, self.seed + n)
@@ -358,7 +358,9 @@ class Validation:
         kit_runs = {"mpc": self._campaign(kit, kit_plan, prof, "mpc", seeds),
                     "pp": self._campaign(kit, kit_plan, prof, "pp", seeds),
                     "mpc_compensated": self._campaign(kit, kit_plan, prof, "mpc", seeds,
-                                                      compensate_latency=True)}
+                                                      compensate_latency=True),
+                    "pp_compensated": self._campaign(kit, kit_plan, prof, "pp", seeds,
+                                                     compensate_latency=True)}
         out["apollo_kit"] = kit_runs
         factor = self.paper.vehicle.length / kit.vehicle.length
         scaled = prof.scaled(factor, name="apollo-kit-real scaled to the paper car")
@@ -378,6 +380,8 @@ class Validation:
         src_seeds = range(self.seed, self.seed + (4 if self.quick else SOURCE_SEEDS))
         out["sources"] = {k: self._campaign(kit, kit_plan, p, "mpc", src_seeds)
                           for k, p in alone.items()}
+        out["sources"]["actuation, latency compensated"] = self._campaign(
+            kit, kit_plan, alone["actuation"], "mpc", src_seeds, compensate_latency=True)
         # how large the localisation noise would have to be for a 0.057 m median (as measured)
         need = {}
         for mult in (2.0, 4.0):

@@ -351,7 +351,7 @@ def scene_xml(scenario: Scenario, car_file: str = "car.xml") -> str:
       castshadow="false" diffuse="0.6 0.6 0.6"/>
     <geom name="ground" type="plane" size="{_f(extent, extent, 0.1)}" material="asphalt"
       contype="1" conaffinity="1" condim="3" friction="{FRICTION} 0.005 0.0001"/>
-{_obstacle(boxes["kerb"], s.kerb_height, "kerb")}
+{_obstacle(boxes["kerb"], s.kerb_height, "kerb") if "kerb" in boxes else ""}
 {_obstacle(boxes["car_behind"], parked_h, "parked")}
 {_obstacle(boxes["car_ahead"], parked_h, "parked")}
 {chr(10).join(cabin)}

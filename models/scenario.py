@@ -99,6 +99,8 @@ class Slot:
     ``neighbour_length`` x ``neighbour_width`` are the parked cars behind (x < 0) and ahead
     (x > length). They stand flush with the slot's ends and with its lane-side line (the worst
     case the paper's slot-line constraint allows); ``kerb_depth`` is the kerb block below y = 0.
+    ``kerb = false`` is a slot without a kerb (a marked bay beside a flat verge): no kerb block,
+    and GB/T 41630-2022's lateral criterion measures to the neighbours' side line instead.
     """
 
     length: float = 7.0
@@ -107,6 +109,7 @@ class Slot:
     neighbour_width: float = 1.64
     kerb_depth: float = 0.15
     kerb_height: float = 0.15
+    kerb: bool = True  # the slot has a kerb at y = 0
 
 
 @dataclass(frozen=True)
@@ -160,11 +163,12 @@ class Scenario:
         return (s.length + v.rear_overhang + e.e1, s.depth + e.e3 + v.width / 2)
 
     def obstacles(self) -> tuple[Box, ...]:
-        """Kerb and the two parked neighbours as rectangles (m)."""
+        """Kerb (where the slot has one) and the two parked neighbours as rectangles (m)."""
         s = self.slot
         reach = s.neighbour_length + 1.0
+        kerb = (Box("kerb", -reach, s.length + reach, -s.kerb_depth, 0.0),) if s.kerb else ()
         return (
-            Box("kerb", -reach, s.length + reach, -s.kerb_depth, 0.0),
+            *kerb,
             Box("car_behind", -s.neighbour_length, 0.0, s.depth - s.neighbour_width, s.depth),
             Box("car_ahead", s.length, s.length + s.neighbour_length,
                 s.depth - s.neighbour_width, s.depth),
@@ -264,6 +268,10 @@ def validate(sc: Scenario) -> Scenario:
     if v.max_steer >= math.pi / 2:
         raise ScenarioError("vehicle.max_steer", f"must be below pi/2 rad, got {v.max_steer}")
     for f in dataclasses.fields(Slot):
+        if f.type in (bool, "bool"):
+            if not isinstance(getattr(s, f.name), bool):
+                raise ScenarioError(f"slot.{f.name}", "must be true or false")
+            continue
         _check_positive(f"slot.{f.name}", getattr(s, f.name))
     for f in dataclasses.fields(Margins):
         val = getattr(e, f.name)
@@ -307,6 +315,12 @@ def _number(field_name: str, value: Any) -> float:
     return float(value)
 
 
+def _flag(field_name: str, value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise ScenarioError(field_name, f"must be true or false, got {value!r}")
+    return value
+
+
 def _point(field_name: str, value: Any) -> tuple[float, float]:
     if not isinstance(value, list) or len(value) != 2:
         raise ScenarioError(field_name, f"must be a list [x, y] in metres, got {value!r}")
@@ -339,7 +353,9 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
             key = sorted(bad)[0]
             raise ScenarioError(f"{section}.{key}", f"unknown key; allowed: "
                                 f"{', '.join(sorted(allowed))}")
-        values = {k: _number(f"{section}.{k}", val) for k, val in table.items()}
+        kinds = {f.name: f.type for f in dataclasses.fields(cls)}
+        values = {k: _flag(f"{section}.{k}", val) if kinds[k] in (bool, "bool")
+                  else _number(f"{section}.{k}", val) for k, val in table.items()}
         changes[section] = dataclasses.replace(getattr(sc, section), **values)
     if "name" in data:
         if not isinstance(data["name"], str):

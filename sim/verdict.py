@@ -128,11 +128,11 @@ def kerb_side_tyres(scenario: Scenario, x: float, y: float, yaw: float
                  for lon in (v.wheelbase, 0.0))
 
 
-def judge(scenario: Scenario, facts: RunFacts, *, kerb: bool = True) -> Verdict:
+def judge(scenario: Scenario, facts: RunFacts) -> Verdict:
     """Every criterion of :data:`models.criteria.CRITERIA` for one run.
 
-    ``kerb``: the slot has a kerb (the kerb-gap criteria measure to it); without one they
-    measure to the neighbours' side line, ``y = depth - neighbour_width``.
+    Where the slot has a kerb (``slot.kerb``) the kerb-gap criteria measure to it; without one
+    they measure to the neighbours' side line, ``y = depth - neighbour_width``.
     """
     cfg, v, slot = scenario.criteria, scenario.vehicle, scenario.slot
     tol = cfg.position_tolerance(v.length)
@@ -166,7 +166,7 @@ def judge(scenario: Scenario, facts: RunFacts, *, kerb: bool = True) -> Verdict:
         "smallest distance of an outline corner inside the slot's box")
     front, rear = kerb_side_tyres(scenario, x, y, yaw)
     for label, (_, ty) in (("front", front), ("rear", rear)):
-        if kerb:
+        if slot.kerb:
             lo, hi = KERB_GAP_M
             add(f"kerb_gap_{label}", ty, (lo, hi), "m", lo <= ty <= hi, range_slack(ty, lo, hi),
                 cfg.note if not cfg.kerb_gap else "")

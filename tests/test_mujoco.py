@@ -153,6 +153,53 @@ def test_obstacle_on_the_path_is_a_collision():
     assert res.info["collision_geoms"][1] == "car_behind"
 
 
+def test_a_contact_between_control_instants_is_latched():
+    """A 4 mm post just inside the circle the body's outer front corner sweeps at full lock:
+    the corner grazes it for a few physics steps between two 50 ms control instants, which
+    see no contact; the per-step latch records it."""
+    sc = get_scenario("paper")
+    car, pr, start, dt, n = sc.vehicle, plan(sc), (8.0, 12.0, 0.0), 0.05, 60
+
+    def body_corner(plant):  # the body box's front right corner, world x, y
+        g = mujoco.mj_name2id(plant.m, mujoco.mjtObj.mjOBJ_GEOM, "body_collision")
+        sx, sy, _ = plant.m.geom_size[g]
+        return (plant.d.geom_xpos[g] + plant.d.geom_xmat[g].reshape(3, 3)
+                @ np.array([sx, -sy, 0.0]))[:2]
+
+    def drive(plant, on_instant):
+        for k in range(n):
+            on_instant(k)
+            plant.observe()
+            plant.clearance()
+            plant.advance(car.max_steer, 0.3, 0.0, dt)
+
+    free = MujocoPlant(sc, pr, start)
+    corners = []
+    drive(free, lambda k: corners.append(body_corner(free)))
+    (ax, ay), (bx, by), (cx, cy) = corners[50:53]  # circle through three instants
+    den = 2 * (ax * (by - cy) + bx * (cy - ay) + cx * (ay - by))
+    ux = ((ax**2 + ay**2) * (by - cy) + (bx**2 + by**2) * (cy - ay)
+          + (cx**2 + cy**2) * (ay - by)) / den
+    uy = ((ax**2 + ay**2) * (cx - bx) + (bx**2 + by**2) * (ax - cx)
+          + (cx**2 + cy**2) * (bx - ax)) / den
+    rho = math.hypot(ax - ux, ay - uy) - 0.001  # 1 mm inside the swept circle
+    phi = 0.5 * (math.atan2(by - uy, bx - ux) + math.atan2(cy - uy, cx - ux))
+    px, py = ux + rho * math.cos(phi), uy + rho * math.sin(phi)
+    m = load_model(sc)
+    post = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "car_ahead_cabin")
+    m.geom_pos[post], m.geom_size[post] = (px, py, 0.5), (0.002, 0.002, 0.5)
+    plant = MujocoPlant(sc, pr, start, model=m)
+    plant._pairs = [(g, o, (px - 0.002, px + 0.002, py - 0.002, py + 0.002) if o == post
+                     else box) for g, o, box in plant._pairs]
+    at_instants = []
+    drive(plant, lambda k: at_instants.append(
+        post in plant.d.contact.geom.ravel().tolist()))
+    assert not any(at_instants)  # the control instants never see it
+    assert plant.collision is not None and plant.collision[1] == "car_ahead_cabin"
+    assert 51 * dt < plant.collision[2] < 52 * dt
+    assert plant.fault()[0] is Status.COLLISION
+
+
 @pytest.mark.parametrize("options", [{"timestep": 0.5}])
 def test_instability_is_diverged_not_an_exception(options):
     sc = get_scenario("paper")

@@ -98,11 +98,25 @@ def test_kerb_gap_front_and_rear_differ_when_yawed():
 @pytest.mark.parametrize("gap, passes", [(0.15 - EPS, True), (0.15 + EPS, False)])
 def test_no_kerb_measures_to_the_side_line(gap, passes):
     sc = _scenario()
+    sc = dataclasses.replace(sc, slot=dataclasses.replace(sc.slot, kerb=False))
     car, slot = sc.vehicle, sc.slot
     line = slot.depth - slot.neighbour_width
     y = line + gap + car.track_width / 2 + car.wheel_width / 2
-    v = judge(sc, _facts(final_pose=(1.20, y, 0.0), goal=(1.20, y)), kerb=False)
+    v = judge(sc, _facts(final_pose=(1.20, y, 0.0), goal=(1.20, y)))
     assert _crit(v, "kerb_gap_front").passed is passes
+    assert "side line" in _crit(v, "kerb_gap_front").note
+
+
+def test_slot_without_kerb_from_toml_has_no_kerb_obstacle():
+    from models.mjcf import scene_xml
+
+    sc = scenario_from_dict({"base": "paper", "slot": {"kerb": False}})
+    assert sc.slot.kerb is False
+    assert "kerb" not in {b.name for b in sc.obstacles()}
+    assert '<geom name="kerb"' not in scene_xml(sc)
+    assert '<geom name="kerb"' in scene_xml(get_scenario("paper"))
+    with pytest.raises(ScenarioError, match="slot.kerb"):
+        scenario_from_dict({"base": "paper", "slot": {"kerb": 1}})
 
 
 @pytest.mark.parametrize("clearance, contact, passes", [(1e-4, False, True), (-1e-4, False, False),
