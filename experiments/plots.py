@@ -178,17 +178,80 @@ def plot_sweep(x: list[float], ys: dict[str, list[float]], xlabel: str, ylabel: 
     return _finish(fig, path)
 
 
-def plot_histograms(samples: dict[str, list[float]], marker: float, xlabel: str, title: str,
-                    path: str | Path) -> Path:
-    """Overlaid histograms of ``samples`` with a vertical line at ``marker`` (the paper's)."""
+def plot_histograms(samples: dict[str, list[float]], marker: float | None, xlabel: str,
+                    title: str, path: str | Path) -> Path:
+    """Overlaid histograms of ``samples``, with a vertical line at ``marker`` (the paper's
+    value) unless it is None."""
     fig, ax = plt.subplots(figsize=(7, 4))
-    values = [v for vs in samples.values() for v in vs] + [marker]
-    bins = np.linspace(0.0, 1.05 * max(values), 31)
+    values = [abs(v) for vs in samples.values() for v in vs] + ([marker] if marker else [])
+    lo = min(0.0, min((v for vs in samples.values() for v in vs), default=0.0))
+    bins = np.linspace(lo, 1.05 * max(values, default=1.0) or 1.0, 31)
     for label, vs in samples.items():
         ax.hist(vs, bins=bins, alpha=0.5, label=label)
-    ax.axvline(marker, color="k", ls="--", label=f"paper, real kit ({marker} m)")
+    if marker is not None:
+        ax.axvline(marker, color="k", ls="--", label=f"paper, real kit ({marker} m)")
     ax.set_xlabel(xlabel)
     ax.set_ylabel("runs")
     ax.set_title(title)
     ax.legend(fontsize=8)
+    return _finish(fig, path)
+
+
+def plot_by_parameter(by_ctrl: dict[str, dict[str, list[dict]]], path: str | Path) -> Path:
+    """Success rate (top row) and median margin (bottom row) against each sampled parameter's
+    binned value, one line per controller."""
+    names = list(next(iter(by_ctrl.values())).keys())
+    fig, axes = plt.subplots(2, len(names), figsize=(3.6 * len(names), 5.5), squeeze=False)
+    for j, name in enumerate(names):
+        for ctrl, table in by_ctrl.items():
+            rows = table[name]
+            mid = [(r["low"] + r["high"]) / 2 for r in rows]
+            axes[0][j].plot(mid, [r["success_rate"] for r in rows], "o-", label=ctrl)
+            axes[1][j].plot(mid, [r["margin_median"] if r["margin_median"] is not None
+                                  else np.nan for r in rows], "o-", label=ctrl)
+        axes[0][j].set_ylim(-0.05, 1.05)
+        axes[0][j].set_title(name, fontsize=8)
+        axes[1][j].set_xlabel("value (bin centre)")
+        axes[1][j].axhline(0.0, color="k", lw=0.5)
+    axes[0][0].set_ylabel("success rate")
+    axes[1][0].set_ylabel("median margin")
+    axes[0][0].legend(fontsize=8)
+    return _finish(fig, path)
+
+
+_MAP_COLOURS = {"feasible": "tab:green", "curvature": "tab:orange", "collision": "tab:red",
+                "both": "tab:purple", "no_curve": "0.55", "invalid": "0.85"}
+
+
+def plot_start_map(result: dict, yaw: float, path: str | Path) -> Path:
+    """The feasible-start map at one start yaw: a cell per start, coloured by the planner's
+    outcome; with tracking, a cross marks a feasible start whose closed-loop run failed."""
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    xs, ys = np.array(result["x"]), np.array(result["y"])
+    names = list(_MAP_COLOURS)
+    grid = np.full((ys.size, xs.size), np.nan)
+    cells = [c for c in result["cells"] if c["yaw"] == yaw]
+    for c in cells:
+        i, j = int(np.argmin(np.abs(ys - c["y"]))), int(np.argmin(np.abs(xs - c["x"])))
+        grid[i, j] = names.index(c["outcome"])
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    dx = (xs[1] - xs[0]) / 2 if xs.size > 1 else 0.05
+    dy = (ys[1] - ys[0]) / 2 if ys.size > 1 else 0.05
+    ax.imshow(grid, origin="lower", aspect="auto", interpolation="nearest",
+              cmap=ListedColormap([_MAP_COLOURS[n] for n in names]), vmin=-0.5,
+              vmax=len(names) - 0.5, extent=(xs[0] - dx, xs[-1] + dx, ys[0] - dy, ys[-1] + dy))
+    failed = [c for c in cells if c.get("verdict") == "fail"]
+    if failed:
+        ax.plot([c["x"] for c in failed], [c["y"] for c in failed], "kx", ms=5,
+                label="tracked: verdict fail")
+    ax.plot(*result["nominal_start"], "w*", ms=12, mec="k", label="nominal start")
+    ax.set_xlabel("start x (m)")
+    ax.set_ylabel("start y (m)")
+    ax.set_title(f"{result['scenario']}: feasible starts (yaw {yaw:+.3f} rad)")
+    handles = [Patch(color=_MAP_COLOURS[n], label=n) for n in names
+               if result["counts"].get(n)]
+    ax.legend(handles=handles + ax.get_legend_handles_labels()[0], fontsize=7,
+              loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return _finish(fig, path)

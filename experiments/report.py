@@ -302,6 +302,72 @@ def _real_car(r: dict) -> list[str]:
     return lines
 
 
+def _campaign(r: dict) -> list[str]:
+    lines = ["## Monte Carlo campaigns: MPC against PP (MuJoCo)", "",
+             "Each scenario: parameter samples from a scrambled Halton sequence, each run once "
+             "with MPC and once with PP on the same sample and seed (paired). The base profile "
+             "is `apollo-kit-real` (for the paper car scaled by length), start-pose scatter "
+             "included; the actuation latency and the localisation noise are sampled "
+             "uniformly from zero to twice the profile's. Success rates with Wilson 95 % "
+             "intervals; the paired difference with the Agresti-Min interval and McNemar's "
+             "exact p. Records, junit.xml and figures in `campaigns/`.", ""]
+    rows = []
+    for name, d in r.items():
+        for c, cd in d["controllers"].items():
+            lo, hi = cd["ci95"]
+            m = cd["metrics"]["max_lateral_error_m"]
+            rows.append([name, c, f"{cd['passed']}/{cd['runs']}",
+                         f"{100 * cd['success_rate']:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]",
+                         m["p50"], m["p95"],
+                         ", ".join(f"{k} {v}" for k, v in cd["failed_criteria"].items())
+                         or "-"])
+    lines += _table(["scenario", "controller", "pass", "success (95 % CI)",
+                     "max lat. err. p50 (m)", "p95 (m)", "failed criteria"], rows)
+    rows = []
+    for name, d in r.items():
+        p = d.get("paired")
+        if p:
+            rows.append([name, f"{p['a']} - {p['b']}", f"{100 * p['difference']:+.1f}",
+                         f"[{100 * p['ci95'][0]:+.1f}, {100 * p['ci95'][1]:+.1f}]",
+                         str(p["only_a"]), str(p["only_b"]), f"{p['mcnemar_p']:.3g}"])
+    lines += _table(["scenario", "difference", "success points", "95 % CI",
+                     "only first passed", "only second passed", "McNemar p"], rows)
+    for name, d in r.items():
+        ce = [(c, x) for c, cd in d["controllers"].items() for x in cd["counterexamples"][:3]]
+        if not ce:
+            continue
+        lines += [f"Worst runs, {name} (counterexamples: parameters beside outcome):", ""]
+        rows = [[c, str(x["index"]), x["status"], x["margin"] if x["margin"] is not None
+                 else "-", ", ".join(x["failed"]) or "-",
+                 ", ".join(f"{k.rsplit('.', 1)[-1]} {v:.4g}" for k, v in x["params"].items())]
+                for c, x in ce]
+        lines += _table(["controller", "run", "status", "margin", "failed", "parameters"], rows)
+    return lines
+
+
+def _start_map(r: dict) -> list[str]:
+    c = r["counts"]
+    scan = r["scan_at_nominal_y"]
+    lines = ["## Feasible-start map: paper scenario (Figs. 10-11 in two dimensions)", "",
+             f"{r['cells']} starts on a {r['x'][2]} x {r['y'][2]} grid, x {r['x'][0]:.2f}-"
+             f"{r['x'][1]:.2f} m, y {r['y'][0]:.2f}-{r['y'][1]:.2f} m, each with its own "
+             "optimal w1: " + ", ".join(f"{k} {v}" for k, v in c.items() if v) + "."]
+    if r["feasible_x"]:
+        lines[-1] += (f" Feasible starts span x {r['feasible_x'][0]:.2f}-"
+                      f"{r['feasible_x'][1]:.2f} m and y {r['feasible_y'][0]:.2f}-"
+                      f"{r['feasible_y'][1]:.2f} m.")
+        rows = r["feasible_rows"]
+        if len(rows) >= 2:
+            lo, hi = rows[0], rows[-1]
+            lines[-1] += (f" In the lowest row with a feasible start (y = {lo['y']:.2f} m) they "
+                          f"lie at x {lo['x_min']:.2f}-{lo['x_max']:.2f} m, in the highest "
+                          f"(y = {hi['y']:.2f} m) at x {hi['x_min']:.2f}-{hi['x_max']:.2f} m.")
+    lines += ["", f"At the nominal y = {scan['start_y']} m the 1-D scan gives x {_range(scan)} "
+              f"(paper: {PAPER['start_range'][0]} to {PAPER['start_range'][1]} m). Figure "
+              "`figures/start_map_paper.png`; cells in `start_map/map.json`.", ""]
+    return lines
+
+
 def render_report(results: dict) -> str:
     """The report for whatever stages ``results`` holds."""
     lines = ["# parksuite validation report", "",
@@ -344,9 +410,13 @@ def render_report(results: dict) -> str:
         lines += _verdicts(results["verdicts"])
     if "real_car" in results:
         lines += _real_car(results["real_car"])
+    if "campaign" in results:
+        lines += _campaign(results["campaign"])
+    if "start_map" in results:
+        lines += _start_map(results["start_map"])
     pending = [k for k, _ in sections if k not in results] + [
-        k for k in ("mujoco", "apollo_kit", "friction", "verdicts", "real_car")
-        if k not in results]
+        k for k in ("mujoco", "apollo_kit", "friction", "verdicts", "real_car", "campaign",
+                    "start_map") if k not in results]
     if pending:
         lines += [f"Pending stages: {', '.join(pending)}.", ""]
     if results.get("stages"):

@@ -34,6 +34,7 @@ START_ERRORS = {"+x": (0.1, 0.0), "-x": (-0.1, 0.0), "+y": (0.0, 0.1), "-y": (0.
 FRICTION_SWEEP = [1.0, 0.3, 0.1, 0.05, 0.02]  # tyre-road sliding friction, dimensionless
 PAPER_W1 = PAPER["w1"]
 REAL_CAR_SEEDS = 30  # runs per controller under apollo-kit-real
+CAMPAIGN_RUNS = 200  # parameter samples per scenario in the campaign stage (each MPC and PP)
 SOURCE_SEEDS = 8  # runs per error source alone (MPC) in the breakdown
 
 
@@ -59,7 +60,8 @@ class Validation:
                   ("start_errors", self.stage_start_errors),
                   ("max_vehicle", self.stage_max_vehicle), ("mujoco", self.stage_mujoco),
                   ("apollo_kit", self.stage_apollo_kit), ("friction", self.stage_friction),
-                  ("verdicts", self.stage_verdicts), ("real_car", self.stage_real_car)]
+                  ("verdicts", self.stage_verdicts), ("real_car", self.stage_real_car),
+                  ("campaign", self.stage_campaign), ("start_map", self.stage_start_map)]
         for name, fn in stages:
             t0 = time.perf_counter()
             self.log(f"stage {name} ...")
@@ -344,6 +346,74 @@ class Validation:
                 "paper_percentile_measured": float(
                     (meas < PAPER["apollo_max_error_m"]).mean() * 100),
                 "true_all": true.tolist(), "measured_all": meas.tolist()}
+
+    def stage_campaign(self) -> dict:
+        """Monte Carlo campaigns in MuJoCo, MPC against PP on the same samples: the Apollo kit
+        under ``apollo-kit-real`` and the paper car under it scaled by length, each with its
+        start-pose scatter, and the actuation latency and the localisation noise sampled up to
+        twice the profile's."""
+        from experiments.campaign import run_campaign
+        from experiments.executors import LocalExecutor
+        from experiments.spec import spec_from_dict
+
+        n = 40 if self.quick else CAMPAIGN_RUNS
+        prof = load_profile("apollo-kit-real")
+        kit = get_scenario("apollo-kit")
+        factor = self.paper.vehicle.length / kit.vehicle.length
+        out: dict = {}
+        executor = LocalExecutor()
+        try:
+            for name, profile in (("apollo-kit", prof),
+                                  ("paper", prof.scaled(factor, name="apollo-kit-real scaled "
+                                                        "to the paper car"))):
+                loc, act = profile.localisation, profile.actuation
+                spec = spec_from_dict({
+                    "name": f"{name}-real", "scenario": name, "controllers": ["mpc", "pp"],
+                    "sim": "mujoco", "errors": profile.to_dict(), "seed": self.seed,
+                    "sampler": {"kind": "halton", "n": n},
+                    "params": {
+                        "errors.actuation.latency_s": {
+                            "dist": "uniform", "low": 0.0, "high": 2 * act.latency_s},
+                        "errors.localisation.position_sigma_m": {
+                            "dist": "uniform", "low": 0.0, "high": 2 * loc.position_sigma_m}}})
+                res = run_campaign(spec, self.out / "campaigns" / name, executor=executor,
+                                   force=True)
+                out[name] = {"folder": str(Path("campaigns") / name),
+                             "workers": executor.workers, **res.summary}
+        finally:
+            executor.close()
+        return out
+
+    def stage_start_map(self) -> dict:
+        """The paper scenario's feasible starts over x and y (the 2-D form of Figs. 10-11),
+        beside the 1-D scan at the nominal y."""
+        from experiments.executors import LocalExecutor
+        from experiments.startmap import Axis, default_axes, start_map, write_map
+
+        dx, dy = default_axes(self.paper)
+        xs = Axis(dx.low, dx.high, 16 if self.quick else 29)
+        ys = Axis(dy.low, dy.high, 7 if self.quick else 13)
+        executor = LocalExecutor()
+        try:
+            result = start_map("paper", xs, ys, executor=executor, seed=self.seed)
+        finally:
+            executor.close()
+        write_map(result, self.out / "start_map")
+        plots.plot_start_map(result, 0.0, self.fig("start_map_paper.png"))
+        at_y = [c for c in result["cells"] if abs(c["y"] - self.paper.start[1]) < 1e-9]
+        feas = [c for c in result["cells"] if c["outcome"] == "feasible"]
+        return {"counts": result["counts"], "x": [xs.low, xs.high, xs.n],
+                "y": [ys.low, ys.high, ys.n], "cells": len(result["cells"]),
+                "feasible_x": [min(c["x"] for c in feas), max(c["x"] for c in feas)]
+                if feas else None,
+                "feasible_y": [min(c["y"] for c in feas), max(c["y"] for c in feas)]
+                if feas else None,
+                "feasible_rows": [
+                    {"y": y, "x_min": min(c["x"] for c in feas if c["y"] == y),
+                     "x_max": max(c["x"] for c in feas if c["y"] == y)}
+                    for y in sorted({c["y"] for c in feas})],
+                "scan_at_nominal_y": scan_start_range(self.paper).to_dict(),
+                "nominal_y_on_grid": bool(at_y)}
 
     def stage_real_car(self) -> dict:
         """The Apollo kit in MuJoCo under ``apollo-kit-real`` (MPC and PP, each with and without

@@ -327,19 +327,8 @@ def _point(field_name: str, value: Any) -> tuple[float, float]:
     return (_number(f"{field_name}[0]", value[0]), _number(f"{field_name}[1]", value[1]))
 
 
-def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario:
-    """Build a scenario from the TOML shape: a ``base`` built-in plus overrides."""
-    unknown = set(data) - _TOP_KEYS
-    if unknown:
-        key = sorted(unknown)[0]
-        raise ScenarioError(key, f"unknown key in {source}; allowed: "
-                            f"{', '.join(sorted(_TOP_KEYS))}")
-    if "base" not in data:
-        raise ScenarioError("base", f"missing in {source}; add base = \"paper\" (or "
-                            f"{', '.join(_BUILTINS)})")
-    if not isinstance(data["base"], str):
-        raise ScenarioError("base", f"must be a string, got {data['base']!r}")
-    sc = get_scenario(data["base"])
+def _section_changes(sc: Scenario, data: dict[str, Any]) -> dict[str, Any]:
+    """The vehicle, slot and margins tables of ``data`` applied to ``sc``'s records."""
     changes: dict[str, Any] = {}
     for section, cls in _SECTIONS.items():
         if section not in data:
@@ -357,6 +346,36 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
         values = {k: _flag(f"{section}.{k}", val) if kinds[k] in (bool, "bool")
                   else _number(f"{section}.{k}", val) for k, val in table.items()}
         changes[section] = dataclasses.replace(getattr(sc, section), **values)
+    return changes
+
+
+def with_overrides(sc: Scenario, data: dict[str, Any]) -> Scenario:
+    """``sc`` with ``{"vehicle": {...}, "slot": {...}, "margins": {...}}`` applied, validated;
+    a changed car or slot re-derives the start and goal (as in a TOML file)."""
+    bad = set(data) - set(_SECTIONS)
+    if bad:
+        key = sorted(bad)[0]
+        raise ScenarioError(key, f"unknown section; allowed: {', '.join(sorted(_SECTIONS))}")
+    changes = _section_changes(sc, data)
+    if changes:
+        changes.update(start_xy=None, goal_xy=None)
+    return validate(dataclasses.replace(sc, **changes))
+
+
+def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario:
+    """Build a scenario from the TOML shape: a ``base`` built-in plus overrides."""
+    unknown = set(data) - _TOP_KEYS
+    if unknown:
+        key = sorted(unknown)[0]
+        raise ScenarioError(key, f"unknown key in {source}; allowed: "
+                            f"{', '.join(sorted(_TOP_KEYS))}")
+    if "base" not in data:
+        raise ScenarioError("base", f"missing in {source}; add base = \"paper\" (or "
+                            f"{', '.join(_BUILTINS)})")
+    if not isinstance(data["base"], str):
+        raise ScenarioError("base", f"must be a string, got {data['base']!r}")
+    sc = get_scenario(data["base"])
+    changes: dict[str, Any] = _section_changes(sc, data)
     if "name" in data:
         if not isinstance(data["name"], str):
             raise ScenarioError("name", f"must be a string, got {data['name']!r}")

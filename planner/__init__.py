@@ -11,7 +11,15 @@ from planner.footprint import (
     pose_clearance,
 )
 from planner.path import Path, sample_path
-from planner.plan import CurveStats, PlanResult, StartRange, plan, scan_start_range
+from planner.plan import (
+    CurveStats,
+    PlanResult,
+    StartCell,
+    StartRange,
+    plan,
+    scan_start_range,
+    start_cell,
+)
 
 __all__ = [
     "AnnealResult",
@@ -23,6 +31,7 @@ __all__ = [
     "PlannerError",
     "Quintic",
     "Sigmoid",
+    "StartCell",
     "StartRange",
     "StopReason",
     "anneal",
@@ -34,4 +43,5 @@ __all__ = [
     "pose_clearance",
     "sample_path",
     "scan_start_range",
+    "start_cell",
 ]

@@ -234,6 +234,37 @@ def start_check(scenario: Scenario, x1: float, y1: float, w1: float | None = Non
     return (None if clr.collision_free else "obstacle"), hybrid, kmax, clr
 
 
+@dataclass(frozen=True)
+class StartCell:
+    """Both constraints at one start (a cell of the feasible-start map)."""
+
+    curve: bool  # False: no sigmoid through the two ends (the start is too close to the goal)
+    curvature_ok: bool
+    collision_free: bool
+    kappa_max: float  # 1/m (nan without a curve)
+    clearance_m: float  # smallest outline distance to an obstacle along the path, m
+
+    @property
+    def outcome(self) -> str:
+        """feasible, curvature, collision, both (curvature and collision) or no_curve."""
+        if not self.curve:
+            return "no_curve"
+        if self.curvature_ok and self.collision_free:
+            return "feasible"
+        if not self.curvature_ok and not self.collision_free:
+            return "both"
+        return "curvature" if not self.curvature_ok else "collision"
+
+
+def start_cell(scenario: Scenario, x1: float, y1: float, w1: float | None = None) -> StartCell:
+    """Curvature and collision checks of the start (x1, y1), each whatever the other says."""
+    _, hybrid, kmax, clr = start_check(scenario, x1, y1, w1)
+    if hybrid is None:
+        return StartCell(False, False, False, math.nan, math.nan)
+    return StartCell(True, bool(kmax <= scenario.vehicle.kappa_limit), clr.collision_free,
+                     float(kmax), float(clr.min_clearance_m))
+
+
 def start_feasibility(scenario: Scenario, x1: float, y1: float,
                       w1: float | None = None) -> str | None:
     """None when the start (x1, y1) gives a feasible hybrid path; otherwise the failing

@@ -108,7 +108,8 @@ def track(scenario: Scenario, controller: str = "mpc", *, sim: str = "kinematic"
           np_: int = 46, ld: float = -0.5, seed: int = 0, plan_result: PlanResult | None = None,
           mpc_config: MPCConfig | None = None, plant_options: dict | None = None,
           errors: ErrorProfile | None = None, compensate_latency: bool | None = None,
-          steer_ramp: bool = False) -> RunResult:
+          steer_ramp: bool = False,
+          start_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> RunResult:
     """Plan (unless ``plan_result`` is given) and track ``scenario`` in the chosen simulator;
     judge the run against the scenario's criteria.
 
@@ -126,6 +127,9 @@ def track(scenario: Scenario, controller: str = "mpc", *, sim: str = "kinematic"
         servos do (for like-for-like comparisons of the two plants).
     seed : int
         Seeds the planner's annealing and, independently, every error draw of the run.
+    start_offset : (dx, dy, dyaw)
+        m, m, rad: a fixed start-pose offset from the plan's start, added to the profile's
+        random start error (a campaign's sampled start pose).
     """
     errors = errors or ErrorProfile()
     plan_result = plan_result or plan(scenario, seed=seed)
@@ -142,7 +146,8 @@ def track(scenario: Scenario, controller: str = "mpc", *, sim: str = "kinematic"
                             np.random.SeedSequence([seed, ERROR_STREAM]).spawn(2))
     st = errors.start
     dx, dy, dyaw = start_rng.standard_normal(3) * (st.x_sigma_m, st.y_sigma_m, st.yaw_sigma_rad)
-    start = (plan_result.start[0] + dx, plan_result.start[1] + dy, 0.0 + dyaw)
+    ox, oy, oyaw = start_offset
+    start = (plan_result.start[0] + dx + ox, plan_result.start[1] + dy + oy, 0.0 + dyaw + oyaw)
     not_applied: list[str] = []
     options = dict(plant_options or {})
     if sim == "kinematic":

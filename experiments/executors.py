@@ -1,0 +1,219 @@
+"""Where a campaign's runs execute: one seam, two implementations.
+
+``Executor.imap(fn, batches, lost=...)`` calls ``fn(batch)`` for each batch (a list of tasks)
+somewhere else and yields each result list as it completes, in completion order. Batches are
+pulled from the iterator only as workers free up (a window of two per worker), so a stop rule
+in the iterator takes effect at once and the driver holds only the batches in flight.
+
+- :class:`LocalExecutor`: a process pool on this machine (all cores by default; ``fork`` where
+  the platform has it, so workers start in milliseconds with the driver's imports). A worker
+  that dies (a kill, a crash in native code) breaks the pool: the pool is rebuilt and every
+  batch in flight is resubmitted; a batch that has broken the pool ``MAX_ATTEMPTS`` times is
+  split into single runs, and a single run that keeps killing its worker becomes a failed
+  record (``lost``) instead of stalling the campaign.
+- :class:`RayExecutor`: Ray tasks (the ``cluster`` extra). Without an address it starts a
+  private local Ray that listens on loopback only; with one it joins that cluster, Ray's token
+  authentication on (the token from ``RAY_AUTH_TOKEN``, ``RAY_AUTH_TOKEN_PATH`` or
+  ``~/.ray/auth_token``, as Ray reads it). Ray retries a task whose worker died
+  (``max_retries``); an exception inside a run is already a failed record, so exceptions are
+  never retried.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from typing import Protocol
+
+MAX_ATTEMPTS = 3  # tries of a batch whose worker died, before it is split / given up
+WINDOW_PER_WORKER = 2  # batches in flight per worker
+
+Lost = Callable[[list, str], list]
+
+
+class Executor(Protocol):
+    workers: int
+
+    def imap(self, fn: Callable[[list], list], batches: Iterable[list], *, lost: Lost
+             ) -> Iterator[list]: ...
+
+    def close(self) -> None: ...
+
+
+def _context():
+    methods = multiprocessing.get_all_start_methods()
+    return multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+
+
+class LocalExecutor:
+    """A process pool of ``workers`` processes (default: every core)."""
+
+    def __init__(self, workers: int | None = None) -> None:
+        if workers is not None and workers < 1:
+            raise ValueError(f"workers: must be >= 1, got {workers}")
+        self.workers = workers or os.cpu_count() or 1
+        self._pool: ProcessPoolExecutor | None = None
+
+    def _fresh_pool(self) -> ProcessPoolExecutor:
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+        self._pool = ProcessPoolExecutor(self.workers, mp_context=_context())
+        return self._pool
+
+    def __enter__(self) -> LocalExecutor:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def start(self) -> LocalExecutor:
+        """Start the workers now (they start with the first batch otherwise)."""
+        pool = self._pool or self._fresh_pool()
+        pool.submit(os.getpid).result()
+        return self
+
+    def worker_pids(self) -> list[int]:
+        """The pool's live worker processes (for tests that kill one)."""
+        procs = getattr(self._pool, "_processes", None) or {}
+        return [p.pid for p in procs.values() if p.is_alive()]
+
+    def imap(self, fn, batches, *, lost: Lost):
+        pool = self._pool or self._fresh_pool()
+        it = iter(batches)
+        pending: dict[Future, tuple[list, int]] = {}
+        retry: list[tuple[list, int]] = []
+        window = WINDOW_PER_WORKER * self.workers
+        exhausted = False
+        try:
+            while True:
+                while retry and len(pending) < window:
+                    batch, attempts = retry.pop(0)
+                    pending[pool.submit(fn, batch)] = (batch, attempts)
+                while not exhausted and not retry and len(pending) < window:
+                    batch = next(it, None)
+                    if batch is None:
+                        exhausted = True
+                    else:
+                        pending[pool.submit(fn, batch)] = (batch, 1)
+                if not pending:
+                    if exhausted and not retry:
+                        return
+                    continue
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                broken = False
+                for fut in done:
+                    batch, attempts = pending.pop(fut)
+                    try:
+                        result = fut.result()
+                    except BrokenProcessPool:
+                        broken = True
+                        retry.append((batch, attempts))
+                        continue
+                    yield result
+                if broken:
+                    # every batch still in flight died with the pool: run them again
+                    retry += list(pending.values())
+                    pending.clear()
+                    pool = self._fresh_pool()
+                    again = []
+                    for batch, attempts in retry:
+                        if attempts < MAX_ATTEMPTS:
+                            again.append((batch, attempts + 1))
+                        elif len(batch) > 1:
+                            again += [([t], 1) for t in batch]
+                        else:
+                            yield lost(batch, f"its worker died {MAX_ATTEMPTS} times")
+                    retry = again
+        finally:
+            for fut in pending:
+                fut.cancel()
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+
+class RayExecutor:
+    """Ray tasks. ``address=None`` starts a private local Ray with ``workers`` CPUs bound to
+    127.0.0.1; an address (``HOST:PORT``) joins that cluster and uses its CPUs."""
+
+    def __init__(self, workers: int | None = None, address: str | None = None) -> None:
+        loopback = address is None or address.split(":")[0] in ("127.0.0.1", "localhost")
+        if loopback:
+            # Ray reads this when it is imported: without it a node advertises the machine's
+            # network address; a local cluster has no business on the network
+            os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
+        try:
+            import ray
+        except ImportError:
+            raise ImportError("the ray executor needs Ray: pip install 'parksuite[cluster]'"
+                              ) from None
+        self._ray, self._started = ray, False
+        if not ray.is_initialized():
+            ip = {"_node_ip_address": "127.0.0.1"} if loopback else {}
+            if address is None:
+                ray.init(num_cpus=workers or os.cpu_count() or 1, include_dashboard=False,
+                         log_to_driver=False, configure_logging=False, **ip)
+            else:
+                ray.init(address=address, log_to_driver=False, configure_logging=False, **ip)
+            self._started = True
+        self.workers = workers or int(ray.cluster_resources().get("CPU", 1))
+        self._remote = ray.remote(num_cpus=1, max_retries=MAX_ATTEMPTS,
+                                  retry_exceptions=False)(_call)
+
+    def imap(self, fn, batches, *, lost: Lost):
+        ray = self._ray
+        it = iter(batches)
+        fn_ref = ray.put(fn)
+        pending: dict = {}
+        window = WINDOW_PER_WORKER * self.workers
+        try:
+            while True:
+                while len(pending) < window:
+                    batch = next(it, None)
+                    if batch is None:
+                        break
+                    pending[self._remote.remote(fn_ref, batch)] = batch
+                if not pending:
+                    return
+                done, _ = ray.wait(list(pending), num_returns=1)
+                for ref in done:
+                    batch = pending.pop(ref)
+                    try:
+                        yield ray.get(ref)
+                    except (ray.exceptions.WorkerCrashedError, ray.exceptions.NodeDiedError,
+                            ray.exceptions.OutOfMemoryError) as exc:
+                        yield lost(batch, f"its Ray worker died ({type(exc).__name__})")
+        finally:
+            for ref in pending:
+                ray.cancel(ref, force=True)
+
+    def __enter__(self) -> RayExecutor:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        if self._started:
+            self._ray.shutdown()
+            self._started = False
+
+
+def _call(fn, batch):
+    return fn(batch)
+
+
+def make_executor(kind: str, workers: int | None = None, address: str | None = None
+                  ) -> Executor:
+    if kind == "local":
+        if address is not None:
+            raise ValueError("--address: only with --executor ray")
+        return LocalExecutor(workers)
+    if kind == "ray":
+        return RayExecutor(workers, address)
+    raise ValueError(f"--executor: unknown {kind!r}; use local or ray")

@@ -1,0 +1,397 @@
+"""Campaign specifications: what a Monte Carlo campaign runs, over which parameter space, how it
+samples it and when it stops.
+
+A spec is a TOML file (every key optional except where noted; unknown keys rejected)::
+
+    name = "kit-real"                 # label (default: the file's stem)
+    scenario = "apollo-kit"           # built-in name or FILE.toml
+    controllers = ["mpc", "pp"]       # run on the same sampled parameters (paired)
+    sim = "mujoco"                    # kinematic | mujoco
+    errors = "apollo-kit-real"        # the base error profile: name, FILE.toml, or an inline
+                                      # table [errors] of the profile file's shape
+    compensate_latency = false
+    seed = 0                          # root seed S: run i's seed derives from (S, i)
+
+    [sampler]
+    kind = "random"                   # random | halton | grid
+    n = 200                           # runs per controller (grid: the levels' product)
+
+    [stop]                            # budget and stop rules (0: no limit)
+    wall_s = 0.0                      # stop submitting runs after this long, s
+    max_failures = 0                  # stop after this many failed runs
+
+    [params."errors.localisation.position_sigma_m"]
+    dist = "uniform"                  # uniform | normal | truncnormal | choice | fixed
+    low = 0.0
+    high = 0.03
+
+Parameter names: ``errors.<section>.<key>`` (any key of an error profile, see
+:mod:`sim.errors`), ``vehicle.<field>``, ``slot.<field>``, ``margins.<field>`` (the scenario's
+records; a changed car or slot re-plans) and ``start.x_m``, ``start.y_m``, ``start.yaw_rad`` (a
+start-pose offset from the plan's start, m, m, rad).
+
+Distributions: ``uniform`` (low, high), ``normal`` (mean, sigma), ``truncnormal`` (mean, sigma,
+low, high), ``choice`` (values; equally likely), ``fixed`` (value). With ``kind = "grid"`` every
+parameter is a ``choice`` (its listed values), a ``uniform`` with ``levels`` (evenly spaced,
+ends included) or ``fixed``; the campaign is their full factorial.
+
+Sampling: each run's parameters come from a point ``u`` of the unit cube (one coordinate per
+parameter, in the spec's order) through each distribution's inverse CDF. ``random`` draws run
+i's point from a generator seeded by (S, i, 1); ``halton`` takes point i of scipy's scrambled
+Halton sequence seeded by S. Either way run i's parameters and seed do not depend on which
+worker runs it, in what order, or how often.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from models import ScenarioError, load_scenario
+from models.scenario import Margins, Slot, Vehicle
+from sim.errors import SECTIONS, load_profile
+
+CONTROLLERS = ("mpc", "pp")
+SIMS = ("kinematic", "mujoco")
+SAMPLERS = ("random", "halton", "grid")
+DISTS = {"uniform": ("low", "high"), "normal": ("mean", "sigma"),
+         "truncnormal": ("mean", "sigma", "low", "high"), "choice": ("values",),
+         "fixed": ("value",)}
+START_KEYS = ("x_m", "y_m", "yaw_rad")
+PARAM_STREAM = 1  # spawn-key tail of a run's parameter draw (the run's own seed has none)
+_TOP = {"name", "scenario", "controllers", "sim", "errors", "compensate_latency", "seed",
+        "sampler", "stop", "params"}
+
+
+class SpecError(ScenarioError):
+    """A bad campaign spec: names the field and the fix."""
+
+
+@dataclass(frozen=True)
+class Param:
+    """One sampled parameter."""
+
+    name: str
+    dist: str
+    args: dict[str, Any]
+
+    def from_unit(self, u: float) -> float:
+        """The value at the unit-cube coordinate ``u`` in [0, 1) (inverse CDF)."""
+        a, d = self.args, self.dist
+        if d == "fixed":
+            return a["value"]
+        if d == "uniform":
+            return a["low"] + u * (a["high"] - a["low"])
+        if d == "choice":
+            vals = a["values"]
+            return vals[min(int(u * len(vals)), len(vals) - 1)]
+        from scipy import stats
+
+        if d == "normal":
+            return float(stats.norm.ppf(u, loc=a["mean"], scale=a["sigma"])) if a["sigma"] \
+                else a["mean"]
+        lo, hi = (a["low"] - a["mean"]) / a["sigma"], (a["high"] - a["mean"]) / a["sigma"]
+        return float(stats.truncnorm.ppf(u, lo, hi, loc=a["mean"], scale=a["sigma"]))
+
+    def levels(self) -> list:
+        """Grid levels."""
+        a = self.args
+        if self.dist == "fixed":
+            return [a["value"]]
+        if self.dist == "choice":
+            return list(a["values"])
+        return np.linspace(a["low"], a["high"], a["levels"]).tolist()
+
+
+@dataclass(frozen=True)
+class CampaignSpec:
+    """A campaign, validated. :meth:`to_dict` is its canonical form (stored beside the runs)."""
+
+    name: str = "campaign"
+    scenario: str = "paper"
+    controllers: tuple[str, ...] = ("mpc",)
+    sim: str = "kinematic"
+    errors: str | dict = "ideal"  # a profile name or file, or an inline profile table
+    compensate_latency: bool = False
+    seed: int = 0
+    sampler: str = "random"
+    n: int = 100
+    wall_s: float = 0.0
+    max_failures: int = 0
+    params: tuple[Param, ...] = field(default_factory=tuple)
+
+    def to_dict(self) -> dict:
+        d = dataclasses.asdict(self)
+        d["controllers"] = list(self.controllers)
+        d["params"] = [{"name": p.name, "dist": p.dist, **p.args} for p in self.params]
+        return d
+
+    @property
+    def runs(self) -> int:
+        """Parameter samples (each run once per controller)."""
+        if self.sampler == "grid":
+            return min(self.n, self.grid_size) if self.n else self.grid_size
+        return self.n
+
+    @property
+    def grid_size(self) -> int:
+        return math.prod(len(p.levels()) for p in self.params) if self.params else 1
+
+    def run_seed(self, index: int) -> int:
+        """Run ``index``'s seed, from (root seed, index)."""
+        return int(np.random.SeedSequence(self.seed, spawn_key=(index,)).generate_state(1)[0])
+
+    def sample(self, index: int) -> dict[str, float]:
+        """Run ``index``'s parameters."""
+        if not self.params:
+            return {}
+        if self.sampler == "grid":
+            combo = next(itertools.islice(itertools.product(*(p.levels() for p in self.params)),
+                                          index, None))
+            return {p.name: v for p, v in zip(self.params, combo, strict=True)}
+        if self.sampler == "halton":
+            from scipy.stats import qmc
+
+            u = qmc.Halton(len(self.params), scramble=True, seed=self.seed).random(index + 1)[-1]
+        else:
+            ss = np.random.SeedSequence(self.seed, spawn_key=(index, PARAM_STREAM))
+            u = np.random.default_rng(ss).random(len(self.params))
+        return {p.name: p.from_unit(float(x)) for p, x in zip(self.params, u, strict=True)}
+
+    def samples(self) -> list[dict[str, float]]:
+        """Every run's parameters (the Halton sequence drawn once)."""
+        if self.sampler == "halton" and self.params:
+            from scipy.stats import qmc
+
+            pts = qmc.Halton(len(self.params), scramble=True, seed=self.seed).random(self.runs)
+            return [{p.name: p.from_unit(float(x)) for p, x in zip(self.params, row,
+                                                                     strict=True)}
+                    for row in pts]
+        return [self.sample(i) for i in range(self.runs)]
+
+
+# --------------------------------------------------------------------------- parsing
+
+def _num(key: str, value: Any, *, positive: bool = False, nonneg: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise SpecError(key, f"must be a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise SpecError(key, f"must be finite, got {value!r}")
+    if positive and value <= 0:
+        raise SpecError(key, f"must be > 0, got {value!r}")
+    if nonneg and value < 0:
+        raise SpecError(key, f"must be >= 0, got {value!r}")
+    return value
+
+
+def _int(key: str, value: Any, *, low: int = 0) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise SpecError(key, f"must be an integer >= {low}, got {value!r}")
+    return value
+
+
+def _table(key: str, value: Any) -> dict:
+    if not isinstance(value, dict):
+        raise SpecError(key, f"must be a table [{key}], got {value!r}")
+    return value
+
+
+def _known(key: str, table: dict, allowed) -> None:
+    bad = sorted(set(table) - set(allowed))
+    if bad:
+        raise SpecError(f"{key}.{bad[0]}" if key else bad[0],
+                        f"unknown key; allowed: {', '.join(sorted(allowed))}")
+
+
+def param_names() -> dict[str, str]:
+    """Every parameter name a spec may sample, with what it is."""
+    from sim.errors import ErrorProfile
+
+    out = {}
+    prof = ErrorProfile()
+    for section in SECTIONS:
+        if section == "estimator":
+            continue
+        for f in dataclasses.fields(getattr(prof, section)):
+            out[f"errors.{section}.{f.name}"] = "error profile"
+    for prefix, cls in (("vehicle", Vehicle), ("slot", Slot), ("margins", Margins)):
+        for f in dataclasses.fields(cls):
+            if f.type not in (bool, "bool"):
+                out[f"{prefix}.{f.name}"] = "scenario"
+    for k in START_KEYS:
+        out[f"start.{k}"] = "start offset"
+    return out
+
+
+def _param(name: str, table: Any, grid: bool) -> Param:
+    key = f"params.{name}"
+    table = _table(key, table)
+    dist = table.get("dist")
+    if dist not in DISTS:
+        raise SpecError(f"{key}.dist", f"must be one of {', '.join(DISTS)}, got {dist!r}")
+    need = DISTS[dist] + (("levels",) if grid and dist == "uniform" else ())
+    _known(key, table, ("dist", *need))
+    missing = [k for k in need if k not in table]
+    if missing:
+        raise SpecError(f"{key}.{missing[0]}", f"missing for dist = \"{dist}\"")
+    if grid and dist in ("normal", "truncnormal"):
+        raise SpecError(f"{key}.dist", "a grid takes choice, fixed or uniform with levels")
+    args: dict[str, Any] = {}
+    if dist == "choice":
+        vals = table["values"]
+        if not isinstance(vals, list) or not vals:
+            raise SpecError(f"{key}.values", f"must be a non-empty list, got {vals!r}")
+        args["values"] = [_num(f"{key}.values[{i}]", v) for i, v in enumerate(vals)]
+    else:
+        for k in need:
+            if k == "levels":
+                args[k] = _int(f"{key}.levels", table[k], low=2)
+            else:
+                args[k] = _num(f"{key}.{k}", table[k], nonneg=(k == "sigma"))
+    if "low" in args and args["low"] > args["high"]:
+        raise SpecError(f"{key}.low", f"{args['low']} is above high = {args['high']}; swap them")
+    if dist == "truncnormal":
+        if args["sigma"] <= 0:
+            raise SpecError(f"{key}.sigma", "must be > 0 for a truncated normal")
+        if not args["low"] <= args["mean"] <= args["high"]:
+            raise SpecError(f"{key}.mean", f"{args['mean']} lies outside [low, high]")
+    return Param(name, dist, args)
+
+
+def spec_from_dict(data: dict[str, Any], source: str = "<dict>") -> CampaignSpec:
+    """Validate ``data`` (the TOML shape) into a :class:`CampaignSpec`."""
+    _known("", data, _TOP)
+    kw: dict[str, Any] = {}
+    if "name" in data:
+        if not isinstance(data["name"], str):
+            raise SpecError("name", f"must be a string, got {data['name']!r}")
+        kw["name"] = data["name"]
+    elif source != "<dict>":
+        kw["name"] = Path(source).stem
+    if isinstance(data.get("errors"), dict):  # an inline profile
+        kw["errors"] = data["errors"]
+    for key in ("scenario", "errors"):
+        if key in data and key not in kw:
+            if not isinstance(data[key], str):
+                raise SpecError(key, f"must be a name or a FILE.toml path, got {data[key]!r}")
+            # a file is stored by its absolute path: a replay from elsewhere finds it
+            kw[key] = str(Path(data[key]).resolve()) if data[key].endswith(".toml") \
+                else data[key]
+    if "controllers" in data:
+        ctrls = data["controllers"]
+        if isinstance(ctrls, str):
+            ctrls = [ctrls]
+        if not isinstance(ctrls, list) or not ctrls or any(c not in CONTROLLERS for c in ctrls) \
+                or len(set(ctrls)) != len(ctrls):
+            raise SpecError("controllers", f"must be a list of distinct {CONTROLLERS}, got "
+                            f"{data['controllers']!r}")
+        kw["controllers"] = tuple(ctrls)
+    if "sim" in data:
+        if data["sim"] not in SIMS:
+            raise SpecError("sim", f"must be one of {', '.join(SIMS)}, got {data['sim']!r}")
+        kw["sim"] = data["sim"]
+    if "compensate_latency" in data:
+        if not isinstance(data["compensate_latency"], bool):
+            raise SpecError("compensate_latency", "must be true or false")
+        kw["compensate_latency"] = data["compensate_latency"]
+    if "seed" in data:
+        kw["seed"] = _int("seed", data["seed"])
+    sampler = _table("sampler", data.get("sampler", {}))
+    _known("sampler", sampler, ("kind", "n"))
+    if "kind" in sampler:
+        if sampler["kind"] not in SAMPLERS:
+            raise SpecError("sampler.kind", f"must be one of {', '.join(SAMPLERS)}, got "
+                            f"{sampler['kind']!r}")
+        kw["sampler"] = sampler["kind"]
+    if "n" in sampler:
+        kw["n"] = _int("sampler.n", sampler["n"], low=1)
+    elif kw.get("sampler") == "grid":
+        kw["n"] = 0  # the full factorial
+    stop = _table("stop", data.get("stop", {}))
+    _known("stop", stop, ("wall_s", "max_failures"))
+    if "wall_s" in stop:
+        kw["wall_s"] = _num("stop.wall_s", stop["wall_s"], nonneg=True)
+    if "max_failures" in stop:
+        kw["max_failures"] = _int("stop.max_failures", stop["max_failures"])
+    params = _table("params", data.get("params", {}))
+    names = param_names()
+    grid = kw.get("sampler") == "grid"
+    out = []
+    for name, table in params.items():
+        if name not in names:
+            raise SpecError(f"params.{name}", "unknown parameter; use errors.<section>.<key>, "
+                            "vehicle.<field>, slot.<field>, margins.<field> or start.x_m / "
+                            "start.y_m / start.yaw_rad")
+        out.append(_param(name, table, grid))
+    kw["params"] = tuple(out)
+    spec = CampaignSpec(**kw)
+    check(spec)
+    return spec
+
+
+def check(spec: CampaignSpec) -> CampaignSpec:
+    """Refuse a spec whose scenario or profile does not load, or whose sampled parameters
+    leave their domain (tested at each parameter's extremes)."""
+    try:
+        sc = load_scenario(spec.scenario)
+    except ScenarioError as exc:
+        raise SpecError("scenario", str(exc)) from None
+    try:
+        profile = base_profile(spec.errors)
+    except ScenarioError as exc:
+        raise SpecError("errors", str(exc)) from None
+    if spec.sim == "kinematic":
+        mj = [p.name for p in spec.params if p.name.split(".")[1:2] in (["vehicle"], ["road"])
+              and p.name.startswith("errors.")]
+        if mj:
+            raise SpecError(f"params.{mj[0]}", "applies only in MuJoCo; set sim = \"mujoco\"")
+    from experiments.campaign import apply_params  # the one place parameters are applied
+
+    for p in spec.params:
+        for u in (0.0, 0.5, 1.0 - 1e-12):
+            try:
+                apply_params(sc, profile, {p.name: p.from_unit(u)})
+            except ScenarioError as exc:
+                raise SpecError(f"params.{p.name}", f"value {p.from_unit(u)!r} is out of range "
+                                f"({exc})") from None
+    return spec
+
+
+def base_profile(errors: str | dict):
+    """The spec's base error profile: a name or file, or an inline table."""
+    from sim.errors import profile_from_dict
+
+    if isinstance(errors, dict):
+        data = {k: v for k, v in errors.items() if k != "name"}
+        return profile_from_dict(data, source="the spec's [errors] table",
+                                 name=errors.get("name", "inline"))
+    return load_profile(errors)
+
+
+def load_spec(path: str) -> CampaignSpec:
+    p = Path(path)
+    if p.suffix != ".toml":
+        raise SpecError("spec", f"expected a FILE.toml, got {path!r}")
+    if not p.is_file():
+        raise SpecError("spec", f"file {path!r} not found")
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise SpecError("spec", f"{path} is not valid TOML ({exc})") from None
+    return spec_from_dict(data, source=str(p))
+
+
+def spec_from_stored_dict(d: dict) -> CampaignSpec:
+    """The spec from its canonical form (:meth:`CampaignSpec.to_dict`, as ``spec.json``)."""
+    params = tuple(Param(p["name"], p["dist"], {k: v for k, v in p.items()
+                                                if k not in ("name", "dist")})
+                   for p in d["params"])
+    return CampaignSpec(**{**d, "controllers": tuple(d["controllers"]), "params": params})

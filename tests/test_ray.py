@@ -1,0 +1,104 @@
+"""The Ray executor against one shared local cluster (loopback only, token authentication on):
+the same per-run records as the local pool; the CLI joins it by address; a wrong token is a
+one-line error."""
+
+from __future__ import annotations
+
+import os
+import secrets
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from experiments.campaign import RUNS_FILE, compare_records, read_records, run_campaign
+from experiments.executors import LocalExecutor, RayExecutor
+from experiments.spec import spec_from_dict
+
+# loopback only: Ray reads this when it is imported
+os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
+ray = pytest.importorskip("ray", reason="the cluster extra: pip install '.[cluster]'")
+
+SPEC = {"name": "ray", "scenario": "apollo-kit", "controllers": ["mpc", "pp"],
+        "sim": "kinematic", "errors": "apollo-kit-real", "seed": 11,
+        "sampler": {"kind": "halton", "n": 6},
+        "params": {"start.y_m": {"dist": "uniform", "low": -0.25, "high": 0.1}}}
+RAY = Path(sys.executable).with_name("ray")
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    """A head node on 127.0.0.1 with its own token; this process connected to it."""
+    folder = tmp_path_factory.mktemp("ray")
+    token = folder / "auth_token"
+    token.write_text(secrets.token_hex(32))
+    env = {**os.environ, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0",
+           "RAY_AUTH_MODE": "token", "RAY_AUTH_TOKEN_PATH": str(token)}
+    port = _free_port()
+    subprocess.run([str(RAY), "start", "--head", "--port", str(port), "--num-cpus", "2",
+                    "--node-ip-address", "127.0.0.1", "--include-dashboard=false",
+                    "--disable-usage-stats", "--temp-dir", str(folder / "tmp")],
+                   env=env, check=True, capture_output=True)
+    saved = {k: os.environ.get(k) for k in env}
+    os.environ.update({k: env[k] for k in ("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER",
+                                            "RAY_AUTH_MODE", "RAY_AUTH_TOKEN_PATH")})
+    address = f"127.0.0.1:{port}"
+    try:
+        ex = RayExecutor(2, address)
+        yield address, ex, env
+        ex.close()
+    finally:
+        subprocess.run([str(RAY), "stop", "--force"], env=env, capture_output=True, check=False)
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def _records(executor, out):
+    run_campaign(spec_from_dict(SPEC), out, executor=executor)
+    return {(r["index"], r["controller"]): r for r in read_records(out / RUNS_FILE)}
+
+
+def test_ray_gives_the_local_records(cluster, tmp_path):
+    _, ex, _ = cluster
+    assert ray.util.get_node_ip_address() == "127.0.0.1"
+    on_ray = _records(ex, tmp_path / "ray")
+    with LocalExecutor(2) as local:
+        on_pool = _records(local, tmp_path / "local")
+    assert on_ray.keys() == on_pool.keys() and len(on_ray) == 12
+    for k in on_ray:
+        assert compare_records(on_ray[k], on_pool[k]) == [], k
+
+
+def test_cli_joins_the_cluster_by_address(cluster, tmp_path):
+    address, _, env = cluster
+    p = subprocess.run([sys.executable, "-m", "experiments.cli", "sweep", "--scenario",
+                        "apollo-kit", "--n", "2", "--executor", "ray", "--address", address,
+                        "--out", str(tmp_path), "--json"], env=env, capture_output=True,
+                       text=True, check=False)
+    assert p.returncode in (0, 1), p.stderr[-2000:]
+    assert len(read_records(tmp_path / RUNS_FILE)) == 2
+
+
+def test_a_wrong_token_is_a_one_line_error(cluster, tmp_path):
+    address, _, env = cluster
+    bad = tmp_path / "token"
+    bad.write_text(secrets.token_hex(32))
+    p = subprocess.run([sys.executable, "-m", "experiments.cli", "sweep", "--n", "1",
+                        "--executor", "ray", "--address", address, "--out", str(tmp_path / "c")],
+                       env={**env, "RAY_AUTH_TOKEN_PATH": str(bad)}, capture_output=True,
+                       text=True, check=False)
+    assert p.returncode == 2
+    last = p.stderr.strip().splitlines()[-1]
+    assert last.startswith("parksuite: error: --address") and "token" in last
+    assert "Traceback" not in p.stderr
