@@ -38,6 +38,61 @@ CAMPAIGN_RUNS = 200  # parameter samples per scenario in the campaign stage (eac
 SOURCE_SEEDS = 8  # runs per error source alone (MPC) in the breakdown
 
 
+@dataclasses.dataclass(frozen=True)
+class _Job:
+    """A placeholder for the statistics of job ``index`` (filled in once all have run)."""
+
+    index: int
+
+
+def _resolve(tree, values: list):
+    if isinstance(tree, _Job):
+        return values[tree.index]
+    if isinstance(tree, dict):
+        return {k: _resolve(v, values) for k, v in tree.items()}
+    return tree
+
+
+def _job_runs(job: tuple) -> list[dict]:
+    """One job's MuJoCo runs (in a worker process): scenario, profile, controller, seeds."""
+    from experiments.campaign import _plan
+    from sim.errors import profile_from_dict
+
+    scenario, profile, ctrl, seeds, kw, plan_seed = job
+    sc = get_scenario(scenario)
+    pr = _plan(sc, plan_seed)
+    errors = profile_from_dict({k: v for k, v in profile.items() if k != "name"},
+                               name=profile["name"])
+    return [track(sc, ctrl, sim="mujoco", plan_result=pr, errors=errors, seed=s,
+                  **kw).to_dict() for s in seeds]
+
+
+def _run_jobs(jobs: list[tuple], chunk: int = 6) -> list[list[dict]]:
+    """Every job's runs, spread over the cores in chunks of seeds; in job and seed order."""
+    from experiments.executors import LocalExecutor
+
+    pieces = [(j, (sc, prof, ctrl, seeds[i:i + chunk], kw, ps))
+              for j, (sc, prof, ctrl, seeds, kw, ps) in enumerate(jobs)
+              for i in range(0, len(seeds), chunk)]
+    done: dict[int, list[dict]] = {}
+    with LocalExecutor() as ex:
+        for res in ex.imap(_pieces, ([(k, piece)] for k, (_, piece) in enumerate(pieces)),
+                           lost=_lost_piece):
+            done.update(res)
+    out: list[list[dict]] = [[] for _ in jobs]
+    for k, (j, _) in enumerate(pieces):  # pieces are in seed order within a job
+        out[j] += done[k]
+    return out
+
+
+def _pieces(batch: list[tuple[int, tuple]]) -> list[tuple[int, list[dict]]]:
+    return [(k, _job_runs(piece)) for k, piece in batch]
+
+
+def _lost_piece(batch: list, reason: str):
+    raise RuntimeError(f"a validation worker died: {reason}")
+
+
 class Validation:
     """Runs the stages and keeps their results."""
 
@@ -322,10 +377,8 @@ class Validation:
         return {"rows": rows, "notes": notes}
 
     # ------------------------------------------------------------------ a real car's errors
-    def _campaign(self, sc: Scenario, pr, profile, ctrl: str, seeds: range,
-                  **kw) -> dict:
-        runs = [track(sc, ctrl, sim="mujoco", plan_result=pr, errors=profile, seed=s,
-                      **kw).to_dict() for s in seeds]
+    @staticmethod
+    def _stats(runs: list[dict]) -> dict:
         true = np.array([r["max_lateral_error_m"] for r in runs])
         meas = np.array([r["measured_max_lateral_error_m"] for r in runs])
         verdicts = [r["verdict"] for r in runs]
@@ -391,8 +444,8 @@ class Validation:
         from experiments.startmap import Axis, default_axes, start_map, write_map
 
         dx, dy = default_axes(self.paper)
-        xs = Axis(dx.low, dx.high, 16 if self.quick else 29)
-        ys = Axis(dy.low, dy.high, 7 if self.quick else 13)
+        xs = Axis(dx.low, dx.high, 16 if self.quick else 25)
+        ys = Axis(dy.low, dy.high, 7 if self.quick else 11)
         executor = LocalExecutor()
         try:
             result = start_map("paper", xs, ys, executor=executor, seed=self.seed)
@@ -422,23 +475,26 @@ class Validation:
         n = max(6, REAL_CAR_SEEDS // 3) if self.quick else REAL_CAR_SEEDS
         seeds = range(self.seed, self.seed + n)
         kit = get_scenario("apollo-kit")
-        kit_plan = plan(kit, seed=self.seed)
         prof = load_profile("apollo-kit-real")
+        jobs: list[tuple] = []  # (scenario, profile, controller, seeds, options): run below
+
+        def job(scenario: str, profile, ctrl: str, seeds: range, **kw) -> _Job:
+            jobs.append((scenario, profile.to_dict(), ctrl, list(seeds), kw, self.seed))
+            return _Job(len(jobs) - 1)
+
         out: dict = {"profile": prof.to_dict(), "seeds": [seeds.start, seeds.stop - 1]}
-        kit_runs = {"mpc": self._campaign(kit, kit_plan, prof, "mpc", seeds),
-                    "pp": self._campaign(kit, kit_plan, prof, "pp", seeds),
-                    "mpc_compensated": self._campaign(kit, kit_plan, prof, "mpc", seeds,
-                                                      compensate_latency=True),
-                    "pp_compensated": self._campaign(kit, kit_plan, prof, "pp", seeds,
-                                                     compensate_latency=True)}
+        kit_runs = {"mpc": job("apollo-kit", prof, "mpc", seeds),
+                    "pp": job("apollo-kit", prof, "pp", seeds),
+                    "mpc_compensated": job("apollo-kit", prof, "mpc", seeds,
+                                           compensate_latency=True),
+                    "pp_compensated": job("apollo-kit", prof, "pp", seeds,
+                                          compensate_latency=True)}
         out["apollo_kit"] = kit_runs
         factor = self.paper.vehicle.length / kit.vehicle.length
         scaled = prof.scaled(factor, name="apollo-kit-real scaled to the paper car")
         out["paper_scaled"] = {"factor": factor,
-                               "mpc": self._campaign(self.paper, self.paper_plan, scaled, "mpc",
-                                                     seeds),
-                               "pp": self._campaign(self.paper, self.paper_plan, scaled, "pp",
-                                                    seeds)}
+                               "mpc": job("paper", scaled, "mpc", seeds),
+                               "pp": job("paper", scaled, "pp", seeds)}
         # each source alone (MPC, Apollo kit): which one the kit's error comes from
         only = lambda **keep: dataclasses.replace(  # noqa: E731 - prof with the rest zeroed
             prof, **{"localisation": Localisation(), "odometry": Odometry(),
@@ -448,18 +504,19 @@ class Validation:
                                                odometry=prof.odometry),
                  "actuation": only(actuation=prof.actuation)}
         src_seeds = range(self.seed, self.seed + (4 if self.quick else SOURCE_SEEDS))
-        out["sources"] = {k: self._campaign(kit, kit_plan, p, "mpc", src_seeds)
-                          for k, p in alone.items()}
-        out["sources"]["actuation, latency compensated"] = self._campaign(
-            kit, kit_plan, alone["actuation"], "mpc", src_seeds, compensate_latency=True)
+        out["sources"] = {k: job("apollo-kit", p, "mpc", src_seeds) for k, p in alone.items()}
+        out["sources"]["actuation, latency compensated"] = job(
+            "apollo-kit", alone["actuation"], "mpc", src_seeds, compensate_latency=True)
         # how large the localisation noise would have to be for a 0.057 m median (as measured)
         need = {}
         for mult in (2.0, 4.0):
             loc = dataclasses.replace(
                 prof.localisation, position_sigma_m=prof.localisation.position_sigma_m * mult)
             p = dataclasses.replace(prof, localisation=loc, start=StartErrors())
-            need[f"x{mult:g}"] = self._campaign(kit, kit_plan, p, "mpc", src_seeds)
+            need[f"x{mult:g}"] = job("apollo-kit", p, "mpc", src_seeds)
         out["localisation_scaled"] = need
+        out = _resolve(out, [self._stats(runs) for runs in _run_jobs(jobs)])
+        kit_runs = out["apollo_kit"]
         plots.plot_histograms(
             {"MPC true": kit_runs["mpc"]["true_all"], "MPC measured":
              kit_runs["mpc"]["measured_all"], "PP true": kit_runs["pp"]["true_all"],

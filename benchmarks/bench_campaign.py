@@ -1,0 +1,93 @@
+"""Benchmark: campaign throughput (runs per second) on the local pool and on Ray, with 1 and 2
+workers, beside a bare loop of ``track()`` calls in this process (the baseline).
+
+Each configuration runs the same campaign (Apollo kit, MPC, ``apollo-kit-real``, kinematic and
+MuJoCo) into a fresh folder; the bare loop runs the same tasks through ``run_task``. Rounds are
+interleaved and the medians printed. Targets on a 2-core machine: 2 local workers >= 1.8x the
+throughput of 1, 2 Ray workers >= 1.6x of 1 Ray worker, and 1 local worker within 10 % of the
+bare loop.
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import sys
+import tempfile
+import time
+
+os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")  # loopback: read at import
+
+from sim import gl  # noqa: E402
+
+gl.configure()
+
+from experiments.campaign import run_campaign, run_task, tasks_of  # noqa: E402
+from experiments.executors import LocalExecutor, RayExecutor  # noqa: E402
+from experiments.spec import spec_from_dict  # noqa: E402
+
+ROUNDS = 3
+RUNS = {"kinematic": 120, "mujoco": 40}
+
+
+def _spec(sim: str, n: int):
+    return spec_from_dict({"name": f"bench-{sim}", "scenario": "apollo-kit",
+                           "controllers": ["mpc"], "sim": sim, "errors": "apollo-kit-real",
+                           "sampler": {"n": n}})
+
+
+def _bare(spec) -> float:
+    t0 = time.perf_counter()
+    for task in tasks_of(spec):
+        run_task(spec, task)
+    return spec.runs / (time.perf_counter() - t0)
+
+
+def _campaign(spec, executor) -> float:
+    with tempfile.TemporaryDirectory() as out:
+        t0 = time.perf_counter()
+        run_campaign(spec, out, executor=executor)
+        return spec.runs / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    have_ray = True
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        have_ray = False
+    cpus = os.cpu_count() or 1
+    print(f"campaign throughput, Apollo kit, MPC, apollo-kit-real; {cpus} cores; median of "
+          f"{ROUNDS} interleaved rounds (runs per second)")
+    for sim, n in RUNS.items():
+        spec = _spec(sim, n)
+        _bare(_spec(sim, 4))  # warm-up: imports, the plan cache, MuJoCo's model cache
+        rates: dict[str, list[float]] = {}
+        local = {k: LocalExecutor(k).start() for k in (1, 2)}
+        for _ in range(ROUNDS):
+            rates.setdefault("bare loop", []).append(_bare(spec))
+            for k, ex in local.items():
+                rates.setdefault(f"local x{k}", []).append(_campaign(spec, ex))
+        for ex in local.values():
+            ex.close()
+        if have_ray:
+            for k in (1, 2):
+                ex = RayExecutor(k)
+                _campaign(_spec(sim, 4), ex)  # warm the Ray workers (imports)
+                for _ in range(ROUNDS):
+                    rates.setdefault(f"ray x{k}", []).append(_campaign(spec, ex))
+                ex.close()
+        med = {k: statistics.median(v) for k, v in rates.items()}
+        print(f"{sim} ({n} runs per campaign):")
+        for k, v in med.items():
+            print(f"  {k:10s} {v:8.2f} runs/s  ({v / med['bare loop']:.2f}x the bare loop)")
+        print(f"  local 2 / 1 workers: {med['local x2'] / med['local x1']:.2f}x (target >= 1.8)")
+        print(f"  local 1 worker / bare loop: {med['local x1'] / med['bare loop']:.3f} "
+              "(target >= 0.90)")
+        if have_ray:
+            print(f"  ray 2 / 1 workers: {med['ray x2'] / med['ray x1']:.2f}x (target >= 1.6)")
+        sys.stdout.flush()
+
+
+if __name__ == "__main__":
+    main()
