@@ -5,7 +5,10 @@ Each configuration runs the same campaign (Apollo kit, MPC, ``apollo-kit-real``,
 MuJoCo) into a fresh folder; the bare loop runs the same tasks through ``run_task``. Rounds are
 interleaved and the medians printed. Targets on a 2-core machine: 2 local workers >= 1.8x the
 throughput of 1, 2 Ray workers >= 1.6x of 1 Ray worker, and 1 local worker within 10 % of the
-bare loop.
+bare loop. "bare x2 proc" (two bare loops in two processes at once) is the machine's own
+ceiling for two workers. A campaign's rate is its runs over the time until its last record
+arrived; "+out" also counts writing its summary, junit.xml and figures (about 0.3 s per
+campaign, whatever its size).
 """
 
 from __future__ import annotations
@@ -26,8 +29,8 @@ from experiments.campaign import run_campaign, run_task, tasks_of  # noqa: E402
 from experiments.executors import LocalExecutor, RayExecutor  # noqa: E402
 from experiments.spec import spec_from_dict  # noqa: E402
 
-ROUNDS = 3
-RUNS = {"kinematic": 120, "mujoco": 40}
+ROUNDS = 5
+RUNS = {"kinematic": 120, "mujoco": 80}
 
 
 def _spec(sim: str, n: int):
@@ -43,11 +46,33 @@ def _bare(spec) -> float:
     return spec.runs / (time.perf_counter() - t0)
 
 
-def _campaign(spec, executor) -> float:
+def _bare_pair(spec) -> float:
+    """The machine's own ceiling: two bare loops in two processes at once."""
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("fork")
+    t0 = time.perf_counter()
+    procs = [ctx.Process(target=_bare, args=(spec,)) for _ in range(2)]
+    for p in procs:
+        p.start()
+    for p in procs:
+        p.join()
+    return 2 * spec.runs / (time.perf_counter() - t0)
+
+
+def _campaign(spec, executor) -> tuple[float, float]:
+    """(runs per second until the last record arrived, runs per second with the summary,
+    junit.xml and figures written)."""
+    last = [0.0]
+
+    def stamp(_rec) -> None:
+        last[0] = time.perf_counter()
+
     with tempfile.TemporaryDirectory() as out:
         t0 = time.perf_counter()
-        run_campaign(spec, out, executor=executor)
-        return spec.runs / (time.perf_counter() - t0)
+        run_campaign(spec, out, executor=executor, on_record=stamp)
+        t1 = time.perf_counter()
+    return spec.runs / (last[0] - t0), spec.runs / (t1 - t0)
 
 
 def main() -> None:
@@ -66,8 +91,11 @@ def main() -> None:
         local = {k: LocalExecutor(k).start() for k in (1, 2)}
         for _ in range(ROUNDS):
             rates.setdefault("bare loop", []).append(_bare(spec))
+            rates.setdefault("bare x2 proc", []).append(_bare_pair(spec))
             for k, ex in local.items():
-                rates.setdefault(f"local x{k}", []).append(_campaign(spec, ex))
+                runs, whole = _campaign(spec, ex)
+                rates.setdefault(f"local x{k}", []).append(runs)
+                rates.setdefault(f"local x{k} +out", []).append(whole)
         for ex in local.values():
             ex.close()
         if have_ray:
@@ -75,13 +103,16 @@ def main() -> None:
                 ex = RayExecutor(k)
                 _campaign(_spec(sim, 4), ex)  # warm the Ray workers (imports)
                 for _ in range(ROUNDS):
-                    rates.setdefault(f"ray x{k}", []).append(_campaign(spec, ex))
+                    runs, whole = _campaign(spec, ex)
+                    rates.setdefault(f"ray x{k}", []).append(runs)
+                    rates.setdefault(f"ray x{k} +out", []).append(whole)
                 ex.close()
         med = {k: statistics.median(v) for k, v in rates.items()}
         print(f"{sim} ({n} runs per campaign):")
         for k, v in med.items():
-            print(f"  {k:10s} {v:8.2f} runs/s  ({v / med['bare loop']:.2f}x the bare loop)")
-        print(f"  local 2 / 1 workers: {med['local x2'] / med['local x1']:.2f}x (target >= 1.8)")
+            print(f"  {k:14s} {v:8.2f} runs/s  ({v / med['bare loop']:.2f}x the bare loop)")
+        print(f"  local 2 / 1 workers: {med['local x2'] / med['local x1']:.2f}x (target >= 1.8; "
+              f"two bare loops side by side: {med['bare x2 proc'] / med['bare loop']:.2f}x)")
         print(f"  local 1 worker / bare loop: {med['local x1'] / med['bare loop']:.3f} "
               "(target >= 0.90)")
         if have_ray:

@@ -245,7 +245,7 @@ def tasks_of(spec: CampaignSpec) -> list[dict]:
 def batch_size(n_tasks: int, workers: int, sim: str) -> int:
     """Runs per executor task: enough to amortise the task overhead, small enough that every
     worker gets several batches (load balance, and little lost when a worker dies)."""
-    cap = 4 if sim == "mujoco" else 16
+    cap = 2 if sim == "mujoco" else 16  # a MuJoCo run is ~0.1 s, a kinematic one ~0.05 s
     return max(1, min(cap, math.ceil(n_tasks / (4 * max(workers, 1)))))
 
 

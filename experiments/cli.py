@@ -27,6 +27,8 @@ class InputError(Exception):
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, no usage dump
+        if message.endswith("expected one argument"):
+            message += " (a value that starts with '-' goes as --option=VALUE)"
         raise InputError(message)
 
 

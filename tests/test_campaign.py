@@ -360,3 +360,28 @@ def test_start_map_inside_the_slot_is_invalid_and_the_nominal_start_feasible():
     by = {(c["x"], c["y"]): c["outcome"] for c in m["cells"]}
     assert by[(3.0, 2.0)] == "invalid"
     assert by[(8.05, 3.6)] == "feasible"
+
+
+def test_stop_after_k_failures(tmp_path):
+    spec = spec_from_dict({**SMALL, "sampler": {"n": 40},
+                           "params": {"start.y_m": {"dist": "fixed", "value": -0.3}},
+                           "stop": {"max_failures": 3}})
+    with LocalExecutor(1) as ex:
+        res = run_campaign(spec, tmp_path, executor=ex)
+    recs = read_records(tmp_path / RUNS_FILE)
+    assert res.stopped == "3 failures reached" and res.summary["stopped"] == res.stopped
+    assert 3 <= sum(r["verdict"] != "pass" for r in recs) and len(recs) < 80
+    # the stop is at a batch boundary: at most the batches in flight finish after it
+    assert len(recs) <= 3 + 2 * 16
+
+
+def test_a_run_that_raises_is_a_failed_record_not_a_crash():
+    from experiments.campaign import run_batch
+
+    spec = spec_from_dict(SMALL)
+    good = {"index": 0, "seed": spec.run_seed(0), "controller": "pp", "params": {}}
+    bad = {**good, "index": 1, "controller": "stanley"}
+    recs = run_batch(spec.to_dict(), [bad, good])
+    assert recs[0]["status"] == "error" and recs[0]["verdict"] == "fail"
+    assert "stanley" in recs[0]["reason"]
+    assert recs[1]["status"] != "error" and recs[1]["criteria"]  # the next run still ran
