@@ -57,6 +57,10 @@ class LatencyCompensated:
         self._sent.clear()
         self.tracker.reset()
 
+    def advance(self) -> None:
+        """The next segment (a :class:`control.segments.SegmentSequencer` inside)."""
+        self.tracker.advance()
+
     def predict(self, obs: Observation) -> Observation:
         """The state at ``obs.t + latency_s`` after the commands in flight."""
         remaining = self.latency_s

@@ -45,6 +45,8 @@ def _scenario(args: argparse.Namespace) -> Scenario:
     sc = load_scenario(args.scenario)
     if getattr(args, "start", None) is not None:
         sc = sc.with_start(args.start)
+    if getattr(args, "start_yaw", None) is not None:
+        sc = sc.with_start(sc.start, args.start_yaw)
     return sc
 
 
@@ -53,7 +55,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
     sc = _scenario(args)
     try:
-        result = plan(sc, seed=args.seed)
+        result = plan(sc, seed=args.seed, approach=not args.single)
     except PlannerError as exc:  # no curve at all: a negative result, not bad input
         out = {"scenario": sc.name, "start": list(sc.start), "goal": list(sc.goal),
                "feasible": False, "reason": str(exc)}
@@ -142,8 +144,11 @@ def cmd_track(args: argparse.Namespace) -> int:
                          "progress": bool(args.video) and sys.stderr.isatty()}
     elif args.video:
         raise InputError("--video: needs --sim mujoco")
+    from planner import plan
+
     result = track(sc, args.controller, sim=args.sim, np_=args.np or 46,
                    ld=args.ld if args.ld is not None else -0.5, seed=args.seed,
+                   plan_result=plan(sc, seed=args.seed, approach=not args.single),
                    plant_options=plant_options, errors=errors,
                    compensate_latency=True if args.compensate_latency else None)
     out = result.to_dict()
@@ -377,6 +382,11 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--start", type=_pair, metavar="X,Y", help="start P1 override, m")
         p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
         p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+        p.add_argument("--start-yaw", type=float, metavar="RAD",
+                       help="heading where the car stopped, rad (default 0: along the lane)")
+        p.add_argument("--single", action="store_true",
+                       help="the paper's single reverse curve only: no approach from a start "
+                       "outside its feasible window")
 
     def errors_arg(p: argparse.ArgumentParser) -> None:
         p.add_argument("--errors", metavar="NAME|FILE.toml", default=None,

@@ -47,16 +47,28 @@ def plot_plan(result: PlanResult, path: str | Path) -> Path:
     sc = result.scenario
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 8))
     draw_scene(ax1, sc)
-    p = result.path
-    draw_outlines(ax1, sc, p.x, p.y, p.yaw, max(1, len(p) // 25), "tab:blue")
-    ax1.plot(p.x, p.y, "b-", lw=1.5, label=f"hybrid path, w1 = {result.w1:.3f}")
-    ax1.plot(*result.start, "go", label="start P1")
+    segs = result.path_segments
+    styles = {1: ("tab:green", "--", "forward"), -1: ("tab:blue", "-", "reverse")}
+    for k, seg in enumerate(segs):
+        p = seg.path
+        colour, ls, word = styles[seg.direction]
+        draw_outlines(ax1, sc, p.x, p.y, p.yaw, max(1, len(p) // 25), colour)
+        label = (f"hybrid path, w1 = {result.w1:.3f}" if len(segs) == 1 else
+                 f"segment {k + 1}: {word}, {seg.length:.2f} m")
+        ax1.plot(p.x, p.y, color=colour, ls=ls, lw=1.5, label=label)
+        if k < len(segs) - 1:
+            ax1.plot(p.x[-1], p.y[-1], "kv", ms=8, label="cusp (stop, change gear)"
+                     if k == 0 else None)
+    ax1.plot(*result.start, "go", label="start P1" if len(segs) == 1 else "stop (start)")
     ax1.plot(*result.goal, "rs", label="goal P2")
-    ax1.set_xlim(-1.5, sc.slot.length + 3.5)
+    xs_all = np.concatenate([seg.path.x for seg in segs])
+    ax1.set_xlim(min(-1.5, float(xs_all.min()) - 1.0),
+                 max(sc.slot.length + 3.5, float(xs_all.max()) + 1.0))
     ax1.set_ylim(-0.5, sc.slot.depth + 3.0)
     ax1.legend(loc="upper left", fontsize=8)
     ax1.set_title(f"{sc.name}: min clearance {result.clearance.min_clearance_m:.3f} m")
-    xs = np.linspace(result.goal[0], result.start[0], 1000)
+    xs = np.linspace(result.goal[0], (result.approach.target[0] if result.approach
+                                      else result.start[0]), 1000)
     for name, curve in (("quintic f", result.quintic), ("sigmoid g", result.sigmoid),
                         ("hybrid h", result.hybrid)):
         _, d1, d2 = curve.derivs(xs)
@@ -254,4 +266,29 @@ def plot_start_map(result: dict, yaw: float, path: str | Path) -> Path:
                if result["counts"].get(n)]
     ax.legend(handles=handles + ax.get_legend_handles_labels()[0], fontsize=7,
               loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    return _finish(fig, path)
+
+
+def plot_stop_map(result: dict, path: str | Path) -> Path:
+    """Where the car can stop and still park: each stop (x, lateral gap) marked by its plan's
+    manoeuvre and its MPC / PP verdicts in MuJoCo; the paper's feasible window shaded."""
+    fig, ax = plt.subplots(figsize=(9, 3.8))
+    marks = {"direct": "o", "reverse": "<", "forward": ">", "forward-reverse": "D"}
+    for c in result["cells"]:
+        if not c["feasible"]:
+            ax.plot(c["x"], c["gap_m"], "kx", ms=8)
+            continue
+        for dy, ctrl in ((0.06, "mpc"), (-0.06, "pp")):
+            ok = c.get(ctrl, {}).get("verdict") == "pass"
+            ax.plot(c["x"], c["gap_m"] + dy, marks[c["manoeuvre"]],
+                    color="tab:green" if ok else "tab:red", ms=7)
+    ax.axvspan(*result["window"], color="tab:blue", alpha=0.2,
+               label=f"paper's window at y = {result['window_y']:.2f} m")
+    for name, m in marks.items():
+        ax.plot([], [], m, color="0.4", label=name)
+    ax.plot([], [], "kx", label="no plan")
+    ax.set_xlabel("stop x, rear axle (m)")
+    ax.set_ylabel("gap to the parked row (m)")
+    ax.set_title("stops that park (upper mark MPC, lower PP; green pass, red fail), MuJoCo")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return _finish(fig, path)

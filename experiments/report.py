@@ -368,6 +368,35 @@ def _start_map(r: dict) -> list[str]:
     return lines
 
 
+def _stops(r: dict) -> list[str]:
+    n = len(r["cells"])
+    planned = sum(c["feasible"] for c in r["cells"])
+    w = r["window"]
+    lines = ["## Parking from wherever the car stopped (paper car, MuJoCo)", "",
+             f"{n} stops: rear axle x {r['x'][0]:.2f} to {r['x'][-1]:.2f} m, lateral gaps "
+             f"{', '.join(f'{g:g}' for g in r['gaps_m'])} m to the parked row. The paper's "
+             f"single curve parks only from x {w[0]:.3f}-{w[1]:.3f} m at y = "
+             f"{r['window_y']:.2f} m; with the approach "
+             f"(`planner/approach.py`) {planned} of {n} plan.", ""]
+    rows = [[c, f"{d['passed']}/{d['stops']}", d["max_lateral_error_p50_m"],
+             d["max_lateral_error_max_m"], d["cusp_lateral_error_max_m"] if
+             d["cusp_lateral_error_max_m"] is not None else "-",
+             d["standstill_steer_max_rad"]] for c, d in ((k, r[k]) for k in ("mpc", "pp"))]
+    lines += _table(["controller", "pass", "max lat. err. p50 (m)", "worst (m)",
+                     "worst within 1 s of a cusp (m)", "steering at standstill, worst (rad)"],
+                    rows)
+    fails = [c for c in r["cells"] if not c["feasible"]]
+    if fails:
+        lines += ["No plan: " + "; ".join(f"x {c['x']:.2f}, gap {c['gap_m']:g} m "
+                                          f"({(c['reason'] or '')[:90]})" for c in fails[:4]),
+                  ""]
+    lines += ["Figure `figures/stops_paper.png`" + (f"; video `{r['video']['file']}` "
+                                                    f"(paper-behind, MPC: {r['video']['verdict']},"
+                                                    f" {r['video']['gear_changes']:.0f} gear "
+                                                    "changes)" if "video" in r else "") + ".", ""]
+    return lines
+
+
 def render_report(results: dict) -> str:
     """The report for whatever stages ``results`` holds."""
     lines = ["# parksuite validation report", "",
@@ -414,9 +443,11 @@ def render_report(results: dict) -> str:
         lines += _campaign(results["campaign"])
     if "start_map" in results:
         lines += _start_map(results["start_map"])
+    if "stops" in results:
+        lines += _stops(results["stops"])
     pending = [k for k, _ in sections if k not in results] + [
         k for k in ("mujoco", "apollo_kit", "friction", "verdicts", "real_car", "campaign",
-                    "start_map") if k not in results]
+                    "start_map", "stops") if k not in results]
     if pending:
         lines += [f"Pending stages: {', '.join(pending)}.", ""]
     if results.get("stages"):

@@ -89,6 +89,43 @@ def _pieces(batch: list[tuple[int, tuple]]) -> list[tuple[int, list[dict]]]:
     return [(k, _job_runs(piece)) for k, piece in batch]
 
 
+def _stop_cells(batch: list[tuple]) -> list[dict]:
+    """Plan and track (MPC, PP, MuJoCo) from each stop (x, y, gap, seed) of ``batch``."""
+    from planner import PlannerError
+
+    out = []
+    for x, y, gap, seed in batch:
+        sc = get_scenario("paper").with_start((x, y))
+        cell: dict = {"x": x, "y": y, "gap_m": gap}
+        try:
+            pr = plan(sc, seed=seed)
+        except PlannerError as exc:
+            out.append({**cell, "feasible": False, "reason": str(exc)})
+            continue
+        cell.update(feasible=pr.feasible, reason=pr.reason, gear_changes_planned=pr.gear_changes,
+                    segments=[s.direction for s in pr.path_segments],
+                    manoeuvre=pr.approach.manoeuvre if pr.approach else "direct")
+        if pr.feasible:
+            for c in ("mpc", "pp"):
+                res = track(sc, c, sim="mujoco", plan_result=pr, seed=seed)
+                m, series = res.metrics, res.series
+                cusp = None
+                if "segment" in series:  # the error around the cusp: 1 s either side
+                    k = int(np.argmax(series["segment"] > 0))
+                    t = series["t"]
+                    near = np.abs(t - t[k]) <= 1.0
+                    cusp = float(np.abs(series["lat_err"][near]).max())
+                cell[c] = {"verdict": res.verdict.to_dict()["verdict"], "status": res.status.value,
+                           "gear_changes": m["gear_changes"],
+                           "max_lateral_error_m": m["max_lateral_error_m"],
+                           "standstill_steer_rad": m["standstill_steer_rad"],
+                           "cusp_lateral_error_m": cusp,
+                           "failed": [c_.name for c_ in res.verdict.criteria
+                                      if c_.required and not c_.passed]}
+        out.append(cell)
+    return out
+
+
 def _lost_piece(batch: list, reason: str):
     raise RuntimeError(f"a validation worker died: {reason}")
 
@@ -116,7 +153,8 @@ class Validation:
                   ("max_vehicle", self.stage_max_vehicle), ("mujoco", self.stage_mujoco),
                   ("apollo_kit", self.stage_apollo_kit), ("friction", self.stage_friction),
                   ("verdicts", self.stage_verdicts), ("real_car", self.stage_real_car),
-                  ("campaign", self.stage_campaign), ("start_map", self.stage_start_map)]
+                  ("campaign", self.stage_campaign), ("start_map", self.stage_start_map),
+                  ("stops", self.stage_stops)]
         for name, fn in stages:
             t0 = time.perf_counter()
             self.log(f"stage {name} ...")
@@ -200,7 +238,7 @@ class Validation:
         for _ in range(40):
             mid = 0.5 * (lo + hi)
             car = dataclasses.replace(v, front_overhang=mid)
-            res = plan(dataclasses.replace(sc, vehicle=car, start_xy=(8.41, 3.60)),
+            res = plan(dataclasses.replace(sc, vehicle=car, start_xy=(8.41, 3.60)), approach=False,
                        seed=self.seed)
             lo, hi = (mid, hi) if res.collision_free else (lo, mid)
         out["front_overhang_clearing_8.41_m"] = lo
@@ -279,7 +317,7 @@ class Validation:
         rows = {}
         for label, (dx, dy) in START_ERRORS.items():
             s2 = sc.with_start((sc.start[0] + dx, sc.start[1] + dy))
-            pr = plan(s2, seed=self.seed)
+            pr = plan(s2, seed=self.seed, approach=False)
             d = track(s2, "mpc", plan_result=pr).to_dict()
             rows[label] = {"start": list(s2.start), "feasible": pr.feasible,
                            "reason": pr.reason, "w1": pr.w1,
@@ -298,7 +336,8 @@ class Validation:
         for sim in ("kinematic", "mujoco"):
             out[sim] = track(sc, "mpc", sim=sim, plan_result=pr).to_dict()
         wider = dataclasses.replace(sc, vehicle=dataclasses.replace(sc.vehicle, width=1.94))
-        out["wider_by_0.1m_plan_feasible"] = plan(wider, seed=self.seed).feasible
+        out["wider_by_0.1m_plan_feasible"] = plan(wider, seed=self.seed,
+                                                   approach=False).feasible
         return out
 
     # ------------------------------------------------------------------ MuJoCo
@@ -467,6 +506,48 @@ class Validation:
                     for y in sorted({c["y"] for c in feas})],
                 "scan_at_nominal_y": scan_start_range(self.paper).to_dict(),
                 "nominal_y_on_grid": bool(at_y)}
+
+    def stage_stops(self) -> dict:
+        """Parking from wherever the car stopped: a grid of stops along the lane (rear axle
+        from beside the middle of the car behind the slot to 10 m past the slot, lateral gaps
+        of 0.5, 1.0 and 1.5 m between the car's side and the parked row), each planned (with
+        the approach where needed) and tracked with MPC and PP in MuJoCo."""
+        from experiments.executors import LocalExecutor
+
+        sc = self.paper
+        xs = np.linspace(-sc.slot.neighbour_length / 2, sc.slot.length + 10.0,
+                         6 if self.quick else 12).tolist()
+        gaps = [0.5, 1.0, 1.5]
+        jobs = [(x, sc.slot.depth + g + sc.vehicle.width / 2, g, self.seed)
+                for g in gaps for x in xs]
+        with LocalExecutor() as ex:
+            cells = [c for res in ex.imap(_stop_cells, ([j] for j in jobs), lost=_lost_piece)
+                     for c in res]
+        cells.sort(key=lambda c: (c["gap_m"], c["x"]))
+        window = scan_start_range(sc)
+        out: dict = {"x": xs, "gaps_m": gaps, "cells": cells,
+                     "window": [window.min, window.max], "window_y": window.start_y}
+        for c in ("mpc", "pp"):
+            runs = [cell[c] for cell in cells if c in cell]
+            out[c] = {"planned": sum(cell["feasible"] for cell in cells), "stops": len(cells),
+                      "passed": sum(r["verdict"] == "pass" for r in runs),
+                      "max_lateral_error_p50_m": float(np.median(
+                          [r["max_lateral_error_m"] for r in runs])) if runs else None,
+                      "max_lateral_error_max_m": max((r["max_lateral_error_m"] for r in runs),
+                                                     default=None),
+                      "cusp_lateral_error_max_m": max(
+                          (r["cusp_lateral_error_m"] for r in runs
+                           if r["cusp_lateral_error_m"] is not None), default=None),
+                      "standstill_steer_max_rad": max(
+                          (r["standstill_steer_rad"] for r in runs), default=None)}
+        plots.plot_stop_map(out, self.fig("stops_paper.png"))
+        if self.video:
+            behind = get_scenario("paper-behind")
+            res = track(behind, "mpc", sim="mujoco", seed=self.seed,
+                        plant_options={"video": str(self.out / "paper_behind_mpc.mp4")})
+            out["video"] = {"file": "paper_behind_mpc.mp4", "verdict": res.verdict.to_dict()[
+                "verdict"], "gear_changes": res.metrics["gear_changes"]}
+        return out
 
     def stage_real_car(self) -> dict:
         """The Apollo kit in MuJoCo under ``apollo-kit-real`` (MPC and PP, each with and without

@@ -143,6 +143,7 @@ class Scenario:
     margins: Margins = field(default_factory=Margins)
     start_xy: tuple[float, float] | None = None
     goal_xy: tuple[float, float] | None = None
+    start_yaw: float = 0.0  # heading at the start (where the car stopped), rad
     speed: float = -1.0  # reference speed, m/s (negative: reversing)
     criteria: CriteriaConfig = field(default_factory=CriteriaConfig)
 
@@ -174,9 +175,15 @@ class Scenario:
                 s.depth - s.neighbour_width, s.depth),
         )
 
-    def with_start(self, start: tuple[float, float]) -> Scenario:
-        """Copy with another start, validated."""
-        out = dataclasses.replace(self, start_xy=(float(start[0]), float(start[1])))
+    @property
+    def family_start(self) -> tuple[float, float]:
+        """The start the margins derive (the paper's family), whatever ``start_xy`` says, m."""
+        return dataclasses.replace(self, start_xy=None).start
+
+    def with_start(self, start: tuple[float, float], yaw: float | None = None) -> Scenario:
+        """Copy with another start (and heading, rad), validated."""
+        out = dataclasses.replace(self, start_xy=(float(start[0]), float(start[1])),
+                                  start_yaw=self.start_yaw if yaw is None else float(yaw))
         validate(out)
         return out
 
@@ -232,7 +239,39 @@ def _max_vehicle() -> Scenario:
                     criteria=CriteriaConfig(kerb_gap=False, note=_kerb_note(vehicle, 1.48)))
 
 
-_BUILTINS = {"paper": _paper, "apollo-kit": _apollo_kit, "max-vehicle": _max_vehicle}
+# Stops outside the paper's feasible start window (``parksuite plan --scan-start``: paper car
+# 7.907-8.419 m at y = 3.60 m, Apollo kit 3.168-3.864 m at y = 2.125 m): the planner adds an
+# approach. "far": 4 m past the window (scaled by length for the kit); "behind": the rear axle
+# beside the middle of the car parked behind the slot, so the car must pull forward first.
+FAR_PAST_WINDOW_M = 4.0  # paper car; x L / 4.30 m for another car
+
+
+def _paper_far() -> Scenario:
+    return dataclasses.replace(_paper(), name="paper-far",
+                               start_xy=(8.419 + FAR_PAST_WINDOW_M, 3.60))
+
+
+def _paper_behind() -> Scenario:
+    sc = _paper()
+    return dataclasses.replace(sc, name="paper-behind",
+                               start_xy=(-sc.slot.neighbour_length / 2, 3.60))
+
+
+def _apollo_kit_far() -> Scenario:
+    sc = _apollo_kit()
+    far = FAR_PAST_WINDOW_M * sc.vehicle.length / 4.30
+    return dataclasses.replace(sc, name="apollo-kit-far", start_xy=(3.864 + far, sc.start[1]))
+
+
+def _apollo_kit_behind() -> Scenario:
+    sc = _apollo_kit()
+    return dataclasses.replace(sc, name="apollo-kit-behind",
+                               start_xy=(-sc.slot.neighbour_length / 2, sc.start[1]))
+
+
+_BUILTINS = {"paper": _paper, "apollo-kit": _apollo_kit, "max-vehicle": _max_vehicle,
+             "paper-far": _paper_far, "paper-behind": _paper_behind,
+             "apollo-kit-far": _apollo_kit_far, "apollo-kit-behind": _apollo_kit_behind}
 
 
 def builtin_names() -> tuple[str, ...]:
@@ -292,9 +331,9 @@ def validate(sc: Scenario) -> Scenario:
     if 0.0 <= x1 <= s.length and 0.0 <= y1 <= s.depth:
         raise ScenarioError("start", f"({x1}, {y1}) lies inside the slot; the start must be in "
                             f"the lane, y > {s.depth} m")
-    if x1 <= x2:
-        raise ScenarioError("start", f"x = {x1} m is behind the goal (x = {x2} m); the car "
-                            "reverses, so the start must lie ahead of the goal (larger x)")
+    if not math.isfinite(sc.start_yaw) or abs(sc.start_yaw) >= math.pi / 2:
+        raise ScenarioError("start_yaw", f"must be a finite heading within (-pi/2, pi/2) rad "
+                            f"of the lane, got {sc.start_yaw!r}")
     if not (0.0 < x2 < s.length and 0.0 < y2 < s.depth):
         raise ScenarioError("goal", f"({x2}, {y2}) lies outside the slot "
                             f"[0, {s.length}] x [0, {s.depth}] m")
@@ -303,8 +342,8 @@ def validate(sc: Scenario) -> Scenario:
 
 # --------------------------------------------------------------------------- TOML files
 
-_TOP_KEYS = {"base", "name", "start", "goal", "speed", "vehicle", "slot", "margins",
-             "criteria"}
+_TOP_KEYS = {"base", "name", "start", "start_yaw", "goal", "speed", "vehicle", "slot",
+             "margins", "criteria"}
 _SECTIONS = {"vehicle": Vehicle, "slot": Slot, "margins": Margins}
 
 
@@ -384,6 +423,8 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
         changes["name"] = Path(source).stem if source != "<dict>" else sc.name
     if "speed" in data:
         changes["speed"] = _number("speed", data["speed"])
+    if "start_yaw" in data:
+        changes["start_yaw"] = _number("start_yaw", data["start_yaw"])
     if "criteria" in data:
         try:
             changes["criteria"] = criteria_from_dict(data["criteria"], source, sc.criteria)

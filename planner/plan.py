@@ -4,6 +4,8 @@ by simulated annealing on J1 (Eq. 16), check curvature and obstacles, scan the f
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
@@ -11,10 +13,13 @@ import numpy as np
 from scipy import optimize
 
 from models import Scenario
+from models.criteria import gear_changes
 from planner.annealing import AnnealResult, anneal
+from planner.approach import ApproachInfo, plan_approach
 from planner.curves import Hybrid, PlannerError, Quintic, Sigmoid, curvature
 from planner.footprint import Clearance, clearance
 from planner.path import Path, sample_path
+from planner.segments import Segment
 
 W2 = 2.0  # Eq. (16) weight of the end curvatures
 W3 = 13.0  # Eq. (16) weight of the maximum curvature
@@ -100,6 +105,21 @@ class PlanResult:
     kappa_limit: float
     clearance: Clearance
     path: Path
+    # a plan from wherever the car stopped (planner.approach): the whole manoeuvre
+    start_yaw: float = 0.0  # the stop's heading, rad
+    segments: tuple[Segment, ...] = ()  # empty: the paper's curve alone, ``path``
+    approach: ApproachInfo | None = None
+    approach_failure: str | None = None  # why no approach reaches the window
+
+    @property
+    def path_segments(self) -> tuple[Segment, ...]:
+        """The manoeuvre's segments (the paper's curve alone: one reverse segment)."""
+        return self.segments or (Segment(-1, self.path),)
+
+    @property
+    def gear_changes(self) -> int:
+        """Gear changes of the manoeuvre, counted as GB/T 41630-2022 does."""
+        return gear_changes([s.direction for s in self.path_segments])
 
     @property
     def w1(self) -> float:
@@ -119,11 +139,11 @@ class PlanResult:
 
     @property
     def feasible(self) -> bool:
-        return self.curvature_ok and self.collision_free
+        return self.curvature_ok and self.collision_free and self.approach_failure is None
 
     @property
     def reason(self) -> str | None:
-        parts = []
+        parts = [self.approach_failure] if self.approach_failure else []
         if not self.curvature_ok:
             k = self.curves["hybrid"].kappa_max
             parts.append(f"curvature: max |kappa| {k:.4f} 1/m exceeds the limit "
@@ -158,6 +178,10 @@ class PlanResult:
             "feasible": self.feasible,
             "reason": self.reason,
             "path_length_m": self.path.length,
+            "start_yaw": self.start_yaw,
+            "gear_changes": self.gear_changes,
+            "segments": [seg.to_dict() for seg in self.path_segments],
+            "approach": self.approach.to_dict() if self.approach else None,
         }
 
 
@@ -166,9 +190,66 @@ def fit_curves(start: tuple[float, float], goal: tuple[float, float]) -> tuple[Q
     return Quintic.fit(start, goal), Sigmoid.fit(start, goal)
 
 
-def plan(scenario: Scenario, *, seed: int = 0, ds: float = 0.01) -> PlanResult:
-    """Plan the hybrid path of ``scenario`` with w1 from simulated annealing (Table 1)."""
+def plan(scenario: Scenario, *, seed: int = 0, ds: float = 0.01,
+         approach: bool = True) -> PlanResult:
+    """Plan ``scenario``: the paper's hybrid curve with w1 from simulated annealing (Table 1)
+    where the start is a feasible start of it (heading along the lane); from anywhere else
+    (with ``approach``) the approach to a start in the feasible window first
+    (:mod:`planner.approach`). Raises :class:`PlannerError` when no curve exists at all."""
+    x0, y0 = scenario.start
+    yaw0 = scenario.start_yaw
+    try:
+        direct: PlanResult | None = _plan_curve(scenario, seed, ds)
+    except PlannerError as exc:
+        direct, why_direct = None, str(exc)
+    if direct is not None and yaw0 == 0.0 and (direct.feasible or not approach):
+        return direct
+    if not approach:
+        if direct is None:
+            raise PlannerError(why_direct)
+        return dataclasses.replace(direct, start_yaw=yaw0)
+    family = dataclasses.replace(scenario, start_xy=None, start_yaw=0.0)
+    yt = family.start[1]
+    stop = (x0, y0, yaw0)
+    try:
+        window = _window(family)
+    except PlannerError as exc:
+        failure = f"no approach: the paper's curve has no feasible start at y = {yt:.3f} m ({exc})"
+    else:
+        def target_plan(xt: float) -> PlanResult:
+            return _target_plan(family, xt, seed, ds)
+
+        res = plan_approach(scenario, direct, stop, (window.min, window.max), target_plan)
+        if not isinstance(res, str):
+            segs, info = res
+            return dataclasses.replace(target_plan(info.target[0]), scenario=scenario,
+                                       start=(x0, y0), start_yaw=yaw0, segments=segs,
+                                       approach=info)
+        failure = (f"no approach from the stop ({x0:.3f}, {y0:.3f}) m, {yaw0:+.3f} rad to "
+                   f"the window x {window.min:.3f}-{window.max:.3f} m at y = {yt:.3f} m: "
+                   f"{res}")
+    if direct is None:
+        raise PlannerError(f"{why_direct}; {failure}")
+    return dataclasses.replace(direct, start_yaw=yaw0, approach_failure=failure)
+
+
+@functools.lru_cache(maxsize=16)
+def _window(family: Scenario) -> StartRange:
+    """The feasible start window of a scenario family (cached: a grid of stops shares it)."""
+    return scan_start_range(family)
+
+
+@functools.lru_cache(maxsize=256)
+def _target_plan(family: Scenario, xt: float, seed: int, ds: float) -> PlanResult:
+    return _plan_curve(family.with_start((xt, family.start[1])), seed, ds)
+
+
+def _plan_curve(scenario: Scenario, seed: int, ds: float) -> PlanResult:
+    """The paper's curve from the scenario's start (its heading along the lane)."""
     start, goal = scenario.start, scenario.goal
+    if start[0] <= goal[0]:
+        raise PlannerError(f"the start x = {start[0]:.3f} m lies behind the goal x = "
+                           f"{goal[0]:.3f} m: the paper's reverse curve cannot start there")
     f, g = fit_curves(start, goal)
     obj = J1Objective(f, g, start[0], goal[0])
     sa = anneal(obj, (0.0, 1.0), seed=seed)

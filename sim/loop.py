@@ -125,13 +125,17 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
     controller.reset()
     reference.reset()
     limits = limits or LoopLimits()
-    timeout = timeout if timeout is not None else reference.duration + 15.0
+    cusps = len(reference.refs) - 1 if getattr(reference, "is_segmented", False) else 0
+    timeout = timeout if timeout is not None else reference.duration + 15.0 + 5.0 * cusps
     rows: list[list] = []  # one record per step, in the order of SERIES_KEYS
     extras: list[tuple] = []  # plant.extra() per step, in the order of plant.extra_keys
     measured: list[tuple] = []  # per step, in the order of MEASURED_KEYS (with sensing)
     status, reason = Status.TIMEOUT, f"did not reach the goal within {timeout:.1f} s"
-    path_len = reference.path.length
+    segmented = getattr(reference, "is_segmented", False)
+    path_len = reference.length if segmented else reference.path.length
     end_s = path_len - limits.end_tolerance_m
+    segment_of_row: list[int] = []
+    belief_ref = reference
     if sensing is not None:
         belief_ref = copy.copy(reference)
         belief_ref.reset()
@@ -155,6 +159,17 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
             yaw_m = belief_ref.point_at(s_seen)[2]
             measured.append((seen.x, seen.y, seen.yaw, seen.v, seen.steer, lat_m,
                              seen.yaw - yaw_m, s_seen, *sensing.sigma))
+        at_cusp = False
+        if segmented and not belief_ref.is_last:
+            at_cusp = s_seen >= belief_ref.segment_end - limits.end_tolerance_m
+            if at_cusp and abs(seen.v) < limits.stop_speed_m_s:
+                # stopped at the cusp: change direction, drive the next segment from here
+                for ref in {id(reference): reference, id(belief_ref): belief_ref}.values():
+                    ref.advance()
+                controller.advance()
+                at_cusp = False
+        if segmented:
+            segment_of_row.append(reference.k)
         cmd = controller.step(seen)
         row = [obs.t, obs.x, obs.y, obs.yaw, obs.v, cmd.speed, obs.steer, cmd.steer, delta_r,
                lat, obs.yaw - yaw_r, obs.steer - delta_r, s, clr, cmd.solve_ms, not cmd.failed,
@@ -175,7 +190,7 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
                 f"the MPC solver failed on too many consecutive steps, up to t = {obs.t:.2f} s "
                 f"(last status: {cmd.solver_status})")
             break
-        at_end = s_seen >= end_s
+        at_end = s_seen >= end_s and (not segmented or belief_ref.is_last)
         if at_end and abs(seen.v) < limits.stop_speed_m_s:
             status, reason = Status.OK, None
             break
@@ -184,8 +199,8 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
         u = pid.step(cmd.speed, seen.v, dt)
         row[-1] = u
         drive, brake = split_longitudinal(u, seen.v)
-        if at_end and abs(cmd.speed) < 1e-3:
-            drive, brake = 0.0, 1.0  # hold the car at the goal
+        if (at_end or at_cusp) and abs(cmd.speed) < 1e-3:
+            drive, brake = 0.0, 1.0  # hold the car at the goal (or the cusp, until it stops)
         if actuators is None:
             plant.advance(cmd.steer, drive, brake, dt)
         else:
@@ -200,10 +215,42 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
         series.update({k: mt[:, i].copy() for i, k in enumerate(MEASURED_KEYS)})
     metrics = compute_metrics(series, goal, dt)
     metrics.update(measured_metrics(series, goal, dt, metrics))
+    metrics.update(manoeuvre_metrics(series, limits.stop_speed_m_s))
+    if segmented:
+        series["segment"] = np.array(segment_of_row, dtype=float)
+        metrics.update(segment_metrics(series, len(reference.refs)))
     swept, contact = plant.swept()  # the control instants' clearances included
     metrics["min_clearance_swept_m"] = float(swept)
     info = {"contact": bool(contact)}
     return RunResult(status, reason, metrics, series, info)
+
+
+def manoeuvre_metrics(series: dict[str, np.ndarray], stop_speed: float) -> dict[str, float]:
+    """Gear changes (GB/T 41630-2022's count, from the commanded speed's sign wherever it
+    exceeds ``stop_speed`` m/s: the gear the car is in) and the steering travel done at
+    standstill (both ends of a control period below ``stop_speed``), rad: dry steering, which
+    the curvature-continuous paths avoid."""
+    from models.criteria import gear_changes
+
+    v, steer = series["v"], series["steer"]
+    dirs = [1 if x > 0 else -1 for x in series["v_cmd"].tolist() if abs(x) > stop_speed]
+    still = (np.abs(v[1:]) < stop_speed) & (np.abs(v[:-1]) < stop_speed)
+    return {"gear_changes": float(gear_changes(dirs)),
+            "standstill_steer_rad": float(np.abs(np.diff(steer))[still].sum())
+            if v.size > 1 else 0.0}
+
+
+def segment_metrics(series: dict[str, np.ndarray], n: int) -> dict[str, float]:
+    """Per segment k: time driving it (s) and its max lateral error (m)."""
+    out: dict[str, float] = {}
+    seg, t, lat = series["segment"], series["t"], np.abs(series["lat_err"])
+    for k in range(n):
+        mask = seg == k
+        if not mask.any():
+            continue
+        out[f"segment{k}_duration_s"] = float(t[mask][-1] - t[mask][0])
+        out[f"segment{k}_max_lateral_error_m"] = float(lat[mask].max())
+    return out
 
 
 def measured_metrics(series: dict[str, np.ndarray], goal: tuple[float, float], dt: float,

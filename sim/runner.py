@@ -9,6 +9,7 @@ import numpy as np
 
 from control import MPCConfig, MPCController, Observation, PurePursuit, Reference
 from control.latency import LatencyCompensated
+from control.segments import SegmentedReference, SegmentSequencer
 from models import Scenario
 from planner import PlanResult, plan, pose_clearance
 from sim.actuators import Actuators
@@ -81,20 +82,36 @@ ERROR_STREAM = 0x5EED  # second entropy word of the error draws' seed sequence: 
 PROFILE_ACCEL_SHARE = 0.5  # the speed profile uses this share of the car's acceleration limit
 
 
-def make_reference(scenario: Scenario, plan_result: PlanResult) -> Reference:
+def make_reference(scenario: Scenario, plan_result: PlanResult):
     """Reference along the plan. The profile accelerates and stops at half the car's limit so
     that the controllers keep authority to correct a lagging speed (with the full limit, the
-    MPC's increment bounds leave no room to brake harder than the profile)."""
+    MPC's increment bounds leave no room to brake harder than the profile). A plan of several
+    segments gets one reference per segment, at the scenario's speed in its direction."""
     v = scenario.vehicle
-    return Reference(plan_result.path, scenario.speed, PROFILE_ACCEL_SHARE * v.max_accel,
-                     v.wheelbase)
+    segs = plan_result.path_segments
+    if len(segs) == 1 and segs[0].direction < 0:
+        return Reference(segs[0].path, scenario.speed, PROFILE_ACCEL_SHARE * v.max_accel,
+                         v.wheelbase)
+    return SegmentedReference([
+        Reference(seg.path, seg.direction * abs(scenario.speed),
+                  PROFILE_ACCEL_SHARE * v.max_accel, v.wheelbase) for seg in segs])
 
 
 def make_controller(kind: str, scenario: Scenario, plan_result: PlanResult, *,
                     np_: int = 46, ld: float = -0.5, mpc_config: MPCConfig | None = None):
-    """An ``mpc`` or ``pp`` controller for the planned path."""
-    v = scenario.vehicle
+    """An ``mpc`` or ``pp`` controller for the planned path (one per segment, sequenced, for a
+    plan of several; pure pursuit's preview ``ld`` takes each segment's direction)."""
     ref = make_reference(scenario, plan_result)
+    if isinstance(ref, SegmentedReference):
+        return SegmentSequencer([
+            _controller(kind, scenario, r, np_=np_, ld=math.copysign(ld, r.direction),
+                        mpc_config=mpc_config) for r in ref.refs])
+    return _controller(kind, scenario, ref, np_=np_, ld=ld, mpc_config=mpc_config)
+
+
+def _controller(kind: str, scenario: Scenario, ref: Reference, *, np_: int, ld: float,
+                mpc_config: MPCConfig | None):
+    v = scenario.vehicle
     if kind == "mpc":
         cfg = mpc_config or MPCConfig.from_np(np_, v_max=max(2.0, 2 * abs(scenario.speed)))
         return MPCController(ref, wheelbase=v.wheelbase, max_steer=v.max_steer,
@@ -147,7 +164,8 @@ def track(scenario: Scenario, controller: str = "mpc", *, sim: str = "kinematic"
     st = errors.start
     dx, dy, dyaw = start_rng.standard_normal(3) * (st.x_sigma_m, st.y_sigma_m, st.yaw_sigma_rad)
     ox, oy, oyaw = start_offset
-    start = (plan_result.start[0] + dx + ox, plan_result.start[1] + dy + oy, 0.0 + dyaw + oyaw)
+    start = (plan_result.start[0] + dx + ox, plan_result.start[1] + dy + oy,
+             plan_result.start_yaw + dyaw + oyaw)
     not_applied: list[str] = []
     options = dict(plant_options or {})
     if sim == "kinematic":
@@ -201,6 +219,7 @@ def judge_run(scenario: Scenario, plan_result: PlanResult, status: str,
         status=status, final_pose=pose, goal=plan_result.goal,
         min_clearance_m=metrics.get("min_clearance_swept_m", math.nan), contact=contact,
         speeds=series["v"].tolist(), moving_speed_m_s=limits.stop_speed_m_s,
+        gear_speeds=series["v_cmd"].tolist(),
         plan_feasible=plan_result.feasible, plan_reason=plan_result.reason,
         plan_kappa_slack=(v.kappa_limit - k_max) / v.kappa_limit,
         plan_clearance_m=plan_result.clearance.min_clearance_m)

@@ -86,6 +86,8 @@ class RunFacts:
     ``min_clearance_m`` is the smallest outline-to-obstacle distance over every physics step (or
     swept at 1 cm of travel in the kinematic loop); ``contact`` is latched if the car touched an
     obstacle at any physics step. ``speeds`` is the signed speed at each recorded step, m/s.
+    ``gear_speeds``, the commanded speeds, carry the gear the car is in (a car that rolls back a
+    little while it stops has not changed gear); without them the gear follows ``speeds``.
     """
 
     status: str
@@ -99,6 +101,7 @@ class RunFacts:
     plan_reason: str | None = None
     plan_kappa_slack: float = 1.0  # (k_lim - k_max) / k_lim of the plan
     plan_clearance_m: float = math.inf
+    gear_speeds: Sequence[float] | None = None  # commanded speeds, m/s
 
 
 def upper_slack(actual: float, limit: float) -> float:
@@ -175,7 +178,8 @@ def judge(scenario: Scenario, facts: RunFacts) -> Verdict:
             add(f"kerb_gap_{label}", abs(gap), SIDE_LINE_GAP_M, "m",
                 abs(gap) <= SIDE_LINE_GAP_M, upper_slack(abs(gap), SIDE_LINE_GAP_M),
                 "no kerb: distance to the neighbours' side line")
-    n_gear = gear_changes(travel_directions(facts.speeds, facts.moving_speed_m_s))
+    gears = facts.gear_speeds if facts.gear_speeds is not None else facts.speeds
+    n_gear = gear_changes(travel_directions(gears, facts.moving_speed_m_s))
     add("gear_changes", n_gear, MAX_GEAR_CHANGES, "count", n_gear <= MAX_GEAR_CHANGES,
         upper_slack(n_gear, MAX_GEAR_CHANGES))
     vmax = float(np.max(np.abs(facts.speeds))) if len(facts.speeds) else 0.0

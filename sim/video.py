@@ -37,11 +37,14 @@ class Video:
         self._tmp = str(Path(self.path).with_name(f".{Path(self.path).stem}.partial.mp4"))
         self.writer = imageio.get_writer(self._tmp, fps=FPS, codec="libx264", quality=7,
                                          macro_block_size=8)
-        p = plan_result.path
-        stride = max(1, len(p) // 60)
         z = 0.02
-        self.plan_pts = np.stack([p.x[::stride], p.y[::stride], np.full(p.x[::stride].size, z)],
-                                 axis=1)
+        pts = []
+        for seg in plan_result.path_segments:  # every segment of the manoeuvre
+            p = seg.path
+            stride = max(1, len(p) // 60)
+            pts.append(np.stack([p.x[::stride], p.y[::stride],
+                                 np.full(p.x[::stride].size, z)], axis=1))
+        self.plan_pts = np.concatenate(pts)
         self.trace: list[np.ndarray] = []
         self.next_frame = plant.d.time
         self.frames = 0

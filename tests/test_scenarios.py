@@ -21,7 +21,12 @@ def test_builtins_are_valid(name):
     sc = load_scenario(name)
     v, s = sc.vehicle, sc.slot
     assert v.length <= s.length and v.width <= s.depth
-    assert sc.start[1] > s.depth and sc.start[0] > sc.goal[0]
+    assert sc.start[1] > s.depth  # in the lane
+    from planner import plan
+
+    pr = plan(sc)
+    assert pr.feasible, pr.reason  # every built-in parks (through an approach where needed)
+    assert (len(pr.path_segments) > 1) == name.endswith("-behind")
 
 
 def test_apollo_kit_dimensions_and_derived_ends():
@@ -57,7 +62,7 @@ BAD = [
     ({"base": "paper", "slot": {"length": 4.0}}, "slot.length"),
     ({"base": "paper", "slot": {"depth": 1.5}}, "slot.depth"),
     ({"base": "paper", "start": [3.0, 1.0]}, "start"),
-    ({"base": "paper", "start": [1.0, 3.6]}, "start"),
+    ({"base": "paper", "start_yaw": 2.0}, "start_yaw"),
     ({"base": "paper", "start": [8.0]}, "start"),
     ({"base": "paper", "speed": 1.0}, "speed"),
     ({"base": "nope"}, "scenario"),
@@ -119,10 +124,17 @@ def test_cli_plan_json_and_exit_codes(tmp_path):
     assert set(d["curves"]) == {"quintic", "sigmoid", "hybrid"}
     assert (tmp_path / "p.png").stat().st_size > 10_000
     r = subprocess.run([sys.executable, "-m", "experiments.cli", "plan", "--json", "--start",
-                        "7.6,3.6"], capture_output=True, text=True)
+                        "7.6,3.6", "--single"], capture_output=True, text=True)
     assert r.returncode == 1
     d = json.loads(r.stdout)
     assert d["feasible"] is False and d["reason"].startswith("curvature")
+    # without --single the planner adds the approach: forward to the window, then the curve
+    r = subprocess.run([sys.executable, "-m", "experiments.cli", "plan", "--json", "--start",
+                        "7.6,3.6"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert [s["direction"] for s in d["segments"]] == ["forward", "reverse"]
+    assert d["gear_changes"] == 1 and d["approach"]["manoeuvre"] == "forward"
 
 
 def test_cli_deterministic_across_processes():
@@ -134,10 +146,10 @@ def test_cli_deterministic_across_processes():
 
 def test_cli_no_curve_is_a_negative_result():
     r = subprocess.run([sys.executable, "-m", "experiments.cli", "plan", "--json", "--start",
-                        "1.21,3.6"], capture_output=True, text=True)
+                        "1.21,3.6", "--single"], capture_output=True, text=True)
     assert r.returncode == 1, r.stderr
     d = json.loads(r.stdout)
     assert d["feasible"] is False and "residual" in d["reason"]
-    r = subprocess.run([sys.executable, "-m", "experiments.cli", "track", "--start", "1.21,3.6"],
-                       capture_output=True, text=True)
+    r = subprocess.run([sys.executable, "-m", "experiments.cli", "track", "--start", "1.21,3.6",
+                        "--single"], capture_output=True, text=True)
     assert r.returncode == 1 and "Traceback" not in r.stderr and "residual" in r.stderr

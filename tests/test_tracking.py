@@ -139,7 +139,7 @@ def test_cli_track_json_and_exit_codes(tmp_path):
     assert set(TRACK_KEYS) <= set(d)
     assert d["status"] == "ok" and d["controller"] == "pp"
     r = subprocess.run([sys.executable, "-m", "experiments.cli", "track", "--json",
-                        "--start", "8.6,3.6"], capture_output=True, text=True)
+                        "--start", "8.6,3.6", "--single"], capture_output=True, text=True)
     assert r.returncode == 1
     assert json.loads(r.stdout)["status"] == "collision"
 
