@@ -267,6 +267,20 @@ def _executor(args: argparse.Namespace):
                          "RAY_AUTH_TOKEN or ~/.ray/auth_token") from None
 
 
+def _out_dir(option: str, folder: str) -> Path:
+    """``folder`` created (before any work is done), or a one-line error naming ``option``."""
+    path = Path(folder)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".parksuite_write_probe"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise InputError(f"{option}: cannot write to {folder!r} ({exc.strerror}); choose a "
+                         "writable folder") from None
+    return path
+
+
 def _sweep_spec(args: argparse.Namespace):
     """The spec file (if any) with the command line's shortcuts laid over it."""
     import tomllib
@@ -312,7 +326,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise InputError(f"--videos: must be >= 0, got {args.videos}")
     if args.videos and spec.sim != "mujoco":
         raise InputError("--videos: the worst runs are rendered in MuJoCo; use sim = mujoco")
-    out = Path(args.out)
+    out = _out_dir("--out", args.out)
     executor = _executor(args)
     try:
         res = run_campaign(spec, out, executor=executor, force=args.force,
@@ -356,6 +370,7 @@ def cmd_map(args: argparse.Namespace) -> int:
     yaws = parse_axis("--yaw", args.yaw) if args.yaw else None
     if args.seed < 0:
         raise InputError(f"--seed: must be >= 0, got {args.seed}")
+    _out_dir("--out", args.out)
     executor = _executor(args)
     try:
         result = start_map(args.scenario, xs, ys, yaws, track=args.track,

@@ -385,3 +385,13 @@ def test_a_run_that_raises_is_a_failed_record_not_a_crash():
     assert recs[0]["status"] == "error" and recs[0]["verdict"] == "fail"
     assert "stanley" in recs[0]["reason"]
     assert recs[1]["status"] != "error" and recs[1]["criteria"]  # the next run still ran
+
+
+@pytest.mark.parametrize("argv", [["sweep", "--n", "1", "--out", "/proc/forbidden"],
+                                  ["map", "--x", "8:8.1:2", "--y", "3.6", "--out",
+                                   "/proc/forbidden"]])
+def test_an_unwritable_out_folder_is_a_one_line_error(argv):
+    p = subprocess.run([sys.executable, "-m", "experiments.cli", *argv], capture_output=True,
+                       text=True, check=False)
+    assert p.returncode == 2 and "Traceback" not in p.stderr
+    assert p.stderr.count("\n") == 1 and "--out" in p.stderr
