@@ -83,10 +83,10 @@ def _base(scenario: str, errors: str | dict) -> tuple[Scenario, ErrorProfile]:
 
 
 @functools.lru_cache(maxsize=32)
-def _plan(scenario: Scenario, seed: int):
-    from planner import plan
+def _plan(scenario: Scenario, seed: int, planner: str = "paper"):
+    from planner.planners import plan_with
 
-    return plan(scenario, seed=seed)
+    return plan_with(scenario, planner, seed=seed)
 
 
 @functools.lru_cache(maxsize=1)
@@ -118,7 +118,7 @@ def run_task(spec: CampaignSpec, task: dict, *, video: str | None = None):
 
     sc0, prof0 = _base(spec.scenario, spec.errors)
     sc, profile, offset = apply_params(sc0, prof0, task["params"])
-    pr = _plan(sc, spec.seed)
+    pr = _plan(sc, spec.seed, spec.planner)
     options = {"video": video, "seed": task["seed"]} if video else None
     return track(sc, task["controller"], sim=spec.sim, plan_result=pr, errors=profile,
                  seed=task["seed"], compensate_latency=spec.compensate_latency or None,

@@ -15,6 +15,7 @@ from pathlib import Path
 from experiments.io import to_json
 from models import Scenario, ScenarioError, load_scenario
 from planner import PlannerError
+from planner.planners import PLANNERS
 from sim import gl
 from sim.gl import RenderError
 
@@ -50,18 +51,40 @@ def _scenario(args: argparse.Namespace) -> Scenario:
     return sc
 
 
+def _plan_for(args: argparse.Namespace, sc: Scenario):
+    """The plan ``--planner`` asks for (the paper's honours ``--single``)."""
+    from planner import plan
+    from planner.planners import plan_with
+
+    if args.planner == "paper":
+        return plan(sc, seed=args.seed, approach=not args.single)
+    if args.single:
+        raise InputError("--single: applies to --planner paper only")
+    return plan_with(sc, args.planner, seed=args.seed)
+
+
 def cmd_plan(args: argparse.Namespace) -> int:
-    from planner import plan, scan_start_range
+    from planner import scan_start_range
 
     sc = _scenario(args)
+    if args.scan_start and args.planner != "paper":
+        raise InputError("--scan-start: scans the paper planner's start window; use "
+                         "--planner paper")
     try:
-        result = plan(sc, seed=args.seed, approach=not args.single)
+        result = _plan_for(args, sc)
     except PlannerError as exc:  # no curve at all: a negative result, not bad input
         out = {"scenario": sc.name, "start": list(sc.start), "goal": list(sc.goal),
                "feasible": False, "reason": str(exc)}
         sys.stdout.write(to_json(out) + "\n" if args.json else f"no path: {exc}\n")
         return EXIT_NEGATIVE
     out = result.to_dict()
+    if result.planner != "paper":
+        if args.plot:
+            from experiments.plots import plot_plan
+
+            out["plot"] = str(plot_plan(result, args.plot))
+        sys.stdout.write(to_json(out) + "\n" if args.json else _search_summary(out))
+        return EXIT_OK if result.feasible else EXIT_NEGATIVE
     if not args.json:
         out.pop("sa_history")
     if args.scan_start:
@@ -107,6 +130,28 @@ def _plan_summary(d: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _search_summary(d: dict) -> str:
+    se = d["search"]
+    lines = [
+        f"scenario {d['scenario']}: start ({d['start'][0]:.3f}, {d['start'][1]:.3f}) m, "
+        f"{d['start_yaw']:+.3f} rad -> goal ({d['goal'][0]:.3f}, {d['goal'][1]:.3f}) m "
+        f"(goal from {d['goal_source']})",
+        f"planner {d['planner']}: {se['stop']} after {se['expansions']} expansions in "
+        f"{se['time_s']:.2f} s",
+    ]
+    if d["segments"]:
+        lines.append(f"{len(d['segments'])} segments, {d['gear_changes']} gear changes, "
+                     f"path length {d['path_length_m']:.3f} m, max |kappa| "
+                     f"{d['kappa_max']:.4f} of {d['kappa_limit']:.4f} 1/m, min clearance "
+                     f"{d['min_clearance_m']:.3f} m ({d['nearest_obstacle']})")
+        for k, (seg, how) in enumerate(zip(d["segments"], d["smoothing"], strict=True)):
+            lines.append(f"  {k + 1:2d} {seg['direction']:8s} {seg['length_m']:6.3f} m  {how}")
+    lines.append(f"feasible: {d['feasible']}" + (f" ({d['reason']})" if d["reason"] else ""))
+    if "plot" in d:
+        lines.append(f"plot: {d['plot']}")
+    return "\n".join(lines) + "\n"
+
+
 TRACK_KEYS = (
     "controller", "sim", "scenario", "status", "reason", "max_lateral_error_m",
     "mean_lateral_error_m", "final_lateral_error_m", "total_lateral_error_m", "max_steer_rad",
@@ -144,11 +189,14 @@ def cmd_track(args: argparse.Namespace) -> int:
                          "progress": bool(args.video) and sys.stderr.isatty()}
     elif args.video:
         raise InputError("--video: needs --sim mujoco")
-    from planner import plan
-
+    plan_result = _plan_for(args, sc)
+    if not plan_result.path_segments:
+        out = plan_result.to_dict()
+        sys.stdout.write(to_json(out) + "\n" if args.json else f"no path: {out['reason']}\n")
+        return EXIT_NEGATIVE
     result = track(sc, args.controller, sim=args.sim, np_=args.np or 46,
                    ld=args.ld if args.ld is not None else -0.5, seed=args.seed,
-                   plan_result=plan(sc, seed=args.seed, approach=not args.single),
+                   plan_result=plan_result,
                    plant_options=plant_options, errors=errors,
                    compensate_latency=True if args.compensate_latency else None)
     out = result.to_dict()
@@ -298,7 +346,7 @@ def _sweep_spec(args: argparse.Namespace):
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise InputError(f"--spec: {args.spec} is not valid TOML ({exc})") from None
         source = str(spec_path)
-    for key in ("scenario", "sim", "errors"):
+    for key in ("scenario", "sim", "errors", "planner"):
         if getattr(args, key) is not None:
             data[key] = getattr(args, key)
     if args.controller is not None:
@@ -399,6 +447,9 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--json", action="store_true", help="one JSON object on stdout")
         p.add_argument("--start-yaw", type=float, metavar="RAD",
                        help="heading where the car stopped, rad (default 0: along the lane)")
+        p.add_argument("--planner", choices=PLANNERS, default="paper",
+                       help="paper (the paper's curve), search (Hybrid A*, smoothed), "
+                       "search-raw, or auto (paper where feasible, else search)")
         p.add_argument("--single", action="store_true",
                        help="the paper's single reverse curve only: no approach from a start "
                        "outside its feasible window")
@@ -474,6 +525,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scenario", help="built-in name or FILE.toml (overrides the spec)")
     p.add_argument("--controller", choices=("mpc", "pp", "both"))
     p.add_argument("--sim", choices=("kinematic", "mujoco"))
+    p.add_argument("--planner", choices=PLANNERS, help="planner (overrides the spec)")
     errors_arg(p)
     p.set_defaults(func=cmd_sweep)
 

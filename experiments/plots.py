@@ -43,17 +43,19 @@ def draw_outlines(ax, scenario: Scenario, x, y, yaw, every: int, color: str) -> 
 
 
 def plot_plan(result: PlanResult, path: str | Path) -> Path:
-    """Path and outline (Figs. 3/10/11) and curvature of f, g and h (Figs. 4/6/9)."""
+    """Path and outline (Figs. 3/10/11) and curvature of f, g and h (Figs. 4/6/9); for a
+    search plan (:class:`planner.planners.SearchPlan`) the curvature along the path."""
     sc = result.scenario
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 8))
     draw_scene(ax1, sc)
     segs = result.path_segments
+    paper = result.planner == "paper"
     styles = {1: ("tab:green", "--", "forward"), -1: ("tab:blue", "-", "reverse")}
     for k, seg in enumerate(segs):
         p = seg.path
         colour, ls, word = styles[seg.direction]
         draw_outlines(ax1, sc, p.x, p.y, p.yaw, max(1, len(p) // 25), colour)
-        label = (f"hybrid path, w1 = {result.w1:.3f}" if len(segs) == 1 else
+        label = (f"hybrid path, w1 = {result.w1:.3f}" if len(segs) == 1 and paper else
                  f"segment {k + 1}: {word}, {seg.length:.2f} m")
         ax1.plot(p.x, p.y, color=colour, ls=ls, lw=1.5, label=label)
         if k < len(segs) - 1:
@@ -66,7 +68,22 @@ def plot_plan(result: PlanResult, path: str | Path) -> Path:
                  max(sc.slot.length + 3.5, float(xs_all.max()) + 1.0))
     ax1.set_ylim(-0.5, sc.slot.depth + 3.0)
     ax1.legend(loc="upper left", fontsize=8)
-    ax1.set_title(f"{sc.name}: min clearance {result.clearance.min_clearance_m:.3f} m")
+    ax1.set_title(f"{sc.name}, planner {result.planner}: {result.gear_changes} gear changes, "
+                  f"min clearance {result.clearance.min_clearance_m:.3f} m")
+    if not paper:  # a search path: curvature along the distance travelled, per segment
+        offset = 0.0
+        for k, seg in enumerate(segs):
+            colour, ls, _ = styles[seg.direction]
+            ax2.plot(offset + seg.path.s, seg.path.kappa, color=colour, ls=ls,
+                     label=f"segment {k + 1}" if k < 8 else None)
+            offset += seg.length
+        for sign in (1, -1):
+            ax2.axhline(sign * result.kappa_limit, color="r", ls="--",
+                        label="limit tan(delta_max)/l" if sign > 0 else None)
+        ax2.set_xlabel("distance travelled (m)")
+        ax2.set_ylabel("curvature (1/m)")
+        ax2.legend(fontsize=8)
+        return _finish(fig, path)
     xs = np.linspace(result.goal[0], (result.approach.target[0] if result.approach
                                       else result.start[0]), 1000)
     for name, curve in (("quintic f", result.quintic), ("sigmoid g", result.sigmoid),

@@ -66,7 +66,7 @@ DISTS = {"uniform": ("low", "high"), "normal": ("mean", "sigma"),
          "fixed": ("value",)}
 START_KEYS = ("x_m", "y_m", "yaw_rad")
 PARAM_STREAM = 1  # spawn-key tail of a run's parameter draw (the run's own seed has none)
-_TOP = {"name", "scenario", "controllers", "sim", "errors", "compensate_latency", "seed",
+_TOP = {"name", "scenario", "controllers", "sim", "planner", "errors", "compensate_latency", "seed",
         "sampler", "stop", "params"}
 
 
@@ -118,6 +118,7 @@ class CampaignSpec:
     scenario: str = "paper"
     controllers: tuple[str, ...] = ("mpc",)
     sim: str = "kinematic"
+    planner: str = "paper"  # paper, search, search-raw or auto (planner.planners)
     errors: str | dict = "ideal"  # a profile name or file, or an inline profile table
     compensate_latency: bool = False
     seed: int = 0
@@ -298,6 +299,13 @@ def spec_from_dict(data: dict[str, Any], source: str = "<dict>") -> CampaignSpec
         if data["sim"] not in SIMS:
             raise SpecError("sim", f"must be one of {', '.join(SIMS)}, got {data['sim']!r}")
         kw["sim"] = data["sim"]
+    if "planner" in data:
+        from planner.planners import PLANNERS
+
+        if data["planner"] not in PLANNERS:
+            raise SpecError("planner", f"must be one of {', '.join(PLANNERS)}, got "
+                            f"{data['planner']!r}")
+        kw["planner"] = data["planner"]
     if "compensate_latency" in data:
         if not isinstance(data["compensate_latency"], bool):
             raise SpecError("compensate_latency", "must be true or false")

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from models.criteria import CriteriaConfig, CriteriaError, criteria_from_dict
+from models.criteria import KERB_GAP_M, CriteriaConfig, CriteriaError, criteria_from_dict
 
 
 class ScenarioError(ValueError):
@@ -149,11 +149,38 @@ class Scenario:
 
     @property
     def goal(self) -> tuple[float, float]:
-        """Rear-axle goal P2, m."""
+        """Rear-axle goal P2, m (see :attr:`goal_source`)."""
         if self.goal_xy is not None:
             return self.goal_xy
+        return self._derived_goal()[0]
+
+    @property
+    def goal_source(self) -> str:
+        """Where the goal comes from: ``given`` (the scenario's own), ``margins`` (paper
+        Fig. 2) or ``kerb_gap`` (a short or shallow slot, where the margins would put the car
+        against the kerb or outside the slot: see :meth:`_derived_goal`)."""
+        return "given" if self.goal_xy is not None else self._derived_goal()[1]
+
+    def _derived_goal(self) -> tuple[tuple[float, float], str]:
+        """The margins' goal where it leaves the car inside the slot, its kerb-side tyres at
+        least GB/T 41630-2022's 0.05 m from the kerb and its front end at least ``e1`` inside
+        the slot's front line; otherwise the goal from the verdicts' kerb-gap criterion: the
+        car centred across the slot depth with its tyre gap clamped to [0.05, 0.35] m (and the
+        car kept inside the depth), and centred along the slot where the front end would not
+        clear by ``e1``."""
         v, s, e = self.vehicle, self.slot, self.margins
-        return (v.rear_overhang + e.e1, s.depth - e.e2 - v.width / 2)
+        x2, y2 = v.rear_overhang + e.e1, s.depth - e.e2 - v.width / 2
+        tyre = v.track_width / 2 + v.wheel_width / 2  # axle line to the tyre's outer edge, m
+        front_gap = s.length - (x2 + v.wheelbase + v.front_overhang)
+        fits = (y2 - tyre >= KERB_GAP_M[0] and y2 - v.width / 2 >= 0.0
+                and y2 + v.width / 2 <= s.depth and front_gap >= e.e1)
+        if fits:
+            return (x2, y2), "margins"
+        lo, hi = KERB_GAP_M
+        y = tyre + min(max(s.depth / 2 - tyre, lo), hi)
+        y = min(y, s.depth - v.width / 2)
+        x = x2 if front_gap >= e.e1 else (s.length - v.length) / 2 + v.rear_overhang
+        return (x, y), "kerb_gap"
 
     @property
     def start(self) -> tuple[float, float]:

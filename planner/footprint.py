@@ -223,3 +223,28 @@ def clearance_bruteforce(vehicle: Vehicle, box: Box, x: float, y: float, yaw: fl
     dx = np.maximum(np.maximum(box.xmin - pts[:, 0], pts[:, 0] - box.xmax), 0.0)
     dy = np.maximum(np.maximum(box.ymin - pts[:, 1], pts[:, 1] - box.ymax), 0.0)
     return False, float(np.hypot(dx, dy).min())
+
+
+def overlaps(vehicle: Vehicle, obstacles: Sequence[Box], x: np.ndarray, y: np.ndarray,
+             yaw: np.ndarray, margin: float = 0.0) -> np.ndarray:
+    """Whether the car outline grown by ``margin`` (m, on every side) overlaps any obstacle at
+    each rear-axle pose: the separating-axis test of a rectangle against axis-aligned boxes
+    (four axes each), vectorised over poses and boxes. The search planner's collision check;
+    exact for rectangles, so it agrees with :func:`clearance` (``min_clearance_m < margin``
+    where they do not overlap)."""
+    x, y, yaw = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw))
+    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    front, rear = vehicle.wheelbase + vehicle.front_overhang, vehicle.rear_overhang
+    a = 0.5 * (front + rear) + margin  # half length, m
+    b = 0.5 * vehicle.width + margin  # half width, m
+    off = 0.5 * (front - rear)  # body centre ahead of the rear axle, m
+    cx, cy = x[:, None] + off * c, y[:, None] + off * s
+    boxes = np.array([[(o.xmin + o.xmax) / 2, (o.ymin + o.ymax) / 2, (o.xmax - o.xmin) / 2,
+                       (o.ymax - o.ymin) / 2] for o in obstacles])
+    qx, qy, hx, hy = (boxes[None, :, i] for i in range(4))
+    dx, dy = cx - qx, cy - qy
+    ac, as_ = np.abs(c), np.abs(s)
+    sep = ((np.abs(dx) > hx + a * ac + b * as_) | (np.abs(dy) > hy + a * as_ + b * ac)
+           | (np.abs(dx * c + dy * s) > a + hx * ac + hy * as_)
+           | (np.abs(-dx * s + dy * c) > b + hx * as_ + hy * ac))
+    return ~sep.all(axis=1)

@@ -122,6 +122,15 @@ class PlanResult:
         return gear_changes([s.direction for s in self.path_segments])
 
     @property
+    def planner(self) -> str:
+        return "paper"
+
+    @property
+    def kappa_max(self) -> float:
+        """Largest |curvature| of the paper's curve, 1/m."""
+        return self.curves["hybrid"].kappa_max
+
+    @property
     def w1(self) -> float:
         return self.hybrid.w1
 
@@ -159,6 +168,7 @@ class PlanResult:
         """The JSON shape of ``parksuite plan --json``."""
         return {
             "scenario": self.scenario.name,
+            "planner": "paper",
             "start": list(self.start),
             "goal": list(self.goal),
             "quintic": list(self.quintic.coeffs),

@@ -11,7 +11,8 @@ from control import MPCConfig, MPCController, Observation, PurePursuit, Referenc
 from control.latency import LatencyCompensated
 from control.segments import SegmentedReference, SegmentSequencer
 from models import Scenario
-from planner import PlanResult, plan, pose_clearance
+from planner import PlannerError, PlanResult, pose_clearance
+from planner.planners import plan_with
 from sim.actuators import Actuators
 from sim.errors import ErrorProfile
 from sim.kinematic import KinematicPlant
@@ -126,7 +127,8 @@ def track(scenario: Scenario, controller: str = "mpc", *, sim: str = "kinematic"
           mpc_config: MPCConfig | None = None, plant_options: dict | None = None,
           errors: ErrorProfile | None = None, compensate_latency: bool | None = None,
           steer_ramp: bool = False,
-          start_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> RunResult:
+          start_offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
+          planner: str = "paper") -> RunResult:
     """Plan (unless ``plan_result`` is given) and track ``scenario`` in the chosen simulator;
     judge the run against the scenario's criteria.
 
@@ -147,9 +149,14 @@ def track(scenario: Scenario, controller: str = "mpc", *, sim: str = "kinematic"
     start_offset : (dx, dy, dyaw)
         m, m, rad: a fixed start-pose offset from the plan's start, added to the profile's
         random start error (a campaign's sampled start pose).
+    planner : str
+        ``paper``, ``search``, ``search-raw`` or ``auto`` (:mod:`planner.planners`), when no
+        ``plan_result`` is given.
     """
     errors = errors or ErrorProfile()
-    plan_result = plan_result or plan(scenario, seed=seed)
+    plan_result = plan_result or plan_with(scenario, planner, seed=seed)
+    if not plan_result.path_segments:  # the search found no manoeuvre: nothing to track
+        raise PlannerError(plan_result.reason or "no path")
     ctrl = make_controller(controller, scenario, plan_result, np_=np_, ld=ld,
                            mpc_config=mpc_config)
     comp = errors.estimator.compensate_latency if compensate_latency is None \
@@ -189,6 +196,7 @@ def track(scenario: Scenario, controller: str = "mpc", *, sim: str = "kinematic"
                              sensing=sensing, actuators=actuators)
     wall = time.perf_counter() - wall
     info = {"controller": controller, "sim": sim, "scenario": scenario.name,
+            "planner": getattr(plan_result, "planner", "paper"),
             "Np": cfg.np_ if cfg else None, "Nc": cfg.nc if cfg else None,
             "ld": ld if controller == "pp" else None, "errors": errors.name,
             "compensate_latency": bool(comp and errors.actuation.latency_s > 0),
@@ -214,7 +222,7 @@ def judge_run(scenario: Scenario, plan_result: PlanResult, status: str,
     v = scenario.vehicle
     pose = ((float(series["x"][-1]), float(series["y"][-1]), float(series["yaw"][-1]))
             if series["x"].size else (math.nan, math.nan, math.nan))
-    k_max = plan_result.curves["hybrid"].kappa_max
+    k_max = plan_result.kappa_max
     facts = RunFacts(
         status=status, final_pose=pose, goal=plan_result.goal,
         min_clearance_m=metrics.get("min_clearance_swept_m", math.nan), contact=contact,
@@ -222,7 +230,8 @@ def judge_run(scenario: Scenario, plan_result: PlanResult, status: str,
         gear_speeds=series["v_cmd"].tolist(),
         plan_feasible=plan_result.feasible, plan_reason=plan_result.reason,
         plan_kappa_slack=(v.kappa_limit - k_max) / v.kappa_limit,
-        plan_clearance_m=plan_result.clearance.min_clearance_m)
+        plan_clearance_m=(plan_result.clearance.min_clearance_m if plan_result.clearance
+                          else math.nan))
     return judge(scenario, facts)
 
 

@@ -1,0 +1,156 @@
+"""The planners a run can use, by name, and the result of the search planner.
+
+- ``paper``: the paper's hybrid curve (:func:`planner.plan.plan`), with its approach from a stop
+  outside the feasible window;
+- ``search``: Hybrid A* with Reeds-Shepp shots (:mod:`planner.search`), each segment smoothed
+  to a quintic where that stays clear and within the curvature limit (:mod:`planner.smooth`);
+- ``search-raw``: the same search, its arcs and straights as found;
+- ``auto``: the paper's path where it is feasible, else ``search``.
+
+Every result offers what a tracking run needs: ``start``, ``start_yaw``, ``goal``,
+``path_segments``, ``gear_changes``, ``kappa_max``, ``clearance``, ``feasible``, ``reason`` and
+``to_dict()`` (the JSON of ``parksuite plan``), and ``planner``, the name of the planner used.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from models import Scenario
+from models.criteria import gear_changes
+from planner.arcs import split_by_direction
+from planner.curves import PlannerError
+from planner.footprint import Clearance, clearance
+from planner.plan import PlanResult, plan
+from planner.search import SearchConfig, SearchResult, search
+from planner.segments import Segment
+from planner.smooth import smooth
+
+PLANNERS = ("paper", "search", "search-raw", "auto")
+
+
+@dataclass(frozen=True)
+class SearchPlan:
+    """A manoeuvre planned by the search (``planner`` ``search`` or ``search-raw``)."""
+
+    scenario: Scenario
+    planner: str
+    start: tuple[float, float]
+    start_yaw: float
+    goal: tuple[float, float]
+    search: SearchResult
+    segments: tuple[Segment, ...]
+    smoothing: tuple[str, ...]  # per segment: "quintic", "raw: <why>", or "raw" (search-raw)
+    clearance: Clearance | None
+    kappa_limit: float  # the car's limit, 1/m
+
+    @property
+    def path_segments(self) -> tuple[Segment, ...]:
+        return self.segments
+
+    @property
+    def gear_changes(self) -> int:
+        return gear_changes([s.direction for s in self.segments])
+
+    @property
+    def kappa_max(self) -> float:
+        return max((s.kappa_max for s in self.segments), default=float("nan"))
+
+    @property
+    def feasible(self) -> bool:
+        return (self.search.found and self.clearance is not None
+                and self.clearance.collision_free and self.kappa_max <= self.kappa_limit)
+
+    @property
+    def reason(self) -> str | None:
+        if not self.search.found:
+            return f"search: {self.search.stop.value}: {self.search.reason}"
+        if not self.clearance.collision_free:  # type: ignore[union-attr]
+            return f"obstacle: the path overlaps {self.clearance.nearest_obstacle}"  # type: ignore[union-attr]
+        if self.kappa_max > self.kappa_limit:
+            return f"curvature: max |kappa| {self.kappa_max:.4f} 1/m exceeds {self.kappa_limit:.4f}"
+        return None
+
+    @property
+    def path_length(self) -> float:
+        return sum(s.length for s in self.segments)
+
+    def to_dict(self) -> dict:
+        cfg = self.search.config
+        return {
+            "scenario": self.scenario.name, "planner": self.planner,
+            "start": list(self.start), "start_yaw": self.start_yaw, "goal": list(self.goal),
+            "goal_source": self.scenario.goal_source,
+            "feasible": self.feasible, "reason": self.reason,
+            "search": {"stop": self.search.stop.value, "expansions": self.search.expansions,
+                       "time_s": self.search.time_s, "margin_m": cfg.margin_m,
+                       "xy_resolution_m": cfg.xy_resolution_m, "step_m": cfg.step_m,
+                       "yaw_resolution_rad": cfg.yaw_resolution_rad},
+            "smoothing": list(self.smoothing),
+            "kappa_max": self.kappa_max if self.segments else None,
+            "kappa_limit": self.kappa_limit,
+            "min_clearance_m": self.clearance.min_clearance_m if self.clearance else None,
+            "nearest_obstacle": self.clearance.nearest_obstacle if self.clearance else None,
+            "path_length_m": self.path_length, "gear_changes": self.gear_changes,
+            "segments": [s.to_dict() for s in self.segments],
+        }
+
+
+def plan_search(scenario: Scenario, *, smoothed: bool = True, ds: float = 0.01,
+                config: SearchConfig | None = None) -> SearchPlan:
+    """The search planner from the scenario's start (and heading) to its goal."""
+    cfg = config or SearchConfig().for_scenario(scenario)
+    start = (*scenario.start, scenario.start_yaw)
+    goal = (*scenario.goal, 0.0)
+    res = search(scenario, start, goal, cfg)
+    segs: tuple[Segment, ...] = ()
+    used: tuple[str, ...] = ()
+    clr = None
+    if res.found:
+        runs = split_by_direction(res.arcs)
+        if smoothed:
+            segs, used = smooth(start, runs, scenario, scenario.vehicle.kappa_limit,
+                                cfg.margin_m, ds)
+        else:
+            from planner.arcs import chain_end, sample_arcs
+
+            pose, out = start, []
+            for arcs in runs:
+                out.append(Segment(arcs[0].direction, sample_arcs(pose, arcs, ds)))
+                pose = chain_end(pose, arcs)
+            segs, used = tuple(out), ("raw",) * len(out)
+        xs, ys, yaws = (np.concatenate([getattr(s.path, k) for s in segs])
+                        for k in ("x", "y", "yaw"))
+        clr = clearance(scenario.vehicle, scenario.obstacles(), xs, ys, yaws)
+    return SearchPlan(scenario, "search" if smoothed else "search-raw", scenario.start,
+                      scenario.start_yaw, scenario.goal, res, segs, used, clr,
+                      scenario.vehicle.kappa_limit)
+
+
+def plan_with(scenario: Scenario, planner: str = "paper", *, seed: int = 0,
+              ds: float = 0.01) -> PlanResult | SearchPlan:
+    """Plan ``scenario`` with the named planner (one of :data:`PLANNERS`)."""
+    if planner == "paper":
+        return plan(scenario, seed=seed, ds=ds)
+    if planner == "search":
+        return plan_search(scenario, ds=ds)
+    if planner == "search-raw":
+        return plan_search(scenario, smoothed=False, ds=ds)
+    if planner == "auto":
+        try:
+            paper = plan(scenario, seed=seed, ds=ds)
+        except PlannerError:
+            paper = None
+        if paper is not None and paper.feasible:
+            return paper
+        return plan_search(scenario, ds=ds)
+    raise ValueError(f"planner: unknown {planner!r}; use one of {', '.join(PLANNERS)}")
+
+
+def planner_name(result: PlanResult | SearchPlan) -> str:
+    return getattr(result, "planner", "paper")
+
+
+__all__ = ["PLANNERS", "SearchPlan", "plan_search", "plan_with", "planner_name"]

@@ -1,0 +1,41 @@
+"""Reeds-Shepp shortest paths (Reeds and Shepp, "Optimal paths for a car that goes both
+forwards and backwards", Pacific J. Math. 145(2), 1990), from the ``rsplan`` package.
+
+:func:`shortest` asks ``rsplan`` for the shortest word between two poses at a turning radius and
+returns it as :class:`planner.arcs.Arc` pieces, integrated by this project's own exact arc
+formula; a word whose end misses the goal by more than ``END_TOL_M`` / ``END_TOL_RAD`` (a library
+fault) is refused, so a shot is either exact or absent.
+"""
+
+from __future__ import annotations
+
+import math
+
+from rsplan import planner as rs
+
+from planner.arcs import Arc, Pose, chain_end, merge
+
+END_TOL_M = 1e-3  # end position mismatch refused, m
+END_TOL_RAD = 1e-3  # end heading mismatch refused, rad
+_KAPPA_SIGN = {"left": 1.0, "right": -1.0, "straight": 0.0}
+
+
+def shortest(start: Pose, goal: Pose, radius: float) -> list[Arc] | None:
+    """The shortest Reeds-Shepp path from ``start`` to ``goal`` with turning radius ``radius``
+    (m), or None if the library gives none that reaches the goal."""
+    try:
+        path = rs.path(tuple(map(float, start)), tuple(map(float, goal)), float(radius), 0.0,
+                       0.1, length_tolerance=0.0)
+    except (IndexError, ValueError, ZeroDivisionError):  # no word found
+        return None
+    arcs = merge([Arc(int(seg.direction), _KAPPA_SIGN[seg.type] / radius, abs(float(seg.length)))
+                  for seg in path.segments])
+    x, y, yaw = chain_end(start, arcs)
+    dyaw = (yaw - goal[2] + math.pi) % (2 * math.pi) - math.pi
+    if math.hypot(x - goal[0], y - goal[1]) > END_TOL_M or abs(dyaw) > END_TOL_RAD:
+        return None
+    return arcs
+
+
+def length(arcs: list[Arc]) -> float:
+    return sum(a.length for a in arcs)

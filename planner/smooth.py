@@ -1,0 +1,130 @@
+"""Curvature-continuous variant of a search path: the paper's own quintic, one per segment.
+
+A Hybrid A* path (:mod:`planner.search`) is made of arcs and straights, so its curvature jumps
+wherever two pieces meet and the tracker has to step its steering there. Each segment (the
+path between two cusps, driven in one direction) is replaced by the quintic y(x) with the
+segment's end poses and end curvatures as boundary conditions (:class:`planner.approach.QuinticBC`,
+the curve family of the paper's Eq. (3) with both ends' curvature free): the curvature is then a
+smooth function along the segment, and the segment ends and starts as the raw one did, so the
+cusps and any steering at standstill are unchanged.
+
+Where one quintic breaks the curvature limit or comes too near an obstacle, the segment is
+halved at the arc joint nearest its middle (the raw pose there, the mean of the two arcs'
+curvatures) and each half gets its own quintic, C2 at the join, up to ``MAX_SPLITS`` halvings.
+Each result is checked against the car's curvature limit and, with the search's margin, against
+every obstacle; a segment that fails at every depth keeps its raw shape, and the reason is
+returned.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+
+from models import Scenario
+from planner.approach import QuinticBC
+from planner.arcs import Arc, Pose, chain_end, sample_arcs
+from planner.footprint import overlaps
+from planner.path import Path, sample_path
+from planner.segments import Segment
+
+
+def _slope_d2(yaw: float, kappa: float) -> tuple[float, float]:
+    """y'(x) and y''(x) of a +x-facing curve at heading ``yaw`` with curvature ``kappa``."""
+    d1 = math.tan(yaw)
+    return d1, kappa * (1.0 + d1 * d1) ** 1.5
+
+
+MAX_SPLITS = 3  # depth of the halving: a segment becomes at most 2**3 quintics
+
+
+def _pieces(start: Pose, arcs: list[Arc]) -> list[tuple[float, Pose, float]]:
+    """(arc length from the segment start m, pose, curvature 1/m) at the segment's start, at
+    each joint between two arcs (the mean of their curvatures) and at its end."""
+    out = [(0.0, start, arcs[0].kappa)]
+    pose, s = start, 0.0
+    for k, a in enumerate(arcs):
+        pose, s = chain_end(pose, [a]), s + a.length
+        nxt = arcs[k + 1].kappa if k + 1 < len(arcs) else a.kappa
+        out.append((s, pose, 0.5 * (a.kappa + nxt) if k + 1 < len(arcs) else a.kappa))
+    return out
+
+
+def _knots(start: Pose, arcs: list[Arc], depth: int) -> list[tuple[Pose, float]]:
+    """Break points of a piecewise quintic at halving ``depth``: the joint nearest each
+    halving point of the arc length (or the raw pose there, inside an arc)."""
+    total = sum(a.length for a in arcs)
+    joints = _pieces(start, arcs)
+    targets = [total * i / 2 ** depth for i in range(2 ** depth + 1)]
+    knots: list[tuple[Pose, float]] = []
+    for t in targets:
+        s_j, pose_j, k_j = min(joints, key=lambda j: abs(j[0] - t))
+        if abs(s_j - t) > 0.25 * total / 2 ** depth:  # no joint near: the raw pose inside an arc
+            acc, pose = 0.0, start
+            for a in arcs:
+                if acc + a.length >= t:
+                    pose_j = chain_end(pose, [Arc(a.direction, a.kappa, t - acc)])
+                    k_j = a.kappa
+                    break
+                acc, pose = acc + a.length, chain_end(pose, [a])
+        if not knots or abs(pose_j[0] - knots[-1][0][0]) > 1e-6:
+            knots.append((pose_j, k_j))
+    return knots
+
+
+def _quintics(knots: list[tuple[Pose, float]], ds: float) -> Path:
+    """The C2 chain of quintics through ``knots``, resampled at one uniform arc-length step."""
+    parts = []
+    for (pa, ka), (pb, kb) in itertools.pairwise(knots):
+        curve = QuinticBC.fit(pa[0], (pa[1], *_slope_d2(pa[2], ka)),
+                              pb[0], (pb[1], *_slope_d2(pb[2], kb)))
+        parts.append(sample_path(curve, pa[0], pb[0], ds=ds / 4))
+    s_all, offset = [], 0.0
+    for k, p in enumerate(parts):
+        s_all.append(p.s[(1 if k else 0):] + offset)
+        offset += p.length
+    s_cat = np.concatenate(s_all)
+    cat = {f: np.concatenate([getattr(p, f)[(1 if k else 0):] for k, p in enumerate(parts)])
+           for f in ("x", "y", "yaw", "kappa")}
+    n = max(2, int(math.ceil(offset / ds)) + 1)
+    s = np.linspace(0.0, offset, n)
+    return Path(**{f: np.interp(s, s_cat, v) for f, v in cat.items()}, s=s)
+
+
+def smooth_segment(start: Pose, arcs: list[Arc], scenario: Scenario, kappa_limit: float,
+                   margin: float, ds: float = 0.01) -> tuple[Path, str]:
+    """One raw segment as a C2 chain of quintics (one, else halved up to ``MAX_SPLITS``
+    times), or the raw samples; and what was used (``quintic xN`` or ``raw: <why>``)."""
+    raw = sample_arcs(start, arcs, ds)
+    end = chain_end(start, arcs)
+    if abs(end[0] - start[0]) < 1e-6:
+        return raw, "raw: the segment has no extent along the lane"
+    why = ""
+    for depth in range(MAX_SPLITS + 1):
+        knots = _knots(start, arcs, depth)
+        path = _quintics(knots, ds)
+        k = float(np.abs(path.kappa).max())
+        if k > kappa_limit:
+            why = f"|kappa| {k:.4f} 1/m exceeds {kappa_limit:.4f} 1/m"
+            continue
+        hit = overlaps(scenario.vehicle, scenario.obstacles(), path.x, path.y, path.yaw,
+                       margin)
+        if hit.any():
+            why = f"within {margin:.3f} m of an obstacle at x = {path.x[int(np.argmax(hit))]:.2f} m"
+            continue
+        return path, f"quintic x{len(knots) - 1}"
+    return raw, f"raw: with {2 ** MAX_SPLITS} quintics, {why}"
+
+
+def smooth(start: Pose, runs: list[list[Arc]], scenario: Scenario, kappa_limit: float,
+           margin: float, ds: float = 0.01) -> tuple[tuple[Segment, ...], tuple[str, ...]]:
+    """Every segment smoothed where it can be: (segments, what each one used)."""
+    segs, used, pose = [], [], start
+    for arcs in runs:
+        path, how = smooth_segment(pose, arcs, scenario, kappa_limit, margin, ds)
+        segs.append(Segment(arcs[0].direction, path))
+        used.append(how)
+        pose = chain_end(pose, arcs)
+    return tuple(segs), tuple(used)
