@@ -53,11 +53,10 @@ def _scenario(args: argparse.Namespace) -> Scenario:
 
 def _plan_for(args: argparse.Namespace, sc: Scenario):
     """The plan ``--planner`` asks for (the paper's honours ``--single``)."""
-    from planner import plan
     from planner.planners import plan_with
 
     if args.planner == "paper":
-        return plan(sc, seed=args.seed, approach=not args.single)
+        return plan_with(sc, seed=args.seed, approach=not args.single)
     if args.single:
         raise InputError("--single: applies to --planner paper only")
     return plan_with(sc, args.planner, seed=args.seed)

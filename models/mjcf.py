@@ -273,6 +273,7 @@ def _obstacle(box: Box, height: float, material: str) -> str:
 def scene_xml(scenario: Scenario, car_file: str = "car.xml") -> str:
     """Ground, slot lines, kerb, parked cars and cameras around ``car_file``."""
     s = scenario.slot
+    m = scenario.mirror  # -1: the slot on the left, every y mirrored
     scale = scenario.vehicle.wheel_radius / 0.31
     boxes = {b.name: b for b in scenario.obstacles()}
     line_w = 0.08 * scale
@@ -283,11 +284,11 @@ def scene_xml(scenario: Scenario, car_file: str = "car.xml") -> str:
         "line_lane": (-s.neighbour_length - 1.0, s.depth, s.length + s.neighbour_length + 1.0,
                       s.depth),
     }.items():
-        cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+        cx, cy = (x0 + x1) / 2, m * (y0 + y1) / 2
         sx, sy = max(abs(x1 - x0) / 2, line_w / 2), max(abs(y1 - y0) / 2, line_w / 2)
         lines.append(f'    <geom name="{name}" class="marking" pos="{_f(cx, cy, 0.001)}" '
                      f'size="{_f(sx, sy, 0.001)}"/>')
-    lane_y = s.depth + 2.0 * scenario.vehicle.width + 1.0 * scale
+    lane_y = m * (s.depth + 2.0 * scenario.vehicle.width + 1.0 * scale)
     lines.append(f'    <geom name="lane_centre" class="marking" '
                  f'pos="{_f(s.length / 2, lane_y, 0.001)}" '
                  f'size="{_f(s.length / 2 + s.neighbour_length, line_w / 2, 0.001)}" '
@@ -316,7 +317,7 @@ def scene_xml(scenario: Scenario, car_file: str = "car.xml") -> str:
     <flag midphase="disable"/>
   </option>
 
-  <statistic center="{_f(s.length / 2, s.depth, 0.0)}" extent="{extent:.6g}"/>
+  <statistic center="{_f(s.length / 2, m * s.depth, 0.0)}" extent="{extent:.6g}"/>
 
   <visual>
     <!-- Off-screen rendering runs on the CPU (Mesa llvmpipe): no shadows, reflections or
@@ -347,8 +348,8 @@ def scene_xml(scenario: Scenario, car_file: str = "car.xml") -> str:
   </default>
 
   <worldbody>
-    <light name="sun" pos="{_f(s.length / 2, s.depth, 20.0)}" dir="0.2 0.3 -1" directional="true"
-      castshadow="false" diffuse="0.6 0.6 0.6"/>
+    <light name="sun" pos="{_f(s.length / 2, m * s.depth, 20.0)}" dir="0.2 0.3 -1"
+      directional="true" castshadow="false" diffuse="0.6 0.6 0.6"/>
     <geom name="ground" type="plane" size="{_f(extent, extent, 0.1)}" material="asphalt"
       contype="1" conaffinity="1" condim="3" friction="{FRICTION} 0.005 0.0001"/>
 {_obstacle(boxes["kerb"], s.kerb_height, "kerb") if "kerb" in boxes else ""}
@@ -356,7 +357,7 @@ def scene_xml(scenario: Scenario, car_file: str = "car.xml") -> str:
 {_obstacle(boxes["car_ahead"], parked_h, "parked")}
 {chr(10).join(cabin)}
 {chr(10).join(lines)}
-    <camera name="top" pos="{_f(s.length / 2 + 1.0 * scale, s.depth + 0.4 * scale, cam_h)}"
+    <camera name="top" pos="{_f(s.length / 2 + 1.0 * scale, m * (s.depth + 0.4 * scale), cam_h)}"
       xyaxes="1 0 0 0 1 0"/>
   </worldbody>
 </mujoco>

@@ -146,6 +146,19 @@ class Scenario:
     start_yaw: float = 0.0  # heading at the start (where the car stopped), rad
     speed: float = -1.0  # reference speed, m/s (negative: reversing)
     criteria: CriteriaConfig = field(default_factory=CriteriaConfig)
+    side: str = "right"  # the slot on the car's right (the frame above), or "left": y -> -y
+
+    @property
+    def mirror(self) -> float:
+        """+1 for a slot on the right, -1 on the left (the mirror image y -> -y of the scene:
+        the kerb at y = 0, the slot at -depth < y < 0, the lane at y < -depth)."""
+        return -1.0 if self.side == "left" else 1.0
+
+    @property
+    def canonical(self) -> Scenario:
+        """The same scenario with the slot on the right: the frame that :attr:`start`,
+        :attr:`goal` and the planners work in (a left-side run mirrors their results)."""
+        return self if self.side == "right" else dataclasses.replace(self, side="right")
 
     @property
     def goal(self) -> tuple[float, float]:
@@ -191,16 +204,20 @@ class Scenario:
         return (s.length + v.rear_overhang + e.e1, s.depth + e.e3 + v.width / 2)
 
     def obstacles(self) -> tuple[Box, ...]:
-        """Kerb (where the slot has one) and the two parked neighbours as rectangles (m)."""
+        """Kerb (where the slot has one) and the two parked neighbours as rectangles (m), in
+        the world: mirrored (y -> -y) for a slot on the left."""
         s = self.slot
         reach = s.neighbour_length + 1.0
         kerb = (Box("kerb", -reach, s.length + reach, -s.kerb_depth, 0.0),) if s.kerb else ()
-        return (
+        boxes = (
             *kerb,
             Box("car_behind", -s.neighbour_length, 0.0, s.depth - s.neighbour_width, s.depth),
             Box("car_ahead", s.length, s.length + s.neighbour_length,
                 s.depth - s.neighbour_width, s.depth),
         )
+        if self.side == "left":
+            boxes = tuple(dataclasses.replace(b, ymin=-b.ymax, ymax=-b.ymin) for b in boxes)
+        return boxes
 
     @property
     def family_start(self) -> tuple[float, float]:
@@ -349,6 +366,9 @@ def validate(sc: Scenario) -> Scenario:
     if s.depth < v.width:
         raise ScenarioError("slot.depth", f"{s.depth} m is narrower than the car "
                             f"({v.width:.3f} m); widen the slot or narrow the car")
+    if sc.side not in ("right", "left"):
+        raise ScenarioError("side", f"must be \"right\" (the slot on the car's right) or "
+                            f"\"left\", got {sc.side!r}")
     if not math.isfinite(sc.speed) or sc.speed >= 0:
         raise ScenarioError("speed", f"must be negative (reversing), m/s; got {sc.speed!r}")
     for label, pt in (("start", sc.start), ("goal", sc.goal)):
@@ -370,7 +390,7 @@ def validate(sc: Scenario) -> Scenario:
 # --------------------------------------------------------------------------- TOML files
 
 _TOP_KEYS = {"base", "name", "start", "start_yaw", "goal", "speed", "vehicle", "slot",
-             "margins", "criteria"}
+             "margins", "criteria", "side"}
 _SECTIONS = {"vehicle": Vehicle, "slot": Slot, "margins": Margins}
 
 
@@ -452,6 +472,8 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
         changes["speed"] = _number("speed", data["speed"])
     if "start_yaw" in data:
         changes["start_yaw"] = _number("start_yaw", data["start_yaw"])
+    if "side" in data:
+        changes["side"] = data["side"]
     if "criteria" in data:
         try:
             changes["criteria"] = criteria_from_dict(data["criteria"], source, sc.criteria)

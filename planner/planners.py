@@ -14,6 +14,7 @@ Every result offers what a tracking run needs: ``start``, ``start_yaw``, ``goal`
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +24,7 @@ from models.criteria import gear_changes
 from planner.arcs import split_by_direction
 from planner.curves import PlannerError
 from planner.footprint import Clearance, clearance
+from planner.path import Path
 from planner.plan import PlanResult, plan
 from planner.search import SearchConfig, SearchResult, search
 from planner.segments import Segment
@@ -129,18 +131,38 @@ def plan_search(scenario: Scenario, *, smoothed: bool = True, ds: float = 0.01,
                       scenario.vehicle.kappa_limit)
 
 
+def _mirror_path(p: Path) -> Path:
+    return Path(x=p.x, y=-p.y, yaw=-p.yaw, kappa=-p.kappa, s=p.s)
+
+
+def mirrored(result: PlanResult | SearchPlan, scenario: Scenario) -> PlanResult | SearchPlan:
+    """A plan made in the canonical frame carried into the mirrored world of ``scenario`` (a
+    slot on the left): y, yaw and curvature change sign; the paper's fitted curves and the
+    search's record stay in the canonical frame."""
+    flip = lambda xy: (xy[0], -xy[1])  # noqa: E731
+    segs = tuple(Segment(s.direction, _mirror_path(s.path)) for s in result.segments)
+    extra = {"path": _mirror_path(result.path)} if isinstance(result, PlanResult) else {}
+    return dataclasses.replace(result, scenario=scenario, start=flip(result.start),
+                               goal=flip(result.goal), start_yaw=-result.start_yaw,
+                               segments=segs, **extra)
+
+
 def plan_with(scenario: Scenario, planner: str = "paper", *, seed: int = 0,
-              ds: float = 0.01) -> PlanResult | SearchPlan:
-    """Plan ``scenario`` with the named planner (one of :data:`PLANNERS`)."""
+              ds: float = 0.01, approach: bool = True) -> PlanResult | SearchPlan:
+    """Plan ``scenario`` with the named planner (one of :data:`PLANNERS`); a slot on the left
+    is planned in the canonical frame and mirrored (:func:`mirrored`)."""
+    if scenario.side == "left":
+        return mirrored(plan_with(scenario.canonical, planner, seed=seed, ds=ds,
+                                  approach=approach), scenario)
     if planner == "paper":
-        return plan(scenario, seed=seed, ds=ds)
+        return plan(scenario, seed=seed, ds=ds, approach=approach)
     if planner == "search":
         return plan_search(scenario, ds=ds)
     if planner == "search-raw":
         return plan_search(scenario, smoothed=False, ds=ds)
     if planner == "auto":
         try:
-            paper = plan(scenario, seed=seed, ds=ds)
+            paper = plan(scenario, seed=seed, ds=ds, approach=approach)
         except PlannerError:
             paper = None
         if paper is not None and paper.feasible:

@@ -17,6 +17,7 @@ for failures has a continuous quantity to follow:
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -137,6 +138,11 @@ def judge(scenario: Scenario, facts: RunFacts) -> Verdict:
     Where the slot has a kerb (``slot.kerb``) the kerb-gap criteria measure to it; without one
     they measure to the neighbours' side line, ``y = depth - neighbour_width``.
     """
+    if scenario.mirror < 0:  # a slot on the left: judge the mirror image in the canonical frame
+        x, y, yaw = facts.final_pose
+        facts = dataclasses.replace(facts, final_pose=(x, -y, -yaw),
+                                    goal=(facts.goal[0], -facts.goal[1]))
+        scenario = scenario.canonical
     cfg, v, slot = scenario.criteria, scenario.vehicle, scenario.slot
     tol = cfg.position_tolerance(v.length)
     x, y, yaw = facts.final_pose

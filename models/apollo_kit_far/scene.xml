@@ -39,8 +39,8 @@
   </default>
 
   <worldbody>
-    <light name="sun" pos="1.5 1.5 20" dir="0.2 0.3 -1" directional="true"
-      castshadow="false" diffuse="0.6 0.6 0.6"/>
+    <light name="sun" pos="1.5 1.5 20" dir="0.2 0.3 -1"
+      directional="true" castshadow="false" diffuse="0.6 0.6 0.6"/>
     <geom name="ground" type="plane" size="11.86 11.86 0.1" material="asphalt"
       contype="1" conaffinity="1" condim="3" friction="1.0 0.005 0.0001"/>
     <geom name="kerb" class="obstacle" pos="1.5 -0.05 0.05" size="3.93 0.05 0.05" material="kerb"/>

@@ -39,8 +39,8 @@
   </default>
 
   <worldbody>
-    <light name="sun" pos="3.5 2.5 20" dir="0.2 0.3 -1" directional="true"
-      castshadow="false" diffuse="0.6 0.6 0.6"/>
+    <light name="sun" pos="3.5 2.5 20" dir="0.2 0.3 -1"
+      directional="true" castshadow="false" diffuse="0.6 0.6 0.6"/>
     <geom name="ground" type="plane" size="21.6 21.6 0.1" material="asphalt"
       contype="1" conaffinity="1" condim="3" friction="1.0 0.005 0.0001"/>
     <geom name="kerb" class="obstacle" pos="3.5 -0.075 0.075" size="8.8 0.075 0.075" material="kerb"/>

@@ -1,0 +1,266 @@
+"""The parking test matrix: slot length, depth, start gap and side of the road, for each car,
+planner and controller; and the smallest slot each combination parks in.
+
+Axes (``parksuite matrix``):
+
+- slot length L + d, d in ``D_PAPER_M`` for cars of 4 to 6 m (2.7 m is the paper's slot; "iso"
+  is ISO 16787's 0.25 L); for a smaller car (the Apollo kit) each d scaled by L / 4.30 m, the
+  same ratios of the car's length;
+- slot depth: ISO 16787's W + 0.2 m (``iso``) or the scenario's own (``own``);
+- start gap to the parked row (the car's side to the neighbours' lane-side line): 0.5, 1.0 and
+  1.5 m for the paper car, scaled by L / 4.30 m for a smaller one; the start x is the
+  gear-changes issue's rule (``Scenario.family_start``: the rear end ``e1`` ahead of the slot's
+  front line);
+- side: ``right`` (the slot on the car's right) or ``left`` (the mirror image).
+
+The goal is the scenario's rule for the slot (``Scenario.goal_source``): the margins where they
+fit, else the kerb-gap rule; where the goal comes from the kerb-gap rule the kerb-gap criteria
+are required. A cell passes when its verdict passes (every required criterion, which includes at
+most 8 gear changes). ``smallest_passing_d_m`` per car, planner and controller is the smallest d
+at which every cell of that d passes (null when none does).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from experiments.io import write_json
+from models import Scenario, load_scenario
+from models.criteria import MAX_GEAR_CHANGES, length_scale
+
+D_PAPER_M: tuple[float | str, ...] = (2.7, 1.5, "iso", 1.2, 1.0, 0.8, 0.6, 0.5, 0.4)
+GAPS_PAPER_M = (0.5, 1.0, 1.5)
+ISO_DEPTH_EXTRA_M = 0.2  # ISO 16787: slot depth W + 0.2 m
+ISO_LENGTH_SHARE = 0.25  # ISO 16787: slot length L + 0.25 L for 4 m < L < 6 m
+
+
+def d_values(vehicle_length_m: float) -> list[tuple[str, float]]:
+    """(label, d in m) of the slot-length axis for a car of this length."""
+    small = vehicle_length_m < 4.0
+    out = []
+    for d in D_PAPER_M:
+        if d == "iso":
+            out.append(("iso", ISO_LENGTH_SHARE * vehicle_length_m))
+        else:
+            out.append((f"{d:g}", float(d) * (length_scale(vehicle_length_m) if small else 1.0)))
+    return out
+
+
+def gap_values(vehicle_length_m: float) -> list[float]:
+    k = length_scale(vehicle_length_m) if vehicle_length_m < 4.0 else 1.0
+    return [g * k for g in GAPS_PAPER_M]
+
+
+def cell_scenario(base: Scenario, d_m: float, depth: str, gap_m: float, side: str,
+                  kerb: bool | None = None) -> Scenario:
+    """The scenario of one cell: ``base`` with the slot L + d long, ``depth`` (``iso`` or
+    ``own``), the start ``gap_m`` beyond the parked row, on ``side``."""
+    v = base.vehicle
+    slot = dataclasses.replace(
+        base.slot, length=v.length + d_m,
+        depth=v.width + ISO_DEPTH_EXTRA_M if depth == "iso" else base.slot.depth,
+        kerb=base.slot.kerb if kerb is None else kerb)
+    sc = dataclasses.replace(base, slot=slot, start_xy=None, goal_xy=None, start_yaw=0.0,
+                             side=side)
+    x1 = sc.family_start[0]
+    sc = dataclasses.replace(sc, start_xy=(x1, slot.depth + gap_m + v.width / 2))
+    if sc.goal_source == "kerb_gap":
+        sc = dataclasses.replace(sc, criteria=dataclasses.replace(sc.criteria, kerb_gap=True))
+    return sc
+
+
+@dataclass(frozen=True)
+class MatrixSpec:
+    """What ``parksuite matrix`` runs."""
+
+    vehicles: tuple[str, ...] = ("paper",)  # built-in names or TOML files
+    planners: tuple[str, ...] = ("paper", "search")
+    controllers: tuple[str, ...] = ("mpc",)
+    sim: str = "kinematic"
+    depths: tuple[str, ...] = ("iso", "own")
+    gaps: tuple[int, ...] = (0, 1, 2)  # indices into gap_values
+    sides: tuple[str, ...] = ("right", "left")
+    d_labels: tuple[str, ...] = ()  # empty: every d
+    kerb: bool | None = None  # None: the scenario's own
+    seed: int = 0
+
+
+def cells_of(spec: MatrixSpec) -> list[dict]:
+    """Every cell of the matrix, in a fixed order, with its index."""
+    cells = []
+    for veh in spec.vehicles:
+        base = load_scenario(veh)
+        length = base.vehicle.length
+        gaps = gap_values(length)
+        for label, d in d_values(length):
+            if spec.d_labels and label not in spec.d_labels:
+                continue
+            for depth in spec.depths:
+                for gi in spec.gaps:
+                    for side in spec.sides:
+                        for planner in spec.planners:
+                            for ctrl in spec.controllers:
+                                cells.append({
+                                    "index": len(cells), "vehicle": veh, "d_label": label,
+                                    "d_m": d, "depth": depth, "gap_m": gaps[gi],
+                                    "side": side, "planner": planner, "controller": ctrl,
+                                    "sim": spec.sim, "kerb": spec.kerb, "seed": spec.seed})
+    return cells
+
+
+def _steer_rate_peak(series: dict) -> float:
+    t, st = series["t"], series["steer"]
+    if t.size < 2:
+        return math.nan
+    return float(np.max(np.abs(np.diff(st)) / np.maximum(np.diff(t), 1e-9)))
+
+
+def run_cell(cell: dict, *, video: str | None = None) -> dict:
+    """Plan and track one cell: its record (JSON-safe)."""
+    from planner.planners import plan_with
+    from sim import track
+
+    t0 = time.perf_counter()
+    base = load_scenario(cell["vehicle"])
+    sc = cell_scenario(base, cell["d_m"], cell["depth"], cell["gap_m"], cell["side"],
+                       cell["kerb"])
+    out = {**cell, "slot_length_m": sc.slot.length, "slot_depth_m": sc.slot.depth,
+           "kerb": sc.slot.kerb, "start": list(sc.start), "goal": list(sc.goal),
+           "goal_source": sc.goal_source}
+    tp = time.perf_counter()
+    try:
+        plan = plan_with(sc, cell["planner"], seed=cell["seed"])
+    except Exception as exc:  # noqa: BLE001 - no plan is a result
+        plan, why = None, f"{type(exc).__name__}: {exc}"
+    out["plan_time_s"] = time.perf_counter() - tp
+    if plan is None or not plan.path_segments or not plan.feasible:
+        reason = why if plan is None else plan.reason
+        out.update(planned=False, planned_by=None if plan is None else plan.planner,
+                   status="no_plan", reason=reason, verdict="fail", passed=False,
+                   criteria=[], gear_changes=None, time_to_park_s=None,
+                   max_lateral_error_m=None, mean_lateral_error_m=None,
+                   min_clearance_m=None, wall_s=time.perf_counter() - t0)
+        if plan is not None and hasattr(plan, "search"):
+            out["expansions"] = plan.search.expansions
+        return out
+    out.update(planned=True, planned_by=plan.planner, plan_gear_changes=plan.gear_changes,
+               plan_kappa_max=plan.kappa_max,
+               smoothing=list(getattr(plan, "smoothing", ())) or None,
+               expansions=plan.search.expansions if hasattr(plan, "search") else None)
+    options = {"video": video, "seed": cell["seed"]} if video else None
+    res = track(sc, cell["controller"], sim=cell["sim"], plan_result=plan, seed=cell["seed"],
+                plant_options=options)
+    m = res.metrics
+    v = res.verdict
+    out.update(
+        status=res.status.value, reason=res.reason, verdict=v.label, passed=v.passed,
+        margin=v.margin, criteria=[c.to_dict() for c in v.criteria],
+        gear_changes=m.get("gear_changes"), time_to_park_s=m.get("duration_s"),
+        max_lateral_error_m=m.get("max_lateral_error_m"),
+        mean_lateral_error_m=m.get("mean_lateral_error_m"),
+        min_clearance_m=m.get("min_clearance_swept_m"),
+        max_steer_rate_rad_s=_steer_rate_peak(res.series),
+        standstill_steer_rad=m.get("standstill_steer_rad"),
+        video=res.info.get("video"), wall_s=time.perf_counter() - t0)
+    return out
+
+
+def run_cells(cells: list[dict]) -> list[dict]:
+    """Run ``cells`` in this process (the executors' unit of work); a cell that raises is a
+    failed record with the reason."""
+    out = []
+    for cell in cells:
+        try:
+            out.append(run_cell(cell))
+        except Exception as exc:  # noqa: BLE001 - a crashing cell is data
+            out.append({**cell, "planned": None, "status": "error", "passed": False,
+                        "verdict": "fail", "reason": f"{type(exc).__name__}: {exc}",
+                        "criteria": []})
+    return out
+
+
+def lost_cells(cells: list[dict], reason: str) -> list[dict]:
+    return [{**c, "planned": None, "status": "lost", "passed": False, "verdict": "fail",
+             "reason": reason, "criteria": []} for c in cells]
+
+
+def combo_key(cell: dict) -> str:
+    """``VEHICLE/PLANNER/CONTROLLER`` (a vehicle file by its stem)."""
+    veh = cell["vehicle"]
+    veh = Path(veh).stem if veh.endswith(".toml") else veh
+    return f"{veh}/{cell['planner']}/{cell['controller']}"
+
+
+def smallest_passing(cells: Iterable[dict]) -> dict[str, float | None]:
+    """Per car/planner/controller: the smallest d at which every cell passes, m (or None)."""
+    by: dict[str, dict[float, list[bool]]] = {}
+    for c in cells:
+        by.setdefault(combo_key(c), {}).setdefault(round(c["d_m"], 9), []).append(
+            bool(c["passed"]) and (c.get("gear_changes") or 0) <= MAX_GEAR_CHANGES)
+    out: dict[str, float | None] = {}
+    for key, per_d in by.items():
+        ok = [d for d, passes in per_d.items() if all(passes)]
+        out[key] = min(ok) if ok else None
+    return out
+
+
+def run_matrix(cells: list[dict], *, executor=None,
+               on_cell: Callable[[dict], None] | None = None) -> dict:
+    """Every cell (on ``executor``, else here), in index order:
+    ``{cells, smallest_passing_d_m}``."""
+    records: list[dict] = []
+    if executor is None:
+        for c in cells:
+            rec = run_cells([c])[0]
+            records.append(rec)
+            if on_cell:
+                on_cell(rec)
+    else:
+        for batch in executor.imap(run_cells, ([c] for c in cells), lost=lost_cells):
+            for rec in batch:
+                records.append(rec)
+                if on_cell:
+                    on_cell(rec)
+    records.sort(key=lambda r: r["index"])
+    return {"cells": records, "smallest_passing_d_m": smallest_passing(records)}
+
+
+def write_matrix(result: dict, out: str | Path) -> Path:
+    """``matrix.json`` in ``out``, written atomically."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    return write_json(out / "matrix.json", result)
+
+
+def _fmt(v, spec: str) -> str:
+    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, spec)
+
+
+def matrix_text(result: dict) -> str:
+    """One line per cell and the smallest passing d per combination."""
+    lines = [f"{'vehicle/planner/controller':32s} {'d':>5s} {'slot m':>6s} {'depth':5s} "
+             f"{'gap':>4s} {'side':5s} {'planned':10s} {'verdict':7s} {'gears':>5s} "
+             f"{'t s':>5s} {'lat mm':>6s} {'clr mm':>6s}"]
+    for c in result["cells"]:
+        lat = c.get("max_lateral_error_m")
+        clr = c.get("min_clearance_m")
+        lines.append(
+            f"{combo_key(c):32s} {c['d_label']:>5s} {c.get('slot_length_m', math.nan):6.3f} "
+            f"{c['depth']:5s} {c['gap_m']:4.2f} {c['side']:5s} "
+            f"{(c.get('planned_by') or 'none') if c.get('planned') else 'no path':10s} "
+            f"{c['verdict']:7s} {_fmt(c.get('gear_changes'), '5.0f'):>5s} "
+            f"{_fmt(c.get('time_to_park_s'), '5.1f'):>5s} "
+            f"{_fmt(None if lat is None else 1000 * lat, '6.1f'):>6s} "
+            f"{_fmt(None if clr is None else 1000 * clr, '6.1f'):>6s}")
+    lines.append("smallest passing d (every cell of that d passes, at most "
+                 f"{MAX_GEAR_CHANGES} gear changes):")
+    for key, d in result["smallest_passing_d_m"].items():
+        lines.append(f"  {key:32s} {'none' if d is None else f'{d:.3f} m'}")
+    return "\n".join(lines) + "\n"
