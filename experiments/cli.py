@@ -528,6 +528,10 @@ def build_parser() -> argparse.ArgumentParser:
     errors_arg(p)
     p.set_defaults(func=cmd_sweep)
 
+    from experiments import cli_matrix
+
+    cli_matrix.add_parser(sub, executor_args)
+
     p = sub.add_parser("replay", help="re-run one run of a campaign from its record",
                        allow_abbrev=False)
     p.add_argument("dir", metavar="DIR", help="the campaign folder")

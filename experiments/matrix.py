@@ -11,7 +11,9 @@ Axes (``parksuite matrix``):
   1.5 m for the paper car, scaled by L / 4.30 m for a smaller one; the start x is the
   gear-changes issue's rule (``Scenario.family_start``: the rear end ``e1`` ahead of the slot's
   front line);
-- side: ``right`` (the slot on the car's right) or ``left`` (the mirror image).
+- side: ``right`` (the slot on the car's right) or ``left`` (the mirror image);
+- kerb: the scenario's own, or with or without one (ISO 16787 tests both; without a kerb the
+  lateral criterion measures to the neighbours' side line).
 
 The goal is the scenario's rule for the slot (``Scenario.goal_source``): the margins where they
 fit, else the kerb-gap rule; where the goal comes from the kerb-gap rule the kerb-gap criteria
@@ -23,6 +25,7 @@ at which every cell of that d passes (null when none does).
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import time
 from collections.abc import Callable, Iterable
@@ -58,15 +61,19 @@ def gap_values(vehicle_length_m: float) -> list[float]:
     return [g * k for g in GAPS_PAPER_M]
 
 
+KERBS = ("own", "with", "without")
+
+
 def cell_scenario(base: Scenario, d_m: float, depth: str, gap_m: float, side: str,
-                  kerb: bool | None = None) -> Scenario:
+                  kerb: str = "own") -> Scenario:
     """The scenario of one cell: ``base`` with the slot L + d long, ``depth`` (``iso`` or
-    ``own``), the start ``gap_m`` beyond the parked row, on ``side``."""
+    ``own``), the start ``gap_m`` beyond the parked row, on ``side``, with the scenario's own
+    kerb or ``with`` / ``without`` one (ISO 16787 tests both)."""
     v = base.vehicle
     slot = dataclasses.replace(
         base.slot, length=v.length + d_m,
         depth=v.width + ISO_DEPTH_EXTRA_M if depth == "iso" else base.slot.depth,
-        kerb=base.slot.kerb if kerb is None else kerb)
+        kerb=base.slot.kerb if kerb == "own" else kerb == "with")
     sc = dataclasses.replace(base, slot=slot, start_xy=None, goal_xy=None, start_yaw=0.0,
                              side=side)
     x1 = sc.family_start[0]
@@ -88,7 +95,7 @@ class MatrixSpec:
     gaps: tuple[int, ...] = (0, 1, 2)  # indices into gap_values
     sides: tuple[str, ...] = ("right", "left")
     d_labels: tuple[str, ...] = ()  # empty: every d
-    kerb: bool | None = None  # None: the scenario's own
+    kerbs: tuple[str, ...] = ("own",)  # of KERBS
     seed: int = 0
 
 
@@ -102,17 +109,25 @@ def cells_of(spec: MatrixSpec) -> list[dict]:
         for label, d in d_values(length):
             if spec.d_labels and label not in spec.d_labels:
                 continue
-            for depth in spec.depths:
-                for gi in spec.gaps:
-                    for side in spec.sides:
-                        for planner in spec.planners:
-                            for ctrl in spec.controllers:
-                                cells.append({
-                                    "index": len(cells), "vehicle": veh, "d_label": label,
-                                    "d_m": d, "depth": depth, "gap_m": gaps[gi],
-                                    "side": side, "planner": planner, "controller": ctrl,
-                                    "sim": spec.sim, "kerb": spec.kerb, "seed": spec.seed})
+            for depth, kerb, gi, side, planner, ctrl in itertools.product(
+                    spec.depths, spec.kerbs, spec.gaps, spec.sides, spec.planners,
+                    spec.controllers):
+                cells.append({
+                    "index": len(cells), "vehicle": veh, "d_label": label, "d_m": d,
+                    "depth": depth, "kerb": kerb, "gap_m": gaps[gi], "side": side,
+                    "planner": planner, "controller": ctrl, "sim": spec.sim,
+                    "seed": spec.seed})
     return cells
+
+
+def geometry_batches(cells: list[dict]) -> list[list[dict]]:
+    """The cells grouped by slot and start (every planner and controller of one geometry in
+    one batch, so that ``search`` and ``search-raw`` share one search in the worker)."""
+    groups: dict[tuple, list[dict]] = {}
+    for c in cells:
+        key = (c["vehicle"], c["d_label"], c["depth"], c["kerb"], c["gap_m"], c["side"])
+        groups.setdefault(key, []).append(c)
+    return list(groups.values())
 
 
 def _steer_rate_peak(series: dict) -> float:
@@ -132,7 +147,7 @@ def run_cell(cell: dict, *, video: str | None = None) -> dict:
     sc = cell_scenario(base, cell["d_m"], cell["depth"], cell["gap_m"], cell["side"],
                        cell["kerb"])
     out = {**cell, "slot_length_m": sc.slot.length, "slot_depth_m": sc.slot.depth,
-           "kerb": sc.slot.kerb, "start": list(sc.start), "goal": list(sc.goal),
+           "has_kerb": sc.slot.kerb, "start": list(sc.start), "goal": list(sc.goal),
            "goal_source": sc.goal_source}
     tp = time.perf_counter()
     try:
@@ -217,13 +232,13 @@ def run_matrix(cells: list[dict], *, executor=None,
     ``{cells, smallest_passing_d_m}``."""
     records: list[dict] = []
     if executor is None:
-        for c in cells:
-            rec = run_cells([c])[0]
-            records.append(rec)
-            if on_cell:
-                on_cell(rec)
+        for batch in geometry_batches(cells):
+            for rec in run_cells(batch):
+                records.append(rec)
+                if on_cell:
+                    on_cell(rec)
     else:
-        for batch in executor.imap(run_cells, ([c] for c in cells), lost=lost_cells):
+        for batch in executor.imap(run_cells, geometry_batches(cells), lost=lost_cells):
             for rec in batch:
                 records.append(rec)
                 if on_cell:
@@ -246,6 +261,7 @@ def _fmt(v, spec: str) -> str:
 def matrix_text(result: dict) -> str:
     """One line per cell and the smallest passing d per combination."""
     lines = [f"{'vehicle/planner/controller':32s} {'d':>5s} {'slot m':>6s} {'depth':5s} "
+             f"{'kerb':7s} "
              f"{'gap':>4s} {'side':5s} {'planned':10s} {'verdict':7s} {'gears':>5s} "
              f"{'t s':>5s} {'lat mm':>6s} {'clr mm':>6s}"]
     for c in result["cells"]:
@@ -253,7 +269,7 @@ def matrix_text(result: dict) -> str:
         clr = c.get("min_clearance_m")
         lines.append(
             f"{combo_key(c):32s} {c['d_label']:>5s} {c.get('slot_length_m', math.nan):6.3f} "
-            f"{c['depth']:5s} {c['gap_m']:4.2f} {c['side']:5s} "
+            f"{c['depth']:5s} {c['kerb']:7s} {c['gap_m']:4.2f} {c['side']:5s} "
             f"{(c.get('planned_by') or 'none') if c.get('planned') else 'no path':10s} "
             f"{c['verdict']:7s} {_fmt(c.get('gear_changes'), '5.0f'):>5s} "
             f"{_fmt(c.get('time_to_park_s'), '5.1f'):>5s} "

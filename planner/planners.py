@@ -15,6 +15,7 @@ Every result offers what a tracking run needs: ``start``, ``start_yaw``, ``goal`
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -100,13 +101,19 @@ class SearchPlan:
         }
 
 
+@functools.lru_cache(maxsize=64)
+def _search(scenario: Scenario, start: tuple, goal: tuple, cfg: SearchConfig) -> SearchResult:
+    """The search, cached: ``search`` and ``search-raw`` of one scenario share it."""
+    return search(scenario, start, goal, cfg)
+
+
 def plan_search(scenario: Scenario, *, smoothed: bool = True, ds: float = 0.01,
                 config: SearchConfig | None = None) -> SearchPlan:
     """The search planner from the scenario's start (and heading) to its goal."""
     cfg = config or SearchConfig().for_scenario(scenario)
     start = (*scenario.start, scenario.start_yaw)
     goal = (*scenario.goal, 0.0)
-    res = search(scenario, start, goal, cfg)
+    res = _search(scenario, start, goal, cfg)
     segs: tuple[Segment, ...] = ()
     used: tuple[str, ...] = ()
     clr = None

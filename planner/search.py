@@ -6,8 +6,10 @@ The search runs over cells of (x, y, yaw, direction) on the car's own footprint 
 (:func:`planner.footprint.overlaps`, the outline grown by a clearance margin), expanding each
 node by arcs of one step length at a few steering levels in both directions. Every few
 expansions it tries an analytic Reeds-Shepp shot (:mod:`planner.reeds_shepp`) to the target; the
-first collision-free shot ends the search. Costs: path length, plus penalties for a change of
-direction (a gear change), for steering, and for a change of steering between pieces.
+first collision-free shot is a path; the search goes on for ``refine_expansions`` more (or until
+no open node can beat it) and returns the cheapest path it found. Costs: path length, plus
+penalties for a change of direction (a gear change), for steering, and for a change of steering
+between pieces.
 
 It searches the way *out* of the slot: from the parking goal to the start, where the open lane
 makes shots succeed early, then drives the result backwards (:func:`planner.arcs.reverse_arcs`):
@@ -80,6 +82,11 @@ class SearchConfig:
         Cost of a change of steering from full lock one way to the other between pieces, m.
     shot_every : int
         A Reeds-Shepp shot is tried every this many expansions (and at the first).
+    refine_expansions : int
+        Expansions spent after the first path looking for a cheaper one (the costs above,
+        gear changes inside the shots included); the cheapest path found is returned. Off by
+        default: on the matrix's short slots 1500 and 5000 more expansions found no path
+        with fewer gear changes and doubled the planning time.
     min_segment_m : float
         Shortest segment between cusps that a shot may create, m.
     max_expansions : int
@@ -90,13 +97,14 @@ class SearchConfig:
     xy_resolution_m: float = 0.10
     yaw_resolution_rad: float = math.radians(1.5)
     step_m: float = 0.20
-    steer_fraction: float = 0.90
+    steer_fraction: float = 0.80
     steer_levels: int = 7
-    margin_m: float = 0.02
+    margin_m: float = 0.05
     gear_cost_m: float = 5.0
     steer_cost: float = 0.2
     steer_change_cost_m: float = 0.5
     shot_every: int = 3
+    refine_expansions: int = 0
     min_segment_m: float = 0.10
     max_expansions: int = 20000
     max_time_s: float = 10.0
@@ -232,8 +240,23 @@ def search(scenario: Scenario, start: Pose, goal: Pose,
     tie = 0
     open_heap: list[tuple[float, int, _Node]] = [(heuristic(root), tie, start_node)]
     closed: set[tuple[int, int, int, int]] = set()
+    def shot_cost(node: _Node, arcs: list[Arc]) -> float:
+        g, d, k = node.g, node.direction, node.kappa
+        for a in arcs:
+            g += a.length * (1.0 + cfg.steer_cost * abs(a.kappa) / kmax)
+            if d and a.direction != d:
+                g += cfg.gear_cost_m
+            g += cfg.steer_change_cost_m * abs(a.kappa - k) / (2 * kmax)
+            d, k = a.direction, a.kappa
+        return g
+
+    best: tuple[float, list[Arc]] | None = None
+    stop_at = cfg.max_expansions
     expansions = 0
     while open_heap:
+        if best is not None and (expansions >= stop_at or open_heap[0][0] >= best[0]
+                                 or time.perf_counter() - t0 > cfg.max_time_s):
+            break
         if expansions >= cfg.max_expansions:
             return done(SearchStop.EXPANSION_LIMIT, expansions,
                         f"no path within {cfg.max_expansions} expansions")
@@ -248,9 +271,11 @@ def search(scenario: Scenario, start: Pose, goal: Pose,
         if expansions % cfg.shot_every == 0:
             arcs = shot(node)
             if arcs is not None:
-                exit_arcs = _chain(node) + arcs
-                return done(SearchStop.FOUND, expansions + 1, None,
-                            tuple(reverse_arcs(exit_arcs)))
+                cost = shot_cost(node, arcs)
+                if best is None:
+                    stop_at = min(cfg.max_expansions, expansions + cfg.refine_expansions)
+                if best is None or cost < best[0]:
+                    best = (cost, _chain(node) + arcs)
         expansions += 1
         for d in (1, -1):
             for kappa in levels:
@@ -273,6 +298,8 @@ def search(scenario: Scenario, start: Pose, goal: Pose,
                 tie += 1
                 heapq.heappush(open_heap, (g + heuristic(pose), tie,
                                            _Node(pose, d, float(kappa), g, node, arc)))
+    if best is not None:
+        return done(SearchStop.FOUND, expansions, None, tuple(reverse_arcs(best[1])))
     return done(SearchStop.EXHAUSTED, expansions,
                 f"every reachable cell was expanded ({expansions}) without a path")
 

@@ -171,7 +171,17 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
         if segmented:
             segment_of_row.append(reference.k)
         cmd = controller.step(seen)
-        row = [obs.t, obs.x, obs.y, obs.yaw, obs.v, cmd.speed, obs.steer, cmd.steer, delta_r,
+        v_cmd = cmd.speed
+        at_end = s_seen >= end_s and (not segmented or belief_ref.is_last)
+        if at_end:
+            # at (or past) the manoeuvre's end the car stops where it is: a command against
+            # the last segment's direction (a tracker correcting an overshoot) would be a gear
+            # change and a move of its own, so it is not driven. (At a cusp such a command is
+            # the next segment's direction: it is driven, and the gear change is the cusp's.)
+            direction = (belief_ref.active if segmented else belief_ref).direction
+            if v_cmd * direction < 0.0:
+                v_cmd = 0.0
+        row = [obs.t, obs.x, obs.y, obs.yaw, obs.v, v_cmd, obs.steer, cmd.steer, delta_r,
                lat, obs.yaw - yaw_r, obs.steer - delta_r, s, clr, cmd.solve_ms, not cmd.failed,
                cmd.solver_code, 0.0]  # the last: the PID's output, set below when it runs
         rows.append(row)
@@ -190,16 +200,15 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
                 f"the MPC solver failed on too many consecutive steps, up to t = {obs.t:.2f} s "
                 f"(last status: {cmd.solver_status})")
             break
-        at_end = s_seen >= end_s and (not segmented or belief_ref.is_last)
         if at_end and abs(seen.v) < limits.stop_speed_m_s:
             status, reason = Status.OK, None
             break
         if obs.t >= timeout:
             break
-        u = pid.step(cmd.speed, seen.v, dt)
+        u = pid.step(v_cmd, seen.v, dt)
         row[-1] = u
         drive, brake = split_longitudinal(u, seen.v)
-        if (at_end or at_cusp) and abs(cmd.speed) < 1e-3:
+        if (at_end or at_cusp) and abs(v_cmd) < 1e-3:
             drive, brake = 0.0, 1.0  # hold the car at the goal (or the cusp, until it stops)
         if actuators is None:
             plant.advance(cmd.steer, drive, brake, dt)
