@@ -141,6 +141,7 @@ class SearchResult:
     time_s: float
     reason: str | None = None
     config: SearchConfig = field(default_factory=SearchConfig)
+    cost: float = math.inf  # the path's cost (the costs of SearchConfig), m
 
     @property
     def found(self) -> bool:
@@ -182,9 +183,9 @@ def search(scenario: Scenario, start: Pose, goal: Pose,
             return False
         return not overlaps(v, boxes, x, y, yaw, cfg.margin_m).any()
 
-    def done(stop: SearchStop, n: int, why: str | None, arcs: tuple[Arc, ...] = ()
-             ) -> SearchResult:
-        return SearchResult(stop, arcs, n, time.perf_counter() - t0, why, cfg)
+    def done(stop: SearchStop, n: int, why: str | None, arcs: tuple[Arc, ...] = (),
+             cost: float = math.inf) -> SearchResult:
+        return SearchResult(stop, arcs, n, time.perf_counter() - t0, why, cfg, cost)
 
     for label, pose, stop in (("goal", goal, SearchStop.GOAL_BLOCKED),
                               ("start", start, SearchStop.START_BLOCKED)):
@@ -299,7 +300,7 @@ def search(scenario: Scenario, start: Pose, goal: Pose,
                 heapq.heappush(open_heap, (g + heuristic(pose), tie,
                                            _Node(pose, d, float(kappa), g, node, arc)))
     if best is not None:
-        return done(SearchStop.FOUND, expansions, None, tuple(reverse_arcs(best[1])))
+        return done(SearchStop.FOUND, expansions, None, tuple(reverse_arcs(best[1])), best[0])
     return done(SearchStop.EXHAUSTED, expansions,
                 f"every reachable cell was expanded ({expansions}) without a path")
 
