@@ -144,9 +144,10 @@ def run_cell(cell: dict, *, video: str | None = None) -> dict:
 
     t0 = time.perf_counter()
     base = load_scenario(cell["vehicle"])
-    sc = cell_scenario(base, cell["d_m"], cell["depth"], cell["gap_m"], cell["side"],
-                       cell["kerb"])
-    out = {**cell, "slot_length_m": sc.slot.length, "slot_depth_m": sc.slot.depth,
+    sc = base if cell.get("own_start") else cell_scenario(
+        base, cell["d_m"], cell["depth"], cell["gap_m"], cell["side"], cell["kerb"])
+    out = {**cell, "vehicle_length_m": sc.vehicle.length,
+           "slot_length_m": sc.slot.length, "slot_depth_m": sc.slot.depth,
            "has_kerb": sc.slot.kerb, "start": list(sc.start), "goal": list(sc.goal),
            "goal_source": sc.goal_source}
     tp = time.perf_counter()
@@ -193,7 +194,7 @@ def run_cells(cells: list[dict]) -> list[dict]:
     out = []
     for cell in cells:
         try:
-            out.append(run_cell(cell))
+            out.append(run_cell(cell, video=cell.get("video")))
         except Exception as exc:  # noqa: BLE001 - a crashing cell is data
             out.append({**cell, "planned": None, "status": "error", "passed": False,
                         "verdict": "fail", "reason": f"{type(exc).__name__}: {exc}",
@@ -269,7 +270,7 @@ def matrix_text(result: dict) -> str:
         clr = c.get("min_clearance_m")
         lines.append(
             f"{combo_key(c):32s} {c['d_label']:>5s} {c.get('slot_length_m', math.nan):6.3f} "
-            f"{c['depth']:5s} {c['kerb']:7s} {c['gap_m']:4.2f} {c['side']:5s} "
+            f"{c['depth']:5s} {c['kerb']:7s} {_fmt(c['gap_m'], '4.2f'):>4s} {c['side']:5s} "
             f"{(c.get('planned_by') or 'none') if c.get('planned') else 'no path':10s} "
             f"{c['verdict']:7s} {_fmt(c.get('gear_changes'), '5.0f'):>5s} "
             f"{_fmt(c.get('time_to_park_s'), '5.1f'):>5s} "
@@ -280,3 +281,65 @@ def matrix_text(result: dict) -> str:
     for key, d in result["smallest_passing_d_m"].items():
         lines.append(f"  {key:32s} {'none' if d is None else f'{d:.3f} m'}")
     return "\n".join(lines) + "\n"
+
+
+# --------------------------------------------------------------------------- main job
+
+VALIDATE_VEHICLES = ("paper", "apollo-kit")
+VALIDATE_PLANNERS = ("paper", "search-raw", "search")
+CONTINUITY_KEYS = ("verdict", "gear_changes", "time_to_park_s", "max_lateral_error_m",
+                   "mean_lateral_error_m", "max_steer_rate_rad_s", "standstill_steer_rad",
+                   "min_clearance_m")
+
+
+def continuity_cells(seed: int = 0) -> list[dict]:
+    """What curvature continuity buys: each car's own long slot (the built-in scenario, where
+    the paper's planner parks), from the same start, with the paper's curve, the raw search
+    and the smoothed search, in MuJoCo with MPC. Cells with the shape of :func:`run_cell`."""
+    out = []
+    for veh in VALIDATE_VEHICLES:
+        base = load_scenario(veh)
+        d = base.slot.length - base.vehicle.length
+        for planner in VALIDATE_PLANNERS:
+            out.append({"index": len(out), "vehicle": veh, "d_label": "own", "d_m": d,
+                        "depth": "own", "kerb": "own", "gap_m": None, "side": "right",
+                        "planner": planner, "controller": "mpc", "sim": "mujoco",
+                        "seed": seed, "own_start": True})
+    return out
+
+
+def validation_matrix(out: Path, fig: Path, *, executor, seed: int = 0, quick: bool = False,
+                      video: Path | None = None) -> dict:
+    """The main job's matrix: the paper car and the Apollo kit in MuJoCo with MPC, the ISO
+    depth, the first start gap, the right side, every d (``quick``: 2.7, iso and 0.8), with the
+    scenario's kerb; the paper car's ISO slot again without a kerb (ISO 16787 tests both), with
+    its video; and the continuity comparison on each car's own slot. Writes ``matrix.json``
+    and the figure."""
+    from experiments.plots import plot_matrix
+
+    spec = MatrixSpec(vehicles=VALIDATE_VEHICLES, planners=VALIDATE_PLANNERS,
+                      controllers=("mpc",), sim="mujoco", depths=("iso",), gaps=(0,),
+                      sides=("right",), kerbs=("own",), seed=seed,
+                      d_labels=("2.7", "iso", "0.8") if quick else ())
+    cells = cells_of(spec)
+    extra = cells_of(dataclasses.replace(spec, vehicles=("paper",), kerbs=("without",),
+                                         d_labels=("iso",)))
+    cont = continuity_cells(seed)
+    todo = cells + extra + cont
+    if video is not None:  # the ISO slot without a kerb, smoothed search, as it parks
+        todo.append({**next(c for c in extra if c["planner"] == "search"), "video": str(video)})
+    for k, c in enumerate(todo):
+        c["index"] = k
+    res = run_matrix(todo, executor=executor)
+    recs = res["cells"]  # in index order
+    main = recs[:len(cells)]
+    result = {"cells": main, "smallest_passing_d_m": smallest_passing(main),
+              "iso_without_kerb": recs[len(cells):len(cells) + len(extra)],
+              "continuity": recs[len(cells) + len(extra):len(cells) + len(extra) + len(cont)]}
+    if video is not None:
+        rec = recs[-1]
+        result["video"] = {"file": video.name, "kerb": rec["kerb"], "verdict": rec["verdict"],
+                           "gear_changes": rec["gear_changes"], "planned": rec.get("planned")}
+    write_matrix(result, out)
+    plot_matrix(main, fig)
+    return result

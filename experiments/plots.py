@@ -309,3 +309,33 @@ def plot_stop_map(result: dict, path: str | Path) -> Path:
     ax.set_title("stops that park (upper mark MPC, lower PP; green pass, red fail), MuJoCo")
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return _finish(fig, path)
+
+
+def plot_matrix(cells: list[dict], path: str | Path) -> Path:
+    """Gear changes and max tracking error against the slot's free length d, per car and
+    planner (filled marks pass, open ones fail; a cross at the bottom: no plan)."""
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    styles = {"paper": ("tab:blue", "o"), "search-raw": ("tab:orange", "s"),
+              "search": ("tab:green", "^")}
+    combos = sorted({(c["vehicle"], c["planner"]) for c in cells})
+    for veh, planner in combos:
+        colour, mark = styles.get(planner, ("0.3", "d"))
+        ls = "-" if veh == "paper" else "--"
+        rows = sorted((c for c in cells if (c["vehicle"], c["planner"]) == (veh, planner)),
+                      key=lambda c: c["d_m"] / c["vehicle_length_m"])
+        ratio = [c["d_m"] / c["vehicle_length_m"] for c in rows]
+        for ax, key, scale in ((ax1, "gear_changes", 1.0), (ax2, "max_lateral_error_m", 1e3)):
+            ys = [np.nan if c.get(key) is None else c[key] * scale for c in rows]
+            ax.plot(ratio, ys, ls=ls, color=colour, lw=1, label=f"{veh}, {planner}")
+            for r, y, c in zip(ratio, ys, rows, strict=True):
+                if c.get("planned"):
+                    ax.plot(r, y, mark, color=colour, mfc=colour if c["passed"] else "white")
+                elif key == "gear_changes":
+                    ax.plot(r, 0, "x", color=colour)
+    ax1.axhline(8, color="r", ls=":", label="GB/T 41630-2022 limit (8)")
+    ax1.set_ylabel("gear changes")
+    ax2.set_ylabel("max lateral error (mm)")
+    ax2.set_xlabel("slot free length d / car length L (slot = L + d)")
+    ax1.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax1.set_title("test matrix in MuJoCo, MPC (filled: pass, open: fail, x: no plan)")
+    return _finish(fig, path)

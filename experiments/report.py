@@ -445,12 +445,18 @@ def render_report(results: dict) -> str:
         lines += _start_map(results["start_map"])
     if "stops" in results:
         lines += _stops(results["stops"])
+    if "matrix" in results:
+        from experiments.report_matrix import matrix_section
+
+        lines += matrix_section(results["matrix"])
     pending = [k for k, _ in sections if k not in results] + [
         k for k in ("mujoco", "apollo_kit", "friction", "verdicts", "real_car", "campaign",
-                    "start_map", "stops") if k not in results]
+                    "start_map", "stops", "matrix") if k not in results]
     if pending:
         lines += [f"Pending stages: {', '.join(pending)}.", ""]
     if results.get("stages"):
         lines += ["Stage times (s): " + ", ".join(f"{k} {v}" for k, v in
-                                                  results["stages"].items()), ""]
+                                                  results["stages"].items())
+                  + (f"; total wall time {results['wall_s']} s (the first ten stages run in "
+                     "two lanes side by side)" if "wall_s" in results else ""), ""]
     return "\n".join(lines) + "\n"

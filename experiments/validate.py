@@ -36,6 +36,7 @@ PAPER_W1 = PAPER["w1"]
 REAL_CAR_SEEDS = 30  # runs per controller under apollo-kit-real
 CAMPAIGN_RUNS = 200  # parameter samples per scenario in the campaign stage (each MPC and PP)
 SOURCE_SEEDS = 8  # runs per error source alone (MPC) in the breakdown
+STOP_XS = 8  # stop positions along the lane per lateral gap in the stops stage
 
 
 @dataclasses.dataclass(frozen=True)
@@ -126,6 +127,22 @@ def _stop_cells(batch: list[tuple]) -> list[dict]:
     return out
 
 
+def _lane(batch: list[tuple]) -> list[tuple[str, dict | None, float | str]]:
+    """Run one lane of stages in this (worker) process, for :meth:`Validation.run`. A stage
+    that raises ends the lane: its entry is (name, None, the error), the stages before it are
+    kept."""
+    out: list[tuple[str, dict | None, float | str]] = []
+    for folder, seed, quick, video, names in batch:
+        val = Validation(folder, seed=seed, quick=quick, video=video)
+        for name in names:
+            try:
+                out += val.run_stages((name,))
+            except Exception as exc:  # noqa: BLE001 - reported by the driver after saving
+                out.append((name, None, f"{type(exc).__name__}: {exc}"))
+                break
+    return out
+
+
 def _lost_piece(batch: list, reason: str):
     raise RuntimeError(f"a validation worker died: {reason}")
 
@@ -146,21 +163,52 @@ class Validation:
     def fig(self, name: str) -> Path:
         return self.fig_dir / name
 
-    def run(self) -> dict:
-        stages = [("planner", self.stage_planner), ("vehicle", self.stage_vehicle),
-                  ("tracking", self.stage_tracking), ("steer_rate", self.stage_steer_rate),
-                  ("start_errors", self.stage_start_errors),
-                  ("max_vehicle", self.stage_max_vehicle), ("mujoco", self.stage_mujoco),
-                  ("apollo_kit", self.stage_apollo_kit), ("friction", self.stage_friction),
-                  ("verdicts", self.stage_verdicts), ("real_car", self.stage_real_car),
-                  ("campaign", self.stage_campaign), ("start_map", self.stage_start_map),
-                  ("stops", self.stage_stops)]
-        for name, fn in stages:
+    # stages that use one core each run side by side in two worker processes (``LANES``, in
+    # order within a lane; ``vehicle`` reads ``planner``'s results); the rest, which spread
+    # their runs over every core themselves or read the lanes' results, run after them
+    LANES = (("planner", "vehicle", "tracking", "steer_rate", "start_errors"),
+             ("max_vehicle", "mujoco", "apollo_kit", "friction"))
+    AFTER = ("verdicts", "real_car", "campaign", "start_map", "stops", "matrix")
+
+    def run_stages(self, names: tuple[str, ...]) -> list[tuple[str, dict, float]]:
+        """Run the named stages here, in order: (name, result, seconds) each."""
+        out = []
+        for name in names:
             t0 = time.perf_counter()
+            self.results[name] = getattr(self, f"stage_{name}")()
+            out.append((name, self.results[name], round(time.perf_counter() - t0, 2)))
+        return out
+
+    def run(self) -> dict:
+        from experiments.executors import LocalExecutor
+
+        t0 = time.perf_counter()
+        self.log("stages " + " | ".join(", ".join(lane) for lane in self.LANES)
+                 + " (side by side) ...")
+        done: dict[str, tuple[dict, float]] = {}
+        errors = []
+        with LocalExecutor(workers=len(self.LANES)) as ex:
+            for batch in ex.imap(_lane, ([(str(self.out), self.seed, self.quick, self.video,
+                                           lane)] for lane in self.LANES), lost=_lost_piece):
+                for name, res, secs in batch:
+                    if res is None:
+                        errors.append(f"stage {name}: {secs}")
+                    else:
+                        done[name] = (res, secs)  # type: ignore[assignment]
+        for lane in self.LANES:
+            for name in lane:
+                if name in done:
+                    self.results[name], self.results["stages"][name] = done[name]
+        self.save()  # what finished is kept, whatever failed
+        if errors:
+            raise RuntimeError("; ".join(errors))
+        for name in self.AFTER:
             self.log(f"stage {name} ...")
-            self.results[name] = fn()
-            self.results["stages"][name] = round(time.perf_counter() - t0, 2)
+            (_, _, secs), = self.run_stages((name,))
+            self.results["stages"][name] = secs
             self.save()
+        self.results["wall_s"] = round(time.perf_counter() - t0, 2)
+        self.save()
         return self.results
 
     def save(self) -> None:
@@ -516,7 +564,7 @@ class Validation:
 
         sc = self.paper
         xs = np.linspace(-sc.slot.neighbour_length / 2, sc.slot.length + 10.0,
-                         6 if self.quick else 12).tolist()
+                         6 if self.quick else STOP_XS).tolist()
         gaps = [0.5, 1.0, 1.5]
         jobs = [(x, sc.slot.depth + g + sc.vehicle.width / 2, g, self.seed)
                 for g in gaps for x in xs]
@@ -548,6 +596,19 @@ class Validation:
             out["video"] = {"file": "paper_behind_mpc.mp4", "verdict": res.verdict.to_dict()[
                 "verdict"], "gear_changes": res.metrics["gear_changes"]}
         return out
+
+    def stage_matrix(self) -> dict:
+        """The parking test matrix (slot length L + d down to L + 0.4 m, ISO depth) for the
+        paper car and the Apollo kit with the paper's planner and the search, raw and
+        smoothed; the ISO slot without a kerb; and the continuity comparison."""
+        from experiments.executors import LocalExecutor
+        from experiments.matrix import validation_matrix
+
+        with LocalExecutor() as ex:
+            return validation_matrix(self.out / "matrix", self.fig("matrix_iso.png"),
+                                     executor=ex, seed=self.seed, quick=self.quick,
+                                     video=self.out / "iso_search_mpc.mp4" if self.video
+                                     else None)
 
     def stage_real_car(self) -> dict:
         """The Apollo kit in MuJoCo under ``apollo-kit-real`` (MPC and PP, each with and without

@@ -17,7 +17,7 @@ from models.criteria import gear_changes
 from planner.annealing import AnnealResult, anneal
 from planner.approach import ApproachInfo, plan_approach
 from planner.curves import Hybrid, PlannerError, Quintic, Sigmoid, curvature
-from planner.footprint import Clearance, clearance
+from planner.footprint import Clearance, clearance, overlaps
 from planner.path import Path, sample_path
 from planner.segments import Segment
 
@@ -301,12 +301,17 @@ class StartRange:
                 "resolution_m": self.resolution_m}
 
 
-def start_check(scenario: Scenario, x1: float, y1: float, w1: float | None = None
+def start_check(scenario: Scenario, x1: float, y1: float, w1: float | None = None, *,
+                always_clearance: bool = True
                 ) -> tuple[str | None, Hybrid | None, float, Clearance | None]:
     """Check one start: (failing constraint or None, hybrid, k_max, clearance).
 
     The blend is ``w1`` if given, else that start's optimal w1 (exact minimiser of J1). Same
-    grids as :func:`plan` (J1 on ``N_GRID`` points, the path at 1 cm).
+    grids as :func:`plan` (J1 on ``N_GRID`` points, the path at 1 cm). Without
+    ``always_clearance`` only the verdict is computed (clearance None): a start that fails on
+    curvature is not checked for obstacles, and the obstacle check is the overlap test
+    (:func:`planner.footprint.overlaps`, which agrees with the clearance's sign), at about
+    half the cost.
     """
     goal = scenario.goal
     try:
@@ -318,7 +323,12 @@ def start_check(scenario: Scenario, x1: float, y1: float, w1: float | None = Non
         w1, _ = obj.minimise_exact()
     hybrid = Hybrid(f, g, w1)
     kmax = obj.kappa_max(w1)
+    if kmax > scenario.vehicle.kappa_limit and not always_clearance:
+        return "curvature", hybrid, kmax, None
     path = sample_path(hybrid, x1, goal[0])
+    if not always_clearance:  # the verdict only: the separating-axis overlap test
+        hit = overlaps(scenario.vehicle, scenario.obstacles(), path.x, path.y, path.yaw).any()
+        return ("obstacle" if hit else None), hybrid, kmax, None
     clr = clearance(scenario.vehicle, scenario.obstacles(), path.x, path.y, path.yaw)
     if kmax > scenario.vehicle.kappa_limit:
         return "curvature", hybrid, kmax, clr
@@ -360,7 +370,7 @@ def start_feasibility(scenario: Scenario, x1: float, y1: float,
                       w1: float | None = None) -> str | None:
     """None when the start (x1, y1) gives a feasible hybrid path; otherwise the failing
     constraint (see :func:`start_check`)."""
-    return start_check(scenario, x1, y1, w1)[0]
+    return start_check(scenario, x1, y1, w1, always_clearance=False)[0]
 
 
 def scan_start_range(scenario: Scenario, *, resolution: float = 1e-3,

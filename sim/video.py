@@ -17,7 +17,7 @@ import mujoco  # noqa: E402
 from planner import PlanResult  # noqa: E402
 
 FRAME_SIZE = (640, 480)  # px, width x height
-FPS = 30  # frames per second of simulated time
+FPS = 20  # frames per second of simulated time (rendering on the CPU costs ~40 ms a frame)
 
 
 class Video:

@@ -38,13 +38,15 @@ def test_report_and_results(quick):
 def test_interrupted_run_keeps_finished_stages(tmp_path, monkeypatch):
     val = Validation(tmp_path, quick=True, video=False)
 
-    def boom():
+    def boom(self):
         raise RuntimeError("stopped")
 
-    monkeypatch.setattr(val, "stage_tracking", boom)
-    with pytest.raises(RuntimeError):
+    # on the class: the lanes run in forked worker processes
+    monkeypatch.setattr(Validation, "stage_tracking", boom)
+    with pytest.raises(RuntimeError, match="stage tracking"):
         val.run()
     res = json.loads((tmp_path / "results.json").read_text())
     assert "planner" in res and "vehicle" in res and "tracking" not in res
+    assert "mujoco" in res  # the other lane finished and is kept
     assert "Pending stages: tracking" in (tmp_path / "report.md").read_text()
     assert not list(tmp_path.glob(".results.json*"))
