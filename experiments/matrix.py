@@ -308,13 +308,20 @@ def continuity_cells(seed: int = 0) -> list[dict]:
     return out
 
 
-def validation_matrix(out: Path, fig: Path, *, executor, seed: int = 0, quick: bool = False,
-                      video: Path | None = None) -> dict:
+def iso_cell(seed: int = 0) -> dict:
+    """The paper car's ISO 16787 slot without a kerb, smoothed search, MPC, MuJoCo: the cell
+    of the main job's video."""
+    return cells_of(MatrixSpec(vehicles=("paper",), planners=("search",), sim="mujoco",
+                               depths=("iso",), gaps=(0,), sides=("right",),
+                               kerbs=("without",), d_labels=("iso",), seed=seed))[0]
+
+
+def validation_matrix(out: Path, fig: Path, *, executor, seed: int = 0,
+                      quick: bool = False) -> dict:
     """The main job's matrix: the paper car and the Apollo kit in MuJoCo with MPC, the ISO
     depth, the first start gap, the right side, every d (``quick``: 2.7, iso and 0.8), with the
-    scenario's kerb; the paper car's ISO slot again without a kerb (ISO 16787 tests both), with
-    its video; and the continuity comparison on each car's own slot. Writes ``matrix.json``
-    and the figure."""
+    scenario's kerb; the paper car's ISO slot again without a kerb (ISO 16787 tests both); and
+    the continuity comparison on each car's own slot. Writes ``matrix.json`` and the figure."""
     from experiments.plots import plot_matrix
 
     spec = MatrixSpec(vehicles=VALIDATE_VEHICLES, planners=VALIDATE_PLANNERS,
@@ -326,20 +333,13 @@ def validation_matrix(out: Path, fig: Path, *, executor, seed: int = 0, quick: b
                                          d_labels=("iso",)))
     cont = continuity_cells(seed)
     todo = cells + extra + cont
-    if video is not None:  # the ISO slot without a kerb, smoothed search, as it parks
-        todo.append({**next(c for c in extra if c["planner"] == "search"), "video": str(video)})
     for k, c in enumerate(todo):
         c["index"] = k
-    res = run_matrix(todo, executor=executor)
-    recs = res["cells"]  # in index order
+    recs = run_matrix(todo, executor=executor)["cells"]  # in index order
     main = recs[:len(cells)]
     result = {"cells": main, "smallest_passing_d_m": smallest_passing(main),
               "iso_without_kerb": recs[len(cells):len(cells) + len(extra)],
-              "continuity": recs[len(cells) + len(extra):len(cells) + len(extra) + len(cont)]}
-    if video is not None:
-        rec = recs[-1]
-        result["video"] = {"file": video.name, "kerb": rec["kerb"], "verdict": rec["verdict"],
-                           "gear_changes": rec["gear_changes"], "planned": rec.get("planned")}
+              "continuity": recs[len(cells) + len(extra):]}
     write_matrix(result, out)
     plot_matrix(main, fig)
     return result

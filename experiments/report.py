@@ -448,7 +448,7 @@ def render_report(results: dict) -> str:
     if "matrix" in results:
         from experiments.report_matrix import matrix_section
 
-        lines += matrix_section(results["matrix"])
+        lines += matrix_section(results["matrix"], results.get("iso_video"))
     pending = [k for k, _ in sections if k not in results] + [
         k for k in ("mujoco", "apollo_kit", "friction", "verdicts", "real_car", "campaign",
                     "start_map", "stops", "matrix") if k not in results]

@@ -25,7 +25,7 @@ def _why(c: dict) -> str:
     return ", ".join(failed) if failed else ""
 
 
-def matrix_section(r: dict) -> list[str]:
+def matrix_section(r: dict, video: dict | None = None) -> list[str]:
     cells = r["cells"]
     vehicles = list(dict.fromkeys(c["vehicle"] for c in cells))
     planners = list(dict.fromkeys(c["planner"] for c in cells))
@@ -75,11 +75,11 @@ def matrix_section(r: dict) -> list[str]:
                       "touches too); a car whose overhangs pass over the kerb would have more "
                       "room.", ""]
     lines += ["![gear changes and tracking error against d](figures/matrix_iso.png)", ""]
-    if "video" in r:
-        v = r["video"]
-        lines += [f"Video: [`{v['file']}`]({v['file']}) (paper car, ISO slot {v['kerb']} kerb, "
-                  f"smoothed search, MPC: {v['verdict']}, {v['gear_changes']:.0f} gear "
-                  "changes).", ""]
+    if video and video.get("file"):
+        gears = video.get("gear_changes")
+        lines += [f"Video: [`{video['file']}`]({video['file']}) (paper car, ISO slot "
+                  f"{video['kerb']} kerb, smoothed search, MPC: {video['verdict']}"
+                  + (f", {gears:.0f} gear changes" if gears is not None else "") + ").", ""]
     cont = r.get("continuity") or []
     if cont:
         lines += ["### What curvature continuity buys", "",

@@ -166,9 +166,11 @@ class Validation:
     # stages that use one core each run side by side in two worker processes (``LANES``, in
     # order within a lane; ``vehicle`` reads ``planner``'s results); the rest, which spread
     # their runs over every core themselves or read the lanes' results, run after them
-    LANES = (("planner", "vehicle", "tracking", "steer_rate", "start_errors"),
+    # (rendering happens in the lanes or last: a process that has rendered holds GL threads,
+    # and a pool forked from it must not render)
+    LANES = (("planner", "vehicle", "tracking", "steer_rate", "start_errors", "iso_video"),
              ("max_vehicle", "mujoco", "apollo_kit", "friction"))
-    AFTER = ("verdicts", "real_car", "campaign", "start_map", "stops", "matrix")
+    AFTER = ("verdicts", "real_car", "campaign", "start_map", "matrix", "stops")
 
     def run_stages(self, names: tuple[str, ...]) -> list[tuple[str, dict, float]]:
         """Run the named stages here, in order: (name, result, seconds) each."""
@@ -606,9 +608,19 @@ class Validation:
 
         with LocalExecutor() as ex:
             return validation_matrix(self.out / "matrix", self.fig("matrix_iso.png"),
-                                     executor=ex, seed=self.seed, quick=self.quick,
-                                     video=self.out / "iso_search_mpc.mp4" if self.video
-                                     else None)
+                                     executor=ex, seed=self.seed, quick=self.quick)
+
+    def stage_iso_video(self) -> dict:
+        """The paper car parking in the ISO 16787 slot (no kerb), smoothed search, MPC, in
+        MuJoCo, rendered (with ``video``; else the run alone)."""
+        from experiments.matrix import iso_cell, run_cell
+
+        name = "iso_search_mpc.mp4"
+        rec = run_cell(iso_cell(self.seed), video=str(self.out / name) if self.video else None)
+        return {"file": name if self.video else None, "kerb": rec["kerb"],
+                "verdict": rec["verdict"], "gear_changes": rec["gear_changes"],
+                "planned": rec.get("planned"), "slot_length_m": rec["slot_length_m"],
+                "max_lateral_error_m": rec.get("max_lateral_error_m")}
 
     def stage_real_car(self) -> dict:
         """The Apollo kit in MuJoCo under ``apollo-kit-real`` (MPC and PP, each with and without
