@@ -137,7 +137,7 @@ def _steer_rate_peak(series: dict) -> float:
     return float(np.max(np.abs(np.diff(st)) / np.maximum(np.diff(t), 1e-9)))
 
 
-def run_cell(cell: dict, *, video: str | None = None) -> dict:
+def run_cell(cell: dict, *, video: str | None = None, video_fps: float | None = None) -> dict:
     """Plan and track one cell: its record (JSON-safe)."""
     from planner.planners import plan_with
     from sim import track
@@ -170,7 +170,7 @@ def run_cell(cell: dict, *, video: str | None = None) -> dict:
                plan_kappa_max=plan.kappa_max,
                smoothing=list(getattr(plan, "smoothing", ())) or None,
                expansions=plan.search.expansions if hasattr(plan, "search") else None)
-    options = {"video": video, "seed": cell["seed"]} if video else None
+    options = {"video": video, "seed": cell["seed"], "video_fps": video_fps} if video else None
     res = track(sc, cell["controller"], sim=cell["sim"], plan_result=plan, seed=cell["seed"],
                 plant_options=options)
     m = res.metrics

@@ -36,7 +36,8 @@ PAPER_W1 = PAPER["w1"]
 REAL_CAR_SEEDS = 30  # runs per controller under apollo-kit-real
 CAMPAIGN_RUNS = 200  # parameter samples per scenario in the campaign stage (each MPC and PP)
 SOURCE_SEEDS = 8  # runs per error source alone (MPC) in the breakdown
-STOP_XS = 8  # stop positions along the lane per lateral gap in the stops stage
+STOP_XS = 6  # stop positions along the lane per lateral gap in the stops stage
+ISO_VIDEO_FPS = 10.0  # frames per second of simulated time of the ISO slot's video
 
 
 @dataclasses.dataclass(frozen=True)
@@ -616,7 +617,9 @@ class Validation:
         from experiments.matrix import iso_cell, run_cell
 
         name = "iso_search_mpc.mp4"
-        rec = run_cell(iso_cell(self.seed), video=str(self.out / name) if self.video else None)
+        # 10 frames/s: a manoeuvre of five gear changes runs 18 s, and each frame costs ~40 ms
+        rec = run_cell(iso_cell(self.seed), video=str(self.out / name) if self.video else None,
+                       video_fps=ISO_VIDEO_FPS)
         return {"file": name if self.video else None, "kerb": rec["kerb"],
                 "verdict": rec["verdict"], "gear_changes": rec["gear_changes"],
                 "planned": rec.get("planned"), "slot_length_m": rec["slot_length_m"],

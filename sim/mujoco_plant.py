@@ -64,6 +64,8 @@ class MujocoPlant:
     video : str, optional
         MP4 path; rendered off-screen (:mod:`sim.video`) with ``camera``.
     camera : "top" or "chase"
+    video_fps : float
+        Frames per second of simulated time in the video (default :data:`sim.video.FPS`).
     seed : int
         Seeds the tiny initial perturbation of the wheel spin (kept for determinism checks).
     timestep : float, optional
@@ -91,7 +93,8 @@ class MujocoPlant:
                  start: tuple[float, float, float], *, video: str | None = None,
                  camera: str = "top", seed: int = 0, timestep: float | None = None,
                  model: mujoco.MjModel | None = None, progress: bool = False,
-                 vehicle_errors: VehicleErrors | None = None, road: Road | None = None) -> None:
+                 vehicle_errors: VehicleErrors | None = None, road: Road | None = None,
+                 video_fps: float | None = None) -> None:
         self.scenario, self.vehicle = scenario, scenario.vehicle
         self.m = copy.copy(model) if model is not None else load_model(scenario)
         if timestep is not None:
@@ -167,7 +170,7 @@ class MujocoPlant:
         if video:
             from sim.video import Video
 
-            self._video = Video(self, video, camera, plan_result, progress)
+            self._video = Video(self, video, camera, plan_result, progress, fps=video_fps)
 
     # ------------------------------------------------------------------ setup
     def _place(self, start: tuple[float, float, float], seed: int) -> None:

@@ -24,9 +24,10 @@ class Video:
     """Off-screen MP4 of the run, with the planned path and the driven trace drawn."""
 
     def __init__(self, plant, path: str, camera: str, plan_result: PlanResult,
-                 progress: bool) -> None:
+                 progress: bool, fps: float | None = None) -> None:
         import imageio.v2 as imageio
 
+        self.fps = fps or FPS
         self.plant, self.path, self.camera = plant, str(path), camera
         try:
             self.renderer = mujoco.Renderer(plant.m, FRAME_SIZE[1], FRAME_SIZE[0],
@@ -35,7 +36,7 @@ class Video:
             raise gl.renderer_error(exc) from None
         Path(self.path).parent.mkdir(parents=True, exist_ok=True)
         self._tmp = str(Path(self.path).with_name(f".{Path(self.path).stem}.partial.mp4"))
-        self.writer = imageio.get_writer(self._tmp, fps=FPS, codec="libx264", quality=7,
+        self.writer = imageio.get_writer(self._tmp, fps=self.fps, codec="libx264", quality=7,
                                          macro_block_size=8)
         z = 0.02
         pts = []
@@ -96,7 +97,7 @@ class Video:
                 self._line(scn, a, b, (1.0, 0.55, 0.0, 1.0), 1.5 * w)
         self.writer.append_data(self.renderer.render())
         self.frames += 1
-        self.next_frame += 1.0 / FPS
+        self.next_frame += 1.0 / self.fps
         if self.bar is not None:
             self.bar.update(1)
 
