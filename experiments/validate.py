@@ -37,7 +37,8 @@ REAL_CAR_SEEDS = 30  # runs per controller under apollo-kit-real
 CAMPAIGN_RUNS = 200  # parameter samples per scenario in the campaign stage (each MPC and PP)
 SOURCE_SEEDS = 8  # runs per error source alone (MPC) in the breakdown
 STOP_XS = 6  # stop positions along the lane per lateral gap in the stops stage
-ISO_VIDEO_FPS = 10.0  # frames per second of simulated time of the ISO slot's video
+VIDEO_FPS_LONG = 10.0  # frames/s of the videos of manoeuvres with cusps (18-25 s of simulated
+#                        time; a frame costs ~40 ms to render on the CPU)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -170,7 +171,7 @@ class Validation:
     # (rendering happens in the lanes or last: a process that has rendered holds GL threads,
     # and a pool forked from it must not render)
     LANES = (("planner", "vehicle", "tracking", "steer_rate", "start_errors", "iso_video"),
-             ("max_vehicle", "mujoco", "apollo_kit", "friction"))
+             ("max_vehicle", "mujoco", "apollo_kit", "friction", "behind_video"))
     AFTER = ("verdicts", "real_car", "campaign", "start_map", "matrix", "stops")
 
     def run_stages(self, names: tuple[str, ...]) -> list[tuple[str, dict, float]]:
@@ -592,13 +593,20 @@ class Validation:
                       "standstill_steer_max_rad": max(
                           (r["standstill_steer_rad"] for r in runs), default=None)}
         plots.plot_stop_map(out, self.fig("stops_paper.png"))
-        if self.video:
-            behind = get_scenario("paper-behind")
-            res = track(behind, "mpc", sim="mujoco", seed=self.seed,
-                        plant_options={"video": str(self.out / "paper_behind_mpc.mp4")})
-            out["video"] = {"file": "paper_behind_mpc.mp4", "verdict": res.verdict.to_dict()[
-                "verdict"], "gear_changes": res.metrics["gear_changes"]}
+        if self.results.get("behind_video"):
+            out["video"] = self.results["behind_video"]
         return out
+
+    def stage_behind_video(self) -> dict:
+        """``paper-behind`` (stopped beside the car behind the slot) parked with MPC in MuJoCo
+        and rendered (the stops section's video; run in a lane, see :attr:`LANES`)."""
+        if not self.video:
+            return {}
+        name = "paper_behind_mpc.mp4"
+        res = track(get_scenario("paper-behind"), "mpc", sim="mujoco", seed=self.seed,
+                    plant_options={"video": str(self.out / name), "video_fps": VIDEO_FPS_LONG})
+        return {"file": name, "verdict": res.verdict.to_dict()["verdict"],
+                "gear_changes": res.metrics["gear_changes"]}
 
     def stage_matrix(self) -> dict:
         """The parking test matrix (slot length L + d down to L + 0.4 m, ISO depth) for the
@@ -617,9 +625,8 @@ class Validation:
         from experiments.matrix import iso_cell, run_cell
 
         name = "iso_search_mpc.mp4"
-        # 10 frames/s: a manoeuvre of five gear changes runs 18 s, and each frame costs ~40 ms
         rec = run_cell(iso_cell(self.seed), video=str(self.out / name) if self.video else None,
-                       video_fps=ISO_VIDEO_FPS)
+                       video_fps=VIDEO_FPS_LONG)
         return {"file": name if self.video else None, "kerb": rec["kerb"],
                 "verdict": rec["verdict"], "gear_changes": rec["gear_changes"],
                 "planned": rec.get("planned"), "slot_length_m": rec["slot_length_m"],
