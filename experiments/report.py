@@ -212,7 +212,8 @@ def _video(r: dict) -> str:
     v = r.get("video")
     if not v:
         return ""
-    return (f" Video `{v['path']}`: {v['frames']} frames at 640x480, 30 fps, run and rendered "
+    return (f" Video `{v['path']}`: {v['frames']} frames at 640x480, {v.get('fps', 30):g} fps, "
+            "run and rendered "
             f"in {v['wall_s']:.1f} s ({v['frames_per_s']:.1f} frames/s including the physics).")
 
 

@@ -36,7 +36,7 @@ PAPER_W1 = PAPER["w1"]
 REAL_CAR_SEEDS = 30  # runs per controller under apollo-kit-real
 CAMPAIGN_RUNS = 200  # parameter samples per scenario in the campaign stage (each MPC and PP)
 SOURCE_SEEDS = 8  # runs per error source alone (MPC) in the breakdown
-STOP_XS = 6  # stop positions along the lane per lateral gap in the stops stage
+STOP_XS = 12  # stop positions along the lane per lateral gap in the stops stage
 VIDEO_FPS_LONG = 10.0  # frames/s of the videos of manoeuvres with cusps (18-25 s of simulated
 #                        time; a frame costs ~40 ms to render on the CPU)
 
@@ -407,8 +407,10 @@ class Validation:
             res = track(sc, "mpc", sim="mujoco", plan_result=pr,
                         plant_options={"video": str(self.out / video_name), "camera": "top"})
             wall = time.perf_counter() - t0
-            frames = math.floor((res.series["t"][-1] + 0.05) * 30) + 1
-            out["video"] = {"path": video_name, "frames": frames, "wall_s": wall,
+            from sim.video import FPS
+
+            frames = math.floor((res.series["t"][-1] + 0.05) * FPS) + 1
+            out["video"] = {"path": video_name, "frames": frames, "fps": FPS, "wall_s": wall,
                             "frames_per_s": frames / wall, "status": res.status.value}
         return out
 
