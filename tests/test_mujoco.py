@@ -252,9 +252,11 @@ def test_video_decodes_with_expected_frames(tmp_path):
     frames = iio.imread(out, index=None)
     duration = res.series["t"][-1] + 0.05  # the last control period is simulated too
     assert frames.shape[1:] == (480, 640, 3)
-    assert abs(frames.shape[0] - (math.floor(duration * 30) + 1)) <= 2
+    from sim.video import FPS
+
+    assert abs(frames.shape[0] - (math.floor(duration * FPS) + 1)) <= 2
     # not blank: each frame has contrast, and the car moves between first and last
-    assert min(f.std() for f in frames[::30]) > 10
+    assert min(f.std() for f in frames[::20]) > 10
     assert np.abs(frames[0].astype(float) - frames[-1].astype(float)).mean() > 1
     assert not list(tmp_path.glob(".*partial*"))
 
