@@ -225,13 +225,19 @@ def clearance_bruteforce(vehicle: Vehicle, box: Box, x: float, y: float, yaw: fl
     return False, float(np.hypot(dx, dy).min())
 
 
-def overlaps(vehicle: Vehicle, obstacles: Sequence[Box], x: np.ndarray, y: np.ndarray,
-             yaw: np.ndarray, margin: float = 0.0) -> np.ndarray:
+def box_array(obstacles: Sequence[Box]) -> np.ndarray:
+    """Obstacles as rows (centre x, centre y, half width, half height), m, for :func:`overlaps`."""
+    return np.array([[(o.xmin + o.xmax) / 2, (o.ymin + o.ymax) / 2, (o.xmax - o.xmin) / 2,
+                      (o.ymax - o.ymin) / 2] for o in obstacles])
+
+
+def overlaps(vehicle: Vehicle, obstacles: Sequence[Box] | np.ndarray, x: np.ndarray,
+             y: np.ndarray, yaw: np.ndarray, margin: float = 0.0) -> np.ndarray:
     """Whether the car outline grown by ``margin`` (m, on every side) overlaps any obstacle at
     each rear-axle pose: the separating-axis test of a rectangle against axis-aligned boxes
     (four axes each), vectorised over poses and boxes. The search planner's collision check;
     exact for rectangles, so it agrees with :func:`clearance` (``min_clearance_m < margin``
-    where they do not overlap)."""
+    where they do not overlap). ``obstacles`` may be :func:`box_array`'s rows."""
     x, y, yaw = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw))
     c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
     front, rear = vehicle.wheelbase + vehicle.front_overhang, vehicle.rear_overhang
@@ -239,8 +245,7 @@ def overlaps(vehicle: Vehicle, obstacles: Sequence[Box], x: np.ndarray, y: np.nd
     b = 0.5 * vehicle.width + margin  # half width, m
     off = 0.5 * (front - rear)  # body centre ahead of the rear axle, m
     cx, cy = x[:, None] + off * c, y[:, None] + off * s
-    boxes = np.array([[(o.xmin + o.xmax) / 2, (o.ymin + o.ymax) / 2, (o.xmax - o.xmin) / 2,
-                       (o.ymax - o.ymin) / 2] for o in obstacles])
+    boxes = obstacles if isinstance(obstacles, np.ndarray) else box_array(obstacles)
     qx, qy, hx, hy = (boxes[None, :, i] for i in range(4))
     dx, dy = cx - qx, cy - qy
     ac, as_ = np.abs(c), np.abs(s)

@@ -35,7 +35,7 @@ import numpy as np
 from models import Box, Scenario
 from models.criteria import length_scale
 from planner.arcs import Arc, Pose, arc_end, arc_poses, chain_end, reverse_arcs
-from planner.footprint import overlaps
+from planner.footprint import box_array, overlaps
 from planner.reeds_shepp import shortest
 
 FINE_BELOW_M = 2.0  # paper-car slot free length below which the fine grid is used, m
@@ -175,13 +175,14 @@ def search(scenario: Scenario, start: Pose, goal: Pose,
     t0 = time.perf_counter()
     v = scenario.vehicle
     boxes: tuple[Box, ...] = scenario.obstacles()
+    box_arr = box_array(boxes)
     lo_x, hi_x, lo_y, hi_y = _bounds(scenario, start, goal)
 
     def free(x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> bool:
         if (x.min() < lo_x or x.max() > hi_x or y.min() < lo_y or y.max() > hi_y
                 or np.abs(yaw).max() > MAX_YAW_RAD):
             return False
-        return not overlaps(v, boxes, x, y, yaw, cfg.margin_m).any()
+        return not overlaps(v, box_arr, x, y, yaw, cfg.margin_m).any()
 
     def done(stop: SearchStop, n: int, why: str | None, arcs: tuple[Arc, ...] = (),
              cost: float = math.inf) -> SearchResult:
@@ -199,6 +200,9 @@ def search(scenario: Scenario, start: Pose, goal: Pose,
     sample_step = 0.5 * cfg.xy_resolution_m
     n_sub = max(2, int(math.ceil(cfg.step_m / sample_step)) + 1)
     s_sub = np.linspace(0.0, cfg.step_m, n_sub)[1:]
+    children = [(d, float(k)) for d in (1, -1) for k in levels]  # (direction, curvature)
+    sigma = np.array([d for d, _ in children], dtype=float)[:, None] * s_sub[None, :]
+    kap_col = np.array([k for _, k in children])[:, None]
     # the exit problem: from the goal out to the start
     root, target = goal, start
 
@@ -278,27 +282,36 @@ def search(scenario: Scenario, start: Pose, goal: Pose,
                 if best is None or cost < best[0]:
                     best = (cost, _chain(node) + arcs)
         expansions += 1
-        for d in (1, -1):
-            for kappa in levels:
-                arc = Arc(d, float(kappa), cfg.step_m)
-                xs, ys, ths = arc_poses(node.pose, arc, s_sub)
-                if not free(xs, ys, ths):
-                    continue
-                pose = (float(xs[-1]), float(ys[-1]), float(ths[-1]))
-                ck = key(pose, d)
-                if ck in closed:
-                    continue
-                g = node.g + cfg.step_m * (1.0 + cfg.steer_cost * abs(kappa) / kmax)
-                if node.direction and d != node.direction:
-                    g += cfg.gear_cost_m
-                if node.arc is not None:
-                    g += cfg.steer_change_cost_m * abs(kappa - node.kappa) / (2 * kmax)
-                if g >= best_g.get(ck, math.inf):
-                    continue
-                best_g[ck] = g
-                tie += 1
-                heapq.heappush(open_heap, (g + heuristic(pose), tie,
-                                           _Node(pose, d, float(kappa), g, node, arc)))
+        # every child of the node at once: poses (children, substeps), one overlap test
+        x0, y0, th0 = node.pose
+        dth = sigma * kap_col
+        chord = sigma * np.sinc(dth / (2.0 * np.pi))
+        mid = th0 + 0.5 * dth
+        cxs, cys, cths = x0 + chord * np.cos(mid), y0 + chord * np.sin(mid), th0 + dth
+        ok = ((cxs.min(axis=1) >= lo_x) & (cxs.max(axis=1) <= hi_x) & (cys.min(axis=1) >= lo_y)
+              & (cys.max(axis=1) <= hi_y) & (np.abs(cths).max(axis=1) <= MAX_YAW_RAD))
+        if ok.any():
+            hit = overlaps(v, box_arr, cxs[ok].ravel(), cys[ok].ravel(), cths[ok].ravel(),
+                           cfg.margin_m).reshape(-1, n_sub - 1).any(axis=1)
+            ok[np.flatnonzero(ok)[hit]] = False
+        for j in np.flatnonzero(ok).tolist():
+            d, kappa = children[j]
+            arc = Arc(d, kappa, cfg.step_m)
+            pose = (float(cxs[j, -1]), float(cys[j, -1]), float(cths[j, -1]))
+            ck = key(pose, d)
+            if ck in closed:
+                continue
+            g = node.g + cfg.step_m * (1.0 + cfg.steer_cost * abs(kappa) / kmax)
+            if node.direction and d != node.direction:
+                g += cfg.gear_cost_m
+            if node.arc is not None:
+                g += cfg.steer_change_cost_m * abs(kappa - node.kappa) / (2 * kmax)
+            if g >= best_g.get(ck, math.inf):
+                continue
+            best_g[ck] = g
+            tie += 1
+            heapq.heappush(open_heap, (g + heuristic(pose), tie,
+                                       _Node(pose, d, float(kappa), g, node, arc)))
     if best is not None:
         return done(SearchStop.FOUND, expansions, None, tuple(reverse_arcs(best[1])), best[0])
     return done(SearchStop.EXHAUSTED, expansions,
