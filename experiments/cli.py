@@ -42,6 +42,41 @@ def _pair(text: str) -> tuple[float, float]:
     return x, y
 
 
+def _seed(text: str) -> int:
+    """A random seed: a non-negative integer (argparse type)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0 or str(value) != text.strip().lstrip("+"):
+        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text!r}")
+    return value
+
+
+FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
+
+
+def _figure_path(option: str, path: str | None) -> None:
+    """A figure file ``path`` that can be written (checked before any work), or a one-line
+    error naming ``option``."""
+    if path is None:
+        return
+    p = Path(path)
+    if p.suffix.lower() not in FIGURE_SUFFIXES:
+        raise InputError(f"{option}: expected a {'/'.join(FIGURE_SUFFIXES)} file, got {path!r}")
+    if p.is_dir():
+        raise InputError(f"{option}: {path!r} is a folder; give a file name in it")
+    _out_dir(option, str(p.parent) if str(p.parent) else ".")
+
+
+def _check_executor(args: argparse.Namespace) -> None:
+    """The executor options, checked before any folder is made or work done."""
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers: must be >= 1, got {args.workers}")
+    if args.address is not None and args.executor != "ray":
+        raise InputError("--address: joins a Ray cluster; add --executor ray")
+
+
 def _scenario(args: argparse.Namespace) -> Scenario:
     sc = load_scenario(args.scenario)
     if getattr(args, "start", None) is not None:
@@ -65,6 +100,7 @@ def _plan_for(args: argparse.Namespace, sc: Scenario):
 def cmd_plan(args: argparse.Namespace) -> int:
     from planner import scan_start_range
 
+    _figure_path("--plot", args.plot)
     sc = _scenario(args)
     if args.scan_start and args.planner != "paper":
         raise InputError("--scan-start: scans the paper planner's start window; use "
@@ -87,7 +123,19 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if not args.json:
         out.pop("sa_history")
     if args.scan_start:
-        out["start_x_range"] = scan_start_range(sc).to_dict()
+        from planner.plan import scan_bounds
+
+        try:
+            out["start_x_range"] = scan_start_range(sc).to_dict()
+        except PlannerError as exc:  # no feasible start: still one JSON object, exit 1
+            out["start_x_range"] = {"feasible": False, "reason": str(exc),
+                                    "scanned_x": list(scan_bounds(sc)), "start_y": sc.start[1]}
+            if args.json:
+                sys.stdout.write(to_json({**out, "feasible": False,
+                                          "reason": f"start range: {exc}"}) + "\n")
+            else:
+                sys.stdout.write(_plan_summary(out))
+            return EXIT_NEGATIVE
     if args.plot:
         from experiments.plots import plot_plan
 
@@ -123,7 +171,8 @@ def _plan_summary(d: dict) -> str:
     if "start_x_range" in d:
         r = d["start_x_range"]
         lines.append(f"feasible start x: {r['min']:.3f} m ({r['binds_min']}) to "
-                     f"{r['max']:.3f} m ({r['binds_max']}) at y = {r['start_y']:.3f} m")
+                     f"{r['max']:.3f} m ({r['binds_max']}) at y = {r['start_y']:.3f} m"
+                     if "min" in r else f"feasible start x: none ({r['reason']})")
     if "plot" in d:
         lines.append(f"plot: {d['plot']}")
     return "\n".join(lines) + "\n"
@@ -178,8 +227,11 @@ def cmd_track(args: argparse.Namespace) -> int:
     errors = _errors(args, args.sim)
     if args.np is not None and not 2 <= args.np <= 200:
         raise InputError(f"--np: prediction horizon must be an integer in [2, 200], got {args.np}")
-    if args.ld is not None and (args.ld == 0 or abs(args.ld) > 20):
-        raise InputError(f"--ld: preview distance must be non-zero and within 20 m, got {args.ld}")
+    if args.ld is not None and not (math.isfinite(args.ld) and -20 <= args.ld < 0):
+        raise InputError(f"--ld: the preview distance must be negative, m, within 20 m (behind "
+                         f"the car as it reverses, the paper's -0.5; a forward segment uses its "
+                         f"magnitude ahead), got {args.ld}")
+    _figure_path("--plot", args.plot)
     plant_options = {}
     if args.sim == "mujoco":
         if args.video and not args.video.endswith(".mp4"):
@@ -288,6 +340,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     def log(msg: str) -> None:
         sys.stderr.write(f"parksuite: {msg}\n")
 
+    _out_dir("--out", args.out)
     val = Validation(args.out, seed=args.seed, quick=args.quick, video=not args.no_video,
                      log=log)
     val.run()
@@ -299,10 +352,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
 def _executor(args: argparse.Namespace):
     from experiments.executors import make_executor
 
-    if args.workers is not None and args.workers < 1:
-        raise InputError(f"--workers: must be >= 1, got {args.workers}")
-    if args.address is not None and args.executor != "ray":
-        raise InputError("--address: joins a Ray cluster; add --executor ray")
+    _check_executor(args)
     try:
         return make_executor(args.executor, args.workers, args.address)
     except ImportError as exc:
@@ -373,6 +423,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise InputError(f"--videos: must be >= 0, got {args.videos}")
     if args.videos and spec.sim != "mujoco":
         raise InputError("--videos: the worst runs are rendered in MuJoCo; use sim = mujoco")
+    _check_executor(args)
     out = _out_dir("--out", args.out)
     executor = _executor(args)
     try:
@@ -393,6 +444,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 def cmd_replay(args: argparse.Namespace) -> int:
     from experiments.campaign import compare_records, replay
 
+    if args.run < 0:
+        raise InputError(f"--run: a run index is >= 0, got {args.run}")
     if args.video and not args.video.endswith(".mp4"):
         raise InputError(f"--video: expected a FILE.mp4 path, got {args.video!r}")
     stored, res, new = replay(args.dir, args.run, args.controller, video=args.video)
@@ -415,8 +468,7 @@ def cmd_map(args: argparse.Namespace) -> int:
     xs = parse_axis("--x", args.x) if args.x else dx
     ys = parse_axis("--y", args.y) if args.y else dy
     yaws = parse_axis("--yaw", args.yaw) if args.yaw else None
-    if args.seed < 0:
-        raise InputError(f"--seed: must be >= 0, got {args.seed}")
+    _check_executor(args)
     _out_dir("--out", args.out)
     executor = _executor(args)
     try:
@@ -442,7 +494,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--scenario", default="paper",
                        help="built-in name (paper, apollo-kit, max-vehicle) or FILE.toml")
         p.add_argument("--start", type=_pair, metavar="X,Y", help="start P1 override, m")
-        p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+        p.add_argument("--seed", type=_seed, default=0, help="random seed (default 0)")
         p.add_argument("--json", action="store_true", help="one JSON object on stdout")
         p.add_argument("--start-yaw", type=float, metavar="RAD",
                        help="heading where the car stopped, rad (default 0: along the lane)")
@@ -482,7 +534,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("validate", help="reproduce the paper's figures and tables, the Apollo "
                        "kit in MuJoCo and robustness sweeps; write a report", allow_abbrev=False)
     p.add_argument("--out", default="results", help="output folder (default results)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--seed", type=_seed, default=0, help="random seed (default 0)")
     p.add_argument("--quick", action="store_true", help="skip the SA tuning of Np and ld")
     p.add_argument("--no-video", action="store_true", help="do not render MP4s")
     p.set_defaults(func=cmd_validate)
@@ -513,7 +565,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "intervals, counterexamples, junit.xml", allow_abbrev=False)
     p.add_argument("--spec", metavar="FILE.toml", help="campaign spec (see README)")
     p.add_argument("--n", type=int, help="parameter samples (runs per controller)")
-    p.add_argument("--seed", type=int, help="root seed S (run i's seed derives from S, i)")
+    p.add_argument("--seed", type=_seed, help="root seed S (run i's seed derives from S, i)")
     executor_args(p)
     p.add_argument("--out", default="campaign", help="campaign folder (default campaign)")
     p.add_argument("--json", action="store_true", help="the summary as JSON on stdout")
@@ -553,7 +605,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also run and judge the closed loop from each feasible start")
     p.add_argument("--controller", choices=("mpc", "pp"), default="mpc")
     p.add_argument("--sim", choices=("kinematic", "mujoco"), default="kinematic")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--seed", type=_seed, default=0, help="random seed (default 0)")
     executor_args(p)
     p.add_argument("--out", default="startmap", help="output folder (default startmap)")
     p.add_argument("--json", action="store_true", help="the map as JSON on stdout")

@@ -12,6 +12,8 @@ from planner.planners import PLANNERS
 
 
 def add_parser(sub, executor_args) -> None:
+    from experiments.cli import _seed
+
     p = sub.add_parser("matrix", help="the parking test matrix: slot length L + d, depth, start "
                        "gap and side, per car, planner and controller", allow_abbrev=False)
     p.add_argument("--vehicle", action="append", metavar="NAME|FILE.toml",
@@ -33,7 +35,7 @@ def add_parser(sub, executor_args) -> None:
     p.add_argument("--kerb", choices=(*KERBS, "both"), default="own",
                    help="the scenario's own kerb, with or without one, or both (ISO 16787 "
                    "tests both)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--seed", type=_seed, default=0, help="random seed (default 0)")
     p.add_argument("--out", default="matrix", help="output folder (default matrix)")
     p.add_argument("--json", action="store_true",
                    help="{cells, smallest_passing_d_m} as JSON on stdout")
@@ -65,14 +67,11 @@ def _list(option: str, text: str, allowed: tuple[str, ...]) -> tuple[str, ...]:
 
 
 def spec_of(args: argparse.Namespace) -> MatrixSpec:
-    from experiments.cli import InputError
     from models import load_scenario
 
     vehicles = tuple(args.vehicle or ["paper"])
     for v in vehicles:
         load_scenario(v)  # a bad name or file: its one-line error
-    if args.seed < 0:
-        raise InputError(f"--seed: must be >= 0, got {args.seed}")
     labels = tuple(str(d) for d, _ in d_values(4.3))
     gaps = ("all",) if args.gap == "all" else _list(
         "--gap", args.gap, tuple(f"{g:g}" for g in GAPS_PAPER_M))
@@ -90,10 +89,11 @@ def spec_of(args: argparse.Namespace) -> MatrixSpec:
 
 
 def cmd_matrix(args: argparse.Namespace) -> int:
-    from experiments.cli import EXIT_NEGATIVE, EXIT_OK, _executor, _out_dir
+    from experiments.cli import EXIT_NEGATIVE, EXIT_OK, _check_executor, _executor, _out_dir
     from experiments.matrix import matrix_text, run_matrix, write_matrix
 
     spec = spec_of(args)
+    _check_executor(args)
     out = _out_dir("--out", args.out)
     cells = cells_of(spec)
     done = [0]

@@ -375,6 +375,13 @@ def start_feasibility(scenario: Scenario, x1: float, y1: float,
     return start_check(scenario, x1, y1, w1, always_clearance=False, exact=exact)[0]
 
 
+def scan_bounds(scenario: Scenario) -> tuple[float, float]:
+    """The start x that :func:`scan_start_range` scans, m: half a slot to two slots ahead of
+    the goal."""
+    x_goal, length = scenario.goal[0], scenario.slot.length
+    return x_goal + 0.5 * length, x_goal + 2.0 * length
+
+
 def scan_start_range(scenario: Scenario, *, resolution: float = 1e-3,
                      w1: float | None = None) -> StartRange:
     """Interval of start x where curvature and obstacle constraints hold (paper Figs. 10-11).
@@ -384,9 +391,8 @@ def scan_start_range(scenario: Scenario, *, resolution: float = 1e-3,
     bisection then locates each end to ``resolution`` m.
     """
     x_nom, y1 = scenario.start
-    x_goal = scenario.goal[0]
     length = scenario.slot.length
-    lo_bound, hi_bound = x_goal + 0.5 * length, x_goal + 2.0 * length
+    lo_bound, hi_bound = scan_bounds(scenario)
     xs = np.arange(lo_bound, hi_bound + 1e-12, length / 100.0)
     # the coarse scan only finds the feasible runs: its blend is the cheaper minimiser of J1
     # (on the grid, after a coarser scan: within 0.004 of the exact w1 over 300 random starts),
