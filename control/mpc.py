@@ -294,6 +294,61 @@ def qp_maps(cfg: MPCConfig, du_max: tuple[float, float], u_max: tuple[float, flo
     return kp, kq, kb
 
 
+OSQP_TESTED = "1.1"  # the osqp series whose private ext-solver path is used (pyproject bound)
+
+
+def _ext_solver(solver):
+    """OSQP's compiled solver behind the Python wrapper (``_solver``), whose
+    ``update_data_vec``, ``update_data_mat`` and ``solve`` the MPC calls directly; a clear
+    error if this osqp no longer has them."""
+    ext = getattr(solver, "_solver", None)
+    missing = [a for a in ("update_data_vec", "update_data_mat", "solve", "info", "solution")
+               if ext is None or not hasattr(ext, a)]
+    if missing:
+        import importlib.metadata as md
+
+        raise RuntimeError(
+            f"osqp {md.version('osqp')}: its private ext solver (OSQP()._solver."
+            f"{', '.join(missing)}) is gone; the MPC was written against osqp "
+            f"{OSQP_TESTED}.x: install osqp>={OSQP_TESTED},<{_next_minor(OSQP_TESTED)} or port "
+            "control/mpc.py to the public update()/solve()")
+    return ext
+
+
+def _next_minor(series: str) -> str:
+    major, minor = series.split(".")
+    return f"{major}.{int(minor) + 1}"
+
+
+@dataclass
+class SolveStats:
+    """What the MPC did beyond solving, over a run (reset with the controller).
+
+    ``slack_steps`` / ``slack_max``: steps whose solution used the soft bounds' slack eps, and
+    its largest value (in the units of the bound it relaxes); ``clamps`` / ``clamp_max``: steps
+    whose output broke a hard limit (|v| <= v_max, |delta| <= delta_max) and was clamped, and
+    the largest excess (m/s or rad); ``fallbacks``: steps the solver failed on, where the
+    shifted previous plan was used instead."""
+
+    steps: int = 0
+    slack_steps: int = 0
+    slack_max: float = 0.0
+    clamps: int = 0
+    clamp_max: float = 0.0
+    fallbacks: int = 0
+
+    def merge(self, other: SolveStats) -> SolveStats:
+        return SolveStats(self.steps + other.steps, self.slack_steps + other.slack_steps,
+                          max(self.slack_max, other.slack_max), self.clamps + other.clamps,
+                          max(self.clamp_max, other.clamp_max),
+                          self.fallbacks + other.fallbacks)
+
+    def to_metrics(self) -> dict[str, float]:
+        return {"mpc_slack_steps": float(self.slack_steps), "mpc_slack_max": self.slack_max,
+                "mpc_clamps": float(self.clamps), "mpc_clamp_max": self.clamp_max,
+                "mpc_fallbacks": float(self.fallbacks)}
+
+
 class MPCController:
     """Condensed MPC with one OSQP object, set up once and ``update()``d every step.
 
@@ -341,7 +396,7 @@ class MPCController:
                            eps_abs=cfg.eps, eps_rel=cfg.eps, polishing=False, warm_starting=True,
                            max_iter=cfg.max_iter, check_termination=cfg.check_termination,
                            alpha=cfg.alpha, scaling=cfg.scaling)
-        self._ext = self._solver._solver
+        self._ext = _ext_solver(self._solver)
         self.reset()
 
     @staticmethod
@@ -355,6 +410,7 @@ class MPCController:
         self._ur_prev = (0.0, 0.0)
         self._plan = np.zeros(2 * self.cfg.nc)
         self._failures = 0
+        self.stats = SolveStats()
 
     @property
     def last_qp(self) -> dict[str, np.ndarray] | None:
@@ -420,17 +476,28 @@ class MPCController:
         status = info.status
         x = ext.solution.x
         ok = status == _SOLVED and math.isfinite(float(x.sum()))
+        st = self.stats
+        st.steps += 1
         if ok:
             self._plan = x[:-1].copy()
             self._failures = 0
+            slack = float(x[-1])
+            if slack > 1e-9:
+                st.slack_steps += 1
+                st.slack_max = max(st.slack_max, slack)
         else:  # the shifted previous plan: its next increment, then hold
             self._plan = np.concatenate([self._plan[2:], np.zeros(2)])
             self._failures += 1
+            st.fallbacks += 1
         ur_prev = ur0 if first else self._ur_prev
         (v_max, steer_max), plan = self.u_max, self._plan
         v = ur0[0] + (u_prev[0] - ur_prev[0]) + float(plan[0])
         d = ur0[1] + (u_prev[1] - ur_prev[1]) + float(plan[1])
         u = (min(max(v, -v_max), v_max), min(max(d, -steer_max), steer_max))
+        excess = float(max(abs(v) - v_max, abs(d) - steer_max))
+        if excess > 0.0:  # the soft bounds let the output past a hard limit: clamped
+            st.clamps += 1
+            st.clamp_max = max(st.clamp_max, excess)
         self._u_prev, self._ur_prev = u, ur0
         ms = (time.perf_counter() - t0) * 1e3
         return Command(steer=u[1], speed=u[0], solver_status=status,

@@ -245,7 +245,7 @@ def cmd_track(args: argparse.Namespace) -> int:
         out = plan_result.to_dict()
         sys.stdout.write(to_json(out) + "\n" if args.json else f"no path: {out['reason']}\n")
         return EXIT_NEGATIVE
-    result = track(sc, args.controller, sim=args.sim, np_=args.np or 46,
+    result = track(sc, args.controller, sim=args.sim, np_=args.np,
                    ld=args.ld if args.ld is not None else -0.5, seed=args.seed,
                    plan_result=plan_result,
                    plant_options=plant_options, errors=errors,

@@ -79,6 +79,7 @@ class KinematicLoopPlant:
 
 
 CONTROL_DT_S = 0.05  # control period (20 Hz), s
+DEFAULT_NP = 46  # the paper's tuned MPC horizon Np, steps
 ERROR_STREAM = 0x5EED  # second entropy word of the error draws' seed sequence: (seed, this)
 PROFILE_ACCEL_SHARE = 0.5  # the speed profile uses this share of the car's acceleration limit
 
@@ -99,9 +100,19 @@ def make_reference(scenario: Scenario, plan_result: PlanResult):
 
 
 def make_controller(kind: str, scenario: Scenario, plan_result: PlanResult, *,
-                    np_: int = 46, ld: float = -0.5, mpc_config: MPCConfig | None = None):
+                    np_: int | None = None, ld: float = -0.5,
+                    mpc_config: MPCConfig | None = None):
     """An ``mpc`` or ``pp`` controller for the planned path (one per segment, sequenced, for a
     plan of several; pure pursuit's preview ``ld`` takes each segment's direction)."""
+    if mpc_config is not None:
+        if not math.isclose(mpc_config.dt, CONTROL_DT_S):
+            raise ValueError(f"mpc_config.dt: the MPC predicts with {mpc_config.dt} s steps but "
+                             f"the loop controls every {CONTROL_DT_S} s; set dt = "
+                             f"{CONTROL_DT_S}")
+        if np_ is not None and np_ != mpc_config.np_:
+            raise ValueError(f"np_: {np_} contradicts mpc_config.np_ = {mpc_config.np_}; give "
+                             "the horizon in one of them")
+    np_ = DEFAULT_NP if np_ is None else np_
     ref = make_reference(scenario, plan_result)
     if isinstance(ref, SegmentedReference):
         return SegmentSequencer([
@@ -123,7 +134,8 @@ def _controller(kind: str, scenario: Scenario, ref: Reference, *, np_: int, ld: 
 
 
 def track(scenario: Scenario, controller: str = "mpc", *, sim: str = "kinematic",
-          np_: int = 46, ld: float = -0.5, seed: int = 0, plan_result: PlanResult | None = None,
+          np_: int | None = None, ld: float = -0.5, seed: int = 0,
+          plan_result: PlanResult | None = None,
           mpc_config: MPCConfig | None = None, plant_options: dict | None = None,
           errors: ErrorProfile | None = None, compensate_latency: bool | None = None,
           steer_ramp: bool = False,
@@ -204,6 +216,7 @@ def track(scenario: Scenario, controller: str = "mpc", *, sim: str = "kinematic"
     if not_applied:
         info["errors_not_applied"] = not_applied
     metrics = dict(result.metrics)
+    metrics.update(_solve_stats(ctrl))
     metrics["wall_s"] = wall
     if sim == "mujoco":
         metrics.update(_mujoco_metrics(result, plant, wall))
@@ -213,6 +226,18 @@ def track(scenario: Scenario, controller: str = "mpc", *, sim: str = "kinematic"
     verdict = judge_run(scenario, plan_result, result.status.value, result.series, metrics,
                         info["contact"], limits)
     return RunResult(result.status, result.reason, metrics, result.series, info, verdict)
+
+
+def _solve_stats(ctrl) -> dict[str, float]:
+    """The MPC's slack, clamp and fallback counts over the run (every segment's tracker)."""
+    inner = getattr(ctrl, "tracker", ctrl)  # LatencyCompensated wraps the tracker
+    stats = [t.stats for t in getattr(inner, "trackers", [inner]) if hasattr(t, "stats")]
+    if not stats:
+        return {}
+    total = stats[0]
+    for st in stats[1:]:
+        total = total.merge(st)
+    return total.to_metrics()
 
 
 def judge_run(scenario: Scenario, plan_result: PlanResult, status: str,
