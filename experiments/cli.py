@@ -328,9 +328,13 @@ def cmd_view(args: argparse.Namespace) -> int:
                          f"it on a machine with a screen with: python -m mujoco.viewer "
                          f"--mjcf={scene}\n")
         return EXIT_NEGATIVE
+    import mujoco
     import mujoco.viewer
 
-    mujoco.viewer.launch_from_path(str(scene))
+    m = mujoco.MjModel.from_xml_path(str(scene))
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "start"))
+    mujoco.viewer.launch(m, d)  # the car at the scenario's start (the scene's "start" key)
     return EXIT_OK
 
 

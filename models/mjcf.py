@@ -109,9 +109,26 @@ def _box_inertia(m: float, lx: float, ly: float, lz: float) -> tuple[float, floa
     return (m * (ly**2 + lz**2) / 12, m * (lx**2 + lz**2) / 12, m * (lx**2 + ly**2) / 12)
 
 
+def _pose_attrs(pose: tuple[float, float, float], z: float) -> str:
+    x, y, yaw = pose
+    return (f'pos="{_f(x, y, z)}" quat="{_f(math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))}"')
+
+
+def _key_qpos(pose: tuple[float, float, float], z: float) -> str:
+    """A keyframe's qpos: the free joint at ``pose`` (rear axle, wheel-centre height), the
+    steering and wheel hinges at 0 (``N_HINGES`` of them)."""
+    x, y, yaw = pose
+    return _f(x, y, z, math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2), *([0.0] * N_HINGES))
+
+
+N_HINGES = 6  # two steering joints, four wheel spins: qpos of the car beyond its free joint
+
+
 def car_xml(vehicle: Vehicle, mesh_file: str = "assets/body.obj",
-            cabin_file: str = "assets/cabin.obj") -> str:
-    """The car as an MJCF fragment (``<mujoco model="car">`` with its own defaults)."""
+            cabin_file: str = "assets/cabin.obj",
+            pose: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> str:
+    """The car as an MJCF fragment (``<mujoco model="car">`` with its own defaults), its rear
+    axle at ``pose`` (x m, y m, yaw rad): where it spawns when the scene is opened."""
     v, g = vehicle, CarGeometry(vehicle)
     r, w, wb = v.wheel_radius, v.wheel_width, v.wheelbase
     half_t = v.track_width / 2
@@ -220,7 +237,7 @@ def car_xml(vehicle: Vehicle, mesh_file: str = "assets/body.obj",
   </default>
 
   <worldbody>
-    <body name="chassis" childclass="car" pos="0 0 {r:.6g}">
+    <body name="chassis" childclass="car" {_pose_attrs(pose, r)}>
       <freejoint name="root"/>
       <inertial pos="{_f(com_x, 0.0, com_z)}" mass="{mc:.6g}"
         diaginertia="{_f(ixx, iyy, izz)}"/>
@@ -270,8 +287,20 @@ def _obstacle(box: Box, height: float, material: str) -> str:
             f'size="{_f(sx, sy, height / 2)}" material="{material}"/>')
 
 
+def start_pose(scenario: Scenario) -> tuple[float, float, float]:
+    """The scenario's start (rear axle, heading) in the world (mirrored on the left side)."""
+    (x, y), m = scenario.start, scenario.mirror
+    return (x, m * y, m * scenario.start_yaw)
+
+
+def goal_pose(scenario: Scenario) -> tuple[float, float, float]:
+    (x, y), m = scenario.goal, scenario.mirror
+    return (x, m * y, 0.0)
+
+
 def scene_xml(scenario: Scenario, car_file: str = "car.xml") -> str:
-    """Ground, slot lines, kerb, parked cars and cameras around ``car_file``."""
+    """Ground, slot lines, kerb, parked cars and cameras around ``car_file``; keyframes
+    ``start`` and ``goal`` with the car at the scenario's start and goal."""
     s = scenario.slot
     m = scenario.mirror  # -1: the slot on the left, every y mirrored
     scale = scenario.vehicle.wheel_radius / 0.31
@@ -360,6 +389,11 @@ def scene_xml(scenario: Scenario, car_file: str = "car.xml") -> str:
     <camera name="top" pos="{_f(s.length / 2 + 1.0 * scale, m * (s.depth + 0.4 * scale), cam_h)}"
       xyaxes="1 0 0 0 1 0"/>
   </worldbody>
+
+  <keyframe>
+    <key name="start" qpos="{_key_qpos(start_pose(scenario), scenario.vehicle.wheel_radius)}"/>
+    <key name="goal" qpos="{_key_qpos(goal_pose(scenario), scenario.vehicle.wheel_radius)}"/>
+  </keyframe>
 </mujoco>
 '''
 
@@ -415,7 +449,7 @@ def write_model(scenario: Scenario, folder: str | Path) -> Path:
     lower, cabin = body_meshes(scenario.vehicle)
     put(folder / "assets" / "body.obj", lower.export(file_type="obj"))
     put(folder / "assets" / "cabin.obj", cabin.export(file_type="obj"))
-    put(folder / "car.xml", car_xml(scenario.vehicle))
+    put(folder / "car.xml", car_xml(scenario.vehicle, pose=start_pose(scenario)))
     put(folder / "scene.xml", scene_xml(scenario))
     return folder / "scene.xml"
 

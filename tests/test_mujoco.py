@@ -53,12 +53,57 @@ def test_model_compiles_names_everything_and_runs_randomly(name, tmp_path):
 @pytest.mark.parametrize("name", builtin_names())
 def test_committed_models_are_current(name):
     folder = model_dir(name)
-    from models.mjcf import car_xml, scene_xml
+    from models.mjcf import car_xml, scene_xml, start_pose
 
     sc = get_scenario(name)
-    assert (folder / "car.xml").read_text() == car_xml(sc.vehicle)
+    assert (folder / "car.xml").read_text() == car_xml(sc.vehicle, pose=start_pose(sc))
     assert (folder / "scene.xml").read_text() == scene_xml(sc)
     mujoco.MjModel.from_xml_path(str(folder / "scene.xml"))
+
+
+def _obstacle_contacts(m, d) -> list[tuple[str, str]]:
+    """Contacts (and penetrations) between the car and an obstacle."""
+    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, i) or "" for i in range(m.ngeom)]
+    obstacles = {i for i, n in enumerate(names)
+                 if n.startswith(("kerb", "car_behind", "car_ahead"))}
+    out = []
+    for c in d.contact[:d.ncon]:
+        pair = {int(c.geom1), int(c.geom2)}
+        if pair & obstacles and not pair <= obstacles:
+            out.append(tuple(names[g] for g in pair))
+    return out
+
+
+@pytest.mark.parametrize("name", builtin_names())
+def test_committed_scenes_start_clear_of_every_obstacle(name):
+    """Opened as committed (the default pose) and at the start and goal keyframes, the car
+    touches no obstacle; the default pose is the start keyframe, at the scenario's start."""
+    sc = get_scenario(name)
+    m = mujoco.MjModel.from_xml_path(str(model_dir(name) / "scene.xml"))
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    assert _obstacle_contacts(m, d) == []
+    site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "rear_axle")
+    assert d.site_xpos[site][:2] == pytest.approx(sc.start, abs=1e-5)  # MJCF's 6 digits
+    start = d.qpos.copy()
+    for key, (x, y) in (("start", sc.start), ("goal", sc.goal)):
+        mujoco.mj_resetDataKeyframe(m, d, mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, key))
+        mujoco.mj_forward(m, d)
+        assert _obstacle_contacts(m, d) == [], key
+        assert d.site_xpos[site][:2] == pytest.approx((x, y), abs=1e-5), key
+        if key == "start":
+            assert d.qpos == pytest.approx(start, abs=1e-6)
+
+
+def test_the_old_origin_spawn_would_touch():
+    """The check above can fail: the car at the origin (the scenes' old default) straddles
+    the kerb at the slot's rear line."""
+    sc = get_scenario("paper")
+    m = mujoco.MjModel.from_xml_path(str(model_dir("paper") / "scene.xml"))
+    d = mujoco.MjData(m)
+    d.qpos[:7] = (0.0, 0.0, sc.vehicle.wheel_radius, 1.0, 0.0, 0.0, 0.0)
+    mujoco.mj_forward(m, d)
+    assert any("kerb" in pair for pair in _obstacle_contacts(m, d))
 
 
 def test_cached_models_are_independent_copies(tmp_path):

@@ -55,4 +55,9 @@
     <camera name="top" pos="2.01613 1.70645 7.25484"
       xyaxes="1 0 0 0 1 0"/>
   </worldbody>
+
+  <keyframe>
+    <key name="start" qpos="3.43 2.125 0.16 1 0 0 0 0 0 0 0 0 0"/>
+    <key name="goal" qpos="0.43 0.935 0.16 1 0 0 0 0 0 0 0 0 0"/>
+  </keyframe>
 </mujoco>

@@ -47,7 +47,7 @@
   </default>
 
   <worldbody>
-    <body name="chassis" childclass="car" pos="0 0 0.16">
+    <body name="chassis" childclass="car" pos="-0.715 2.125 0.16" quat="1 0 0 0">
       <freejoint name="root"/>
       <inertial pos="0.4675 0 0.123871" mass="284.4"
         diaginertia="32.0467 61.7381 67.2369"/>

@@ -47,7 +47,7 @@
   </default>
 
   <worldbody>
-    <body name="chassis" childclass="car" pos="0 0 0.31">
+    <body name="chassis" childclass="car" pos="8.05 3.6 0.31" quat="1 0 0 0">
       <freejoint name="root"/>
       <inertial pos="1.43 0 0.24" mass="1422"
         diaginertia="650.34 2595.74 2747.79"/>

@@ -47,7 +47,7 @@
   </default>
 
   <worldbody>
-    <body name="chassis" childclass="car" pos="0 0 0.31">
+    <body name="chassis" childclass="car" pos="-2.15 3.6 0.31" quat="1 0 0 0">
       <freejoint name="root"/>
       <inertial pos="1.43 0 0.24" mass="1422"
         diaginertia="567.864 2440.21 2509.78"/>

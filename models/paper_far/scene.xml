@@ -55,4 +55,9 @@
     <camera name="top" pos="4.5 2.9 15.6"
       xyaxes="1 0 0 0 1 0"/>
   </worldbody>
+
+  <keyframe>
+    <key name="start" qpos="12.419 3.6 0.31 1 0 0 0 0 0 0 0 0 0"/>
+    <key name="goal" qpos="1.2 1.48 0.31 1 0 0 0 0 0 0 0 0 0"/>
+  </keyframe>
 </mujoco>
