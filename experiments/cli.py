@@ -344,9 +344,26 @@ def cmd_validate(args: argparse.Namespace) -> int:
     def log(msg: str) -> None:
         sys.stderr.write(f"parksuite: {msg}\n")
 
-    _out_dir("--out", args.out)
-    val = Validation(args.out, seed=args.seed, quick=args.quick, video=not args.no_video,
-                     log=log)
+    from experiments.stages import STAGES
+
+    if args.only is not None and args.skip is not None:
+        raise InputError("--only, --skip: give one of them")
+    stages = None
+    try:
+        if args.only is not None:
+            stages = [n.strip() for n in args.only.split(",") if n.strip()]
+        elif args.skip is not None:
+            skip = [n.strip() for n in args.skip.split(",") if n.strip()]
+            unknown = [n for n in skip if n not in STAGES]
+            if unknown:
+                raise ValueError(f"--skip: unknown stage {unknown[0]!r}; the stages are "
+                                 f"{', '.join(STAGES)}")
+            stages = [n for n in STAGES if n not in skip]
+        _out_dir("--out", args.out)
+        val = Validation(args.out, seed=args.seed, quick=args.quick, video=not args.no_video,
+                         log=log, stages=stages)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
     val.run()
     sys.stdout.write(f"report: {Path(args.out) / 'report.md'}\n"
                      f"results: {Path(args.out) / 'results.json'}\n")
@@ -541,6 +558,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=_seed, default=0, help="random seed (default 0)")
     p.add_argument("--quick", action="store_true", help="skip the SA tuning of Np and ld")
     p.add_argument("--no-video", action="store_true", help="do not render MP4s")
+    from experiments.stages import STAGES
+
+    p.add_argument("--only", metavar="STAGE[,STAGE]",
+                   help="run only these stages, keeping the others' results in --out; "
+                   "stages: " + ", ".join(STAGES))
+    p.add_argument("--skip", metavar="STAGE[,STAGE]", help="run every stage but these")
     p.set_defaults(func=cmd_validate)
 
     p = sub.add_parser("view", help="open the scenario's MuJoCo scene in the viewer",

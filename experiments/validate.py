@@ -9,9 +9,10 @@ run keeps what it finished. Figures go to ``figures/`` beside it.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +20,7 @@ import numpy as np
 from experiments import plots
 from experiments.io import write_atomic, write_json
 from experiments.report import PAPER, render_report
+from experiments.stages import AFTER, LANES, NEEDS, STAGES, select_stages
 from experiments.tuning import table2, tune_ld, tune_np
 from models import Scenario, get_scenario
 from planner import Quintic, plan, sample_path, scan_start_range
@@ -153,26 +155,47 @@ class Validation:
     """Runs the stages and keeps their results."""
 
     def __init__(self, out: str | Path, *, seed: int = 0, quick: bool = False,
-                 video: bool = True, log: Callable[[str], None] | None = None) -> None:
+                 video: bool = True, log: Callable[[str], None] | None = None,
+                 stages: Iterable[str] | None = None) -> None:
         self.out = Path(out)
         self.fig_dir = self.out / "figures"
         self.seed, self.quick, self.video = seed, quick, video
         self.log = log or (lambda msg: None)
         self.results: dict = {"seed": seed, "quick": quick, "stages": {}}
+        self.selected = tuple(STAGES) if stages is None else select_stages(stages)
+        if self.selected != tuple(STAGES):
+            self._keep_previous()
         self.paper = get_scenario("paper")
         self.paper_plan = plan(self.paper, seed=seed)
 
     def fig(self, name: str) -> Path:
         return self.fig_dir / name
 
-    # stages that use one core each run side by side in two worker processes (``LANES``, in
-    # order within a lane; ``vehicle`` reads ``planner``'s results); the rest, which spread
-    # their runs over every core themselves or read the lanes' results, run after them
-    # (rendering happens in the lanes or last: a process that has rendered holds GL threads,
-    # and a pool forked from it must not render)
-    LANES = (("planner", "vehicle", "tracking", "steer_rate", "start_errors", "iso_video"),
-             ("max_vehicle", "mujoco", "apollo_kit", "friction", "behind_video"))
-    AFTER = ("verdicts", "real_car", "campaign", "start_map", "matrix", "stops")
+    LANES, AFTER = LANES, AFTER  # the schedule (experiments.stages), for callers' reference
+
+
+    def _keep_previous(self) -> None:
+        """A run of some stages keeps the other stages' results from ``out`` (same seed and
+        mode), and needs the results of the stages it reads."""
+        path = self.out / "results.json"
+        if path.is_file():
+            prev = json.loads(path.read_text(encoding="utf-8"))
+            if (prev.get("seed"), prev.get("quick")) != (self.seed, self.quick):
+                raise ValueError(
+                    f"--only/--skip: {path} holds a run with seed {prev.get('seed')}"
+                    f"{' (quick)' if prev.get('quick') else ''}; use the same --seed and "
+                    "--quick, or run every stage")
+            for key, val in prev.items():
+                if key not in ("seed", "quick", "wall_s") and key not in self.selected:
+                    self.results[key] = val
+            self.results["stages"] = {k: v for k, v in prev.get("stages", {}).items()
+                                      if k not in self.selected}
+        for stage in self.selected:
+            missing = [d for d in NEEDS.get(stage, ()) if d not in self.selected
+                       and d not in self.results]
+            if missing:
+                raise ValueError(f"--only/--skip: stage {stage} reads the results of "
+                                 f"{', '.join(missing)}; add {missing[0]} or run it first")
 
     def run_stages(self, names: tuple[str, ...]) -> list[tuple[str, dict, float]]:
         """Run the named stages here, in order: (name, result, seconds) each."""
@@ -187,13 +210,16 @@ class Validation:
         from experiments.executors import LocalExecutor
 
         t0 = time.perf_counter()
-        self.log("stages " + " | ".join(", ".join(lane) for lane in self.LANES)
-                 + " (side by side) ...")
+        lanes = [tuple(n for n in lane if n in self.selected) for lane in self.LANES]
+        lanes = [lane for lane in lanes if lane]
         done: dict[str, tuple[dict, float]] = {}
         errors = []
-        with LocalExecutor(workers=len(self.LANES)) as ex:
+        if lanes:
+            self.log("stages " + " | ".join(", ".join(lane) for lane in lanes)
+                     + (" (side by side)" if len(lanes) > 1 else "") + " ...")
+        with LocalExecutor(workers=max(1, len(lanes))) as ex:
             for batch in ex.imap(_lane, ([(str(self.out), self.seed, self.quick, self.video,
-                                           lane)] for lane in self.LANES), lost=_lost_piece):
+                                           lane)] for lane in lanes), lost=_lost_piece):
                 for name, res, secs in batch:
                     if res is None:
                         errors.append(f"stage {name}: {secs}")
@@ -206,7 +232,7 @@ class Validation:
         self.save()  # what finished is kept, whatever failed
         if errors:
             raise RuntimeError("; ".join(errors))
-        for name in self.AFTER:
+        for name in (n for n in self.AFTER if n in self.selected):
             self.log(f"stage {name} ...")
             (_, _, secs), = self.run_stages((name,))
             self.results["stages"][name] = secs

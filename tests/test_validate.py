@@ -50,3 +50,29 @@ def test_interrupted_run_keeps_finished_stages(tmp_path, monkeypatch):
     assert "mujoco" in res  # the other lane finished and is kept
     assert "Pending stages: tracking" in (tmp_path / "report.md").read_text()
     assert not list(tmp_path.glob(".results.json*"))
+
+
+def test_only_reruns_just_those_stages_and_keeps_the_rest(quick, tmp_path, monkeypatch):
+    import shutil
+
+    out = tmp_path / "val"
+    shutil.copytree(quick, out)
+    before = json.loads((out / "results.json").read_text())
+
+    def boom(self):
+        raise AssertionError("a stage outside --only ran")
+
+    for name in ("planner", "vehicle", "mujoco", "campaign", "matrix"):
+        monkeypatch.setattr(Validation, f"stage_{name}", boom)
+    Validation(out, quick=True, video=False, stages=["steer_rate", "start_map"]).run()
+    after = json.loads((out / "results.json").read_text())
+    assert set(after) >= set(before) - {"wall_s"}
+    for key in before:
+        if key not in ("steer_rate", "start_map", "stages", "wall_s"):
+            assert after[key] == before[key], key
+    assert after["steer_rate"]["rows"] == before["steer_rate"]["rows"]  # same seed, same numbers
+    assert "Pending stages" not in (out / "report.md").read_text()
+    with pytest.raises(ValueError, match="seed"):
+        Validation(out, seed=5, quick=True, video=False, stages=["steer_rate"])
+    with pytest.raises(ValueError, match="reads the results of planner"):
+        Validation(tmp_path / "empty", quick=True, video=False, stages=["vehicle"])
