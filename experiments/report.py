@@ -3,6 +3,8 @@ each difference. Works on partial results (stages not yet run are listed as pend
 
 from __future__ import annotations
 
+import re
+
 PAPER = {
     "quintic": [1.3407, 0.3752, -0.3587, 0.1399, -0.0183, 0.00078445],
     "sigmoid": [12.7444, -0.4156, 1.9219, -0.8286],
@@ -460,4 +462,16 @@ def render_report(results: dict) -> str:
                                                   results["stages"].items())
                   + (f"; total wall time {results['wall_s']} s (the first ten stages run in "
                      "two lanes side by side)" if "wall_s" in results else ""), ""]
-    return "\n".join(lines) + "\n"
+    return _inline_media("\n".join(lines) + "\n")
+
+
+_FIG = re.compile(r"`(figures/([\w.-]+)\.(?:png|svg))`")
+_MP4 = re.compile(r"(?<!\[)`([\w.-]+\.mp4)`")
+
+
+def _inline_media(text: str) -> str:
+    """Figures named by path become Markdown images, videos links: the report reads with its
+    figures on a code host (and ``report_html`` turns the links into players)."""
+    text = _FIG.sub(lambda m: f"\n\n![{m.group(2)}]({m.group(1)})\n\n", text)
+    return _MP4.sub(lambda m: f"[`{m.group(1)}`]({m.group(1)})", text)
+

@@ -39,6 +39,7 @@ REAL_CAR_SEEDS = 30  # runs per controller under apollo-kit-real
 CAMPAIGN_RUNS = 200  # parameter samples per scenario in the campaign stage (each MPC and PP)
 SOURCE_SEEDS = 8  # runs per error source alone (MPC) in the breakdown
 STOP_XS = 12  # stop positions along the lane per lateral gap in the stops stage
+QUICK_VIDEO_FPS = 5.0  # frames/s of every video of a quick run (a smoke test of the videos)
 VIDEO_FPS_LONG = 10.0  # frames/s of the videos of manoeuvres with cusps (18-25 s of simulated
 #                        time; a frame costs ~40 ms to render on the CPU)
 
@@ -238,12 +239,25 @@ class Validation:
             self.results["stages"][name] = secs
             self.save()
         self.results["wall_s"] = round(time.perf_counter() - t0, 2)
+        if self.video:
+            from experiments.report_html import webm_copies
+
+            webm_copies(self.out)  # the browser plays WebM; the MP4s stay for download
         self.save()
         return self.results
 
     def save(self) -> None:
+        from experiments.report_html import render_html
+
         write_json(self.out / "results.json", self.results)
-        write_atomic(self.out / "report.md", render_report(self.results))
+        md = render_report(self.results)
+        write_atomic(self.out / "report.md", md)
+        write_atomic(self.out / "report.html", render_html(self.results, md))
+
+    def fps(self, long: bool = False) -> float | None:
+        """Frames per second of a video: ``QUICK_VIDEO_FPS`` in a quick run, else
+        ``VIDEO_FPS_LONG`` for a manoeuvre with cusps and the default otherwise."""
+        return QUICK_VIDEO_FPS if self.quick else (VIDEO_FPS_LONG if long else None)
 
     # ------------------------------------------------------------------ planner (sec. 3)
     def stage_planner(self) -> dict:
@@ -431,12 +445,14 @@ class Validation:
         if video_name and self.video:
             t0 = time.perf_counter()
             res = track(sc, "mpc", sim="mujoco", plan_result=pr,
-                        plant_options={"video": str(self.out / video_name), "camera": "top"})
+                        plant_options={"video": str(self.out / video_name), "camera": "top",
+                                       "video_fps": self.fps()})
             wall = time.perf_counter() - t0
             from sim.video import FPS
 
-            frames = math.floor((res.series["t"][-1] + 0.05) * FPS) + 1
-            out["video"] = {"path": video_name, "frames": frames, "fps": FPS, "wall_s": wall,
+            fps = self.fps() or FPS
+            frames = math.floor((res.series["t"][-1] + 0.05) * fps) + 1
+            out["video"] = {"path": video_name, "frames": frames, "fps": fps, "wall_s": wall,
                             "frames_per_s": frames / wall, "status": res.status.value}
         return out
 
@@ -632,7 +648,8 @@ class Validation:
             return {}
         name = "paper_behind_mpc.mp4"
         res = track(get_scenario("paper-behind"), "mpc", sim="mujoco", seed=self.seed,
-                    plant_options={"video": str(self.out / name), "video_fps": VIDEO_FPS_LONG})
+                    plant_options={"video": str(self.out / name),
+                                   "video_fps": self.fps(long=True)})
         return {"file": name, "verdict": res.verdict.to_dict()["verdict"],
                 "gear_changes": res.metrics["gear_changes"]}
 
@@ -654,7 +671,7 @@ class Validation:
 
         name = "iso_search_mpc.mp4"
         rec = run_cell(iso_cell(self.seed), video=str(self.out / name) if self.video else None,
-                       video_fps=VIDEO_FPS_LONG)
+                       video_fps=self.fps(long=True))
         return {"file": name if self.video else None, "kerb": rec["kerb"],
                 "verdict": rec["verdict"], "gear_changes": rec["gear_changes"],
                 "planned": rec.get("planned"), "slot_length_m": rec["slot_length_m"],

@@ -10,7 +10,7 @@ from experiments.validate import Validation
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
     out = tmp_path_factory.mktemp("val")
-    Validation(out, quick=True, video=False).run()
+    Validation(out, quick=True, video=True).run()  # quick: every video at 5 frames/s
     return out
 
 
@@ -76,3 +76,62 @@ def test_only_reruns_just_those_stages_and_keeps_the_rest(quick, tmp_path, monke
         Validation(out, seed=5, quick=True, video=False, stages=["steer_rate"])
     with pytest.raises(ValueError, match="reads the results of planner"):
         Validation(tmp_path / "empty", quick=True, video=False, stages=["vehicle"])
+
+
+def test_report_html_opens_in_a_real_browser(quick):
+    """report.html of the quick run in headless Chromium (Debian's chromium and
+    chromium-driver, which .ci/run installs): no console errors, every image loaded, every
+    video with metadata, a full-page screenshot that is not blank (kept in test-artifacts/)."""
+    import os
+    import shutil
+    import time
+    from pathlib import Path
+
+    import imageio.v3 as iio
+    import numpy as np
+
+    chromium, driver_path = shutil.which("chromium"), shutil.which("chromedriver")
+    if not (chromium and driver_path):
+        pytest.skip("needs chromium and chromedriver on PATH (apt: chromium chromium-driver)")
+    from selenium import webdriver
+
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = chromium
+    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+                "--window-size=1280,900"):
+        opts.add_argument(arg)
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    drv = webdriver.Chrome(options=opts, service=webdriver.ChromeService(driver_path))
+    try:
+        t0 = time.perf_counter()
+        drv.get((quick / "report.html").as_uri())
+        drv.set_script_timeout(60)
+        widths = drv.execute_async_script("""
+            const done = arguments[arguments.length - 1];
+            Promise.all(Array.from(document.images).map(i => i.complete ? 0 :
+                new Promise(r => { i.onload = r; i.onerror = r; })))
+              .then(() => done(Array.from(document.images).map(i => i.naturalWidth)));""")
+        durations = drv.execute_async_script("""
+            const done = arguments[arguments.length - 1];
+            const vs = Array.from(document.querySelectorAll('video'));
+            Promise.all(vs.map(v => v.readyState >= 1 ? 0 : new Promise(r => {
+                v.addEventListener('loadedmetadata', r); v.addEventListener('error', r);
+                v.load(); })))
+              .then(() => done(vs.map(v => v.duration)));""")
+        load_s = time.perf_counter() - t0
+        assert len(widths) >= 15 and min(widths) > 0, widths
+        assert len(durations) == 4 and all(d and np.isfinite(d) and d > 0 for d in durations), \
+            durations
+        severe = [e for e in drv.get_log("browser") if e["level"] == "SEVERE"]
+        assert not severe, severe
+        height = drv.execute_script("return document.documentElement.scrollHeight")
+        drv.set_window_size(1280, min(int(height), 30000))
+        png = drv.get_screenshot_as_png()
+    finally:
+        drv.quit()
+    art = Path(os.environ.get("PARKSUITE_ARTIFACTS", "test-artifacts"))
+    art.mkdir(parents=True, exist_ok=True)
+    (art / "report.png").write_bytes(png)
+    (art / "report_load_s.txt").write_text(f"{load_s:.3f}\n")
+    img = iio.imread(png)
+    assert img.shape[0] > 2000 and img.std() > 10  # a long page with content, not blank
