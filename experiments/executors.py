@@ -43,24 +43,29 @@ class Executor(Protocol):
     def close(self) -> None: ...
 
 
-def _context():
+def _context(start_method: str | None = None):
     methods = multiprocessing.get_all_start_methods()
-    return multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+    if start_method is None:
+        start_method = "fork" if "fork" in methods else "spawn"
+    return multiprocessing.get_context(start_method)
 
 
 class LocalExecutor:
-    """A process pool of ``workers`` processes (default: every core)."""
+    """A process pool of ``workers`` processes (default: every core), forked where the
+    platform allows (``start_method`` ``"spawn"`` for work that renders: a process forked
+    from one that has rendered inherits the GL driver's threads' locks and can hang)."""
 
-    def __init__(self, workers: int | None = None) -> None:
+    def __init__(self, workers: int | None = None, start_method: str | None = None) -> None:
         if workers is not None and workers < 1:
             raise ValueError(f"workers: must be >= 1, got {workers}")
         self.workers = workers or os.cpu_count() or 1
+        self.start_method = start_method
         self._pool: ProcessPoolExecutor | None = None
 
     def _fresh_pool(self) -> ProcessPoolExecutor:
         if self._pool is not None:
             self._pool.shutdown(wait=False, cancel_futures=True)
-        self._pool = ProcessPoolExecutor(self.workers, mp_context=_context())
+        self._pool = ProcessPoolExecutor(self.workers, mp_context=_context(self.start_method))
         return self._pool
 
     def __enter__(self) -> LocalExecutor:

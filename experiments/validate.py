@@ -218,7 +218,8 @@ class Validation:
         if lanes:
             self.log("stages " + " | ".join(", ".join(lane) for lane in lanes)
                      + (" (side by side)" if len(lanes) > 1 else "") + " ...")
-        with LocalExecutor(workers=max(1, len(lanes))) as ex:
+        # spawned, not forked: the lanes render, and this process may have rendered already
+        with LocalExecutor(workers=max(1, len(lanes)), start_method="spawn") as ex:
             for batch in ex.imap(_lane, ([(str(self.out), self.seed, self.quick, self.video,
                                            lane)] for lane in lanes), lost=_lost_piece):
                 for name, res, secs in batch:

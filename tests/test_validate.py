@@ -35,20 +35,32 @@ def test_report_and_results(quick):
     assert 2.6 <= res["vehicle"]["wheelbase_interval_quintic_m"][1]
 
 
+def _boom(self):
+    raise RuntimeError("stopped")
+
+
+def test_a_failing_lane_stage_keeps_the_stages_before_it(tmp_path, monkeypatch):
+    """A lane (run here, in-process) ends at its failing stage and returns what it finished."""
+    from experiments.validate import _lane
+
+    monkeypatch.setattr(Validation, "stage_vehicle", _boom)
+    out = _lane([(str(tmp_path), 0, True, False, ("planner", "vehicle", "tracking"))])
+    assert [name for name, *_ in out] == ["planner", "vehicle"]
+    assert out[0][1] is not None and out[1][1] is None and "stopped" in out[1][2]
+
+
 def test_interrupted_run_keeps_finished_stages(tmp_path, monkeypatch):
-    val = Validation(tmp_path, quick=True, video=False)
-
-    def boom(self):
-        raise RuntimeError("stopped")
-
-    # on the class: the lanes run in forked worker processes
-    monkeypatch.setattr(Validation, "stage_tracking", boom)
-    with pytest.raises(RuntimeError, match="stage tracking"):
+    # a stage the driver runs itself fails (the lanes are spawned processes, which a
+    # patch here does not reach): every stage before it is saved, the rest are pending
+    monkeypatch.setattr(Validation, "stage_real_car", _boom)
+    val = Validation(tmp_path, quick=True, video=False,
+                     stages=["planner", "vehicle", "steer_rate", "real_car", "start_map"])
+    with pytest.raises(RuntimeError, match="stopped"):
         val.run()
     res = json.loads((tmp_path / "results.json").read_text())
-    assert "planner" in res and "vehicle" in res and "tracking" not in res
-    assert "mujoco" in res  # the other lane finished and is kept
-    assert "Pending stages: tracking" in (tmp_path / "report.md").read_text()
+    assert {"planner", "vehicle", "steer_rate"} <= set(res)
+    assert "real_car" not in res and "start_map" not in res
+    assert "real_car" in (tmp_path / "report.md").read_text().split("Pending stages:")[1]
     assert not list(tmp_path.glob(".results.json*"))
 
 
@@ -58,14 +70,16 @@ def test_only_reruns_just_those_stages_and_keeps_the_rest(quick, tmp_path, monke
     out = tmp_path / "val"
     shutil.copytree(quick, out)
     before = json.loads((out / "results.json").read_text())
+    fig_mtime = (out / "figures" / "fig03_path.png").stat().st_mtime_ns  # planner's figure
 
-    def boom(self):
-        raise AssertionError("a stage outside --only ran")
-
-    for name in ("planner", "vehicle", "mujoco", "campaign", "matrix"):
-        monkeypatch.setattr(Validation, f"stage_{name}", boom)
+    for name in ("campaign", "matrix", "stops"):  # stages the driver runs itself
+        monkeypatch.setattr(Validation, f"stage_{name}", _boom)
     Validation(out, quick=True, video=False, stages=["steer_rate", "start_map"]).run()
     after = json.loads((out / "results.json").read_text())
+    assert (out / "figures" / "fig03_path.png").stat().st_mtime_ns == fig_mtime  # not rerun
+    for name in before["stages"]:
+        if name not in ("steer_rate", "start_map"):
+            assert after["stages"][name] == before["stages"][name], name
     assert set(after) >= set(before) - {"wall_s"}
     for key in before:
         if key not in ("steer_rate", "start_map", "stages", "wall_s"):
