@@ -237,7 +237,10 @@ def cmd_track(args: argparse.Namespace) -> int:
         if args.video and not args.video.endswith(".mp4"):
             raise InputError(f"--video: expected a FILE.mp4 path, got {args.video!r}")
         plant_options = {"video": args.video, "camera": args.camera, "seed": args.seed,
-                         "progress": bool(args.video) and sys.stderr.isatty()}
+                         "progress": bool(args.video) and sys.stderr.isatty()
+                         and not args.quiet}
+        if args.video and not args.quiet and not sys.stderr.isatty():
+            sys.stderr.write(f"parksuite: rendering {args.video} ...\n")
     elif args.video:
         raise InputError("--video: needs --sim mujoco")
     plan_result = _plan_for(args, sc)
@@ -293,9 +296,12 @@ def cmd_tune(args: argparse.Namespace) -> int:
 
     sc = _scenario(args)
     errors = _errors(args, "kinematic")
+    from experiments.progress import Progress
+
     pr = plan(sc, seed=args.seed)
-    res = (tune_np if args.parameter == "np" else tune_ld)(sc, seed=args.seed, plan_result=pr,
-                                                          errors=errors)
+    with Progress(f"tune {args.parameter}", unit="simulation", quiet=args.quiet) as prog:
+        res = (tune_np if args.parameter == "np" else tune_ld)(
+            sc, seed=args.seed, plan_result=pr, errors=errors, on_run=prog.update)
     out = {"scenario": sc.name, **res.to_dict()}
     if args.parameter == "np":
         out["Nc"] = max(1, round(0.2 * res.best))
@@ -339,12 +345,9 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    from experiments.validate import Validation
-
-    def log(msg: str) -> None:
-        sys.stderr.write(f"parksuite: {msg}\n")
-
+    from experiments.progress import Progress
     from experiments.stages import STAGES
+    from experiments.validate import Validation
 
     if args.only is not None and args.skip is not None:
         raise InputError("--only, --skip: give one of them")
@@ -360,12 +363,15 @@ def cmd_validate(args: argparse.Namespace) -> int:
                                  f"{', '.join(STAGES)}")
             stages = [n for n in STAGES if n not in skip]
         _out_dir("--out", args.out)
+        prog = Progress("validate", len(stages or STAGES), unit="stage", quiet=args.quiet)
         val = Validation(args.out, seed=args.seed, quick=args.quick, video=not args.no_video,
-                         log=log, stages=stages)
+                         log=prog.message, stages=stages, on_stages_done=prog.update)
     except ValueError as exc:
         raise InputError(str(exc)) from None
-    val.run()
-    sys.stdout.write(f"report: {Path(args.out) / 'report.md'}\n"
+    with prog:
+        val.run()
+    sys.stdout.write(f"report: {Path(args.out) / 'report.html'}\n"
+                     f"markdown: {Path(args.out) / 'report.md'}\n"
                      f"results: {Path(args.out) / 'results.json'}\n")
     return EXIT_OK
 
@@ -448,8 +454,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     out = _out_dir("--out", args.out)
     executor = _executor(args)
     try:
-        res = run_campaign(spec, out, executor=executor, force=args.force,
-                           progress=sys.stderr.isatty(), videos=args.videos)
+        from experiments.progress import Progress
+
+        with Progress("campaign", spec.runs * len(spec.controllers), quiet=args.quiet) as prog:
+            res = run_campaign(spec, out, executor=executor, force=args.force,
+                               on_record=lambda rec: prog.update(), videos=args.videos)
     finally:
         executor.close()
     if args.json:
@@ -493,9 +502,13 @@ def cmd_map(args: argparse.Namespace) -> int:
     _out_dir("--out", args.out)
     executor = _executor(args)
     try:
-        result = start_map(args.scenario, xs, ys, yaws, track=args.track,
-                           controller=args.controller, sim=args.sim, seed=args.seed,
-                           executor=executor)
+        from experiments.progress import Progress
+
+        n_cells = xs.n * ys.n * (yaws.n if yaws else 1)
+        with Progress("map", n_cells, unit="cell", quiet=args.quiet) as prog:
+            result = start_map(args.scenario, xs, ys, yaws, track=args.track,
+                               controller=args.controller, sim=args.sim, seed=args.seed,
+                               executor=executor, on_cells=prog.update)
     finally:
         executor.close()
     paths = write_map(result, args.out)
@@ -512,6 +525,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def common(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--quiet", action="store_true", help="no progress on stderr")
         p.add_argument("--scenario", default="paper",
                        help="built-in name (paper, apollo-kit, max-vehicle) or FILE.toml")
         p.add_argument("--start", type=_pair, metavar="X,Y", help="start P1 override, m")
@@ -558,6 +572,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=_seed, default=0, help="random seed (default 0)")
     p.add_argument("--quick", action="store_true", help="skip the SA tuning of Np and ld")
     p.add_argument("--no-video", action="store_true", help="do not render MP4s")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     from experiments.stages import STAGES
 
     p.add_argument("--only", metavar="STAGE[,STAGE]",
@@ -591,6 +606,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("sweep", help="Monte Carlo campaign: sampled runs, success rates with "
                        "intervals, counterexamples, junit.xml", allow_abbrev=False)
     p.add_argument("--spec", metavar="FILE.toml", help="campaign spec (see README)")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--n", type=int, help="parameter samples (runs per controller)")
     p.add_argument("--seed", type=_seed, help="root seed S (run i's seed derives from S, i)")
     executor_args(p)
@@ -623,6 +639,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("map", help="feasible-start map over a grid of start poses",
                        allow_abbrev=False)
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--scenario", default="paper",
                    help="built-in name (paper, apollo-kit, max-vehicle) or FILE.toml")
     p.add_argument("--x", metavar="A:B:N", help="start x values, m")

@@ -95,17 +95,13 @@ def cmd_matrix(args: argparse.Namespace) -> int:
     spec = spec_of(args)
     _check_executor(args)
     out = _out_dir("--out", args.out)
+    from experiments.progress import Progress
+
     cells = cells_of(spec)
-    done = [0]
-
-    def progress(rec: dict) -> None:
-        done[0] += 1
-        if not args.quiet:
-            sys.stderr.write(f"matrix: {done[0]}/{len(cells)} cells\n")
-
     executor = _executor(args)
     try:
-        result = run_matrix(cells, executor=executor, on_cell=progress)
+        with Progress("matrix", len(cells), unit="cell", quiet=args.quiet) as prog:
+            result = run_matrix(cells, executor=executor, on_cell=lambda rec: prog.update())
     finally:
         executor.close()
     path = write_matrix(result, out)

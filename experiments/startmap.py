@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -114,8 +115,10 @@ def _lost(cells: list, reason: str) -> list[dict]:
 
 def start_map(scenario: str, xs: Axis, ys: Axis, yaws: Axis | None = None, *,
               track: bool = False, controller: str = "mpc", sim: str = "kinematic",
-              seed: int = 0, executor: Executor | None = None) -> dict:
-    """The map as a dict: axes, and per cell its outcome (and verdict with ``track``)."""
+              seed: int = 0, executor: Executor | None = None,
+              on_cells: Callable[[int], None] | None = None) -> dict:
+    """The map as a dict: axes, and per cell its outcome (and verdict with ``track``);
+    ``on_cells(n)`` after each batch of n cells (for progress)."""
     sc = load_scenario(scenario)
     yaw_vals = yaws.values if yaws else [0.0]
     cells = [(k, x, y, yaw) for k, (yaw, y, x) in enumerate(
@@ -126,10 +129,13 @@ def start_map(scenario: str, xs: Axis, ys: Axis, yaws: Axis | None = None, *,
     executor = executor or LocalExecutor()
     size = max(1, math.ceil(len(cells) / (4 * executor.workers)))
     try:
-        results = [r for batch in executor.imap(
-            functools.partial(map_batch, ctx), (cells[i:i + size]
-                                                for i in range(0, len(cells), size)),
-            lost=_lost) for r in batch]
+        results = []
+        for batch in executor.imap(functools.partial(map_batch, ctx),
+                                   (cells[i:i + size] for i in range(0, len(cells), size)),
+                                   lost=_lost):
+            results += batch
+            if on_cells:
+                on_cells(len(batch))
     finally:
         if own:
             executor.close()

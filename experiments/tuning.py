@@ -62,11 +62,20 @@ class _Memo:
 
 
 def tune_np(scenario: Scenario, *, seed: int = 0, plan_result: PlanResult | None = None,
-            sim: str = "kinematic", errors: ErrorProfile | None = None) -> TuneResult:
-    """Np by SA on J2 (Table 1 settings); every evaluation under ``errors`` with ``seed``."""
+            sim: str = "kinematic", errors: ErrorProfile | None = None,
+            on_run: Callable[[], None] | None = None) -> TuneResult:
+    """Np by SA on J2 (Table 1 settings); every evaluation under ``errors`` with ``seed``
+    (``on_run`` is called after each closed-loop run, for progress)."""
     pr = plan_result or plan(scenario, seed=seed)
-    memo = _Memo(lambda n: track(scenario, "mpc", sim=sim, np_=int(n), plan_result=pr,
-                                 errors=errors, seed=seed).to_dict(), "J2")
+
+    def run(n: float) -> dict:
+        d = track(scenario, "mpc", sim=sim, np_=int(n), plan_result=pr, errors=errors,
+                  seed=seed).to_dict()
+        if on_run:
+            on_run()
+        return d
+
+    memo = _Memo(run, "J2")
     res = anneal(memo, NP_BOUNDS, seed=seed, integer=True)
     return TuneResult("Np", int(res.x), res.fun, res.best_iteration, res.history,
                       len(memo.cache), memo.failed, res)
@@ -78,14 +87,18 @@ def _on_grid(ld: float) -> float:
 
 
 def tune_ld(scenario: Scenario, *, seed: int = 0, plan_result: PlanResult | None = None,
-            sim: str = "kinematic", errors: ErrorProfile | None = None) -> TuneResult:
+            sim: str = "kinematic", errors: ErrorProfile | None = None,
+            on_run: Callable[[], None] | None = None) -> TuneResult:
     """Preview distance by SA on J3 (Table 1 settings), on a 1 cm grid; every evaluation under
     ``errors`` with ``seed``."""
     pr = plan_result or plan(scenario, seed=seed)
 
     def run(ld: float) -> dict:
-        return track(scenario, "pp", sim=sim, ld=ld, plan_result=pr, errors=errors,
-                     seed=seed).to_dict()
+        d = track(scenario, "pp", sim=sim, ld=ld, plan_result=pr, errors=errors,
+                  seed=seed).to_dict()
+        if on_run:
+            on_run()
+        return d
 
     memo = _Memo(run, "J3")
     res = anneal(lambda ld: memo(_on_grid(ld)), LD_BOUNDS, seed=seed)

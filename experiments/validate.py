@@ -157,8 +157,10 @@ class Validation:
 
     def __init__(self, out: str | Path, *, seed: int = 0, quick: bool = False,
                  video: bool = True, log: Callable[[str], None] | None = None,
-                 stages: Iterable[str] | None = None) -> None:
+                 stages: Iterable[str] | None = None,
+                 on_stages_done: Callable[[int], None] | None = None) -> None:
         self.out = Path(out)
+        self.on_stages_done = on_stages_done or (lambda n: None)
         self.fig_dir = self.out / "figures"
         self.seed, self.quick, self.video = seed, quick, video
         self.log = log or (lambda msg: None)
@@ -232,6 +234,7 @@ class Validation:
                 if name in done:
                     self.results[name], self.results["stages"][name] = done[name]
         self.save()  # what finished is kept, whatever failed
+        self.on_stages_done(len(done))
         if errors:
             raise RuntimeError("; ".join(errors))
         for name in (n for n in self.AFTER if n in self.selected):
@@ -239,6 +242,7 @@ class Validation:
             (_, _, secs), = self.run_stages((name,))
             self.results["stages"][name] = secs
             self.save()
+            self.on_stages_done(1)
         self.results["wall_s"] = round(time.perf_counter() - t0, 2)
         if self.video:
             from experiments.report_html import webm_copies
