@@ -239,8 +239,7 @@ def cmd_track(args: argparse.Namespace) -> int:
         plant_options = {"video": args.video, "camera": args.camera, "seed": args.seed,
                          "progress": bool(args.video) and sys.stderr.isatty()
                          and not args.quiet}
-        if args.video and not args.quiet and not sys.stderr.isatty():
-            sys.stderr.write(f"parksuite: rendering {args.video} ...\n")
+
     elif args.video:
         raise InputError("--video: needs --sim mujoco")
     plan_result = _plan_for(args, sc)
@@ -254,6 +253,8 @@ def cmd_track(args: argparse.Namespace) -> int:
                    plant_options=plant_options, errors=errors,
                    compensate_latency=True if args.compensate_latency else None)
     out = result.to_dict()
+    if args.video and not args.quiet and not sys.stderr.isatty():  # the terminal had a bar
+        sys.stderr.write(f"parksuite: rendered {args.video} ({out.get('wall_s', 0):.1f} s)\n")
     if args.plot:
         from experiments.plots import plot_tracking
 
