@@ -355,7 +355,9 @@ def cmd_validate(args: argparse.Namespace) -> int:
     stages = None
     try:
         if args.only is not None:
-            stages = [n.strip() for n in args.only.split(",") if n.strip()]
+            from experiments.stages import select_stages
+
+            stages = list(select_stages(n.strip() for n in args.only.split(",") if n.strip()))
         elif args.skip is not None:
             skip = [n.strip() for n in args.skip.split(",") if n.strip()]
             unknown = [n for n in skip if n not in STAGES]

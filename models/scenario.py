@@ -27,6 +27,8 @@ from typing import Any
 
 from models.criteria import KERB_GAP_M, CriteriaConfig, CriteriaError, criteria_from_dict
 
+MAX_COORD_M = 200.0  # start and goal within this distance of the slot's corner, m
+
 
 class ScenarioError(ValueError):
     """Bad scenario input. ``str(err)`` is one line naming the field and the fix."""
@@ -374,6 +376,9 @@ def validate(sc: Scenario) -> Scenario:
     for label, pt in (("start", sc.start), ("goal", sc.goal)):
         if len(pt) != 2 or not all(math.isfinite(c) for c in pt):
             raise ScenarioError(label, f"must be two finite numbers [x, y] in m, got {pt!r}")
+        if max(abs(c) for c in pt) > MAX_COORD_M:
+            raise ScenarioError(label, f"{pt!r} lies over {MAX_COORD_M:g} m from the slot; a "
+                                "parking manoeuvre starts within a few car lengths of it")
     (x1, y1), (x2, y2) = sc.start, sc.goal
     if 0.0 <= x1 <= s.length and 0.0 <= y1 <= s.depth:
         raise ScenarioError("start", f"({x1}, {y1}) lies inside the slot; the start must be in "
