@@ -1,0 +1,81 @@
+"""Checks against independent derivations (groundwork of the mutation-testing issue): each
+pins behaviour that an end-to-end tolerance leaves loose."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from control.mpc import linearise
+from models import builtin_names, get_scenario
+from models.mjcf import ackermann
+from planner import scan_start_range
+from planner.plan import start_feasibility
+from sim.loop import LoopLimits
+from sim.runner import track
+
+L, DT = 2.6, 0.05
+
+
+def euler_step(x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """The bicycle model of Eq. (1), one explicit Euler step of DT s."""
+    v, delta = u
+    return x + DT * np.array([v * math.cos(x[2]), v * math.sin(x[2]), v * math.tan(delta) / L])
+
+
+@pytest.mark.parametrize(("yaw", "v", "delta"), [(0.3, -1.0, 0.45), (-0.7, 0.8, -0.3),
+                                                 (1.2, -0.4, 0.05)])
+def test_discrete_jacobians_column_by_column(yaw, v, delta):
+    """A_k and B_k against central differences of the Euler step, each column on its own (a
+    wrong yaw-row entry cannot hide under another row's larger terms)."""
+    x0, u0 = np.array([1.0, 2.0, yaw]), np.array([v, delta])
+    _, ak, bk = linearise(x0, u0, L, DT)
+    h = 1e-6
+    for j in range(3):
+        e = np.zeros(3)
+        e[j] = h
+        col = (euler_step(x0 + e, u0) - euler_step(x0 - e, u0)) / (2 * h)
+        assert ak[:, j] == pytest.approx(col, abs=1e-8), f"A_k column {j}"
+    for j in range(2):
+        e = np.zeros(2)
+        e[j] = h
+        col = (euler_step(x0, u0 + e) - euler_step(x0, u0 - e)) / (2 * h)
+        assert bk[:, j] == pytest.approx(col, abs=1e-8), f"B_k column {j}"
+
+
+@pytest.mark.parametrize("delta", [0.05, 0.3, 0.5546, -0.2, -0.55])
+@pytest.mark.parametrize(("wheelbase", "track"), [(2.6, 1.435), (0.85, 0.79)])
+def test_ackermann_axes_meet_on_the_rear_axle_line(delta, wheelbase, track):
+    """Each front wheel's axis (perpendicular to its heading through its centre) crosses the
+    rear axle line at the bicycle's turn centre, l / tan(delta) to the side."""
+    left, right = ackermann(delta, wheelbase, track)
+    centre = wheelbase / math.tan(delta)
+    for angle, y_wheel in ((left, track / 2), (right, -track / 2)):
+        # the axis through (l, y_wheel) with direction (-sin a, cos a) meets x = 0 at:
+        y_at_rear = y_wheel + wheelbase * math.cos(angle) / math.sin(angle)
+        assert y_at_rear == pytest.approx(centre, rel=1e-9, abs=1e-9)
+    assert abs(left) > abs(right) if delta > 0 else abs(right) > abs(left)  # inner wheel more
+
+
+@pytest.mark.parametrize("name", ["paper", "apollo-kit"])
+def test_start_range_ends_are_feasible_and_just_beyond_are_not(name):
+    sc = get_scenario(name)
+    r = scan_start_range(sc)
+    y = r.start_y
+    assert start_feasibility(sc, r.min, y) is None
+    assert start_feasibility(sc, r.max, y) is None
+    step = r.resolution_m
+    assert start_feasibility(sc, r.min - 2 * step, y) == r.binds_min
+    assert start_feasibility(sc, r.max + 2 * step, y) == r.binds_max
+
+
+@pytest.mark.parametrize("name", builtin_names())
+@pytest.mark.parametrize("controller", ["mpc", "pp"])
+def test_every_ok_run_has_stopped_at_the_end(name, controller):
+    sc = get_scenario(name)
+    res = track(sc, controller)
+    if res.status.value == "ok":
+        stop = LoopLimits.for_vehicle(sc.vehicle).stop_speed_m_s
+        assert abs(res.series["v"][-1]) < stop
