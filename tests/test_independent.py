@@ -79,3 +79,25 @@ def test_every_ok_run_has_stopped_at_the_end(name, controller):
     if res.status.value == "ok":
         stop = LoopLimits.for_vehicle(sc.vehicle).stop_speed_m_s
         assert abs(res.series["v"][-1]) < stop
+
+
+def test_annealing_cools_and_settles_on_a_known_energy():
+    """E(x) = 1000 x on [0, 1], Table 1's schedule (T0 100, alpha 0.9, 50 x 50 trials). Each
+    proposal is centred on the chain's current point, so the proposals show where the chain
+    is. Hot at first (T = 100, width 1.0): proposals spread over much of [0, 1]. Cold at the end
+    (T = 0.57, width 0.01): an uphill step of 0.01 costs dE = 10, accepted with probability
+    exp(-10 / 0.57) ~ 2e-8, so the chain sits at x ~ 0 and every proposal of the last five
+    temperature steps lies within a few widths of it."""
+    from planner import anneal
+
+    calls: list[float] = []
+
+    def energy(x: float) -> float:
+        calls.append(x)
+        return 1000.0 * x
+
+    res = anneal(energy, (0.0, 1.0), seed=3)
+    first, last = np.array(calls[1:51]), np.array(calls[-250:])
+    assert first.max() - first.min() > 0.3  # the first step (width 1.0) explores widely
+    assert last.max() < 0.05  # late uphill moves are (almost) never accepted
+    assert res.x < 0.01 and res.n_evaluations == 2501
