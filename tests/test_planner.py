@@ -117,12 +117,23 @@ def test_exact_minimiser_beats_a_dense_scan():
     assert j <= scan + 1e-9
 
 
-def test_hybrid_blend_is_linear():
+@pytest.mark.parametrize("w1", [0.0, 0.3, 0.887, 1.0])
+def test_hybrid_blend_values_derivatives_and_ends(w1):
+    """Eq. (15)'s blend, its derivatives checked against central differences of its own values
+    (not the derivative formulas), and the ends the paper requires: through P1 and P2 with
+    zero slope at both (both curves have them, so every blend does)."""
     f, g = fit_curves((8.05, 3.60), GOAL)
-    x = np.linspace(1.2, 8.05, 50)
-    h = Hybrid(f, g, 0.3).derivs(x)
-    for k in range(3):
-        assert h[k] == pytest.approx(0.3 * f.derivs(x)[k] + 0.7 * g.derivs(x)[k], abs=1e-12)
+    h = Hybrid(f, g, w1)
+    x = np.linspace(1.3, 7.95, 41)
+    y, d1, d2 = h.derivs(x)
+    assert y == pytest.approx(w1 * f.derivs(x)[0] + (1 - w1) * g.derivs(x)[0], abs=1e-12)
+    e = 1e-4
+    yp, ym = h.derivs(x + e)[0], h.derivs(x - e)[0]
+    assert d1 == pytest.approx((yp - ym) / (2 * e), abs=1e-6)
+    assert d2 == pytest.approx((yp - 2 * y + ym) / (e * e), abs=1e-4)
+    ends_y, ends_d1, _ = h.derivs(np.array([8.05, GOAL[0]]))
+    assert ends_y == pytest.approx([3.60, GOAL[1]], abs=1e-9)
+    assert ends_d1 == pytest.approx([0.0, 0.0], abs=1e-9)
 
 
 def test_path_samples_by_arc_length():
