@@ -378,3 +378,19 @@ def test_run_changes_gear_only_at_the_plans_cusps(iso_plan):
     v_cmd = res.series["v_cmd"]
     tail = res.series["s"] >= sum(s.length for s in smooth.segments) - 0.01
     assert (v_cmd[tail] * smooth.segments[-1].direction >= 0).all()
+
+
+def test_matrix_is_the_same_in_process_and_on_workers():
+    """Same cells, same numbers: here, and on a two-worker pool (timings aside)."""
+    from experiments.executors import LocalExecutor
+
+    spec = MatrixSpec(planners=("search", "search-raw"), depths=("iso",), gaps=(1,),
+                      sides=("right", "left"), d_labels=("2.7",), kerbs=("without",))
+    here = run_matrix(cells_of(spec))
+    with LocalExecutor(2) as ex:
+        there = run_matrix(cells_of(spec), executor=ex)
+    timing = {"wall_s", "plan_time_s"}
+    for a, b in zip(here["cells"], there["cells"], strict=True):
+        assert {k: v for k, v in a.items() if k not in timing} == \
+            {k: v for k, v in b.items() if k not in timing}
+    assert here["smallest_passing_d_m"] == there["smallest_passing_d_m"]
