@@ -34,6 +34,7 @@ code { background: #f2f2f5; padding: 0 .25em; border-radius: 3px; }
 .matches, .pass { color: #1a7f37; font-weight: 600; }
 .differs { color: #9a6700; font-weight: 600; }
 .fail { color: #cf222e; font-weight: 600; }
+.rate { color: #1d1d1f; font-weight: 600; }
 .summary { background: #f7f9fc; border: 1px solid #ccd; padding: .5em 1.2em; }
 """
 
@@ -83,9 +84,13 @@ def claims(results: dict) -> list[tuple[str, str, str, str, str]]:
                     "kerb gap shown, not required, for the paper's goal margins"))
     for name, camp in results.get("campaign", {}).items():
         for ctrl, d in camp.get("controllers", {}).items():
+            lo, hi = d.get("ci95") or (float("nan"), float("nan"))
             out.append((f"campaign {name}, {ctrl.upper()} (MuJoCo, apollo-kit-real style)", "-",
-                        f"{d['passed']}/{d['runs']} pass", "pass" if d["passed"] == d["runs"]
-                        else "fail", "success rate with intervals in the campaign section"))
+                        f"{d['passed']}/{d['runs']} pass ({100 * d['success_rate']:.1f} %, "
+                        f"95 % {d.get('ci95_method', 'interval')} {100 * lo:.1f}-"
+                        f"{100 * hi:.1f} %)", "rate",
+                        "a success rate under sampled errors, not a single verdict; the "
+                        "failures are in the campaign section"))
     st = results.get("stops")
     if st:
         for ctrl in ("mpc", "pp"):
@@ -97,7 +102,9 @@ def claims(results: dict) -> list[tuple[str, str, str, str, str]]:
     mx = results.get("matrix")
     if mx:
         for key, d in mx["smallest_passing_d_m"].items():
-            out.append((f"smallest slot L + d that parks: {key}", "L + 2.7 m (one slot)",
+            tested = ("3.0 m slot only (L + 1.57 m)" if key.startswith("apollo-kit")
+                      else "7.0 m slot only (L + 2.7 m)")
+            out.append((f"smallest slot L + d that parks: {key}", tested,
                         "none" if d is None else f"d = {d:.3f} m",
                         "pass" if d is not None else "fail",
                         "ISO 16787 depth, with the scenario's kerb (matrix section)"))
@@ -120,7 +127,8 @@ def _summary(results: dict) -> str:
             f"<span class=\"matches\">matches</span> within {MATCH_REL:.0%}, else it "
             f"<span class=\"differs\">differs</span> and the reason is in the note and its "
             f"section; <span class=\"pass\">pass</span> / <span class=\"fail\">fail</span> are "
-            f"the parking standards' criteria.</p><table><tr><th>claim</th><th>paper</th>"
+            f"the parking standards' criteria; a <span class=\"rate\">rate</span> is a Monte "
+            f"Carlo success rate with its interval.</p><table><tr><th>claim</th><th>paper</th>"
             f"<th>parksuite</th><th>verdict</th><th>note</th></tr>{rows}</table></div>")
 
 
