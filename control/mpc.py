@@ -48,7 +48,9 @@ import osqp
 import scipy.sparse as sp
 
 from control.base import Command, Observation
+from control.osqp_ext import OSQP_TESTED, _ext_solver  # noqa: F401 - OSQP_TESTED re-exported
 from control.reference import Reference
+from control.solve_stats import SolveStats
 
 _SOLVED = "solved"
 _OSQP_INF = 1e30  # OSQP_INFTY
@@ -292,61 +294,6 @@ def qp_maps(cfg: MPCConfig, du_max: tuple[float, float], u_max: tuple[float, flo
         hi[2 * m + i, one] = _OSQP_INF
     lo[3 * m, one], hi[3 * m, one] = 0.0, cfg.slack_max
     return kp, kq, kb
-
-
-OSQP_TESTED = "1.1"  # the osqp series whose private ext-solver path is used (pyproject bound)
-
-
-def _ext_solver(solver):
-    """OSQP's compiled solver behind the Python wrapper (``_solver``), whose
-    ``update_data_vec``, ``update_data_mat`` and ``solve`` the MPC calls directly; a clear
-    error if this osqp no longer has them."""
-    ext = getattr(solver, "_solver", None)
-    missing = [a for a in ("update_data_vec", "update_data_mat", "solve", "info", "solution")
-               if ext is None or not hasattr(ext, a)]
-    if missing:
-        import importlib.metadata as md
-
-        raise RuntimeError(
-            f"osqp {md.version('osqp')}: its private ext solver (OSQP()._solver."
-            f"{', '.join(missing)}) is gone; the MPC was written against osqp "
-            f"{OSQP_TESTED}.x: install osqp>={OSQP_TESTED},<{_next_minor(OSQP_TESTED)} or port "
-            "control/mpc.py to the public update()/solve()")
-    return ext
-
-
-def _next_minor(series: str) -> str:
-    major, minor = series.split(".")
-    return f"{major}.{int(minor) + 1}"
-
-
-@dataclass
-class SolveStats:
-    """What the MPC did beyond solving, over a run (reset with the controller).
-
-    ``slack_steps`` / ``slack_max``: steps whose solution used the soft bounds' slack eps, and
-    its largest value (in the units of the bound it relaxes); ``clamps`` / ``clamp_max``: steps
-    whose output broke a hard limit (|v| <= v_max, |delta| <= delta_max) and was clamped, and
-    the largest excess (m/s or rad); ``fallbacks``: steps the solver failed on, where the
-    shifted previous plan was used instead."""
-
-    steps: int = 0
-    slack_steps: int = 0
-    slack_max: float = 0.0
-    clamps: int = 0
-    clamp_max: float = 0.0
-    fallbacks: int = 0
-
-    def merge(self, other: SolveStats) -> SolveStats:
-        return SolveStats(self.steps + other.steps, self.slack_steps + other.slack_steps,
-                          max(self.slack_max, other.slack_max), self.clamps + other.clamps,
-                          max(self.clamp_max, other.clamp_max),
-                          self.fallbacks + other.fallbacks)
-
-    def to_metrics(self) -> dict[str, float]:
-        return {"mpc_slack_steps": float(self.slack_steps), "mpc_slack_max": self.slack_max,
-                "mpc_clamps": float(self.clamps), "mpc_clamp_max": self.clamp_max,
-                "mpc_fallbacks": float(self.fallbacks)}
 
 
 class MPCController:

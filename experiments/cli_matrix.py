@@ -12,7 +12,7 @@ from planner.planners import PLANNERS
 
 
 def add_parser(sub, executor_args) -> None:
-    from experiments.cli import _seed
+    from experiments.cli_args import _seed
 
     p = sub.add_parser("matrix", help="the parking test matrix: slot length L + d, depth, start "
                        "gap and side, per car, planner and controller", allow_abbrev=False)
@@ -53,7 +53,7 @@ def _canon(token: str) -> str:
 
 
 def _list(option: str, text: str, allowed: tuple[str, ...]) -> tuple[str, ...]:
-    from experiments.cli import InputError
+    from experiments.cli_args import InputError
 
     items = tuple(_canon(t.strip()) if option != "--planner" else t.strip()
                   for t in text.split(",") if t.strip())
@@ -89,7 +89,7 @@ def spec_of(args: argparse.Namespace) -> MatrixSpec:
 
 
 def cmd_matrix(args: argparse.Namespace) -> int:
-    from experiments.cli import EXIT_NEGATIVE, EXIT_OK, _check_executor, _executor, _out_dir
+    from experiments.cli_args import EXIT_NEGATIVE, EXIT_OK, _check_executor, _executor, _out_dir
     from experiments.matrix import matrix_text, run_matrix, write_matrix
 
     spec = spec_of(args)

@@ -436,25 +436,16 @@ def render_report(results: dict) -> str:
             f"({r['plan']['goal'][0]:.3f}, {r['plan']['goal'][1]:.3f}) m, both derived from the "
             f"margins; feasible start x {r['start_range']['min']:.3f} to "
             f"{r['start_range']['max']:.3f} m." + _video(r))
-    if "friction" in results:
-        lines += _friction(results["friction"])
-    if "verdicts" in results:
-        lines += _verdicts(results["verdicts"])
-    if "real_car" in results:
-        lines += _real_car(results["real_car"])
-    if "campaign" in results:
-        lines += _campaign(results["campaign"])
-    if "start_map" in results:
-        lines += _start_map(results["start_map"])
-    if "stops" in results:
-        lines += _stops(results["stops"])
-    if "matrix" in results:
-        from experiments.report_matrix import matrix_section
+    from experiments.report_matrix import matrix_section
 
-        lines += matrix_section(results["matrix"], results.get("iso_video"))
+    later = {"friction": _friction, "verdicts": _verdicts, "real_car": _real_car,
+             "campaign": _campaign, "start_map": _start_map, "stops": _stops,
+             "matrix": lambda r: matrix_section(r, results.get("iso_video"))}
+    for key, fn in later.items():
+        if key in results:
+            lines += fn(results[key])
     pending = [k for k, _ in sections if k not in results] + [
-        k for k in ("mujoco", "apollo_kit", "friction", "verdicts", "real_car", "campaign",
-                    "start_map", "stops", "matrix") if k not in results]
+        k for k in ("mujoco", "apollo_kit", *later) if k not in results]
     if pending:
         lines += [f"Pending stages: {', '.join(pending)}.", ""]
     if results.get("stages"):

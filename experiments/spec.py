@@ -267,6 +267,12 @@ def _param(name: str, table: Any, grid: bool) -> Param:
     return Param(name, dist, args)
 
 
+def _choice(key: str, value, allowed) -> str:
+    if value not in allowed:
+        raise SpecError(key, f"must be one of {', '.join(allowed)}, got {value!r}")
+    return value
+
+
 def spec_from_dict(data: dict[str, Any], source: str = "<dict>") -> CampaignSpec:
     """Validate ``data`` (the TOML shape) into a :class:`CampaignSpec`."""
     _known("", data, _TOP)
@@ -295,17 +301,11 @@ def spec_from_dict(data: dict[str, Any], source: str = "<dict>") -> CampaignSpec
             raise SpecError("controllers", f"must be a list of distinct {CONTROLLERS}, got "
                             f"{data['controllers']!r}")
         kw["controllers"] = tuple(ctrls)
-    if "sim" in data:
-        if data["sim"] not in SIMS:
-            raise SpecError("sim", f"must be one of {', '.join(SIMS)}, got {data['sim']!r}")
-        kw["sim"] = data["sim"]
-    if "planner" in data:
-        from planner.planners import PLANNERS
+    from planner.planners import PLANNERS
 
-        if data["planner"] not in PLANNERS:
-            raise SpecError("planner", f"must be one of {', '.join(PLANNERS)}, got "
-                            f"{data['planner']!r}")
-        kw["planner"] = data["planner"]
+    for key, allowed in (("sim", SIMS), ("planner", PLANNERS)):
+        if key in data:
+            kw[key] = _choice(key, data[key], allowed)
     if "compensate_latency" in data:
         if not isinstance(data["compensate_latency"], bool):
             raise SpecError("compensate_latency", "must be true or false")
@@ -315,10 +315,7 @@ def spec_from_dict(data: dict[str, Any], source: str = "<dict>") -> CampaignSpec
     sampler = _table("sampler", data.get("sampler", {}))
     _known("sampler", sampler, ("kind", "n"))
     if "kind" in sampler:
-        if sampler["kind"] not in SAMPLERS:
-            raise SpecError("sampler.kind", f"must be one of {', '.join(SAMPLERS)}, got "
-                            f"{sampler['kind']!r}")
-        kw["sampler"] = sampler["kind"]
+        kw["sampler"] = _choice("sampler.kind", sampler["kind"], SAMPLERS)
     if "n" in sampler:
         kw["n"] = _int("sampler.n", sampler["n"], low=1)
     elif kw.get("sampler") == "grid":
