@@ -22,7 +22,7 @@ import numpy as np
 
 from models import Scenario
 from models.criteria import gear_changes
-from planner.arcs import split_by_direction
+from planner.arcs import chain_end, sample_arcs, split_by_direction
 from planner.curves import PlannerError
 from planner.footprint import Clearance, clearance
 from planner.path import Path
@@ -123,8 +123,6 @@ def plan_search(scenario: Scenario, *, smoothed: bool = True, ds: float = 0.01,
             segs, used = smooth(start, runs, scenario, scenario.vehicle.kappa_limit,
                                 cfg.margin_m, ds)
         else:
-            from planner.arcs import chain_end, sample_arcs
-
             pose, out = start, []
             for arcs in runs:
                 out.append(Segment(arcs[0].direction, sample_arcs(pose, arcs, ds)))
