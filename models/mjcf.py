@@ -24,6 +24,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from models.ackermann import ackermann, steer_rate_headroom
 from models.scenario import Box, Scenario, Vehicle
 
 GROUND_CLEARANCE = 0.12  # m, paper-car scale; scaled by wheel radius for other cars
@@ -72,37 +73,6 @@ class CarGeometry:
     @property
     def chassis_mass(self) -> float:
         return self.vehicle.mass - 4 * self.wheel_mass - 2 * self.knuckle_mass
-
-
-def ackermann(delta: float, wheelbase: float, track: float) -> tuple[float, float]:
-    """Left and right wheel angles (rad) for the bicycle angle ``delta`` (positive: left).
-
-    cot(delta_left) = cot(delta) - t / (2 l), cot(delta_right) = cot(delta) + t / (2 l).
-    """
-    t = math.tan(delta)
-    k = track / (2.0 * wheelbase)
-    return math.atan(t / (1.0 - k * t)), math.atan(t / (1.0 + k * t))
-
-
-def bicycle_from_wheels(left: float, right: float, wheelbase: float, track: float) -> float:
-    """Inverse of :func:`ackermann`: the bicycle angle whose turn centre is the mean of the
-    two wheels' (cot delta = mean of the wheels' cot)."""
-    tl, tr = math.tan(left), math.tan(right)
-    if abs(tl + tr) < 1e-12:
-        return 0.0
-    return math.atan(2.0 * tl * tr / (tl + tr)) if tl * tr > 0 else 0.5 * (left + right)
-
-
-def steer_rate_headroom(vehicle: Vehicle) -> float:
-    """The inner wheel's largest steer rate over the bicycle rate (dimensionless), reached at
-    the steering limit: with t = tan(delta_max) and k = track / (2 wheelbase), d(delta_inner) /
-    d(delta) = sin^2(delta_inner) / sin^2(delta) = (1 + t^2) / ((1 - k t)^2 + t^2).
-
-    It rises with the steer angle, so no smaller angle needs more (1.29 for the paper car, 1.57
-    for the Apollo kit)."""
-    t = math.tan(vehicle.max_steer)
-    k = vehicle.track_width / (2.0 * vehicle.wheelbase)
-    return (1.0 + t * t) / ((1.0 - k * t) ** 2 + t * t)
 
 
 def _box_inertia(m: float, lx: float, ly: float, lz: float) -> tuple[float, float, float]:

@@ -164,6 +164,9 @@ def pose_clearance(vehicle: Vehicle, obstacles: Sequence[Box], x: float, y: floa
 
 
 # --------------------------------------------------------------------------- brute force
+# The reference the tests compare the fast checks with: `make mutate` leaves it alone (a
+# mutant here tests the tests, not the planner).
+# pragma: no mutate start
 
 def _clip_polygon(poly: list[tuple[float, float]], box: Box) -> list[tuple[float, float]]:
     """Sutherland-Hodgman clip of a polygon by an axis-aligned box."""
@@ -223,6 +226,7 @@ def clearance_bruteforce(vehicle: Vehicle, box: Box, x: float, y: float, yaw: fl
     dx = np.maximum(np.maximum(box.xmin - pts[:, 0], pts[:, 0] - box.xmax), 0.0)
     dy = np.maximum(np.maximum(box.ymin - pts[:, 1], pts[:, 1] - box.ymax), 0.0)
     return False, float(np.hypot(dx, dy).min())
+# pragma: no mutate end
 
 
 def box_array(obstacles: Sequence[Box]) -> np.ndarray:

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from models import Box, get_scenario
-from models.mjcf import ackermann, steer_rate_headroom
+from models.ackermann import ackermann, steer_rate_headroom
 from planner import plan
 from sim import track
 from sim.errors import ErrorProfile, load_profile, profile_from_dict

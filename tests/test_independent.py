@@ -10,7 +10,7 @@ import pytest
 
 from control.mpc import linearise
 from models import builtin_names, get_scenario
-from models.mjcf import ackermann
+from models.ackermann import ackermann
 from planner import scan_start_range
 from planner.plan import start_feasibility
 from sim.loop import LoopLimits

@@ -9,7 +9,8 @@ from conftest import park_all
 
 from control import PID, split_longitudinal
 from models import builtin_names, get_scenario
-from models.mjcf import ackermann, bicycle_from_wheels, model_dir, write_model
+from models.ackermann import ackermann, bicycle_from_wheels
+from models.mjcf import model_dir, write_model
 from planner import plan
 from sim import Status, track
 from sim.mujoco_plant import MujocoPlant, load_model

@@ -35,6 +35,115 @@ def test_report_and_results(quick):
     assert 2.6 <= res["vehicle"]["wheelbase_interval_quintic_m"][1]
 
 
+def _smoothstep(start, goal, x):
+    """The quintic with zero slope and curvature at both ends in closed form:
+    y = y2 + (y1 - y2) (10 s^3 - 15 s^4 + 6 s^5), s = (x - x2) / (x1 - x2); and y', y''."""
+    (x1, y1), (x2, y2) = start, goal
+    h, dy = x1 - x2, y1 - y2
+    s = (x - x2) / h
+    return (y2 + dy * (10 * s**3 - 15 * s**4 + 6 * s**5), dy / h * 30 * s**2 * (1 - s) ** 2,
+            dy / h**2 * 60 * s * (1 - s) * (1 - 2 * s))
+
+
+def test_planner_stage_numbers_match_the_closed_form_quintic(quick):
+    """Fig. 5's curvatures and the 8.15 m quintic's coefficients against the closed-form
+    quintic (not the code's 6x6 solve), and each start's verdict against the car's own limit
+    tan(delta_max) / l from the vehicle table."""
+    import math
+
+    import numpy as np
+
+    from experiments.validate import FIG5_STARTS, PAPER_GOAL
+    from models import get_scenario
+
+    res = json.loads((quick / "results.json").read_text())["planner"]
+    x = np.linspace(PAPER_GOAL[0], 8.15, 57)
+    y_code = np.polynomial.polynomial.polyval(x, res["quintic_8.15"])
+    assert y_code == pytest.approx(_smoothstep((8.15, 3.60), PAPER_GOAL, x)[0], abs=1e-9)
+    v = get_scenario("paper").vehicle
+    limit = math.tan(v.max_steer) / v.wheelbase  # 1/m
+    for st in FIG5_STARTS:
+        xs = np.linspace(PAPER_GOAL[0], st[0], 200001)
+        _, d1, d2 = _smoothstep(st, PAPER_GOAL, xs)
+        kappa = float(np.max(np.abs(d2) / (1 + d1**2) ** 1.5))
+        row = res["fig5"][f"{st[0]:.2f},{st[1]:.2f}"]
+        assert row["kappa_max"] == pytest.approx(kappa, rel=1e-5), st
+        assert row["breaks_limit"] == (kappa > limit), st
+    # the paper's finding (sec. 2.1): from 8.05 m the quintic breaks the limit, from 8.15 m not
+    assert res["fig5"]["8.05,3.60"]["breaks_limit"]
+    assert not res["fig5"]["8.15,3.60"]["breaks_limit"]
+
+
+def test_front_overhang_threshold_is_where_the_start_stops_clearing(quick):
+    """The vehicle stage's bisection result is a real boundary: 1 mm shorter, the 8.41 m start
+    plans collision-free; 1 mm longer, it does not."""
+    import dataclasses
+
+    from models import get_scenario
+    from planner import plan
+
+    lo = json.loads((quick / "results.json").read_text())["vehicle"][
+        "front_overhang_clearing_8.41_m"]
+    sc = get_scenario("paper")
+    for delta, free in ((-1e-3, True), (1e-3, False)):
+        car = dataclasses.replace(sc.vehicle, front_overhang=lo + delta)
+        res = plan(dataclasses.replace(sc, vehicle=car, start_xy=(8.41, 3.60)), approach=False)
+        assert res.collision_free is free, delta
+
+
+def _md_table(text: str, title: str) -> list[list[str]]:
+    """The body rows of the first markdown table after the line ``title``."""
+    lines = text.split("\n")
+    i = lines.index(title) + 1
+    while not lines[i].startswith("|"):
+        i += 1
+    rows = []
+    for line in lines[i + 2:]:
+        if not line.startswith("|"):
+            break
+        rows.append([c.strip() for c in line.strip("|").split("|")])
+    return rows
+
+
+def test_table2_in_the_report_is_what_the_runs_measured(quick):
+    """Report Table 2 read back from report.md equals the results to the printed digits, and
+    its (46, 9) row is the tracking stage's own MPC run (two code paths, one run)."""
+    res = json.loads((quick / "results.json").read_text())["tracking"]
+    rows = _md_table((quick / "report.md").read_text(),
+                     "Table 2 (max and total lateral error):")
+    assert [r[0] for r in rows] == [f"({t['Np']}, {t['Nc']})" for t in res["table2"]]
+    for r, t in zip(rows, res["table2"], strict=True):
+        assert float(r[2]) == pytest.approx(t["max_lateral_error_m"], rel=5e-4, abs=5e-5)
+        assert float(r[4]) == pytest.approx(t["total_lateral_error_m"], rel=5e-4, abs=5e-5)
+    row46 = next(t for t in res["table2"] if t["Np"] == 46)
+    assert row46["max_lateral_error_m"] == res["mpc"]["max_lateral_error_m"]
+    assert row46["total_lateral_error_m"] == res["mpc"]["total_lateral_error_m"]
+
+
+def test_videos_hold_the_frames_the_runs_lasted(quick):
+    """Each top-view video decodes to the frame count the results give, which is the run's
+    simulated time at the video's frame rate (one frame per 1 / fps s, the first at t = 0)."""
+    import math
+
+    import imageio.v3 as iio
+
+    res = json.loads((quick / "results.json").read_text())
+    for stage in ("mujoco", "apollo_kit"):
+        vid = res[stage]["video"]
+        assert vid["status"] == "ok"
+        frames = iio.imread(quick / vid["path"], index=None).shape[0]
+        assert frames == vid["frames"], stage
+        duration = res[stage]["mpc"]["duration_s"] + 0.05  # the last period is simulated too
+        assert abs(frames - (math.floor(duration * vid["fps"]) + 1)) <= 1, stage
+
+
+def test_apollo_kit_is_the_briefs_car(quick):
+    """The scaled scenario is the Apollo kit of the brief: a 1.43 x 0.89 m car."""
+    kit = json.loads((quick / "results.json").read_text())["apollo_kit"]["vehicle"]
+    assert kit["length"] == pytest.approx(1.43, abs=1e-9)
+    assert kit["width"] == pytest.approx(0.89, abs=1e-9)
+
+
 def _boom(self):
     raise RuntimeError("stopped")
 
