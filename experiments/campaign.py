@@ -130,9 +130,12 @@ def record_of(task: dict, result, wall_s: float) -> dict:
     d = result.to_dict()
     metrics = {k: v for k, v in result.metrics.items()
                if isinstance(v, int | float) and not isinstance(v, bool)}
-    return _clean({**task, "status": d["status"], "reason": d["reason"],
-                   "verdict": d["verdict"], "margin": d["margin"], "criteria": d["criteria"],
-                   "metrics": metrics, "wall_s": wall_s, "provenance": provenance()})
+    out = {**task, "status": d["status"], "reason": d["reason"],
+           "verdict": d["verdict"], "margin": d["margin"], "criteria": d["criteria"],
+           "metrics": metrics, "wall_s": wall_s, "provenance": provenance()}
+    if d.get("traceback"):  # a controller plugin that raised: its traceback, for the record
+        out["traceback"] = d["traceback"]
+    return _clean(out)
 
 
 def _failed_record(task: dict, status: str, reason: str, wall_s: float) -> dict:

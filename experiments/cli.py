@@ -18,12 +18,16 @@ from experiments.cli_args import (  # noqa: F401 - re-exported for the command m
     EXIT_OK,
     FIGURE_SUFFIXES,
     InputError,
+    _budget,
     _check_executor,
+    _controller_spec,
     _executor,
     _figure_path,
+    _option,
     _out_dir,
     _pair,
     _Parser,
+    _planner_spec,
     _seed,
 )
 from experiments.io import to_json
@@ -177,6 +181,43 @@ def _errors(args: argparse.Namespace, sim: str):
     return profile
 
 
+def _check_controller_args(args: argparse.Namespace) -> None:
+    """--option, --np and --ld against what the chosen controller takes."""
+    from control.plugin import option_names, resolve_controller
+    from sim.runner import options_for
+
+    ref = resolve_controller(args.controller)
+    try:
+        options_for(ref, dict(args.option or []))
+    except ValueError as exc:
+        raise InputError(f"--option: {exc}") from None
+    names = option_names(ref.cls)
+    for flag, key, value in (("--np", "np_", args.np), ("--ld", "ld", args.ld)):
+        if value is not None and names is not None and key not in names:
+            raise InputError(f"{flag}: controller {ref.name} takes no {key}; leave {flag} out "
+                             "or give its own options with --option KEY=VALUE")
+
+
+def cmd_plugins(args: argparse.Namespace) -> int:
+    """The controllers and planners a name selects: built-ins and installed entry points."""
+    from control.plugin import available_controllers
+    from planner.plugin import available_planners
+
+    out = {"controllers": [{"name": n, "source": src} for n, src in available_controllers()],
+           "planners": [{"name": n, "source": src} for n, src in available_planners(PLANNERS)],
+           "by_path": "FILE.py:ATTR or module:ATTR (see the README, Plugins)"}
+    if args.json:
+        sys.stdout.write(to_json(out) + "\n")
+        return EXIT_OK
+    lines = []
+    for kind in ("controllers", "planners"):
+        lines.append(f"{kind}:")
+        lines += [f"  {d['name']:<14} {d['source']}" for d in out[kind]]
+    lines.append(f"any other: {out['by_path']}")
+    sys.stdout.write("\n".join(lines) + "\n")
+    return EXIT_OK
+
+
 def cmd_track(args: argparse.Namespace) -> int:
     from sim import track
 
@@ -189,6 +230,7 @@ def cmd_track(args: argparse.Namespace) -> int:
                          f"the car as it reverses, the paper's -0.5; a forward segment uses its "
                          f"magnitude ahead), got {args.ld}")
     _figure_path("--plot", args.plot)
+    _check_controller_args(args)
     plant_options = {}
     if args.sim == "mujoco":
         if args.video and not args.video.endswith(".mp4"):
@@ -204,9 +246,9 @@ def cmd_track(args: argparse.Namespace) -> int:
         out = plan_result.to_dict()
         sys.stdout.write(to_json(out) + "\n" if args.json else f"no path: {out['reason']}\n")
         return EXIT_NEGATIVE
-    result = track(sc, args.controller, sim=args.sim, np_=args.np,
-                   ld=args.ld if args.ld is not None else -0.5, seed=args.seed,
-                   plan_result=plan_result,
+    result = track(sc, args.controller, sim=args.sim, np_=args.np, ld=args.ld, seed=args.seed,
+                   plan_result=plan_result, controller_options=dict(args.option or []),
+                   step_budget_s=args.step_budget,
                    plant_options=plant_options, errors=errors,
                    compensate_latency=True if args.compensate_latency else None)
     out = result.to_dict()
@@ -350,9 +392,11 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--json", action="store_true", help="one JSON object on stdout")
         p.add_argument("--start-yaw", type=float, metavar="RAD",
                        help="heading where the car stopped, rad (default 0: along the lane)")
-        p.add_argument("--planner", choices=PLANNERS, default="paper",
+        p.add_argument("--planner", type=_planner_spec, default="paper",
+                       metavar="NAME|FILE.py:ATTR|module:ATTR",
                        help="paper (the paper's curve), search (Hybrid A*, smoothed), "
-                       "search-raw, or auto (paper where feasible, else search)")
+                       "search-raw, auto (paper where feasible, else search) or a planner "
+                       "plugin (see parksuite plugins)")
         p.add_argument("--single", action="store_true",
                        help="the paper's single reverse curve only: no approach from a start "
                        "outside its feasible window")
@@ -371,7 +415,13 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("track", help="plan, then track the path in closed loop",
                        allow_abbrev=False)
     common(p)
-    p.add_argument("--controller", choices=("mpc", "pp"), default="mpc")
+    p.add_argument("--controller", type=_controller_spec, default="mpc",
+                   metavar="NAME|FILE.py:ATTR|module:ATTR",
+                   help="mpc (default), pp or a controller plugin (see parksuite plugins)")
+    p.add_argument("--option", type=_option, action="append", metavar="KEY=VALUE",
+                   help="an option for the controller's constructor (repeatable)")
+    p.add_argument("--step-budget", type=_budget, metavar="S",
+                   help="wall time a controller step may take, s (default: no limit)")
     p.add_argument("--sim", choices=("kinematic", "mujoco"), default="kinematic")
     p.add_argument("--np", type=int, help="MPC prediction horizon Np (Nc = round(0.2 Np))")
     p.add_argument("--ld", type=float, help="pure-pursuit preview distance, m (default -0.5)")
@@ -397,6 +447,11 @@ def build_parser() -> argparse.ArgumentParser:
                    "stages: " + ", ".join(STAGES))
     p.add_argument("--skip", metavar="STAGE[,STAGE]", help="run every stage but these")
     p.set_defaults(func=cmd_validate)
+
+    p = sub.add_parser("plugins", help="list the controllers and planners by name (built-in "
+                       "and installed entry points)", allow_abbrev=False)
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.set_defaults(func=cmd_plugins)
 
     p = sub.add_parser("view", help="open the scenario's MuJoCo scene in the viewer",
                        allow_abbrev=False)

@@ -92,3 +92,56 @@ def _out_dir(option: str, folder: str) -> Path:
         raise InputError(f"{option}: cannot write to {folder!r} ({exc.strerror}); choose a "
                          "writable folder") from None
     return path
+
+
+def _controller_spec(text: str) -> str:
+    """A controller: mpc, pp, NAME (entry point), FILE.py:ATTR or module:ATTR (argparse
+    type); a file path is made absolute, so workers in other folders load the same file."""
+    from control.plugin import resolve_controller
+    from planner.plugin_loader import PluginSpecError, absolute_spec
+
+    try:
+        resolve_controller(text)
+    except PluginSpecError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return absolute_spec(text)
+
+
+def _planner_spec(text: str) -> str:
+    """A planner: a built-in name, NAME (entry point), FILE.py:ATTR or module:ATTR."""
+    from planner.planners import BUILTIN_PLANNERS
+    from planner.plugin import resolve_planner
+    from planner.plugin_loader import PluginSpecError, absolute_spec
+
+    try:
+        resolve_planner(text, BUILTIN_PLANNERS)
+    except PluginSpecError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return absolute_spec(text)
+
+
+def _option(text: str) -> tuple[str, object]:
+    """KEY=VALUE, the value read as JSON where it parses (numbers, true/false), else text."""
+    import json
+
+    key, sep, value = text.partition("=")
+    if not sep or not key.isidentifier():
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE (for example decay_wb=0.8), "
+                                         f"got {text!r}")
+    try:
+        return key, json.loads(value)
+    except json.JSONDecodeError:
+        return key, value
+
+
+def _budget(text: str) -> float:
+    """A per-step wall-time budget, s: a positive number."""
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (value > 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"must be a positive time in s, got {text!r}")
+    return value

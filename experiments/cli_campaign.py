@@ -12,10 +12,13 @@ from experiments.cli_args import (
     EXIT_OK,
     InputError,
     _check_executor,
+    _controller_spec,
     _executor,
     _out_dir,
+    _planner_spec,
     _seed,
 )
+from experiments.cli_matrix import _specs
 from experiments.io import to_json
 from models import load_scenario
 from planner.planners import PLANNERS
@@ -38,11 +41,18 @@ def _sweep_spec(args: argparse.Namespace):
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise InputError(f"--spec: {args.spec} is not valid TOML ({exc})") from None
         source = str(spec_path)
-    for key in ("scenario", "sim", "errors", "planner"):
+    for key in ("scenario", "sim", "errors"):
         if getattr(args, key) is not None:
             data[key] = getattr(args, key)
     if args.controller is not None:
-        data["controllers"] = ["mpc", "pp"] if args.controller == "both" else [args.controller]
+        data["controllers"] = (["mpc", "pp"] if args.controller == "both"
+                               else list(_specs("--controller", args.controller,
+                                                _controller_spec)))
+    if args.planner is not None:
+        planners = _specs("--planner", args.planner, _planner_spec)
+        if len(planners) > 1:
+            raise InputError(f"--planner: a campaign runs one planner, got {args.planner!r}")
+        data["planner"] = planners[0]
     if args.seed is not None:
         if args.seed < 0:
             raise InputError(f"--seed: must be >= 0, got {args.seed}")
@@ -152,9 +162,12 @@ def add_parsers(sub, executor_args, errors_arg) -> None:
     p.add_argument("--force", action="store_true",
                    help="start over in a folder that holds another campaign")
     p.add_argument("--scenario", help="built-in name or FILE.toml (overrides the spec)")
-    p.add_argument("--controller", choices=("mpc", "pp", "both"))
+    p.add_argument("--controller", metavar="C[,C]",
+                   help="mpc, pp, both, or controller plugins (FILE.py:ATTR), comma-separated "
+                   "(overrides the spec)")
     p.add_argument("--sim", choices=("kinematic", "mujoco"))
-    p.add_argument("--planner", choices=PLANNERS, help="planner (overrides the spec)")
+    p.add_argument("--planner", metavar="NAME|FILE.py:ATTR",
+                   help=f"planner, of {', '.join(PLANNERS)} or a plugin (overrides the spec)")
     errors_arg(p)
     p.set_defaults(func=cmd_sweep)
 
@@ -162,8 +175,8 @@ def add_parsers(sub, executor_args, errors_arg) -> None:
                        allow_abbrev=False)
     p.add_argument("dir", metavar="DIR", help="the campaign folder")
     p.add_argument("--run", type=int, required=True, metavar="I", help="run index")
-    p.add_argument("--controller", choices=("mpc", "pp"),
-                   help="which controller's run (needed when the campaign ran both)")
+    p.add_argument("--controller", type=_controller_spec, metavar="NAME|FILE.py:ATTR",
+                   help="which controller's run (needed when the campaign ran several)")
     p.add_argument("--video", metavar="FILE.mp4", help="render the run (MuJoCo)")
     p.add_argument("--json", action="store_true", help="the run JSON (as track --json)")
     p.set_defaults(func=cmd_replay)
@@ -178,7 +191,8 @@ def add_parsers(sub, executor_args, errors_arg) -> None:
     p.add_argument("--yaw", metavar="A:B:N", help="start yaw offsets, rad (tracked runs only)")
     p.add_argument("--track", action="store_true",
                    help="also run and judge the closed loop from each feasible start")
-    p.add_argument("--controller", choices=("mpc", "pp"), default="mpc")
+    p.add_argument("--controller", type=_controller_spec, default="mpc",
+                   metavar="NAME|FILE.py:ATTR|module:ATTR")
     p.add_argument("--sim", choices=("kinematic", "mujoco"), default="kinematic")
     p.add_argument("--seed", type=_seed, default=0, help="random seed (default 0)")
     executor_args(p)

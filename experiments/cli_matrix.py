@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from experiments.cli_args import _controller_spec, _planner_spec
 from experiments.io import to_json
 from experiments.matrix import GAPS_PAPER_M, KERBS, MatrixSpec, cells_of, d_values
 from planner.planners import PLANNERS
@@ -20,7 +21,9 @@ def add_parser(sub, executor_args) -> None:
                    help="car and base scenario (repeatable; default paper)")
     p.add_argument("--planner", default="paper,search", metavar="P[,P]",
                    help=f"planners, of {', '.join(PLANNERS)} (default paper,search)")
-    p.add_argument("--controller", choices=("mpc", "pp", "both"), default="mpc")
+    p.add_argument("--controller", default="mpc", metavar="C[,C]",
+                   help="mpc (default), pp, both, or controller plugins (FILE.py:ATTR), "
+                   "comma-separated")
     p.add_argument("--sim", choices=("kinematic", "mujoco"), default="kinematic")
     p.add_argument("--d", metavar="D[,D]",
                    help="slot-length labels (default all: "
@@ -52,6 +55,26 @@ def _canon(token: str) -> str:
         return token
 
 
+def _specs(option: str, text: str, check) -> tuple[str, ...]:
+    """A comma-separated list of plugin specs, each checked (``check``: an argparse type)."""
+    import argparse
+
+    from experiments.cli_args import InputError
+
+    items = [t.strip() for t in text.split(",") if t.strip()]
+    if not items:
+        raise InputError(f"{option}: expected a comma-separated list, got {text!r}")
+    out = []
+    for t in items:
+        try:
+            out.append(check(t))
+        except argparse.ArgumentTypeError as exc:
+            raise InputError(f"{option}: {exc}") from None
+    if len(set(out)) != len(out):
+        raise InputError(f"{option}: {text!r} names a value twice")
+    return tuple(out)
+
+
 def _list(option: str, text: str, allowed: tuple[str, ...]) -> tuple[str, ...]:
     from experiments.cli_args import InputError
 
@@ -76,8 +99,9 @@ def spec_of(args: argparse.Namespace) -> MatrixSpec:
     gaps = ("all",) if args.gap == "all" else _list(
         "--gap", args.gap, tuple(f"{g:g}" for g in GAPS_PAPER_M))
     return MatrixSpec(
-        vehicles=vehicles, planners=_list("--planner", args.planner, PLANNERS),
-        controllers=("mpc", "pp") if args.controller == "both" else (args.controller,),
+        vehicles=vehicles, planners=_specs("--planner", args.planner, _planner_spec),
+        controllers=(("mpc", "pp") if args.controller == "both"
+                     else _specs("--controller", args.controller, _controller_spec)),
         sim=args.sim,
         depths=("iso", "own") if args.depth == "both" else (args.depth,),
         gaps=tuple(range(len(GAPS_PAPER_M))) if gaps == ("all",) else tuple(

@@ -58,7 +58,25 @@ from models import ScenarioError, load_scenario
 from models.scenario import Margins, Slot, Vehicle
 from sim.errors import SECTIONS, load_profile
 
-CONTROLLERS = ("mpc", "pp")
+CONTROLLERS = ("mpc", "pp")  # built in; plugins too (FILE.py:ATTR, module:ATTR, entry points)
+
+
+def _plugin(key: str, spec: str) -> str:
+    """A controller or planner plugin spec that resolves, a file path made absolute (a
+    campaign's workers, and a replay from elsewhere, load the same file)."""
+    from control.plugin import resolve_controller
+    from planner.planners import BUILTIN_PLANNERS
+    from planner.plugin import resolve_planner
+    from planner.plugin_loader import PluginSpecError, absolute_spec
+
+    try:
+        if key == "planner":
+            resolve_planner(spec, BUILTIN_PLANNERS)
+        else:
+            resolve_controller(spec)
+    except PluginSpecError as exc:
+        raise SpecError(key, str(exc)) from None
+    return absolute_spec(spec)
 SIMS = ("kinematic", "mujoco")
 SAMPLERS = ("random", "halton", "grid")
 DISTS = {"uniform": ("low", "high"), "normal": ("mean", "sigma"),
@@ -296,16 +314,21 @@ def spec_from_dict(data: dict[str, Any], source: str = "<dict>") -> CampaignSpec
         ctrls = data["controllers"]
         if isinstance(ctrls, str):
             ctrls = [ctrls]
-        if not isinstance(ctrls, list) or not ctrls or any(c not in CONTROLLERS for c in ctrls) \
-                or len(set(ctrls)) != len(ctrls):
-            raise SpecError("controllers", f"must be a list of distinct {CONTROLLERS}, got "
+        if not isinstance(ctrls, list) or not ctrls or not all(isinstance(c, str) for c in ctrls):
+            raise SpecError("controllers", "must be a list of controllers ("
+                            f"{', '.join(CONTROLLERS)} or plugins, FILE.py:ATTR), got "
                             f"{data['controllers']!r}")
+        ctrls = [_plugin("controllers", c) for c in ctrls]
+        if len(set(ctrls)) != len(ctrls):
+            raise SpecError("controllers", f"must be distinct, got {data['controllers']!r}")
         kw["controllers"] = tuple(ctrls)
-    from planner.planners import PLANNERS
-
-    for key, allowed in (("sim", SIMS), ("planner", PLANNERS)):
-        if key in data:
-            kw[key] = _choice(key, data[key], allowed)
+    if "sim" in data:
+        kw["sim"] = _choice("sim", data["sim"], SIMS)
+    if "planner" in data:
+        if not isinstance(data["planner"], str):
+            raise SpecError("planner", f"must be a planner name or FILE.py:ATTR, got "
+                            f"{data['planner']!r}")
+        kw["planner"] = _plugin("planner", data["planner"])
     if "compensate_latency" in data:
         if not isinstance(data["compensate_latency"], bool):
             raise SpecError("compensate_latency", "must be true or false")

@@ -27,6 +27,7 @@ from planner.curves import PlannerError
 from planner.footprint import Clearance, clearance
 from planner.path import Path
 from planner.plan import PlanResult, plan
+from planner.plugin import PluginPlan, plan_plugin, resolve_planner
 from planner.search import SearchConfig, SearchResult, search
 from planner.segments import Segment
 from planner.smooth import smooth
@@ -140,7 +141,7 @@ def _mirror_path(p: Path) -> Path:
     return Path(x=p.x, y=-p.y, yaw=-p.yaw, kappa=-p.kappa, s=p.s)
 
 
-def mirrored(result: PlanResult | SearchPlan, scenario: Scenario) -> PlanResult | SearchPlan:
+def mirrored(result: PlanResult | SearchPlan | PluginPlan, scenario: Scenario):
     """A plan made in the canonical frame carried into the mirrored world of ``scenario`` (a
     slot on the left): y, yaw and curvature change sign; the paper's fitted curves and the
     search's record stay in the canonical frame."""
@@ -152,32 +153,69 @@ def mirrored(result: PlanResult | SearchPlan, scenario: Scenario) -> PlanResult 
                                segments=segs, **extra)
 
 
-def plan_with(scenario: Scenario, planner: str = "paper", *, seed: int = 0,
-              ds: float = 0.01, approach: bool = True) -> PlanResult | SearchPlan:
-    """Plan ``scenario`` with the named planner (one of :data:`PLANNERS`); a slot on the left
-    is planned in the canonical frame and mirrored (:func:`mirrored`)."""
-    if scenario.side == "left":
-        return mirrored(plan_with(scenario.canonical, planner, seed=seed, ds=ds,
-                                  approach=approach), scenario)
-    if planner == "paper":
-        return plan(scenario, seed=seed, ds=ds, approach=approach)
-    if planner == "search":
-        return plan_search(scenario, ds=ds)
-    if planner == "search-raw":
-        return plan_search(scenario, smoothed=False, ds=ds)
-    if planner == "auto":
+class PaperPlanner:
+    """The paper's hybrid curve (:func:`planner.plan.plan`) as a planner plugin."""
+
+    def __init__(self, *, ds: float = 0.01, approach: bool = True) -> None:
+        self.ds, self.approach = ds, approach
+
+    def plan(self, scenario: Scenario, *, seed: int = 0) -> PlanResult:
+        return plan(scenario, seed=seed, ds=self.ds, approach=self.approach)
+
+
+class SearchPlanner:
+    """Hybrid A* with Reeds-Shepp shots, each segment smoothed where it can be."""
+
+    smoothed = True
+
+    def __init__(self, *, ds: float = 0.01, approach: bool = True) -> None:
+        self.ds = ds
+
+    def plan(self, scenario: Scenario, *, seed: int = 0) -> SearchPlan:
+        return plan_search(scenario, smoothed=self.smoothed, ds=self.ds)
+
+
+class RawSearchPlanner(SearchPlanner):
+    """The search's arcs and straights as found."""
+
+    smoothed = False
+
+
+class AutoPlanner(PaperPlanner):
+    """The paper's path where it is feasible, else the search."""
+
+    def plan(self, scenario: Scenario, *, seed: int = 0) -> PlanResult | SearchPlan:
         try:
-            paper = plan(scenario, seed=seed, ds=ds, approach=approach)
+            paper = super().plan(scenario, seed=seed)
         except PlannerError:
             paper = None
         if paper is not None and paper.feasible:
             return paper
-        return plan_search(scenario, ds=ds)
-    raise ValueError(f"planner: unknown {planner!r}; use one of {', '.join(PLANNERS)}")
+        return plan_search(scenario, ds=self.ds)
+
+
+BUILTIN_PLANNERS: dict[str, type] = {"paper": PaperPlanner, "search": SearchPlanner,
+                                     "search-raw": RawSearchPlanner, "auto": AutoPlanner}
+
+
+def plan_with(scenario: Scenario, planner: str = "paper", *, seed: int = 0,
+              ds: float = 0.01, approach: bool = True):
+    """Plan ``scenario`` with the named planner: a built-in (:data:`PLANNERS`) or a planner
+    plugin (:mod:`planner.plugin`: ``NAME``, ``FILE.py:ATTR`` or ``module:ATTR``). A slot on
+    the left is planned in the canonical frame and mirrored (:func:`mirrored`). A spec that
+    names no planner raises :class:`planner.plugin_loader.PluginSpecError` (a ValueError)."""
+    if scenario.side == "left":
+        return mirrored(plan_with(scenario.canonical, planner, seed=seed, ds=ds,
+                                  approach=approach), scenario)
+    ref = resolve_planner(planner, BUILTIN_PLANNERS)
+    if ref.source == "built-in":
+        return ref.cls(ds=ds, approach=approach).plan(scenario, seed=seed)
+    return plan_plugin(ref, scenario, seed=seed)
 
 
 def planner_name(result: PlanResult | SearchPlan) -> str:
     return getattr(result, "planner", "paper")
 
 
-__all__ = ["PLANNERS", "SearchPlan", "plan_search", "plan_with", "planner_name"]
+__all__ = ["BUILTIN_PLANNERS", "PLANNERS", "SearchPlan", "plan_search", "plan_with",
+           "planner_name"]

@@ -15,6 +15,7 @@ import numpy as np
 from control import PID, Command, Observation, Reference, split_longitudinal
 from models import Vehicle
 from models.criteria import length_scale
+from sim.plugin_guard import PluginFault
 from sim.verdict import Verdict
 
 E_HAT = 0.35  # Eq. (37) lateral error threshold, m
@@ -61,6 +62,7 @@ class Status(enum.Enum):
     TIMEOUT = "timeout"
     SOLVER_FAILED = "solver_failed"
     DIVERGED = "diverged"
+    PLUGIN_ERROR = "plugin_error"  # the controller raised, returned the wrong type or overran
 
 
 class Plant(Protocol):
@@ -122,7 +124,6 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
     """
     pid = pid or PID()
     pid.reset()
-    controller.reset()
     reference.reset()
     limits = limits or LoopLimits()
     cusps = len(reference.refs) - 1 if getattr(reference, "is_segmented", False) else 0
@@ -131,6 +132,7 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
     extras: list[tuple] = []  # plant.extra() per step, in the order of plant.extra_keys
     measured: list[tuple] = []  # per step, in the order of MEASURED_KEYS (with sensing)
     status, reason = Status.TIMEOUT, f"did not reach the goal within {timeout:.1f} s"
+    fault_tb = None  # the traceback of a controller that raised (PluginFault)
     segmented = getattr(reference, "is_segmented", False)
     path_len = reference.length if segmented else reference.path.length
     end_s = path_len - limits.end_tolerance_m
@@ -139,7 +141,12 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
     if sensing is not None:
         belief_ref = copy.copy(reference)
         belief_ref.reset()
-    while True:
+    try:
+        controller.reset()
+        running = True
+    except PluginFault as f:
+        (status, reason, fault_tb), running = (Status(f.status), f.reason, f.traceback), False
+    while running:
         obs = plant.observe()
         fault = plant.fault()
         # one sum: NaN or inf in any term (or an overflow, as divergent) makes it non-finite
@@ -166,11 +173,19 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
                 # stopped at the cusp: change direction, drive the next segment from here
                 for ref in {id(reference): reference, id(belief_ref): belief_ref}.values():
                     ref.advance()
-                controller.advance()
                 at_cusp = False
+                try:
+                    controller.advance()
+                except PluginFault as f:
+                    status, reason, fault_tb = Status(f.status), f.reason, f.traceback
+                    break
+        try:
+            cmd = controller.step(seen)
+        except PluginFault as f:  # a tracker that failed ends the run with why
+            status, reason, fault_tb = Status(f.status), f.reason, f.traceback
+            break
         if segmented:
             segment_of_row.append(reference.k)
-        cmd = controller.step(seen)
         v_cmd = cmd.speed
         at_end = s_seen >= end_s and (not segmented or belief_ref.is_last)
         if at_end:
@@ -231,6 +246,8 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
     swept, contact = plant.swept()  # the control instants' clearances included
     metrics["min_clearance_swept_m"] = float(swept)
     info = {"contact": bool(contact)}
+    if fault_tb:
+        info["traceback"] = fault_tb
     return RunResult(status, reason, metrics, series, info)
 
 

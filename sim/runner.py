@@ -7,16 +7,19 @@ import time
 
 import numpy as np
 
-from control import MPCConfig, MPCController, Observation, PurePursuit, Reference
+from control import MPCConfig, Observation, Reference
 from control.latency import LatencyCompensated
+from control.plugin import DEFAULT_LD_M, option_names, resolve_controller
 from control.segments import SegmentedReference, SegmentSequencer
 from models import Scenario
 from planner import PlannerError, PlanResult, pose_clearance
 from planner.planners import plan_with
+from planner.plugin_loader import PluginRef
 from sim.actuators import Actuators
 from sim.errors import ErrorProfile
 from sim.kinematic import KinematicPlant
 from sim.loop import LoopLimits, RunResult, Status, run_closed_loop
+from sim.plugin_guard import GuardedController
 from sim.sensors import Sensing
 from sim.sweep import sweep_bound
 from sim.verdict import RunFacts, Verdict, judge
@@ -79,7 +82,6 @@ class KinematicLoopPlant:
 
 
 CONTROL_DT_S = 0.05  # control period (20 Hz), s
-DEFAULT_NP = 46  # the paper's tuned MPC horizon Np, steps
 ERROR_STREAM = 0x5EED  # second entropy word of the error draws' seed sequence: (seed, this)
 PROFILE_ACCEL_SHARE = 0.5  # the speed profile uses this share of the car's acceleration limit
 
@@ -99,48 +101,49 @@ def make_reference(scenario: Scenario, plan_result: PlanResult):
                   PROFILE_ACCEL_SHARE * v.max_accel, v.wheelbase) for seg in segs])
 
 
-def make_controller(kind: str, scenario: Scenario, plan_result: PlanResult, *,
-                    np_: int | None = None, ld: float = -0.5,
-                    mpc_config: MPCConfig | None = None):
-    """An ``mpc`` or ``pp`` controller for the planned path (one per segment, sequenced, for a
-    plan of several; pure pursuit's preview ``ld`` takes each segment's direction)."""
-    if mpc_config is not None:
-        if not math.isclose(mpc_config.dt, CONTROL_DT_S):
-            raise ValueError(f"mpc_config.dt: the MPC predicts with {mpc_config.dt} s steps but "
-                             f"the loop controls every {CONTROL_DT_S} s; set dt = "
-                             f"{CONTROL_DT_S}")
-        if np_ is not None and np_ != mpc_config.np_:
-            raise ValueError(f"np_: {np_} contradicts mpc_config.np_ = {mpc_config.np_}; give "
-                             "the horizon in one of them")
-    np_ = DEFAULT_NP if np_ is None else np_
-    ref = make_reference(scenario, plan_result)
-    if isinstance(ref, SegmentedReference):
-        return SegmentSequencer([
-            _controller(kind, scenario, r, np_=np_, ld=math.copysign(ld, r.direction),
-                        mpc_config=mpc_config) for r in ref.refs])
-    return _controller(kind, scenario, ref, np_=np_, ld=ld, mpc_config=mpc_config)
+def options_for(ref: PluginRef, options: dict | None = None, *,
+                       np_: int | None = None, ld: float | None = None,
+                       mpc_config: MPCConfig | None = None) -> dict:
+    """The keyword options for the controller ``ref``: ``options`` as given (each must be one
+    the class takes), plus the MPC's horizon ``np_`` or ``mpc_config`` (as ``config``) and pure
+    pursuit's preview ``ld`` wherever the class takes an option of that name."""
+    opts = dict(options or {})
+    names = option_names(ref.cls)
+    if names is not None:
+        unknown = sorted(set(opts) - names)
+        if unknown:
+            raise ValueError(f"controller options: {ref.name} takes no {', '.join(unknown)}; "
+                             f"it takes {', '.join(sorted(names)) or 'none'}")
+    for key, value in (("np_", np_), ("ld", ld), ("config", mpc_config)):
+        if value is not None and key not in opts and (names is None or key in names):
+            opts[key] = value
+    return opts
 
 
-def _controller(kind: str, scenario: Scenario, ref: Reference, *, np_: int, ld: float,
-                mpc_config: MPCConfig | None):
+def make_controller(kind: str | type, scenario: Scenario, plan_result: PlanResult, *,
+                    np_: int | None = None, ld: float | None = None,
+                    mpc_config: MPCConfig | None = None, options: dict | None = None):
+    """The controller ``kind`` (a built-in name, a plugin spec or a class,
+    :mod:`control.plugin`) for the planned path: one instance per segment, sequenced, for a
+    plan of several."""
+    ref = kind if isinstance(kind, PluginRef) else resolve_controller(kind)
+    opts = options_for(ref, options, np_=np_, ld=ld, mpc_config=mpc_config)
+    reference = make_reference(scenario, plan_result)
     v = scenario.vehicle
-    if kind == "mpc":
-        cfg = mpc_config or MPCConfig.from_np(np_, v_max=max(2.0, 2 * abs(scenario.speed)))
-        return MPCController(ref, wheelbase=v.wheelbase, max_steer=v.max_steer,
-                             max_steer_rate=v.max_steer_rate, max_accel=v.max_accel, config=cfg)
-    if kind == "pp":
-        return PurePursuit(ref, wheelbase=v.wheelbase, max_steer=v.max_steer, preview=ld)
-    raise ValueError(f"controller: unknown {kind!r}; use mpc or pp")
+    if isinstance(reference, SegmentedReference):
+        return SegmentSequencer([ref.cls(r, v, dt=CONTROL_DT_S, **opts) for r in reference.refs])
+    return ref.cls(reference, v, dt=CONTROL_DT_S, **opts)
 
 
-def track(scenario: Scenario, controller: str = "mpc", *, sim: str = "kinematic",
-          np_: int | None = None, ld: float = -0.5, seed: int = 0,
+def track(scenario: Scenario, controller: str | type = "mpc", *, sim: str = "kinematic",
+          np_: int | None = None, ld: float | None = None, seed: int = 0,
           plan_result: PlanResult | None = None,
           mpc_config: MPCConfig | None = None, plant_options: dict | None = None,
           errors: ErrorProfile | None = None, compensate_latency: bool | None = None,
           steer_ramp: bool = False,
           start_offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
-          planner: str = "paper") -> RunResult:
+          planner: str = "paper", controller_options: dict | None = None,
+          step_budget_s: float | None = None) -> RunResult:
     """Plan (unless ``plan_result`` is given) and track ``scenario`` in the chosen simulator;
     judge the run against the scenario's criteria.
 
@@ -161,23 +164,42 @@ def track(scenario: Scenario, controller: str = "mpc", *, sim: str = "kinematic"
     start_offset : (dx, dy, dyaw)
         m, m, rad: a fixed start-pose offset from the plan's start, added to the profile's
         random start error (a campaign's sampled start pose).
+    controller : str or class
+        ``mpc``, ``pp``, a controller plugin (``NAME``, ``FILE.py:ATTR``, ``module:ATTR``;
+        :mod:`control.plugin`) or a plugin class.
+    np_, ld, mpc_config
+        The MPC's horizon (steps) or whole configuration, pure pursuit's preview (m): given to
+        any controller that takes an option of that name (``np_``, ``config``, ``ld``).
+    controller_options : dict, optional
+        Keyword options for the controller's constructor (each one it takes).
+    step_budget_s : float, optional
+        Wall time one controller step may take, s (default: no limit); a step over it ends
+        the run with status ``plugin_error``.
     planner : str
-        ``paper``, ``search``, ``search-raw`` or ``auto`` (:mod:`planner.planners`), when no
-        ``plan_result`` is given.
+        ``paper``, ``search``, ``search-raw``, ``auto`` or a planner plugin
+        (:mod:`planner.plugin`), when no ``plan_result`` is given.
     """
     errors = errors or ErrorProfile()
     plan_result = plan_result or plan_with(scenario, planner, seed=seed)
     if not plan_result.path_segments:  # the search found no manoeuvre: nothing to track
         raise PlannerError(plan_result.reason or "no path")
-    ctrl = make_controller(controller, scenario, plan_result, np_=np_, ld=ld,
-                           mpc_config=mpc_config)
+    ref = resolve_controller(controller)
+    opts = options_for(ref, controller_options, np_=np_, ld=ld, mpc_config=mpc_config)
     comp = errors.estimator.compensate_latency if compensate_latency is None \
         else compensate_latency
     v = scenario.vehicle
+    build_error = None
+    try:
+        ctrl = make_controller(ref, scenario, plan_result, options=opts)
+    except Exception as exc:
+        if ref.source == "built-in":  # the built-ins' option checks are input errors
+            raise
+        ctrl, build_error = None, exc
     cfg = getattr(ctrl, "cfg", None)
-    if comp and errors.actuation.latency_s > 0:
+    if ctrl is not None and comp and errors.actuation.latency_s > 0:
         ctrl = LatencyCompensated(ctrl, latency_s=errors.actuation.latency_s,
                                   wheelbase=v.wheelbase, dt=CONTROL_DT_S)
+    guarded = GuardedController(ctrl, ref.name, step_budget_s, build_error=build_error)
     start_rng, sense_rng = (np.random.default_rng(s) for s in
                             np.random.SeedSequence([seed, ERROR_STREAM]).spawn(2))
     st = errors.start
@@ -203,20 +225,22 @@ def track(scenario: Scenario, controller: str = "mpc", *, sim: str = "kinematic"
     actuators = None if errors.actuates_exactly else Actuators(plant, errors.actuation)
     limits = LoopLimits.for_vehicle(v)
     wall = time.perf_counter()
-    result = run_closed_loop(plant, ctrl, make_reference(scenario, plan_result),
+    result = run_closed_loop(plant, guarded, make_reference(scenario, plan_result),
                              goal=plan_result.goal, dt=CONTROL_DT_S, limits=limits,
                              sensing=sensing, actuators=actuators)
     wall = time.perf_counter() - wall
-    info = {"controller": controller, "sim": sim, "scenario": scenario.name,
+    takes = option_names(ref.cls)
+    info = {"controller": ref.name, "sim": sim, "scenario": scenario.name,
             "planner": getattr(plan_result, "planner", "paper"),
             "Np": cfg.np_ if cfg else None, "Nc": cfg.nc if cfg else None,
-            "ld": ld if controller == "pp" else None, "errors": errors.name,
+            "ld": (opts.get("ld", DEFAULT_LD_M) if takes is not None and "ld" in takes
+                   else None), "errors": errors.name,
             "compensate_latency": bool(comp and errors.actuation.latency_s > 0),
             "seed": seed, "start_pose": list(start), **result.info}
     if not_applied:
         info["errors_not_applied"] = not_applied
     metrics = dict(result.metrics)
-    metrics.update(_solve_stats(ctrl))
+    metrics.update(_solve_stats(ctrl) if ctrl is not None else {})
     metrics["wall_s"] = wall
     if sim == "mujoco":
         metrics.update(_mujoco_metrics(result, plant, wall))

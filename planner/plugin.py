@@ -1,0 +1,176 @@
+"""The planner plugin: what a planner is given and what it returns.
+
+A planner plugin is a class built with no arguments whose ``plan`` method returns the
+manoeuvre as driving segments::
+
+    segments = Plugin().plan(scenario, seed=0)
+
+- ``scenario`` (:class:`models.Scenario`): the slot, the car (``scenario.vehicle``), the
+  obstacles (``scenario.obstacles()``, boxes in m), the start ``scenario.start`` (x, y m, the
+  rear-axle centre) with heading ``scenario.start_yaw`` rad, and the goal ``scenario.goal``
+  (heading 0). The slot is always on the right of the road here: a slot on the left is
+  mirrored for the plugin and its segments mirrored back.
+- ``seed``: for a planner that draws random numbers; the same seed must give the same plan.
+
+It returns a sequence of :class:`planner.segments.Segment`: ``direction`` (+1 forward, -1
+reverse) and a :class:`planner.path.Path` of samples in the order of travel, uniform in arc
+length (``s`` m from the segment's start; ``x``, ``y`` m; ``yaw`` rad, the car's heading;
+``kappa`` 1/m with d(yaw)/d(distance) = direction * kappa, so the reference steer is
+atan(wheelbase * kappa)). :func:`planner.arcs.sample_arcs` samples arcs and straights this way.
+Consecutive segments meet at cusps, where the car stops and changes gear.
+
+parksuite checks the result as it checks its own planners: it must start at the scenario's
+start and end at its goal (to 1 cm, and 0.01 rad at both), clear every obstacle, and stay
+within the car's curvature limit; a plan that does not is infeasible and says why. A plugin
+that raises or returns something else is a :class:`planner.curves.PlannerError` naming the
+plugin, which a run records as ``no_plan``.
+
+Plugins are given as ``NAME`` (a built-in planner or an entry point of the group
+``parksuite.planners``), ``FILE.py:ATTR`` or ``module:ATTR``.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from models import Scenario
+from models.criteria import gear_changes
+from planner import plugin_loader
+from planner.curves import PlannerError
+from planner.footprint import Clearance, clearance
+from planner.path import Path
+from planner.plugin_loader import PluginRef, load_plugin
+from planner.segments import Segment
+
+ENTRY_POINT_GROUP = "parksuite.planners"
+END_TOLERANCE_M = 0.01  # a plugin's path must start and end this close to the poses, m
+END_TOLERANCE_RAD = 0.01  # and this close in heading, rad
+
+
+@dataclass(frozen=True)
+class PluginPlan:
+    """A manoeuvre a planner plugin returned, checked like the built-in planners' plans."""
+
+    scenario: Scenario
+    planner: str
+    start: tuple[float, float]
+    start_yaw: float
+    goal: tuple[float, float]
+    segments: tuple[Segment, ...]
+    clearance: Clearance | None
+    kappa_limit: float  # the car's limit, 1/m
+    end_error: str | None  # why the path's ends miss the scenario's, or None
+
+    @property
+    def path_segments(self) -> tuple[Segment, ...]:
+        return self.segments
+
+    @property
+    def gear_changes(self) -> int:
+        return gear_changes([s.direction for s in self.segments])
+
+    @property
+    def kappa_max(self) -> float:
+        return max((s.kappa_max for s in self.segments), default=float("nan"))
+
+    @property
+    def path_length(self) -> float:
+        return sum(s.length for s in self.segments)
+
+    @property
+    def reason(self) -> str | None:
+        if self.end_error:
+            return f"planner {self.planner}: {self.end_error}"
+        if self.clearance is not None and not self.clearance.collision_free:
+            return f"obstacle: the path overlaps {self.clearance.nearest_obstacle}"
+        if self.kappa_max > self.kappa_limit:
+            return (f"curvature: max |kappa| {self.kappa_max:.4f} 1/m exceeds "
+                    f"{self.kappa_limit:.4f}")
+        return None
+
+    @property
+    def feasible(self) -> bool:
+        return self.reason is None
+
+    def to_dict(self) -> dict:
+        return {
+            "scenario": self.scenario.name, "planner": self.planner,
+            "start": list(self.start), "start_yaw": self.start_yaw, "goal": list(self.goal),
+            "goal_source": self.scenario.goal_source,
+            "feasible": self.feasible, "reason": self.reason,
+            "kappa_max": self.kappa_max, "kappa_limit": self.kappa_limit,
+            "min_clearance_m": self.clearance.min_clearance_m if self.clearance else None,
+            "nearest_obstacle": self.clearance.nearest_obstacle if self.clearance else None,
+            "path_length_m": self.path_length, "gear_changes": self.gear_changes,
+            "segments": [s.to_dict() for s in self.segments],
+        }
+
+
+def check_planner(cls: type, spec: str) -> str | None:
+    """Why ``cls`` is not a planner plugin, or None."""
+    if not callable(getattr(cls, "plan", None)):
+        return f"{cls.__name__} has no plan(scenario, seed=...) method"
+    try:
+        inspect.signature(cls).bind()
+    except TypeError as exc:
+        return f"{cls.__name__}() cannot be built without arguments ({exc})"
+    except ValueError:
+        return None
+    return None
+
+
+def resolve_planner(spec: str, builtins: dict[str, type]) -> PluginRef:
+    return load_plugin(spec, kind="planner", group=ENTRY_POINT_GROUP, builtins=builtins,
+                       check=check_planner)
+
+
+def available_planners(builtin_names: Sequence[str]) -> list[tuple[str, str]]:
+    out = [(n, "built-in") for n in builtin_names]
+    eps = plugin_loader.entry_points(ENTRY_POINT_GROUP)
+    out += [(n, f"entry point {ep.value}") for n, ep in sorted(eps.items())
+            if n not in builtin_names]
+    return out
+
+
+def _is_path(p) -> bool:
+    if not isinstance(p, Path):
+        return False
+    arrays = [np.asarray(getattr(p, k), dtype=float) for k in ("x", "y", "yaw", "kappa", "s")]
+    n = arrays[0].shape
+    return (len(n) == 1 and n[0] >= 2 and all(a.shape == n for a in arrays)
+            and all(np.isfinite(a).all() for a in arrays))
+
+
+def plan_plugin(ref: PluginRef, scenario: Scenario, *, seed: int = 0) -> PluginPlan:
+    """Run the planner plugin ``ref`` on ``scenario`` (canonical: slot on the right) and check
+    its segments; a plugin that raises or returns the wrong type is a :class:`PlannerError`."""
+    try:
+        segs = ref.cls().plan(scenario, seed=seed)
+    except Exception as exc:
+        raise PlannerError(f"planner {ref.name} raised {type(exc).__name__}: {exc}") from exc
+    if not isinstance(segs, list | tuple) or not segs or not all(
+            isinstance(s, Segment) and s.direction in (1, -1) and _is_path(s.path)
+            for s in segs):
+        raise PlannerError(f"planner {ref.name} returned {type(segs).__name__}: expected a "
+                           "non-empty list of planner.segments.Segment with direction +1 or -1 "
+                           "and finite Path samples")
+    segs = tuple(segs)
+    first, last = segs[0].path, segs[-1].path
+    err = None
+    for what, p, i, (x, y), yaw in (("starts", first, 0, scenario.start, scenario.start_yaw),
+                                    ("ends", last, -1, scenario.goal, 0.0)):
+        miss = math.hypot(float(p.x[i]) - x, float(p.y[i]) - y)
+        dyaw = abs(math.remainder(float(p.yaw[i]) - yaw, math.tau))
+        if miss > END_TOLERANCE_M or dyaw > END_TOLERANCE_RAD:
+            err = (f"the path {what} {miss:.3f} m and {dyaw:.3f} rad from the scenario's "
+                   f"{'start' if i == 0 else 'goal'}")
+            break
+    xs, ys, yaws = (np.concatenate([getattr(s.path, k) for s in segs]) for k in ("x", "y", "yaw"))
+    clr = clearance(scenario.vehicle, scenario.obstacles(), xs, ys, yaws)
+    return PluginPlan(scenario, ref.name, scenario.start, scenario.start_yaw, scenario.goal,
+                      segs, clr, scenario.vehicle.kappa_limit, err)

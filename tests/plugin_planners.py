@@ -1,0 +1,31 @@
+"""Planner plugins for tests/test_plugins.py (loaded by file path)."""
+
+import dataclasses
+
+from planner import plan
+
+
+class PaperSegments:
+    """The paper's planner, handed back as plain segments."""
+
+    def plan(self, scenario, *, seed=0):
+        return list(plan(scenario, seed=seed).path_segments)
+
+
+class Shifted(PaperSegments):
+    """The paper's path moved 0.1 m along x: it misses the scenario's start."""
+
+    def plan(self, scenario, *, seed=0):
+        segs = super().plan(scenario, seed=seed)
+        return [dataclasses.replace(s, path=dataclasses.replace(s.path, x=s.path.x + 0.1))
+                for s in segs]
+
+
+class Raises:
+    def plan(self, scenario, *, seed=0):
+        raise RuntimeError("no idea")
+
+
+class ReturnsPath(PaperSegments):
+    def plan(self, scenario, *, seed=0):
+        return super().plan(scenario, seed=seed)[0].path
