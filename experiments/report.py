@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import re
 
+from experiments.stages import LANES
+from planner.plugin_loader import short
+
 PAPER = {
     "quintic": [1.3407, 0.3752, -0.3587, 0.1399, -0.0183, 0.00078445],
     "sigmoid": [12.7444, -0.4156, 1.9219, -0.8286],
@@ -305,10 +308,31 @@ def _real_car(r: dict) -> list[str]:
     return lines
 
 
+def _third_tracker(r: dict) -> list[str]:
+    lines = ["## A third tracker through the plugin interface: Stanley", "",
+             f"`{r['spec']}`, loaded by its file path as any user's plugin would be: Stanley's "
+             "front-axle law on forward segments (Thrun et al. 2006), the rear-wheel-feedback "
+             "law in reverse (Paden et al. 2016; Stanley's law is unstable with the steered "
+             "axle trailing, see the example's docstring). Not tuned to this scenario: its "
+             "gains follow from the wheelbase alone. Same plan for all three trackers.", ""]
+    rows = []
+    for case, row in r.items():
+        if case == "spec":
+            continue
+        for key, label in (("mpc", "MPC"), ("pp", "PP"), ("stanley", "Stanley")):
+            d = row[key]
+            rows.append([case, label, d["status"], d["verdict"], d["max_lateral_error_m"],
+                         d["max_yaw_error_rad"], d["final_position_error_m"], d["duration_s"]])
+    lines += _table(["scenario/sim", "tracker", "status", "verdict", "max lat. err. (m)",
+                     "max yaw err. (rad)", "final pos. err. (m)", "time (s)"], rows)
+    return lines
+
+
 def _campaign(r: dict) -> list[str]:
-    lines = ["## Monte Carlo campaigns: MPC against PP (MuJoCo)", "",
+    lines = ["## Monte Carlo campaigns: MPC against PP, and the Stanley plugin (MuJoCo)", "",
              "Each scenario: parameter samples from a scrambled Halton sequence, each run once "
-             "with MPC and once with PP on the same sample and seed (paired). The base profile "
+             "with MPC, once with PP and once with the Stanley plugin on the same sample and "
+             "seed (paired). The base profile "
              "is `apollo-kit-real` (for the paper car scaled by length), start-pose scatter "
              "included; the actuation latency and the localisation noise are sampled "
              "uniformly from zero to twice the profile's. Success rates with Wilson 95 % "
@@ -319,7 +343,7 @@ def _campaign(r: dict) -> list[str]:
         for c, cd in d["controllers"].items():
             lo, hi = cd["ci95"]
             m = cd["metrics"]["max_lateral_error_m"]
-            rows.append([name, c, f"{cd['passed']}/{cd['runs']}",
+            rows.append([name, short(c), f"{cd['passed']}/{cd['runs']}",
                          f"{100 * cd['success_rate']:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]",
                          m["p50"], m["p95"],
                          ", ".join(f"{k} {v}" for k, v in cd["failed_criteria"].items())
@@ -328,9 +352,10 @@ def _campaign(r: dict) -> list[str]:
                      "max lat. err. p50 (m)", "p95 (m)", "failed criteria"], rows)
     rows = []
     for name, d in r.items():
-        p = d.get("paired")
-        if p:
-            rows.append([name, f"{p['a']} - {p['b']}", f"{100 * p['difference']:+.1f}",
+        pairs = d.get("paired_all") or ([d["paired"]] if d.get("paired") else [])
+        for p in pairs:
+            rows.append([name, f"{short(p['a'])} - {short(p['b'])}",
+                         f"{100 * p['difference']:+.1f}",
                          f"[{100 * p['ci95'][0]:+.1f}, {100 * p['ci95'][1]:+.1f}]",
                          str(p["only_a"]), str(p["only_b"]), f"{p['mcnemar_p']:.3g}"])
     lines += _table(["scenario", "difference", "success points", "95 % CI",
@@ -340,7 +365,7 @@ def _campaign(r: dict) -> list[str]:
         if not ce:
             continue
         lines += [f"Worst runs, {name} (counterexamples: parameters beside outcome):", ""]
-        rows = [[c, str(x["index"]), x["status"], x["margin"] if x["margin"] is not None
+        rows = [[short(c), str(x["index"]), x["status"], x["margin"] if x["margin"] is not None
                  else "-", ", ".join(x["failed"]) or "-",
                  ", ".join(f"{k.rsplit('.', 1)[-1]} {v:.4g}" for k, v in x["params"].items())]
                 for c, x in ce]
@@ -438,7 +463,8 @@ def render_report(results: dict) -> str:
             f"{r['start_range']['max']:.3f} m." + _video(r))
     from experiments.report_matrix import matrix_section
 
-    later = {"friction": _friction, "verdicts": _verdicts, "real_car": _real_car,
+    later = {"third_tracker": _third_tracker, "friction": _friction, "verdicts": _verdicts,
+             "real_car": _real_car,
              "campaign": _campaign, "start_map": _start_map, "stops": _stops,
              "matrix": lambda r: matrix_section(r, results.get("iso_video"))}
     for key, fn in later.items():
@@ -451,8 +477,9 @@ def render_report(results: dict) -> str:
     if results.get("stages"):
         lines += ["Stage times (s): " + ", ".join(f"{k} {v}" for k, v in
                                                   results["stages"].items())
-                  + (f"; total wall time {results['wall_s']} s (the first ten stages run in "
-                     "two lanes side by side)" if "wall_s" in results else ""), ""]
+                  + (f"; total wall time {results['wall_s']} s (the first "
+                     f"{len(LANES[0]) + len(LANES[1])} stages run in two lanes side by side)"
+                     if "wall_s" in results else ""), ""]
     return _inline_media("\n".join(lines) + "\n")
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 import markdown
 
 from experiments.report import PAPER
+from planner.plugin_loader import short
 
 MATCH_REL = 0.05  # a figure within 5 % of the paper's "matches" (the page states the rule)
 
@@ -85,12 +86,22 @@ def claims(results: dict) -> list[tuple[str, str, str, str, str]]:
     for name, camp in results.get("campaign", {}).items():
         for ctrl, d in camp.get("controllers", {}).items():
             lo, hi = d.get("ci95") or (float("nan"), float("nan"))
-            out.append((f"campaign {name}, {ctrl.upper()} (MuJoCo, apollo-kit-real style)", "-",
+            label = short(ctrl) if ":" in ctrl else ctrl.upper()
+            out.append((f"campaign {name}, {label} (MuJoCo, apollo-kit-real style)", "-",
                         f"{d['passed']}/{d['runs']} pass ({100 * d['success_rate']:.1f} %, "
                         f"95 % {d.get('ci95_method', 'interval')} {100 * lo:.1f}-"
                         f"{100 * hi:.1f} %)", "rate",
                         "a success rate under sampled errors, not a single verdict; the "
                         "failures are in the campaign section"))
+    tt = results.get("third_tracker", {})
+    for case in ("paper/mujoco", "apollo-kit/mujoco"):
+        if case in tt:
+            d = {k: tt[case][k] for k in ("mpc", "pp", "stanley")}
+            out.append((f"Stanley plugin, {case} (max lateral error, m)", "-",
+                        f"{d['stanley']['max_lateral_error_m']:.4f} (MPC "
+                        f"{d['mpc']['max_lateral_error_m']:.4f}, PP "
+                        f"{d['pp']['max_lateral_error_m']:.4f})", d["stanley"]["verdict"],
+                        "a tracker loaded through the plugin interface, untuned"))
     st = results.get("stops")
     if st:
         for ctrl in ("mpc", "pp"):

@@ -10,7 +10,8 @@ from collections.abc import Iterable
 # their runs over every core themselves or read the lanes' results, run after them
 # (rendering happens in the lanes or last: a process that has rendered holds GL threads,
 # and a pool forked from it must not render)
-LANES = (("planner", "vehicle", "tracking", "steer_rate", "start_errors", "iso_video"),
+LANES = (("planner", "vehicle", "tracking", "steer_rate", "start_errors", "third_tracker",
+          "iso_video"),
          ("max_vehicle", "mujoco", "apollo_kit", "friction", "behind_video"))
 AFTER = ("verdicts", "real_car", "campaign", "start_map", "matrix", "stops")
 STAGES = (*LANES[0], *LANES[1], *AFTER)

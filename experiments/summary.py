@@ -14,6 +14,7 @@ import numpy as np
 from experiments.intervals import clopper_pearson, failure_upper_bound, paired_difference, wilson
 from experiments.io import write_atomic, write_json
 from experiments.spec import CampaignSpec
+from planner.plugin_loader import short
 
 MAIN_METRICS = ("max_lateral_error_m", "measured_max_lateral_error_m", "final_position_error_m",
                 "final_yaw_rad", "min_clearance_swept_m", "duration_s")
@@ -65,6 +66,22 @@ def _by_parameter(spec: CampaignSpec, recs: list[dict]) -> dict:
     return out
 
 
+def _paired(records: list[dict], a: str, b: str) -> dict:
+    """Controller ``a`` against ``b`` on the samples both ran: success difference and the
+    difference of the max lateral errors."""
+    pa = {r["index"]: r["verdict"] == "pass" for r in records if r["controller"] == a}
+    pb = {r["index"]: r["verdict"] == "pass" for r in records if r["controller"] == b}
+    both = sorted(set(pa) & set(pb))
+    pd = paired_difference([pa[i] for i in both], [pb[i] for i in both])
+    err = {r["index"]: r["metrics"].get("max_lateral_error_m") for r in records
+           if r["controller"] == a}
+    erb = {r["index"]: r["metrics"].get("max_lateral_error_m") for r in records
+           if r["controller"] == b}
+    dif = [err[i] - erb[i] for i in both if err.get(i) is not None and erb.get(i) is not None]
+    return {"a": a, "b": b, **pd.to_dict(),
+            "max_lateral_error_diff_m": _pct(dif) | {"mean": float(np.mean(dif)) if dif else None}}
+
+
 def summarise(spec: CampaignSpec, records: list[dict], *, stopped: str | None = None) -> dict:
     """The summary of a campaign's records (``summary.json``)."""
     ctrls: dict[str, dict] = {}
@@ -98,21 +115,11 @@ def summarise(spec: CampaignSpec, records: list[dict], *, stopped: str | None = 
            "errors": spec.errors if isinstance(spec.errors, str) else
            spec.errors.get("name", "inline"),
            "sampler": spec.sampler, "stopped": stopped, "controllers": ctrls}
-    if len(spec.controllers) == 2:
-        a, b = spec.controllers
-        pa = {r["index"]: r["verdict"] == "pass" for r in records if r["controller"] == a}
-        pb = {r["index"]: r["verdict"] == "pass" for r in records if r["controller"] == b}
-        both = sorted(set(pa) & set(pb))
-        pd = paired_difference([pa[i] for i in both], [pb[i] for i in both])
-        err = {r["index"]: r["metrics"].get("max_lateral_error_m") for r in records
-               if r["controller"] == a}
-        erb = {r["index"]: r["metrics"].get("max_lateral_error_m") for r in records
-               if r["controller"] == b}
-        dif = [err[i] - erb[i] for i in both if err.get(i) is not None
-               and erb.get(i) is not None]
-        out["paired"] = {"a": a, "b": b, **pd.to_dict(),
-                         "max_lateral_error_diff_m": _pct(dif) | {
-                             "mean": float(np.mean(dif)) if dif else None}}
+    pairs = [(a, b) for i, a in enumerate(spec.controllers) for b in spec.controllers[i + 1:]]
+    if pairs:
+        out["paired"] = _paired(records, *pairs[0])  # the first two: the campaign's question
+    if len(pairs) > 1:
+        out["paired_all"] = [_paired(records, a, b) for a, b in pairs]
     return out
 
 
@@ -188,6 +195,7 @@ def summary_text(summary: dict) -> str:
              f"{summary['errors']}" + (f" (stopped: {summary['stopped']})"
                                        if summary["stopped"] else "")]
     for c, d in summary["controllers"].items():
+        c = short(c)
         if not d["runs"]:
             lines.append(f"  {c}: no runs")
             continue
@@ -208,10 +216,10 @@ def summary_text(summary: dict) -> str:
             params = ", ".join(f"{k} {v:.4g}" for k, v in ce["params"].items())
             lines.append(f"    worst: run {ce['index']} ({ce['status']}, "
                          f"{', '.join(ce['failed']) or '-'}) {params}")
-    if "paired" in summary:
-        p = summary["paired"]
-        lines.append(f"  paired {p['a']} - {p['b']}: {100 * p['difference']:+.1f} points "
+    for p in summary.get("paired_all") or ([summary["paired"]] if "paired" in summary else []):
+        a, b = short(p["a"]), short(p["b"])
+        lines.append(f"  paired {a} - {b}: {100 * p['difference']:+.1f} points "
                      f"(95 % CI {100 * p['ci95'][0]:+.1f} to {100 * p['ci95'][1]:+.1f}); "
-                     f"only {p['a']} passed {p['only_a']}, only {p['b']} {p['only_b']}, "
+                     f"only {a} passed {p['only_a']}, only {b} {p['only_b']}, "
                      f"McNemar p = {p['mcnemar_p']:.3g}")
     return "\n".join(lines) + "\n"

@@ -37,7 +37,12 @@ START_ERRORS = {"+x": (0.1, 0.0), "-x": (-0.1, 0.0), "+y": (0.0, 0.1), "-y": (0.
 FRICTION_SWEEP = [1.0, 0.3, 0.1, 0.05, 0.02]  # tyre-road sliding friction, dimensionless
 PAPER_W1 = PAPER["w1"]
 REAL_CAR_SEEDS = 30  # runs per controller under apollo-kit-real
-CAMPAIGN_RUNS = 200  # parameter samples per scenario in the campaign stage (each MPC and PP)
+CAMPAIGN_RUNS = 200  # parameter samples per scenario in the campaign stage (each controller)
+# the third tracker, loaded only through the controller plugin interface (the repository's copy)
+STANLEY = str(Path(__file__).resolve().parent.parent / "examples" / "stanley.py") + ":Stanley"
+TRACKER_KEYS = ("status", "verdict", "margin", "max_lateral_error_m", "mean_lateral_error_m",
+                "max_yaw_error_rad", "max_steer_error_rad", "final_position_error_m",
+                "final_yaw_rad", "duration_s")
 SOURCE_SEEDS = 8  # runs per error source alone (MPC) in the breakdown
 STOP_XS = 12  # stop positions along the lane per lateral gap in the stops stage
 QUICK_VIDEO_FPS = 5.0  # frames/s of every video of a quick run (a smoke test of the videos)
@@ -296,6 +301,21 @@ class Validation:
                                     plan_result=pr).to_dict()
         return out
 
+    def stage_third_tracker(self) -> dict:
+        """The example plugin ``examples/stanley.py:Stanley`` beside MPC and PP: the paper
+        scenario and the Apollo kit, kinematic and MuJoCo, the same plan for all three."""
+        out: dict = {"spec": "examples/stanley.py:Stanley"}
+        for name in ("paper", "apollo-kit"):
+            sc = get_scenario(name)
+            pr = self.paper_plan if name == "paper" else plan(sc, seed=self.seed)
+            for sim in ("kinematic", "mujoco"):
+                row = {}
+                for key, ctrl in (("mpc", "mpc"), ("pp", "pp"), ("stanley", STANLEY)):
+                    d = track(sc, ctrl, sim=sim, plan_result=pr).to_dict()
+                    row[key] = {k: d.get(k) for k in TRACKER_KEYS}
+                out[f"{name}/{sim}"] = row
+        return out
+
     def stage_steer_rate(self) -> dict:
         """Sensitivity of the kinematic loop to the front-wheel rate limit w_max."""
         sc, pr = self.paper, self.paper_plan
@@ -470,7 +490,8 @@ class Validation:
                                                         "to the paper car"))):
                 loc, act = profile.localisation, profile.actuation
                 spec = spec_from_dict({
-                    "name": f"{name}-real", "scenario": name, "controllers": ["mpc", "pp"],
+                    "name": f"{name}-real", "scenario": name,
+                    "controllers": ["mpc", "pp", STANLEY],
                     "sim": "mujoco", "errors": profile.to_dict(), "seed": self.seed,
                     "sampler": {"kind": "halton", "n": n},
                     "params": {

@@ -73,6 +73,14 @@ def absolute_spec(spec: str) -> str:
     return spec
 
 
+def short(spec: str) -> str:
+    """``spec`` for a table: a file's name without its folder (``stanley.py:Stanley``)."""
+    parts = split_spec(spec)
+    if parts and parts[0].endswith(".py"):
+        return f"{Path(parts[0]).name}:{parts[1]}"
+    return spec
+
+
 def load_plugin(spec: str, *, kind: str, group: str, builtins: Mapping[str, type],
                 check: Callable[[type, str], str | None]) -> PluginRef:
     """Resolve ``spec`` to a plugin class of ``kind`` ("controller" or "planner").

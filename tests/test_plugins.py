@@ -214,3 +214,15 @@ def test_a_planner_plugin_that_misses_the_start_is_infeasible_and_says_so():
 
     res = plan_with(get_scenario("paper"), f"{PLANNERS}:Shifted")
     assert not res.feasible and "starts 0.100 m" in res.reason
+
+
+def test_the_readmes_minimal_plugin_runs_as_written(tmp_path):
+    """The README's complete minimal example, copied out of the README, parks the paper car."""
+    from pathlib import Path
+
+    text = (Path(__file__).parent.parent / "README.md").read_text()
+    block = next(b.split("\n", 1)[1] for b in text.split("```python")[1:]
+                 if "class ShortPreview" in b).split("```")[0]
+    (tmp_path / "mine.py").write_text(block)
+    res = track(get_scenario("paper"), f"{tmp_path / 'mine.py'}:ShortPreview")
+    assert res.status is Status.OK and res.verdict.passed, res.reason

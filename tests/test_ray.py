@@ -102,3 +102,23 @@ def test_a_wrong_token_is_a_one_line_error(cluster, tmp_path):
     last = p.stderr.strip().splitlines()[-1]
     assert last.startswith("parksuite: error: --address") and "token" in last
     assert "Traceback" not in p.stderr
+
+
+def test_a_plugin_given_by_file_runs_on_ray_workers(cluster, tmp_path):
+    """The Stanley example, named by its file path, loads on the Ray workers (which import it
+    from the spec's absolute path) and gives the local pool's records."""
+    _, ex, _ = cluster
+    spec = {**SPEC, "controllers": ["examples/stanley.py:Stanley"]}
+    on_ray, on_pool = tmp_path / "ray", tmp_path / "local"
+    run_campaign(spec_from_dict(spec), on_ray, executor=ex)
+    with LocalExecutor(2) as local:
+        run_campaign(spec_from_dict(spec), on_pool, executor=local)
+    a = {r["index"]: r for r in read_records(on_ray / RUNS_FILE)}
+    b = {r["index"]: r for r in read_records(on_pool / RUNS_FILE)}
+    assert a.keys() == b.keys() and len(a) == 6
+    assert all(r["controller"].endswith("stanley.py:Stanley") for r in a.values())
+    # it ran (a load failure on a worker would be status "error" in every record)
+    assert sum(r["status"] == "ok" for r in a.values()) >= 4
+    assert not {r["status"] for r in a.values()} & {"error", "plugin_error"}
+    for k in a:
+        assert compare_records(a[k], b[k]) == [], k

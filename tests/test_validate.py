@@ -17,7 +17,7 @@ def quick(tmp_path_factory):
 def test_report_and_results(quick):
     res = json.loads((quick / "results.json").read_text())
     for stage in ("planner", "vehicle", "tracking", "steer_rate", "start_errors",
-                  "max_vehicle", "mujoco", "apollo_kit", "friction"):
+                  "max_vehicle", "mujoco", "apollo_kit", "friction", "third_tracker"):
         assert stage in res and stage in res["stages"]
     report = (quick / "report.md").read_text()
     assert "Pending stages" not in report
@@ -31,6 +31,15 @@ def test_report_and_results(quick):
     # numbers in the report come from the results
     assert f"{res['planner']['plan']['w1']:.4f}" in report
     assert res["apollo_kit"]["mpc"]["status"] == "ok"
+    # the third tracker, through the plugin interface, beside the stages' own MPC and PP runs
+    tt = res["third_tracker"]
+    for case in ("paper/kinematic", "paper/mujoco", "apollo-kit/kinematic", "apollo-kit/mujoco"):
+        assert tt[case]["stanley"]["verdict"] == "pass", case
+    assert tt["paper/kinematic"]["mpc"]["max_lateral_error_m"] == \
+        res["tracking"]["mpc"]["max_lateral_error_m"]  # the same run, two stages
+    assert tt["apollo-kit/mujoco"]["pp"]["max_lateral_error_m"] == \
+        res["apollo_kit"]["pp"]["max_lateral_error_m"]
+    assert "Stanley" in report and "stanley.py:Stanley" in report
     assert res["vehicle"]["wheelbase_interval_quintic_m"][0] < 2.6
     assert 2.6 <= res["vehicle"]["wheelbase_interval_quintic_m"][1]
 
