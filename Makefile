@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint bench clean
+.PHONY: run test mutate bench clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -22,6 +22,14 @@ test: $(STAMP)
 	$(BIN)/ruff check .
 	MUJOCO_GL=$${MUJOCO_GL:-egl} $(BIN)/python -m pytest
 
+# mutation testing of the numerical core (tests/mutate.py; about 30 min on 2 cores; not part of
+# `make test`): the score per module, the survivors, less those argued in
+# tests/mutation_equivalent.toml
+mutate: $(STAMP)
+	$(BIN)/pip install --quiet -e '.[mutate]'
+	rm -rf mutants
+	MUJOCO_GL=$${MUJOCO_GL:-egl} $(BIN)/python tests/mutate.py
+
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_planner.py
 	$(BIN)/python benchmarks/bench_mpc.py
@@ -31,4 +39,4 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_search.py
 
 clean:
-	rm -rf $(VENV) results
+	rm -rf $(VENV) results mutants

@@ -10,7 +10,7 @@ import pytest
 
 from control.mpc import linearise
 from models import builtin_names, get_scenario
-from models.ackermann import ackermann
+from models.ackermann import ackermann, bicycle_from_wheels
 from planner import scan_start_range
 from planner.plan import start_feasibility
 from sim.loop import LoopLimits
@@ -57,6 +57,27 @@ def test_ackermann_axes_meet_on_the_rear_axle_line(delta, wheelbase, track):
         y_at_rear = y_wheel + wheelbase * math.cos(angle) / math.sin(angle)
         assert y_at_rear == pytest.approx(centre, rel=1e-9, abs=1e-9)
     assert abs(left) > abs(right) if delta > 0 else abs(right) > abs(left)  # inner wheel more
+
+
+@pytest.mark.parametrize(("left", "right", "delta"), [
+    (0.0, 0.0, 0.0),      # straight
+    (0.1, 0.0, 0.05),     # one wheel straight: no common turn centre, the mean
+    (0.1, -0.05, 0.025),  # the wheels disagree in sign (toe, a fault): the mean
+    (-0.05, 0.1, 0.025),
+])
+def test_bicycle_angle_of_wheels_without_a_common_centre_is_their_mean(left, right, delta):
+    assert bicycle_from_wheels(left, right, 2.6, 1.435) == pytest.approx(delta, abs=1e-15)
+
+
+@pytest.mark.parametrize("delta", [0.2, -0.4])
+def test_bicycle_angle_of_ackermann_wheels_is_the_turn_centres(delta):
+    """Wheels set by the Ackermann rule come back to the bicycle angle whose turn centre
+    l / tan(delta) they share, computed here from the left wheel alone."""
+    wb, track = 2.6, 1.435
+    left, right = ackermann(delta, wb, track)
+    centre = track / 2 + wb / math.tan(left)  # where the left axis meets the rear axle line
+    assert bicycle_from_wheels(left, right, wb, track) == pytest.approx(
+        math.atan(wb / centre), abs=1e-12)
 
 
 @pytest.mark.parametrize("name", ["paper", "apollo-kit"])
