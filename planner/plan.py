@@ -325,6 +325,8 @@ def start_check(scenario: Scenario, x1: float, y1: float, w1: float | None = Non
     half the cost.
     """
     goal = scenario.goal
+    if not x1 > goal[0]:  # the reversing curve runs from the start back to the goal's x
+        return "sigmoid", None, math.nan, None
     try:
         f, g = fit_curves((x1, y1), goal)
     except PlannerError:

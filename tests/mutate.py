@@ -1,16 +1,19 @@
 """``make mutate``: mutation testing of the numerical core, scored per module.
 
-Runs ``mutmut run`` (configured under ``[tool.mutmut]`` in ``pyproject.toml``: the modules it
-mutates and the fast test subset), then reads mutmut's results from ``mutants/**/*.meta`` and
-prints, per module, the mutants made, those killed (a failing test or a timeout), those that
-survived, those no test of the subset reaches, and those argued equivalent in
+The phases in ``tests/mutation.toml`` each name the modules to mutate and the fast tests that
+pin them. Each phase runs ``mutmut run`` in its own copy of the tree (``mutants/<phase>/``, with
+the phase's ``[tool.mutmut]`` written into the copy's ``pyproject.toml``), so a module is tested
+only against the tests meant for it. The results are read from mutmut's ``.meta`` files and
+printed per module: the mutants made, those killed (a failing test or a timeout), those that
+survived, those no test of the phase reaches, and those argued equivalent in
 ``tests/mutation_equivalent.toml`` (each with its reason; they are not re-reported). The score
-is killed / (made - equivalent). Survivors not argued equivalent are listed by name; ``mutmut
-show NAME`` prints a survivor's diff. The table also goes to ``mutants/scores.json``.
+is killed / (made - equivalent). Survivors not argued equivalent are listed by name; ``cd
+mutants/<phase> && mutmut show NAME`` prints a survivor's diff. The table also goes to
+``mutants/scores.json``.
 
-Usage: ``python tests/mutate.py [--no-run] [--max-children N]``. ``--no-run`` scores the
-results already in ``mutants/`` (mutmut resumes where it stopped, so a rerun only tests what
-changed).
+Usage: ``python tests/mutate.py [--no-run] [--phase NAME] [--max-children N]``. ``--no-run``
+scores the results already in ``mutants/`` (mutmut resumes where it stopped, so a rerun of a
+kept ``mutants/`` only tests what changed).
 """
 
 from __future__ import annotations
@@ -18,14 +21,43 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
+import time
 import tomllib
 from collections import Counter, defaultdict
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+PHASES_FILE = ROOT / "tests" / "mutation.toml"
 EQUIVALENT_FILE = ROOT / "tests" / "mutation_equivalent.toml"
+COPIED = ("models", "planner", "control", "sim", "experiments", "examples", "tests",
+          "pyproject.toml")
+
+
+def _toml_value(v) -> str:
+    return json.dumps(v)  # strings, lists of strings and booleans read the same in TOML
+
+
+def prepare(phase: dict, common: dict, work: Path) -> None:
+    """The phase's copy of the tree, its ``[tool.mutmut]`` appended to ``pyproject.toml``."""
+    work.mkdir(parents=True, exist_ok=True)
+    for name in COPIED:
+        src, dst = ROOT / name, work / name
+        if dst.exists():
+            shutil.rmtree(dst) if dst.is_dir() else dst.unlink()
+        if src.is_dir():
+            shutil.copytree(src, dst, ignore=shutil.ignore_patterns("__pycache__"))
+        else:
+            shutil.copy2(src, dst)
+    cfg = {**common, "source_paths": ["models", "planner", "control", "sim"],
+           "only_mutate": phase["mutate"],
+           "pytest_add_cli_args_test_selection": phase["tests"],
+           "also_copy": ["experiments", "examples"]}
+    text = "\n[tool.mutmut]\n" + "".join(f"{k} = {_toml_value(v)}\n" for k, v in cfg.items())
+    with open(work / "pyproject.toml", "a", encoding="utf-8") as fh:
+        fh.write(text)
 KILLED = {"killed", "timeout", "segfault", "caught by type check"}
 
 
@@ -52,6 +84,11 @@ def read_results(mutants: Path) -> dict[str, str]:
         for name, code in json.loads(meta.read_text())["exit_code_by_key"].items():
             out[name] = status_by_exit_code[code]
     return out
+
+
+def load_phases(path: Path = PHASES_FILE) -> tuple[dict, list[dict]]:
+    data = tomllib.loads(path.read_text())
+    return data.get("common", {}), data["phase"]
 
 
 def module_of(name: str) -> str:
@@ -112,28 +149,48 @@ def table(rows: dict[str, dict]) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--no-run", action="store_true", help="score the results already there")
+    ap.add_argument("--phase", action="append", help="run only this phase (repeatable)")
     ap.add_argument("--max-children", type=int, default=None, help="mutmut's worker count")
     args = ap.parse_args(argv)
     os.chdir(ROOT)
     equivalent = load_equivalent()
-    if not args.no_run:
+    common, phases = load_phases()
+    names = [p["name"] for p in phases]
+    if args.phase and set(args.phase) - set(names):
+        print(f"--phase: unknown {sorted(set(args.phase) - set(names))}; the phases are "
+              f"{', '.join(names)}", file=sys.stderr)
+        return 2
+    walls = {}
+    for phase in phases:
+        work = ROOT / "mutants" / phase["name"]
+        if args.no_run or (args.phase and phase["name"] not in args.phase):
+            continue
+        prepare(phase, common, work)
         cmd = [sys.executable, "-m", "mutmut", "run"]
         if args.max_children:
             cmd += ["--max-children", str(args.max_children)]
         env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
-        rc = subprocess.call(cmd, env=env)
+        t0 = time.perf_counter()
+        rc = subprocess.call(cmd, cwd=work, env=env)
+        walls[phase["name"]] = time.perf_counter() - t0
         if rc not in (0, 1):  # mutmut exits 1 when some mutants survive
-            print(f"mutmut run failed with exit code {rc}", file=sys.stderr)
+            print(f"mutmut run ({phase['name']}) failed with exit code {rc}", file=sys.stderr)
             return rc
-    results = read_results(ROOT / "mutants")
+    results: dict[str, str] = {}
+    for phase in phases:
+        results.update(read_results(ROOT / "mutants" / phase["name"] / "mutants"))
     if not results:
         print("no mutation results under mutants/: run without --no-run", file=sys.stderr)
         return 2
     out = score(results, equivalent)
+    out["wall_s"] = walls
     print(table(out["modules"]))
-    for mod, names in out["survivors"].items():
-        print(f"\n{mod}: {len(names)} survivor(s) not argued equivalent")
-        for n in names:
+    if walls:
+        print("\nwall time: " + ", ".join(f"{k} {v / 60:.1f} min" for k, v in walls.items())
+              + f", total {sum(walls.values()) / 60:.1f} min")
+    for mod, names_ in out["survivors"].items():
+        print(f"\n{mod}: {len(names_)} survivor(s) not argued equivalent")
+        for n in names_:
             print(f"  {n}  ({results[n]})")
     if out["stale_equivalent"]:
         print("\nequivalent entries that are gone or now killed (remove them from "

@@ -3,12 +3,16 @@ traceback, and nothing run. One table, one parameterised test."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from experiments.cli import main
 
 UNWRITABLE = "/proc/parksuite-forbidden"  # /proc refuses new entries, even to root
 
+# the example plugin by absolute path (each case runs in a temporary folder)
+STANLEY = f"{Path(__file__).resolve().parent.parent / 'examples' / 'stanley.py'}:Stanley"
 CASES = [
     # plan
     (["plan", "--seed", "-1"], "--seed"),
@@ -101,6 +105,23 @@ CASES = [
     (["validate", "--only", "planner", "--skip", "vehicle"], "--only"),
     # view
     (["view", "--scenario", "/nonexistent/x.toml"], "scenario"),
+    # plugins
+    (["track", "--controller", "examples/stanley.py:Nope"], "--controller"),
+    (["track", "--controller", STANLEY, "--ld", "-0.4"], "--ld"),
+    (["track", "--option", "decay_wb"], "--option"),
+    (["track", "--option", "2x=1"], "--option"),
+    (["track", "--controller", STANLEY, "--option", "bogus=1"], "--option"),
+    (["track", "--step-budget", "0"], "--step-budget"),
+    (["track", "--step-budget", "nan"], "--step-budget"),
+    (["track", "--planner", "examples/stanley.py:Stanley"], "--planner"),
+    (["plan", "--planner", "/nonexistent/p.py:P"], "--planner"),
+    (["tune", "np", "--planner", "nope"], "--planner"),
+    (["sweep", "--planner", "paper,search"], "--planner"),
+    (["sweep", "--controller", "mpc,mpc"], "--controller"),
+    (["matrix", "--controller", "examples/stanley.py:Nope"], "--controller"),
+    (["map", "--controller", "lqr"], "--controller"),
+    (["replay", "/tmp", "--run", "0", "--controller", "lqr"], "--controller"),
+    (["plugins", "--all"], "--all"),
 ]
 
 

@@ -253,3 +253,36 @@ def test_mpc_config_rejects_bad_horizons():
         MPCConfig(np_=5, nc=9)
     assert MPCConfig.from_np(46).nc == 9
     assert MPCConfig.from_np(25).nc == 5
+
+
+def test_pure_pursuit_refuses_a_zero_or_non_finite_preview_and_takes_either_sign():
+    from control.plugin import PP as PPPlugin
+    from control.pure_pursuit import PurePursuit
+
+    sc = get_scenario("paper")
+    from sim.runner import make_reference
+
+    ref = make_reference(sc, plan(sc))
+    for bad in (0.0, math.inf, -math.inf, math.nan):
+        with pytest.raises(ValueError, match="preview"):
+            PurePursuit(ref, wheelbase=2.6, max_steer=0.5, preview=bad)
+    for ok in (1.0, -0.5):
+        assert PurePursuit(ref, wheelbase=2.6, max_steer=0.5, preview=ok).preview == ok
+    assert PPPlugin(ref, sc.vehicle, dt=0.05, ld=0.7).preview == -0.7  # the segment reverses
+
+
+def test_pure_pursuits_preview_beyond_the_end_extends_the_last_tangent():
+    """Past the path's end the preview point runs on along the final tangent, here a line at
+    0.3 rad: end + over (cos, sin) of the travel direction."""
+    from control.pure_pursuit import PurePursuit
+
+    th = 0.3
+    s = np.linspace(0.0, 2.0, 201)
+    path = Path(x=5.0 - s * math.cos(th), y=-s * math.sin(th), yaw=np.full(s.size, th),
+                kappa=np.zeros(s.size), s=s)
+    pp = PurePursuit(Reference(path, -0.5, 0.5, 2.6), wheelbase=2.6, max_steer=0.5)
+    end = (path.x[-1], path.y[-1])
+    for over in (0.0, 0.4):
+        px, py = pp._preview_point(2.0 + over)
+        assert (px, py) == pytest.approx((end[0] - over * math.cos(th),
+                                          end[1] - over * math.sin(th)), abs=1e-9)

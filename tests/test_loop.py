@@ -99,6 +99,82 @@ def test_a_straight_reverse_ends_ok_stopped_at_the_goal():
     u = res.series["u_long"]
     assert np.all(np.abs(u) <= 1.0) and u[1] < 0
     assert res.metrics["gear_changes"] == 1.0  # reverse, GB/T 41630-2022's first count
+    assert u[-1] == 0.0  # the last instant ends the run before the PID runs: nothing applied
+    assert res.info == {"contact": False}
+    d = res.to_dict()
+    assert d["status"] == "ok" and d["reason"] is None and "verdict" not in d
+    assert d["max_lateral_error_m"] == res.metrics["max_lateral_error_m"]
+
+
+class Spy(Plant):
+    """Records what the loop asks of the plant, and reports one extra series (2 t)."""
+
+    extra_keys = ("twice_t",)
+
+    def __init__(self, *a, **kw):
+        super().__init__(*a, **kw)
+        self.calls = []
+
+    def advance(self, steer_cmd, drive, brake, duration):
+        self.calls.append((self.p.state.t, drive, brake))
+        super().advance(steer_cmd, drive, brake, duration)
+
+    def extra(self):
+        return (2.0 * self.p.state.t,)
+
+
+def test_the_car_is_held_by_the_brake_at_the_end_and_driven_before_it():
+    ref = _ref(_line(5.0, 3.0))
+    spy = Spy((5.0, 0.0, 0.0))
+    res = _run(ref, plant=spy)
+    assert res.status is Status.OK
+    assert res.series["twice_t"] == pytest.approx(2.0 * res.series["t"])  # the plant's extras
+    end = 2.0 - LoopLimits.for_vehicle(CAR).end_tolerance_m
+    t0, drive0, brake0 = spy.calls[0]
+    assert brake0 == 0.0 and drive0 < 0.0  # from rest: reverse drive, no brake
+    held = 0
+    for (t, drive, brake), s, v_cmd in zip(spy.calls, res.series["s"], res.series["v_cmd"],
+                                           strict=False):
+        if s >= end and abs(v_cmd) < 1e-3:
+            assert (drive, brake) == (0.0, 1.0), t
+            held += 1
+        else:
+            assert brake < 1.0 or drive != 0.0, t
+    assert held >= 1
+
+
+def test_a_tracker_still_driving_past_the_end_is_not_stopped_by_the_loop():
+    """Past the end, a command along the segment's direction is driven: the car goes on, so the
+    run does not end ``ok`` (it ends when it leaves the path or runs out of time)."""
+    ref = _ref(_line(5.0, 4.0))
+    on = type("On", (), {"reset": lambda self: None,
+                         "step": lambda self, obs: Command(0.0, -0.3)})()
+    res = _run(ref, on, timeout=8.0)
+    assert res.status is not Status.OK
+    assert res.series["x"][-1] < 4.0 - 0.5  # well past the end
+
+
+def test_steering_errors_are_against_the_arcs_reference_steer():
+    kappa = 0.1  # 1/m
+    s = np.linspace(0.0, 2.0, 201)
+    path = Path(x=5.0 - np.sin(kappa * s) / kappa, y=(np.cos(kappa * s) - 1.0) / kappa,
+                yaw=-kappa * s, kappa=np.full(s.size, kappa), s=s)
+    res = _run(_ref(path))
+    assert res.status is Status.OK
+    ref_steer = math.atan(CAR.wheelbase * kappa)
+    assert res.series["steer_ref"] == pytest.approx(np.full(res.series["t"].size, ref_steer))
+    assert res.series["steer_err"] == pytest.approx(res.series["steer"] - ref_steer, abs=1e-12)
+
+
+def test_three_segments_change_gear_at_each_cusp():
+    """Reverse, forward, reverse along one line: two cusps, each driven once."""
+    refs = [_ref(_line(5.0, 4.0)), _ref(_line(4.0, 4.6), speed=0.5), _ref(_line(4.6, 3.5))]
+    ctrl = SegmentSequencer([PP(copy.copy(r), CAR, dt=DT) for r in refs])
+    res = _run(SegmentedReference(refs), ctrl, goal=(3.5, 0.0))
+    assert res.status is Status.OK
+    assert set(res.series["segment"].tolist()) == {0.0, 1.0, 2.0}
+    assert res.metrics["gear_changes"] == 3.0
+    assert res.series["x"][-1] == pytest.approx(3.5, abs=0.03)
 
 
 def test_timeout_and_the_default_timeout_from_the_profile():
@@ -133,6 +209,7 @@ def test_a_collision_ends_the_run_at_the_first_overlap():
     assert res.status is Status.COLLISION and "overlaps wall by" in res.reason
     clr = res.series["clearance"]
     assert clr[-1] < 0 and np.all(clr[:-1] >= 0)
+    assert res.info["contact"] is True
     by = float(res.reason.split(" by ")[1].split(" m")[0])
     assert by == pytest.approx(-clr[-1], abs=5e-4)  # the overlap, as a positive distance
 

@@ -4,6 +4,7 @@ planner involved)."""
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -45,7 +46,7 @@ def test_config_refuses_bad_horizons_and_steps(kw, field):
 
 def test_from_np_uses_nc_of_a_fifth_at_least_one_and_keeps_the_rest():
     assert (MPCConfig.from_np(46).np_, MPCConfig.from_np(46).nc) == (46, 9)  # Eq. (38)
-    assert MPCConfig.from_np(2).nc == 1  # round(0.4) = 0, raised to 1
+    assert (MPCConfig.from_np(2).np_, MPCConfig.from_np(2).nc) == (2, 1)  # round(0.4) = 0 -> 1
     assert MPCConfig.from_np(3).nc == 1
     assert MPCConfig.from_np(8).nc == 2
     assert MPCConfig.from_np(46, dt=0.1, v_max=3.0).dt == 0.1
@@ -87,3 +88,38 @@ def test_a_solved_step_resets_the_failure_count():
         assert not good.step(_obs(t=0.05 * k)).failed
     assert good.stats.steps == 3 and good.stats.fallbacks == 0
     assert good._failures == 0
+
+
+def test_building_and_stepping_the_mpc_prints_nothing(capfd):
+    """OSQP stays silent (its banner and per-solve log would corrupt ``--json`` on stdout)."""
+    mpc = MPC(_ref(), CAR, dt=0.05)
+    mpc.reset()
+    mpc.step(_obs())
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""
+
+
+def test_a_solved_step_reports_its_code_and_its_time():
+    mpc = MPC(_ref(), CAR, dt=0.05)
+    mpc.reset()
+    t0 = time.perf_counter()
+    cmd = mpc.step(_obs())
+    wall_ms = (time.perf_counter() - t0) * 1e3
+    assert cmd.solver_code == 1 and cmd.solver_status == "solved" and not cmd.failed
+    assert 0.3 * wall_ms <= cmd.solve_ms <= wall_ms  # the step's own time, in ms
+
+
+def test_the_first_command_from_rest_is_one_increment_from_the_wheels():
+    """On an arc the reference steer is atan(l kappa) from the start, but the car's wheels are
+    straight: the first command may move them by at most the rate limit over one period."""
+    kappa = 0.12  # 1/m
+    s = np.linspace(0.0, 3.0, 301)
+    th = -kappa * s  # reversing (v < 0) along the arc: d(yaw)/ds_travel = -kappa
+    path = Path(x=5.0 - np.sin(kappa * s) / kappa, y=(np.cos(kappa * s) - 1.0) / kappa,
+                yaw=th, kappa=np.full(s.size, kappa), s=s)
+    ref = Reference(path, -0.5, 0.5 * CAR.max_accel, CAR.wheelbase)
+    mpc = MPC(ref, CAR, dt=0.05)
+    mpc.reset()
+    cmd = mpc.step(_obs())
+    assert math.atan(CAR.wheelbase * kappa) > 5 * CAR.max_steer_rate * 0.05
+    assert abs(cmd.steer) <= CAR.max_steer_rate * 0.05 + 1e-9

@@ -45,6 +45,14 @@ def test_saturation_is_judged_against_the_limit_not_one():
     assert pid.step(0.1, 0.0, 0.1) == pytest.approx(0.1 + 0.5 * 0.1 * 0.1)
 
 
+def test_frozen_output_keeps_the_derivative_term():
+    """kp = ki = 1, kd = 0.01, dt = 0.1, limit 1.5: e = 0.5 then 1.3; the second step's trial
+    1.3 + 0.18 + 0.01 * 8 = 1.56 saturates, so its output is 1.3 + 0.05 + 0.08 = 1.43."""
+    pid = PID(kp=1.0, ki=1.0, kd=0.01, limit=1.5)
+    assert pid.step(0.5, 0.0, 0.1) == pytest.approx(0.55)
+    assert pid.step(1.3, 0.0, 0.1) == pytest.approx(1.43)
+
+
 def test_output_exactly_at_the_limit_still_integrates():
     """kp = 0.5, ki = 1, e = 1, dt = 0.5: u = 0.5 + 0.5 = 1.0 exactly, not over the limit, so
     the integral becomes 0.5; the next e = 0 then gives 0.5."""

@@ -146,3 +146,18 @@ def test_path_samples_by_arc_length():
     # yaw is the tangent of y(x): finite-difference check of the analytic one
     assert np.arctan(np.diff(p.y) / np.diff(p.x)) == pytest.approx(
         0.5 * (p.yaw[1:] + p.yaw[:-1]), abs=1e-4)
+
+
+@pytest.mark.parametrize("start", [(8.05, 3.60), (6.0, 3.0), (9.5, 4.1), (3.0, 2.2)])
+def test_sigmoid_initial_guess_already_solves_the_end_conditions(start):
+    """The geometric guess (centred between the ends, its steepness the root of the sum
+    condition) satisfies all four conditions of Eq. (13) itself: position at both ends, zero
+    slope at both; the fit's Newton only polishes it."""
+    from planner.curves import Sigmoid
+
+    goal = (1.20, 1.48)
+    b = Sigmoid.initial_guess(start, goal)
+    res = Sigmoid._residual(b, *start, *goal)
+    assert np.abs(res).max() < 1e-9, res
+    fit = Sigmoid.fit(start, goal)
+    assert np.allclose(fit.b, b, rtol=1e-6, atol=1e-9)

@@ -1,0 +1,66 @@
+"""Benchmark: what the plugin interface costs a run.
+
+- One control step of pure pursuit and of MPC called directly against the same step through
+  :class:`sim.plugin_guard.GuardedController` (the fault isolation every run now has), on the
+  observations of the paper's kinematic closed loop: medians and the ratio.
+- One kinematic run of the paper scenario with the built-in pure pursuit against the same
+  class given as a plugin by module path (``control.plugin:PP``), and the Stanley example by
+  file path: medians of whole ``track()`` calls (plan given).
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+from control import Observation
+from models import get_scenario
+from planner import plan
+from sim import make_controller, track
+from sim.plugin_guard import GuardedController
+
+ROUNDS = 7
+STANLEY = "examples/stanley.py:Stanley"
+
+
+def _observations(sc, pr) -> list[Observation]:
+    s = track(sc, "mpc", plan_result=pr).series
+    return [Observation(t, x, y, th, v, d) for t, x, y, th, v, d in
+            zip(s["t"], s["x"], s["y"], s["yaw"], s["v"], s["steer"], strict=True)]
+
+
+def _step_us(ctrl, obs: list[Observation]) -> float:
+    ctrl.reset()
+    t0 = time.perf_counter()
+    for o in obs:
+        ctrl.step(o)
+    return (time.perf_counter() - t0) / len(obs) * 1e6
+
+
+def main() -> None:
+    sc = get_scenario("paper")
+    pr = plan(sc)
+    obs = _observations(sc, pr)
+    for kind in ("pp", "mpc"):
+        bare, guarded = [], []
+        for _ in range(ROUNDS):  # interleaved, so drift in the machine's speed hits both
+            bare.append(_step_us(make_controller(kind, sc, pr), obs))
+            guarded.append(_step_us(GuardedController(make_controller(kind, sc, pr), kind),
+                                    obs))
+        b, g = statistics.median(bare), statistics.median(guarded)
+        print(f"{kind} step: direct {b:.1f} us, guarded {g:.1f} us median of {ROUNDS} x "
+              f"{len(obs)} steps; guard overhead {g - b:+.1f} us ({g / b:.3f}x)")
+    runs: dict[str, list[float]] = {"pp": [], "control.plugin:PP": [], STANLEY: []}
+    for _ in range(ROUNDS):
+        for spec, times in runs.items():
+            t0 = time.perf_counter()
+            track(sc, spec, plan_result=pr)
+            times.append(time.perf_counter() - t0)
+    base = statistics.median(runs["pp"])
+    for spec, times in runs.items():
+        m = statistics.median(times)
+        print(f"track(paper, {spec}): median {m * 1e3:.1f} ms ({m / base:.3f}x the built-in pp)")
+
+
+if __name__ == "__main__":
+    main()
