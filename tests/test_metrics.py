@@ -120,3 +120,21 @@ def test_loop_limits_scale_with_the_cars_length():
     k = 1.43 / 4.30
     assert (kit.diverge_lateral_m, kit.stop_speed_m_s, kit.end_tolerance_m) == pytest.approx(
         (1.5 * k, 0.02 * k, 0.01 * k))
+
+
+def test_standstill_is_strictly_below_the_stop_speed_and_needs_both_ends():
+    """A period counts as standstill when |v| < stop at both its ends: at exactly the stop
+    speed it is moving. Two samples are one period."""
+    s = _series(v=[0.0, 0.02, 0.0, 0.0, 0.5], steer=[0.0, 0.1, 0.3, 0.6, 1.0])
+    # periods: (0, 0.02) no, (0.02, 0) no, (0, 0) yes: 0.3, (0, 0.5) no
+    assert manoeuvre_metrics(s, stop_speed=0.02)["standstill_steer_rad"] == pytest.approx(0.3)
+    two = {k: v[:2] for k, v in _series(v=[0.0, 0.01, 0.0, 0.0, 0.0],
+                                        steer=[0.0, 0.25, 0.0, 0.0, 0.0]).items()}
+    assert manoeuvre_metrics(two, stop_speed=0.02)["standstill_steer_rad"] == pytest.approx(0.25)
+
+
+def test_segment_metrics_skip_a_segment_without_samples():
+    m = segment_metrics(_series(segment=[0, 0, 2, 2, 2]), 3)
+    assert set(m) == {"segment0_duration_s", "segment0_max_lateral_error_m",
+                      "segment2_duration_s", "segment2_max_lateral_error_m"}
+    assert m["segment2_duration_s"] == pytest.approx(0.10)

@@ -38,6 +38,7 @@ def _own(x1: float, y1: float, w1: float | None = None):
                                              (8.8, "collision"), (1.5, "both"),
                                              (1.21, "no_curve"), (1.2, "no_curve"),
                                              (0.5, "no_curve")])
+@pytest.mark.filterwarnings("ignore:overflow encountered in exp:RuntimeWarning")
 def test_a_cell_is_each_constraint_on_its_own(x1, outcome):
     cell = start_cell(SC, x1, 3.60)
     assert cell.outcome == outcome

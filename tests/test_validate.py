@@ -149,7 +149,8 @@ def test_videos_hold_the_frames_the_runs_lasted(quick):
 def test_apollo_kit_is_the_briefs_car(quick):
     """The scaled scenario is the Apollo kit of the brief: a 1.43 x 0.89 m car."""
     kit = json.loads((quick / "results.json").read_text())["apollo_kit"]["vehicle"]
-    assert kit["length"] == pytest.approx(1.43, abs=1e-9)
+    length = kit["rear_overhang"] + kit["wheelbase"] + kit["front_overhang"]
+    assert length == pytest.approx(1.43, abs=1e-9)
     assert kit["width"] == pytest.approx(0.89, abs=1e-9)
 
 
