@@ -84,8 +84,9 @@ class J1Objective:
         return float(res.x), float(res.fun)
 
 
-def curve_stats(x: np.ndarray, d1: np.ndarray, d2: np.ndarray) -> CurveStats:
-    """Curvature at the start (x[-1]), goal (x[0]) and maximum over the grid, 1/m."""
+def curve_stats(d1: np.ndarray, d2: np.ndarray) -> CurveStats:
+    """|curvature| at the start (the grid's last point), at the goal (its first) and its
+    maximum over the grid, 1/m, from the first and second derivatives on the grid."""
     k = np.abs(curvature(d1, d2))
     return CurveStats(float(k[-1]), float(k[0]), float(k.max()))
 
@@ -273,10 +274,9 @@ def _plan_curve(scenario: Scenario, seed: int, ds: float) -> PlanResult:
     sa = anneal(obj, (0.0, 1.0), seed=seed)
     w1_exact, j1_exact = obj.minimise_exact()
     hybrid = Hybrid(f, g, sa.x)
-    xs = obj.x
     curves = {
-        "quintic": curve_stats(xs, obj.f1, obj.f2),
-        "sigmoid": curve_stats(xs, obj.g1, obj.g2),
+        "quintic": curve_stats(obj.f1, obj.f2),
+        "sigmoid": curve_stats(obj.g1, obj.g2),
         "hybrid": CurveStats(*(float(v) for v in _hybrid_stats(obj, sa.x))),
     }
     path = sample_path(hybrid, start[0], goal[0], ds=ds)

@@ -43,7 +43,8 @@ def test_a_cell_is_each_constraint_on_its_own(x1, outcome):
     cell = start_cell(SC, x1, 3.60)
     assert cell.outcome == outcome
     if outcome == "no_curve":
-        assert not cell.curve and math.isnan(cell.kappa_max) and math.isnan(cell.clearance_m)
+        assert (cell.curve, cell.curvature_ok, cell.collision_free) == (False, False, False)
+        assert math.isnan(cell.kappa_max) and math.isnan(cell.clearance_m)
         assert start_feasibility(SC, x1, 3.60) == "sigmoid"
         return
     kmax, clr = _own(x1, 3.60)
