@@ -18,8 +18,10 @@ from planner.plan import J1Objective
 SC = get_scenario("paper")
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def paper():
+    # per test, not per module: mutmut maps a test to the functions it runs, and a shared
+    # fixture's calls would be charged to the first test that asked for it only
     return plan(SC, approach=False)
 
 
@@ -73,7 +75,8 @@ def test_curve_statistics_are_the_curvatures_at_the_ends_and_the_maximum(paper):
 @pytest.mark.parametrize("x1", [1.2, 1.1])
 def test_a_start_at_or_behind_the_goal_is_refused(x1):
     sc = SC.with_start((x1, 3.60))
-    with pytest.raises(PlannerError, match="behind the goal"):
+    with pytest.raises(PlannerError, match=f"start x = {x1:.3f} m lies behind the goal x = "
+                                           f"{SC.goal[0]:.3f} m"):
         plan(sc, approach=False)
 
 
@@ -232,3 +235,31 @@ def test_minimise_exact_reports_the_objective_it_minimised():
     # the minimum is the minimum: no point of a fine scan is lower
     ws = np.linspace(0.0, 1.0, 2001)
     assert j_e <= min(obj.exact(w) for w in ws[::10]) + 1e-12
+
+
+def test_the_fast_overlap_test_agrees_with_the_clearance_on_rotated_poses():
+    """3000 random poses around a box, every heading: the separating-axis overlap test says
+    overlap exactly where the clearance (distances and penetration, another computation) is
+    negative, with and without a margin."""
+    v = SC.vehicle
+    box = Box("box", 2.0, 3.5, -0.6, 0.9)
+    rng = np.random.default_rng(7)
+    x, y = rng.uniform(-2.0, 7.5, 3000), rng.uniform(-4.0, 4.5, 3000)
+    yaw = rng.uniform(-math.pi, math.pi, 3000)
+    clr = clearance(v, [box], x, y, yaw).per_pose_m
+    hit = overlaps(v, [box], x, y, yaw)
+    assert 300 < hit.sum() < 2700  # both outcomes are well represented
+    sure = np.abs(clr) > 1e-9
+    assert np.array_equal(hit[sure], clr[sure] < 0)
+    grown = overlaps(v, [box], x, y, yaw, margin=0.2)
+    assert np.all(grown[hit]) and grown.sum() > hit.sum()
+
+
+def test_a_fixed_blend_is_what_the_start_check_uses():
+    """From 8.05 m the pure quintic (w1 = 1) breaks the curvature limit (paper Fig. 5); the
+    optimal blend and the pure sigmoid do not."""
+    from planner.plan import start_feasibility
+
+    assert start_feasibility(SC, 8.05, 3.60, w1=1.0) == "curvature"
+    assert start_feasibility(SC, 8.05, 3.60) is None
+    assert start_feasibility(SC, 8.05, 3.60, w1=0.0, exact=False) is None
