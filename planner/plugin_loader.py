@@ -96,8 +96,8 @@ def load_plugin(spec: str, *, kind: str, group: str, builtins: Mapping[str, type
         cls, source = builtins[spec], "built-in"
     else:
         parts = split_spec(spec)
-        eps = entry_points(group)
-        if parts is None:
+        if parts is None:  # a name: an installed entry point (scanning them costs ~3 ms)
+            eps = entry_points(group)
             if spec in eps:
                 try:
                     cls = eps[spec].load()
