@@ -21,7 +21,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from models import Scenario
-from models.criteria import gear_changes
 from planner.arcs import chain_end, sample_arcs, split_by_direction
 from planner.curves import PlannerError
 from planner.footprint import Clearance, clearance
@@ -29,14 +28,14 @@ from planner.path import Path
 from planner.plan import PlanResult, plan
 from planner.plugin import PluginPlan, plan_plugin, resolve_planner
 from planner.search import SearchConfig, SearchResult, search
-from planner.segments import Segment
+from planner.segments import Segment, SegmentedPlan
 from planner.smooth import smooth
 
 PLANNERS = ("paper", "search", "search-raw", "auto")
 
 
 @dataclass(frozen=True)
-class SearchPlan:
+class SearchPlan(SegmentedPlan):
     """A manoeuvre planned by the search (``planner`` ``search`` or ``search-raw``)."""
 
     scenario: Scenario
@@ -49,18 +48,6 @@ class SearchPlan:
     smoothing: tuple[str, ...]  # per segment: "quintic", "raw: <why>", or "raw" (search-raw)
     clearance: Clearance | None
     kappa_limit: float  # the car's limit, 1/m
-
-    @property
-    def path_segments(self) -> tuple[Segment, ...]:
-        return self.segments
-
-    @property
-    def gear_changes(self) -> int:
-        return gear_changes([s.direction for s in self.segments])
-
-    @property
-    def kappa_max(self) -> float:
-        return max((s.kappa_max for s in self.segments), default=float("nan"))
 
     @property
     def feasible(self) -> bool:
@@ -76,10 +63,6 @@ class SearchPlan:
         if self.kappa_max > self.kappa_limit:
             return f"curvature: max |kappa| {self.kappa_max:.4f} 1/m exceeds {self.kappa_limit:.4f}"
         return None
-
-    @property
-    def path_length(self) -> float:
-        return sum(s.length for s in self.segments)
 
     def to_dict(self) -> dict:
         cfg = self.search.config

@@ -39,13 +39,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from models import Scenario
-from models.criteria import gear_changes
 from planner import plugin_loader
 from planner.curves import PlannerError
 from planner.footprint import Clearance, clearance
 from planner.path import Path
 from planner.plugin_loader import PluginRef, load_plugin
-from planner.segments import Segment
+from planner.segments import Segment, SegmentedPlan
 
 ENTRY_POINT_GROUP = "parksuite.planners"
 END_TOLERANCE_M = 0.01  # a plugin's path must start and end this close to the poses, m
@@ -53,7 +52,7 @@ END_TOLERANCE_RAD = 0.01  # and this close in heading, rad
 
 
 @dataclass(frozen=True)
-class PluginPlan:
+class PluginPlan(SegmentedPlan):
     """A manoeuvre a planner plugin returned, checked like the built-in planners' plans."""
 
     scenario: Scenario
@@ -65,22 +64,6 @@ class PluginPlan:
     clearance: Clearance | None
     kappa_limit: float  # the car's limit, 1/m
     end_error: str | None  # why the path's ends miss the scenario's, or None
-
-    @property
-    def path_segments(self) -> tuple[Segment, ...]:
-        return self.segments
-
-    @property
-    def gear_changes(self) -> int:
-        return gear_changes([s.direction for s in self.segments])
-
-    @property
-    def kappa_max(self) -> float:
-        return max((s.kappa_max for s in self.segments), default=float("nan"))
-
-    @property
-    def path_length(self) -> float:
-        return sum(s.length for s in self.segments)
 
     @property
     def reason(self) -> str | None:

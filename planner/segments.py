@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from models.criteria import gear_changes
 from planner.path import Path
 
 JSON_STEP_M = 0.05  # spacing of the samples in plan --json, m (the paths are sampled at 0.01 m)
@@ -47,3 +48,27 @@ class Segment:
 
 def directions(segments: tuple[Segment, ...]) -> list[int]:
     return [s.direction for s in segments]
+
+
+class SegmentedPlan:
+    """What a plan of driving segments derives from its ``segments`` (mixed into the search's
+    and the planner plugins' results)."""
+
+    segments: tuple[Segment, ...]
+
+    @property
+    def path_segments(self) -> tuple[Segment, ...]:
+        return self.segments
+
+    @property
+    def gear_changes(self) -> int:
+        return gear_changes([s.direction for s in self.segments])
+
+    @property
+    def kappa_max(self) -> float:
+        return max((s.kappa_max for s in self.segments), default=float("nan"))
+
+    @property
+    def path_length(self) -> float:
+        return sum(s.length for s in self.segments)
+
