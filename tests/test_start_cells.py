@@ -59,7 +59,9 @@ def test_a_cell_is_each_constraint_on_its_own(x1, outcome):
                        "collision": "obstacle"}[outcome]
     why, hybrid, k, full = start_check(SC, x1, 3.60)
     assert why == verdict and k == pytest.approx(kmax, rel=1e-12)
-    assert full.min_clearance_m == pytest.approx(clr, abs=1e-12) and hybrid.w1 == hybrid.w1
+    assert full.min_clearance_m == pytest.approx(clr, abs=1e-12)
+    assert hybrid.w1 == pytest.approx(
+        J1Objective(*fit_curves((x1, 3.60), SC.goal), x1, SC.goal[0]).minimise_exact()[0])
 
 
 def test_a_given_blend_is_used_as_given():
