@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test mutate bench clean
+.PHONY: run test test-fast mutate bench clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -21,6 +21,11 @@ run: $(STAMP)
 test: $(STAMP)
 	$(BIN)/ruff check .
 	MUJOCO_GL=$${MUJOCO_GL:-egl} $(BIN)/python -m pytest
+
+# the quick lane to run while working (well under a minute): everything not marked slow
+test-fast: $(STAMP)
+	$(BIN)/ruff check .
+	MUJOCO_GL=$${MUJOCO_GL:-egl} $(BIN)/python -m pytest -q -m "not slow"
 
 # mutation testing of the numerical core (tests/mutate.py; about 30 min on 2 cores; not part of
 # `make test`): the score per module, the survivors, less those argued in

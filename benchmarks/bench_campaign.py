@@ -25,9 +25,10 @@ from sim import gl  # noqa: E402
 
 gl.configure()
 
-from experiments.campaign import run_campaign, run_task, tasks_of  # noqa: E402
+from experiments.campaign.driver import run_campaign, tasks_of  # noqa: E402
+from experiments.campaign.runner import run_task  # noqa: E402
+from experiments.campaign.spec import spec_from_dict  # noqa: E402
 from experiments.executors import LocalExecutor, RayExecutor  # noqa: E402
-from experiments.spec import spec_from_dict  # noqa: E402
 
 ROUNDS = 5
 RUNS = {"kinematic": 120, "mujoco": 80}

@@ -14,7 +14,7 @@ import time
 from experiments.matrix import cell_scenario
 from models import get_scenario
 from planner import plan
-from planner.planners import _search, plan_search
+from planner.planners import cached_search, plan_search
 
 REPEATS = 5
 
@@ -38,7 +38,7 @@ def main() -> None:
             sc = cell_scenario(paper, d, "iso", 1.0, "right", kerb)
 
             def run(sc=sc):
-                _search.cache_clear()  # time the search itself, not the cache
+                cached_search.cache_clear()  # time the search itself, not the cache
                 return plan_search(sc)
 
             t, p = _median(run)

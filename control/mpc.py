@@ -48,13 +48,19 @@ import osqp
 import scipy.sparse as sp
 
 from control.base import Command, Observation
-from control.osqp_ext import OSQP_TESTED, _ext_solver  # noqa: F401 - OSQP_TESTED re-exported
+from control.osqp_ext import OSQP_TESTED, ext_solver  # noqa: F401 - OSQP_TESTED re-exported
 from control.reference import Reference
 from control.solve_stats import SolveStats
 
 _SOLVED = "solved"
 _OSQP_INF = 1e30  # OSQP_INFTY
 
+
+
+def nc_for(np_: int) -> int:
+    """The paper's control horizon for a prediction horizon: Nc = round(0.2 Np) (Eq. 38), at
+    least 1."""
+    return max(1, round(0.2 * np_))
 
 @dataclass(frozen=True)
 class MPCConfig:
@@ -84,7 +90,7 @@ class MPCConfig:
     @classmethod
     def from_np(cls, np_: int, **kw) -> MPCConfig:
         """Np with Nc = round(0.2 Np) (Eq. 38)."""
-        return cls(np_=int(np_), nc=max(1, int(round(0.2 * np_))), **kw)
+        return cls(np_=int(np_), nc=nc_for(int(np_)), **kw)
 
 
 def jacobians(yaw: float, v: float, delta: float, wheelbase: float,
@@ -343,7 +349,7 @@ class MPCController:
                            eps_abs=cfg.eps, eps_rel=cfg.eps, polishing=False, warm_starting=True,
                            max_iter=cfg.max_iter, check_termination=cfg.check_termination,
                            alpha=cfg.alpha, scaling=cfg.scaling)
-        self._ext = _ext_solver(self._solver)
+        self._ext = ext_solver(self._solver)
         self.reset()
 
     @staticmethod

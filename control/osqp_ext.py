@@ -4,10 +4,12 @@ against, with a clear error if that path goes."""
 
 from __future__ import annotations
 
+import importlib.metadata as md
+
 OSQP_TESTED = "1.1"  # the osqp series whose private ext-solver path is used (pyproject bound)
 
 
-def _ext_solver(solver):
+def ext_solver(solver):
     """OSQP's compiled solver behind the Python wrapper (``_solver``), whose
     ``update_data_vec``, ``update_data_mat`` and ``solve`` the MPC calls directly; a clear
     error if this osqp no longer has them."""
@@ -15,8 +17,6 @@ def _ext_solver(solver):
     missing = [a for a in ("update_data_vec", "update_data_mat", "solve", "info", "solution")
                if ext is None or not hasattr(ext, a)]
     if missing:
-        import importlib.metadata as md
-
         raise RuntimeError(
             f"osqp {md.version('osqp')}: its private ext solver (OSQP()._solver."
             f"{', '.join(missing)}) is gone; the MPC was written against osqp "

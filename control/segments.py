@@ -12,6 +12,8 @@ along it).
 
 from __future__ import annotations
 
+import copy
+
 from control.base import Command, Observation
 from control.reference import Reference
 
@@ -60,8 +62,6 @@ class SegmentedReference:
 
     def __copy__(self) -> SegmentedReference:
         """An independent copy (each reference keeps its own search state)."""
-        import copy
-
         out = SegmentedReference([copy.copy(r) for r in self.refs])
         out.k = self.k
         return out

@@ -11,12 +11,12 @@ from pathlib import Path
 from typing import Any
 
 
-def _clean(obj: Any) -> Any:
+def json_safe(obj: Any) -> Any:
     """JSON-safe copy: numpy scalars to Python, non-finite floats to None."""
     if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
+        return {str(k): json_safe(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
+        return [json_safe(v) for v in obj]
     if hasattr(obj, "item") and not isinstance(obj, str):
         obj = obj.item()
     if isinstance(obj, float) and not math.isfinite(obj):
@@ -25,7 +25,7 @@ def _clean(obj: Any) -> Any:
 
 
 def to_json(obj: Any) -> str:
-    return json.dumps(_clean(obj), indent=2, sort_keys=False)
+    return json.dumps(json_safe(obj), indent=2, sort_keys=False)
 
 
 def _atomic(path: str | Path, write: Callable[[str], None]) -> Path:

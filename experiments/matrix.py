@@ -31,12 +31,17 @@ import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NotRequired, TypedDict
 
 import numpy as np
 
+from experiments.campaign.records import RecordStatus
 from experiments.io import write_json
+from experiments.plots import plot_matrix
 from models import Scenario, load_scenario
 from models.criteria import MAX_GEAR_CHANGES, length_scale
+from planner.planners import plan_with
+from sim import VerdictLabel, track
 
 D_PAPER_M: tuple[float | str, ...] = (2.7, 1.5, "iso", 1.2, 1.0, 0.8, 0.6, 0.5, 0.4)
 GAPS_PAPER_M = (0.5, 1.0, 1.5)
@@ -62,6 +67,37 @@ def gap_values(vehicle_length_m: float) -> list[float]:
 
 
 KERBS = ("own", "with", "without")
+
+
+class Cell(TypedDict):
+    """One cell of the matrix: what to plan and track (crosses to the workers)."""
+
+    index: int
+    vehicle: str  # built-in name or TOML file
+    d_label: str
+    d_m: float  # slot length beyond the car's, m
+    depth: str  # iso | own
+    kerb: str  # of KERBS
+    gap_m: float | None  # start gap to the parked row, m (None with own_start)
+    side: str  # right | left
+    planner: str
+    controller: str
+    sim: str
+    seed: int
+    own_start: NotRequired[bool]  # the built-in scenario as it is (the continuity cells)
+    video: NotRequired[str]  # FILE.mp4 to render the run to
+
+
+class CellRecord(Cell, total=False):
+    """A cell's result (``matrix.json``): the cell, the geometry, the plan and the run."""
+
+    planned: bool | None  # None: the cell raised or its worker was lost
+    status: str  # a campaign RecordStatus value
+    reason: str | None
+    verdict: str  # a VerdictLabel value
+    passed: bool
+    gear_changes: float | None
+    max_lateral_error_m: float | None
 
 
 def cell_scenario(base: Scenario, d_m: float, depth: str, gap_m: float, side: str,
@@ -99,7 +135,7 @@ class MatrixSpec:
     seed: int = 0
 
 
-def cells_of(spec: MatrixSpec) -> list[dict]:
+def cells_of(spec: MatrixSpec) -> list[Cell]:
     """Every cell of the matrix, in a fixed order, with its index."""
     cells = []
     for veh in spec.vehicles:
@@ -120,7 +156,7 @@ def cells_of(spec: MatrixSpec) -> list[dict]:
     return cells
 
 
-def geometry_batches(cells: list[dict]) -> list[list[dict]]:
+def geometry_batches(cells: list[Cell]) -> list[list[Cell]]:
     """The cells grouped by slot and start (every planner and controller of one geometry in
     one batch, so that ``search`` and ``search-raw`` share one search in the worker)."""
     groups: dict[tuple, list[dict]] = {}
@@ -137,11 +173,9 @@ def _steer_rate_peak(series: dict) -> float:
     return float(np.max(np.abs(np.diff(st)) / np.maximum(np.diff(t), 1e-9)))
 
 
-def run_cell(cell: dict, *, video: str | None = None, video_fps: float | None = None) -> dict:
+def run_cell(cell: Cell, *, video: str | None = None, video_fps: float | None = None
+             ) -> CellRecord:
     """Plan and track one cell: its record (JSON-safe)."""
-    from planner.planners import plan_with
-    from sim import track
-
     t0 = time.perf_counter()
     base = load_scenario(cell["vehicle"])
     sc = base if cell.get("own_start") else cell_scenario(
@@ -159,7 +193,8 @@ def run_cell(cell: dict, *, video: str | None = None, video_fps: float | None = 
     if plan is None or not plan.path_segments or not plan.feasible:
         reason = why if plan is None else plan.reason
         out.update(planned=False, planned_by=None if plan is None else plan.planner,
-                   status="no_plan", reason=reason, verdict="fail", passed=False,
+                   status=RecordStatus.NO_PLAN, reason=reason, verdict=VerdictLabel.FAIL,
+                   passed=False,
                    criteria=[], gear_changes=None, time_to_park_s=None,
                    max_lateral_error_m=None, mean_lateral_error_m=None,
                    min_clearance_m=None, wall_s=time.perf_counter() - t0)
@@ -188,7 +223,7 @@ def run_cell(cell: dict, *, video: str | None = None, video_fps: float | None = 
     return out
 
 
-def run_cells(cells: list[dict]) -> list[dict]:
+def run_cells(cells: list[Cell]) -> list[CellRecord]:
     """Run ``cells`` in this process (the executors' unit of work); a cell that raises is a
     failed record with the reason."""
     out = []
@@ -196,14 +231,15 @@ def run_cells(cells: list[dict]) -> list[dict]:
         try:
             out.append(run_cell(cell, video=cell.get("video")))
         except Exception as exc:  # noqa: BLE001 - a crashing cell is data
-            out.append({**cell, "planned": None, "status": "error", "passed": False,
-                        "verdict": "fail", "reason": f"{type(exc).__name__}: {exc}",
+            out.append({**cell, "planned": None, "status": RecordStatus.ERROR, "passed": False,
+                        "verdict": VerdictLabel.FAIL, "reason": f"{type(exc).__name__}: {exc}",
                         "criteria": []})
     return out
 
 
-def lost_cells(cells: list[dict], reason: str) -> list[dict]:
-    return [{**c, "planned": None, "status": "lost", "passed": False, "verdict": "fail",
+def lost_cells(cells: list[Cell], reason: str) -> list[CellRecord]:
+    return [{**c, "planned": None, "status": RecordStatus.LOST, "passed": False,
+             "verdict": VerdictLabel.FAIL,
              "reason": reason, "criteria": []} for c in cells]
 
 
@@ -227,7 +263,7 @@ def smallest_passing(cells: Iterable[dict]) -> dict[str, float | None]:
     return out
 
 
-def run_matrix(cells: list[dict], *, executor=None,
+def run_matrix(cells: list[Cell], *, executor=None,
                on_cell: Callable[[dict], None] | None = None) -> dict:
     """Every cell (on ``executor``, else here), in index order:
     ``{cells, smallest_passing_d_m}``."""
@@ -255,34 +291,6 @@ def write_matrix(result: dict, out: str | Path) -> Path:
     return write_json(out / "matrix.json", result)
 
 
-def _fmt(v, spec: str) -> str:
-    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, spec)
-
-
-def matrix_text(result: dict) -> str:
-    """One line per cell and the smallest passing d per combination."""
-    lines = [f"{'vehicle/planner/controller':32s} {'d':>5s} {'slot m':>6s} {'depth':5s} "
-             f"{'kerb':7s} "
-             f"{'gap':>4s} {'side':5s} {'planned':10s} {'verdict':7s} {'gears':>5s} "
-             f"{'t s':>5s} {'lat mm':>6s} {'clr mm':>6s}"]
-    for c in result["cells"]:
-        lat = c.get("max_lateral_error_m")
-        clr = c.get("min_clearance_m")
-        lines.append(
-            f"{combo_key(c):32s} {c['d_label']:>5s} {c.get('slot_length_m', math.nan):6.3f} "
-            f"{c['depth']:5s} {c['kerb']:7s} {_fmt(c['gap_m'], '4.2f'):>4s} {c['side']:5s} "
-            f"{(c.get('planned_by') or 'none') if c.get('planned') else 'no path':10s} "
-            f"{c['verdict']:7s} {_fmt(c.get('gear_changes'), '5.0f'):>5s} "
-            f"{_fmt(c.get('time_to_park_s'), '5.1f'):>5s} "
-            f"{_fmt(None if lat is None else 1000 * lat, '6.1f'):>6s} "
-            f"{_fmt(None if clr is None else 1000 * clr, '6.1f'):>6s}")
-    lines.append("smallest passing d (every cell of that d passes, at most "
-                 f"{MAX_GEAR_CHANGES} gear changes):")
-    for key, d in result["smallest_passing_d_m"].items():
-        lines.append(f"  {key:32s} {'none' if d is None else f'{d:.3f} m'}")
-    return "\n".join(lines) + "\n"
-
-
 # --------------------------------------------------------------------------- main job
 
 VALIDATE_VEHICLES = ("paper", "apollo-kit")
@@ -292,7 +300,7 @@ CONTINUITY_KEYS = ("verdict", "gear_changes", "time_to_park_s", "max_lateral_err
                    "min_clearance_m")
 
 
-def continuity_cells(seed: int = 0) -> list[dict]:
+def continuity_cells(seed: int = 0) -> list[Cell]:
     """What curvature continuity buys: each car's own long slot (the built-in scenario, where
     the paper's planner parks), from the same start, with the paper's curve, the raw search
     and the smoothed search, in MuJoCo with MPC. Cells with the shape of :func:`run_cell`."""
@@ -308,7 +316,7 @@ def continuity_cells(seed: int = 0) -> list[dict]:
     return out
 
 
-def iso_cell(seed: int = 0) -> dict:
+def iso_cell(seed: int = 0) -> Cell:
     """The paper car's ISO 16787 slot without a kerb, smoothed search, MPC, MuJoCo: the cell
     of the main job's video."""
     return cells_of(MatrixSpec(vehicles=("paper",), planners=("search",), sim="mujoco",
@@ -322,8 +330,6 @@ def validation_matrix(out: Path, fig: Path, *, executor, seed: int = 0,
     depth, the first start gap, the right side, every d (``quick``: 2.7, iso and 0.8), with the
     scenario's kerb; the paper car's ISO slot again without a kerb (ISO 16787 tests both); and
     the continuity comparison on each car's own slot. Writes ``matrix.json`` and the figure."""
-    from experiments.plots import plot_matrix
-
     spec = MatrixSpec(vehicles=VALIDATE_VEHICLES, planners=VALIDATE_PLANNERS,
                       controllers=("mpc",), sim="mujoco", depths=("iso",), gaps=(0,),
                       sides=("right",), kerbs=("own",), seed=seed,

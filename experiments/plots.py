@@ -5,6 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+from matplotlib.colors import ListedColormap
+from matplotlib.patches import Patch
+
+from planner import StartOutcome
+from sim import VerdictLabel
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -248,16 +253,14 @@ def plot_by_parameter(by_ctrl: dict[str, dict[str, list[dict]]], path: str | Pat
     return _finish(fig, path)
 
 
-_MAP_COLOURS = {"feasible": "tab:green", "curvature": "tab:orange", "collision": "tab:red",
-                "both": "tab:purple", "no_curve": "0.55", "invalid": "0.85"}
+_MAP_COLOURS = {StartOutcome.FEASIBLE: "tab:green", StartOutcome.CURVATURE: "tab:orange",
+                StartOutcome.COLLISION: "tab:red", StartOutcome.BOTH: "tab:purple",
+                StartOutcome.NO_CURVE: "0.55", StartOutcome.INVALID: "0.85"}
 
 
 def plot_start_map(result: dict, yaw: float, path: str | Path) -> Path:
     """The feasible-start map at one start yaw: a cell per start, coloured by the planner's
     outcome; with tracking, a cross marks a feasible start whose closed-loop run failed."""
-    from matplotlib.colors import ListedColormap
-    from matplotlib.patches import Patch
-
     xs, ys = np.array(result["x"]), np.array(result["y"])
     names = list(_MAP_COLOURS)
     grid = np.full((ys.size, xs.size), np.nan)
@@ -271,7 +274,7 @@ def plot_start_map(result: dict, yaw: float, path: str | Path) -> Path:
     ax.imshow(grid, origin="lower", aspect="auto", interpolation="nearest",
               cmap=ListedColormap([_MAP_COLOURS[n] for n in names]), vmin=-0.5,
               vmax=len(names) - 0.5, extent=(xs[0] - dx, xs[-1] + dx, ys[0] - dy, ys[-1] + dy))
-    failed = [c for c in cells if c.get("verdict") == "fail"]
+    failed = [c for c in cells if c.get("verdict") == VerdictLabel.FAIL]
     if failed:
         ax.plot([c["x"] for c in failed], [c["y"] for c in failed], "kx", ms=5,
                 label="tracked: verdict fail")
@@ -296,7 +299,7 @@ def plot_stop_map(result: dict, path: str | Path) -> Path:
             ax.plot(c["x"], c["gap_m"], "kx", ms=8)
             continue
         for dy, ctrl in ((0.06, "mpc"), (-0.06, "pp")):
-            ok = c.get(ctrl, {}).get("verdict") == "pass"
+            ok = c.get(ctrl, {}).get("verdict") == VerdictLabel.PASS
             ax.plot(c["x"], c["gap_m"] + dy, marks[c["manoeuvre"]],
                     color="tab:green" if ok else "tab:red", ms=7)
     ax.axvspan(*result["window"], color="tab:blue", alpha=0.2,

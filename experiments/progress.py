@@ -7,6 +7,8 @@ from __future__ import annotations
 import sys
 import time
 
+from tqdm import tqdm
+
 PLAIN_EVERY_S = 10.0  # seconds between plain progress lines
 
 
@@ -23,8 +25,6 @@ class Progress:
         self._shown = 0  # the count of the last plain line
         self.bar = None
         if not quiet and self.stream.isatty():
-            from tqdm import tqdm
-
             self.bar = tqdm(total=total, desc=desc, unit=unit, file=self.stream,
                             dynamic_ncols=True, smoothing=0.1)
 

@@ -21,11 +21,15 @@ from pathlib import Path
 
 import numpy as np
 
+from experiments import plots
+from experiments.campaign.records import RecordStatus
 from experiments.executors import Executor, LocalExecutor
 from experiments.io import write_json
 from models import Scenario, ScenarioError, load_scenario
+from planner import PlannerError, StartOutcome, plan, start_cell
+from sim import VerdictLabel, track
 
-OUTCOMES = ("feasible", "curvature", "collision", "both", "no_curve", "invalid")
+OUTCOMES = tuple(StartOutcome)
 
 
 @dataclass(frozen=True)
@@ -41,29 +45,6 @@ class Axis:
         return np.linspace(self.low, self.high, self.n).tolist() if self.n > 1 else [self.low]
 
 
-def parse_axis(option: str, text: str) -> Axis:
-    """``A:B:N`` (or a single value ``A``), with a one-line error naming ``option``."""
-    parts = text.split(":")
-    try:
-        if len(parts) == 1:
-            v = float(parts[0])
-            axis = Axis(v, v, 1)
-        elif len(parts) == 3:
-            axis = Axis(float(parts[0]), float(parts[1]), int(parts[2]))
-        else:
-            raise ValueError
-    except ValueError:
-        raise ScenarioError(option, f"expected A:B:N (N values from A to B) or one value, got "
-                            f"{text!r}") from None
-    if not (math.isfinite(axis.low) and math.isfinite(axis.high)):
-        raise ScenarioError(option, f"must be finite, got {text!r}")
-    if axis.n < 1 or axis.n > 500:
-        raise ScenarioError(option, f"N must be in [1, 500], got {axis.n}")
-    if axis.low > axis.high:
-        raise ScenarioError(option, f"A = {axis.low} is above B = {axis.high}; swap them")
-    return axis
-
-
 def default_axes(sc: Scenario) -> tuple[Axis, Axis]:
     """The region of :func:`planner.scan_start_range` in x, and the first two car widths of
     the lane beside the slot in y."""
@@ -73,32 +54,50 @@ def default_axes(sc: Scenario) -> tuple[Axis, Axis]:
             Axis(depth + 0.5 * w + 0.05 * w, depth + 2.0 * w, 13))
 
 
-def map_batch(ctx: dict, cells: list[tuple[int, float, float, float]]) -> list[dict]:
-    """Evaluate cells ``(index, x, y, yaw)`` (a unit of executor work)."""
-    from planner import PlannerError, plan, start_cell
+@dataclass(frozen=True)
+class MapPoint:
+    """One cell to evaluate: a start (x, y), m, and a start yaw offset, rad."""
 
-    sc = _scenario(ctx["scenario"])
+    index: int
+    x: float
+    y: float
+    yaw: float
+
+
+@dataclass(frozen=True)
+class MapContext:
+    """What every cell of one map shares."""
+
+    scenario: str
+    track: bool = False
+    controller: str = "mpc"
+    sim: str = "kinematic"
+    seed: int = 0
+
+
+def map_batch(ctx: MapContext, cells: list[MapPoint]) -> list[dict]:
+    """Evaluate ``cells`` (a unit of executor work)."""
+    sc = _scenario(ctx.scenario)
     out = []
-    for idx, x, y, yaw in cells:
+    for p in cells:
+        idx, x, y, yaw = p.index, p.x, p.y, p.yaw
         cell = {"index": idx, "x": x, "y": y, "yaw": yaw}
         try:
             at = sc.with_start((x, y))
         except ScenarioError as exc:
-            out.append({**cell, "outcome": "invalid", "reason": str(exc)})
+            out.append({**cell, "outcome": StartOutcome.INVALID, "reason": str(exc)})
             continue
         c = start_cell(at, x, y)
         cell.update(outcome=c.outcome, kappa_max=c.kappa_max, clearance_m=c.clearance_m)
-        if ctx["track"] and c.outcome == "feasible":
-            from sim import track
-
+        if ctx.track and c.outcome is StartOutcome.FEASIBLE:
             try:
-                res = track(at, ctx["controller"], sim=ctx["sim"],
-                            plan_result=plan(at, seed=ctx["seed"]), seed=ctx["seed"],
+                res = track(at, ctx.controller, sim=ctx.sim,
+                            plan_result=plan(at, seed=ctx.seed), seed=ctx.seed,
                             start_offset=(0.0, 0.0, yaw))
-                cell.update(verdict=res.verdict.to_dict()["verdict"], status=res.status.value,
+                cell.update(verdict=res.verdict.label, status=res.status.value,
                             margin=res.verdict.margin)
             except PlannerError as exc:
-                cell.update(verdict="fail", status="no_plan", reason=str(exc))
+                cell.update(verdict=VerdictLabel.FAIL, status=RecordStatus.NO_PLAN, reason=str(exc))
         out.append(cell)
     return out
 
@@ -108,9 +107,9 @@ def _scenario(spec: str) -> Scenario:
     return load_scenario(spec)
 
 
-def _lost(cells: list, reason: str) -> list[dict]:
-    return [{"index": c[0], "x": c[1], "y": c[2], "yaw": c[3], "outcome": "invalid",
-             "reason": reason} for c in cells]
+def _lost(cells: list[MapPoint], reason: str) -> list[dict]:
+    return [{"index": c.index, "x": c.x, "y": c.y, "yaw": c.yaw,
+             "outcome": StartOutcome.INVALID, "reason": reason} for c in cells]
 
 
 def start_map(scenario: str, xs: Axis, ys: Axis, yaws: Axis | None = None, *,
@@ -121,10 +120,9 @@ def start_map(scenario: str, xs: Axis, ys: Axis, yaws: Axis | None = None, *,
     ``on_cells(n)`` after each batch of n cells (for progress)."""
     sc = load_scenario(scenario)
     yaw_vals = yaws.values if yaws else [0.0]
-    cells = [(k, x, y, yaw) for k, (yaw, y, x) in enumerate(
+    cells = [MapPoint(k, x, y, yaw) for k, (yaw, y, x) in enumerate(
         (yaw, y, x) for yaw in yaw_vals for y in ys.values for x in xs.values)]
-    ctx = {"scenario": scenario, "track": track, "controller": controller, "sim": sim,
-           "seed": seed}
+    ctx = MapContext(scenario, track, controller, sim, seed)
     own = executor is None
     executor = executor or LocalExecutor()
     size = max(1, math.ceil(len(cells) / (4 * executor.workers)))
@@ -146,35 +144,16 @@ def start_map(scenario: str, xs: Axis, ys: Axis, yaws: Axis | None = None, *,
     if track:
         tracked = [r for r in results if "verdict" in r]
         out["tracked"] = {"runs": len(tracked),
-                          "passed": sum(r["verdict"] == "pass" for r in tracked),
+                          "passed": sum(r["verdict"] == VerdictLabel.PASS for r in tracked),
                           "controller": controller, "sim": sim}
     return out
 
 
 def write_map(result: dict, out: str | Path) -> dict[str, str]:
     """``map.json`` and one heatmap PNG per yaw in the folder ``out``."""
-    from experiments import plots
-
     out = Path(out)
     paths = {"json": str(write_json(out / "map.json", result))}
     for j, yaw in enumerate(result["yaw"]):
         name = "map.png" if len(result["yaw"]) == 1 else f"map_yaw{j}.png"
         paths[f"png_{j}"] = str(plots.plot_start_map(result, yaw, out / name))
     return paths
-
-
-def map_text(result: dict) -> str:
-    c = result["counts"]
-    lines = [f"start map of {result['scenario']}: {len(result['cells'])} cells, "
-             + ", ".join(f"{k} {v}" for k, v in c.items() if v)]
-    feas = [r for r in result["cells"] if r["outcome"] == "feasible"]
-    if feas:
-        xs = [r["x"] for r in feas]
-        ys = [r["y"] for r in feas]
-        lines.append(f"  feasible starts span x {min(xs):.3f}-{max(xs):.3f} m, "
-                     f"y {min(ys):.3f}-{max(ys):.3f} m")
-    if "tracked" in result:
-        t = result["tracked"]
-        lines.append(f"  tracked ({t['controller']}, {t['sim']}): {t['passed']}/{t['runs']} "
-                     "feasible cells pass")
-    return "\n".join(lines) + "\n"

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from models import Scenario
 from planner import AnnealResult, PlanResult, anneal, plan
-from sim import track
+from sim import Status, track
 from sim.errors import ErrorProfile
 
 NP_BOUNDS = (25, 55)
@@ -55,7 +55,7 @@ class _Memo:
     def __call__(self, value: float) -> float:
         if value not in self.cache:
             d = self.run(value)
-            ok = d["status"] == "ok"
+            ok = d["status"] == Status.OK.value
             self.failed += not ok
             self.cache[value] = d[self.key] if ok else float("inf")
         return self.cache[value]

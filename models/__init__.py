@@ -3,17 +3,9 @@
 Everything physical is in SI units: metres, radians, seconds, kilograms.
 """
 
-from models.scenario import (
-    Box,
-    Margins,
-    Scenario,
-    ScenarioError,
-    Slot,
-    Vehicle,
-    builtin_names,
-    get_scenario,
-    load_scenario,
-)
+from models.builtin_scenarios import builtin_names, get_scenario
+from models.scenario import Box, Margins, Scenario, ScenarioError, Slot, Vehicle
+from models.scenario_file import load_scenario, scenario_from_dict, with_overrides
 
 __all__ = [
     "Box",
@@ -25,4 +17,6 @@ __all__ = [
     "builtin_names",
     "get_scenario",
     "load_scenario",
+    "scenario_from_dict",
+    "with_overrides",
 ]

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import sys
 
+from models.builtin_scenarios import builtin_names, get_scenario
 from models.mjcf import model_dir, write_model
-from models.scenario import builtin_names, get_scenario
 
 
 def main() -> int:

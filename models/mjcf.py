@@ -21,8 +21,13 @@ x forward, y left, z up. Units: m, kg, s, rad (MuJoCo's defaults).
 from __future__ import annotations
 
 import math
+import os
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
+import trimesh
 
 from models.ackermann import ackermann, steer_rate_headroom
 from models.scenario import Box, Scenario, Vehicle
@@ -372,9 +377,6 @@ def scene_xml(scenario: Scenario, car_file: str = "car.xml") -> str:
 
 def body_meshes(vehicle: Vehicle):
     """(lower body, cabin) as trimesh meshes in the chassis frame."""
-    import numpy as np
-    import trimesh
-
     v, g = vehicle, CarGeometry(vehicle)
     front, rear = v.wheelbase + v.front_overhang, -v.rear_overhang
     hw = v.width / 2
@@ -404,9 +406,6 @@ def write_model(scenario: Scenario, folder: str | Path) -> Path:
 
     Returns the path of ``scene.xml``. Files are replaced atomically.
     """
-    import os
-    import tempfile
-
     folder = Path(folder)
     (folder / "assets").mkdir(parents=True, exist_ok=True)
 

@@ -5,6 +5,7 @@ by simulated annealing on J1 (Eq. 16), check curvature and obstacles, scan the f
 from __future__ import annotations
 
 import dataclasses
+import enum
 import functools
 import math
 from dataclasses import dataclass
@@ -348,6 +349,17 @@ def start_check(scenario: Scenario, x1: float, y1: float, w1: float | None = Non
     return (None if clr.collision_free else "obstacle"), hybrid, kmax, clr
 
 
+class StartOutcome(enum.StrEnum):
+    """What the planner says of one start (a cell of the feasible-start map)."""
+
+    FEASIBLE = "feasible"
+    CURVATURE = "curvature"  # the hybrid path's peak curvature exceeds the car's
+    COLLISION = "collision"  # the swept outline meets an obstacle
+    BOTH = "both"  # curvature and collision
+    NO_CURVE = "no_curve"  # no sigmoid joins the ends
+    INVALID = "invalid"  # not a legal start (inside the slot, behind the goal): set by callers
+
+
 @dataclass(frozen=True)
 class StartCell:
     """Both constraints at one start (a cell of the feasible-start map)."""
@@ -359,15 +371,15 @@ class StartCell:
     clearance_m: float  # smallest outline distance to an obstacle along the path, m
 
     @property
-    def outcome(self) -> str:
+    def outcome(self) -> StartOutcome:
         """feasible, curvature, collision, both (curvature and collision) or no_curve."""
         if not self.curve:
-            return "no_curve"
+            return StartOutcome.NO_CURVE
         if self.curvature_ok and self.collision_free:
-            return "feasible"
+            return StartOutcome.FEASIBLE
         if not self.curvature_ok and not self.collision_free:
-            return "both"
-        return "curvature" if not self.curvature_ok else "collision"
+            return StartOutcome.BOTH
+        return StartOutcome.CURVATURE if not self.curvature_ok else StartOutcome.COLLISION
 
 
 def start_cell(scenario: Scenario, x1: float, y1: float, w1: float | None = None) -> StartCell:

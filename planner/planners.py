@@ -86,7 +86,7 @@ class SearchPlan(SegmentedPlan):
 
 
 @functools.lru_cache(maxsize=64)
-def _search(scenario: Scenario, start: tuple, goal: tuple, cfg: SearchConfig) -> SearchResult:
+def cached_search(scenario: Scenario, start: tuple, goal: tuple, cfg: SearchConfig) -> SearchResult:
     """The search, cached: ``search`` and ``search-raw`` of one scenario share it."""
     return search(scenario, start, goal, cfg)
 
@@ -97,7 +97,7 @@ def plan_search(scenario: Scenario, *, smoothed: bool = True, ds: float = 0.01,
     cfg = config or SearchConfig().for_scenario(scenario)
     start = (*scenario.start, scenario.start_yaw)
     goal = (*scenario.goal, 0.0)
-    res = _search(scenario, start, goal, cfg)
+    res = cached_search(scenario, start, goal, cfg)
     segs: tuple[Segment, ...] = ()
     used: tuple[str, ...] = ()
     clr = None
@@ -200,5 +200,5 @@ def planner_name(result: PlanResult | SearchPlan) -> str:
     return getattr(result, "planner", "paper")
 
 
-__all__ = ["BUILTIN_PLANNERS", "PLANNERS", "SearchPlan", "plan_search", "plan_with",
-           "planner_name"]
+__all__ = ["BUILTIN_PLANNERS", "PLANNERS", "SearchPlan", "cached_search", "plan_search",
+           "plan_with", "planner_name"]

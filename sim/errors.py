@@ -29,13 +29,13 @@ All random draws come from the run's seed.
 from __future__ import annotations
 
 import dataclasses
-import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from models import ScenarioError
+from models.fields import number
+from models.toml_file import read_toml
 
 
 @dataclass(frozen=True)
@@ -155,14 +155,8 @@ class ErrorProfile:
 
 
 def _number(key: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ScenarioError(key, f"must be a number, got {type(value).__name__} {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ScenarioError(key, f"must be finite, got {value!r}")
-    if key not in SIGNED and value < 0:
-        raise ScenarioError(key, f"must be >= 0, got {value!r}")
-    return value
+    """A profile magnitude: finite, and >= 0 unless ``key`` is signed (:data:`SIGNED`)."""
+    return number(key, value, finite=True, nonneg=key not in SIGNED)
 
 
 def _check(profile: ErrorProfile) -> ErrorProfile:
@@ -274,17 +268,7 @@ def load_profile(spec: str | None) -> ErrorProfile:
     if path.suffix != ".toml":
         raise ScenarioError("errors", f"unknown profile {spec!r}; use one of "
                             f"{', '.join(_BUILTINS)} or a path to a .toml file")
-    if path.is_dir():
-        raise ScenarioError("errors", f"{spec!r} is a folder; give a profile FILE.toml")
-    if not path.is_file():
-        raise ScenarioError("errors", f"file {spec!r} not found")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ScenarioError("errors", f"{spec} is not valid TOML ({exc})") from None
-    except OSError as exc:
-        raise ScenarioError("errors", f"cannot read {spec} ({exc.strerror}); check its "
-                            "permissions") from None
+    data = read_toml(spec, "errors", what="profile FILE.toml")
     return profile_from_dict(data, source=str(path))
 
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from control import PID, Command, Observation, Reference, split_longitudinal
 from models import Vehicle
-from models.criteria import length_scale
+from models.criteria import gear_changes, length_scale
 from sim.plugin_guard import PluginFault
 from sim.verdict import Verdict
 
@@ -256,8 +256,6 @@ def manoeuvre_metrics(series: dict[str, np.ndarray], stop_speed: float) -> dict[
     exceeds ``stop_speed`` m/s: the gear the car is in) and the steering travel done at
     standstill (both ends of a control period below ``stop_speed``), rad: dry steering, which
     the curvature-continuous paths avoid."""
-    from models.criteria import gear_changes
-
     v, steer = series["v"], series["steer"]
     dirs = [1 if x > 0 else -1 for x in series["v_cmd"].tolist() if abs(x) > stop_speed]
     still = (np.abs(v[1:]) < stop_speed) & (np.abs(v[:-1]) < stop_speed)

@@ -32,6 +32,7 @@ from planner import PlanResult  # noqa: E402
 from sim.errors import Road, VehicleErrors  # noqa: E402
 from sim.loop import Status  # noqa: E402
 from sim.sweep import sweep_bound  # noqa: E402
+from sim.video import Video  # noqa: E402
 
 OBSTACLES = ("kerb", "car_behind", "car_ahead", "car_behind_cabin", "car_ahead_cabin")
 SETTLE_S = 0.5  # s of settling on the tyres before the run starts
@@ -169,8 +170,6 @@ class MujocoPlant:
         self._place(start, seed)
         self._video = None
         if video:
-            from sim.video import Video
-
             self._video = Video(self, video, camera, plan_result, progress, fps=video_fps)
 
     # ------------------------------------------------------------------ setup

@@ -18,6 +18,7 @@ for failures has a continuous quantity to follow:
 from __future__ import annotations
 
 import dataclasses
+import enum
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -59,6 +60,13 @@ class Criterion:
         return d
 
 
+class VerdictLabel(enum.StrEnum):
+    """A run's verdict as records and JSON write it."""
+
+    PASS = "pass"
+    FAIL = "fail"
+
+
 @dataclass(frozen=True)
 class Verdict:
     """``passed`` when every required criterion passes; ``margin`` their smallest slack."""
@@ -68,8 +76,8 @@ class Verdict:
     criteria: tuple[Criterion, ...]
 
     @property
-    def label(self) -> str:
-        return "pass" if self.passed else "fail"
+    def label(self) -> VerdictLabel:
+        return VerdictLabel.PASS if self.passed else VerdictLabel.FAIL
 
     def failed(self) -> list[str]:
         """Names of the required criteria that failed."""

@@ -6,7 +6,9 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import imageio.v2 as imageio
 import numpy as np
+from tqdm import tqdm
 
 from sim import gl
 
@@ -25,8 +27,6 @@ class Video:
 
     def __init__(self, plant, path: str, camera: str, plan_result: PlanResult,
                  progress: bool, fps: float | None = None) -> None:
-        import imageio.v2 as imageio
-
         self.fps = fps or FPS
         self.plant, self.path, self.camera = plant, str(path), camera
         try:
@@ -51,8 +51,6 @@ class Video:
         self.frames = 0
         self.bar = None
         if progress:
-            from tqdm import tqdm
-
             self.bar = tqdm(desc="rendering", unit="frame", leave=False)
         self._grab()
 

@@ -17,21 +17,17 @@ import xml.etree.ElementTree as ET
 import pytest
 from scipy import stats
 
-from experiments.campaign import (
-    RUNS_FILE,
-    compare_records,
-    read_records,
-    replay,
-    run_campaign,
-)
-from experiments.executors import LocalExecutor
-from experiments.intervals import (
+from experiments.campaign.driver import run_campaign
+from experiments.campaign.intervals import (
     clopper_pearson,
     failure_upper_bound,
     paired_difference,
     wilson,
 )
-from experiments.spec import SpecError, spec_from_dict
+from experiments.campaign.records import RUNS_FILE, CampaignArgError, FolderError, read_records
+from experiments.campaign.replay import compare_records, replay
+from experiments.campaign.spec import SpecError, spec_from_dict
+from experiments.executors import LocalExecutor
 from models import get_scenario
 from planner import plan, start_cell
 from sim import track
@@ -69,6 +65,7 @@ def reference(tmp_path_factory):
     return spec, out, read_records(out / RUNS_FILE), res
 
 
+@pytest.mark.slow
 def test_reference_campaign_has_every_run_once_and_both_verdicts(reference):
     spec, _, recs, res = reference
     assert len(recs) == 16 and len({_key(r) for r in recs}) == 16
@@ -97,6 +94,8 @@ def test_reference_campaign_has_every_run_once_and_both_verdicts(reference):
         assert margins == sorted(margins)  # worst first
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_two_workers_give_the_same_records(reference, tmp_path):
     spec, _, recs, _ = reference
     with LocalExecutor(2) as ex:
@@ -104,6 +103,8 @@ def test_two_workers_give_the_same_records(reference, tmp_path):
     _same(read_records(tmp_path / RUNS_FILE), recs)
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_a_killed_worker_loses_and_duplicates_nothing(reference, tmp_path):
     spec, _, recs, _ = reference
     killed = []
@@ -119,6 +120,8 @@ def test_a_killed_worker_loses_and_duplicates_nothing(reference, tmp_path):
     _same(read_records(tmp_path / RUNS_FILE), recs)
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_interrupt_and_resume_equals_uninterrupted(reference, tmp_path):
     spec, _, recs, _ = reference
 
@@ -139,10 +142,12 @@ def test_interrupt_and_resume_equals_uninterrupted(reference, tmp_path):
     _same(read_records(tmp_path / RUNS_FILE), recs)
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_another_spec_in_the_folder_is_refused_unless_forced(reference, tmp_path):
     spec, out, _, _ = reference
     other = spec_from_dict({**SMALL, "seed": 8})
-    with pytest.raises(SpecError, match="seed differs"):
+    with pytest.raises(FolderError, match="seed differs"):
         run_campaign(other, out)
     with LocalExecutor(1) as ex:
         res = run_campaign(other, tmp_path, executor=ex)
@@ -156,10 +161,13 @@ def test_replay_equals_the_record(reference):
     stored, res, new = replay(out, worst["index"], worst["controller"])
     assert compare_records(stored, new) == []
     assert res.to_dict()["verdict"] == worst["verdict"]
-    with pytest.raises(SpecError, match="--controller"):
+    with pytest.raises(CampaignArgError, match="choose one") as err:
         replay(out, worst["index"])  # both controllers ran: say which
+    assert err.value.argument == "controller"
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_replay_cli_json_is_the_track_json(reference):
     _, out, recs, _ = reference
     r = recs[0]
@@ -172,6 +180,8 @@ def test_replay_cli_json_is_the_track_json(reference):
     assert d["max_lateral_error_m"] == r["metrics"]["max_lateral_error_m"]
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_zero_error_spec_is_a_plain_track(tmp_path):
     spec = spec_from_dict({"scenario": "paper", "controllers": ["mpc"], "sim": "kinematic",
                            "sampler": {"n": 2},
@@ -239,6 +249,8 @@ def test_spec_errors_name_the_field(data, field):
         spec_from_dict(data)
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 @pytest.mark.parametrize("text, field", [
     ('colour = "red"\n', "colour"),
     ('[params."start.x_m"]\ndist = "uniform"\nlow = 0.2\nhigh = 0.1\n', "low"),
@@ -255,6 +267,8 @@ def test_cli_spec_errors(tmp_path, text, field):
     assert p.stderr.count("\n") == 1 and field in p.stderr and "Traceback" not in p.stderr
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_cli_sweep_json_names(tmp_path):
     p = subprocess.run([sys.executable, "-m", "experiments.cli", "sweep", "--scenario",
                         "apollo-kit", "--controller", "both", "--n", "3", "--workers", "1",
@@ -287,6 +301,8 @@ def test_junit_lists_every_run_and_the_failed_criteria(reference):
     assert crit["name"] in text and f"{crit['actual']:.4g}" in text
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_driver_memory_is_flat_over_300_runs(tmp_path):
     spec = spec_from_dict({"scenario": "apollo-kit", "controllers": ["pp"], "seed": 3,
                            "sampler": {"n": 300}, "errors": "apollo-kit-real"})
@@ -334,6 +350,8 @@ def test_paired_difference_by_hand():
     assert same.difference == 0 and same.ci95[0] < 0 < same.ci95[1]
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_start_map_cells_agree_with_the_planner(tmp_path):
     from experiments.startmap import Axis, start_map, write_map
 
@@ -351,6 +369,7 @@ def test_start_map_cells_agree_with_the_planner(tmp_path):
     assert paths["json"].endswith("map.json")
 
 
+@pytest.mark.subprocess
 def test_start_map_inside_the_slot_is_invalid_and_the_nominal_start_feasible():
     from experiments.executors import LocalExecutor as Local
     from experiments.startmap import Axis, start_map
@@ -362,6 +381,7 @@ def test_start_map_inside_the_slot_is_invalid_and_the_nominal_start_feasible():
     assert by[(8.05, 3.6)] == "feasible"
 
 
+@pytest.mark.subprocess
 def test_stop_after_k_failures(tmp_path):
     spec = spec_from_dict({**SMALL, "sampler": {"n": 40},
                            "params": {"start.y_m": {"dist": "fixed", "value": -0.3}},
@@ -376,7 +396,7 @@ def test_stop_after_k_failures(tmp_path):
 
 
 def test_a_run_that_raises_is_a_failed_record_not_a_crash():
-    from experiments.campaign import run_batch
+    from experiments.campaign.runner import run_batch
 
     spec = spec_from_dict(SMALL)
     good = {"index": 0, "seed": spec.run_seed(0), "controller": "pp", "params": {}}
@@ -387,6 +407,8 @@ def test_a_run_that_raises_is_a_failed_record_not_a_crash():
     assert recs[1]["status"] != "error" and recs[1]["criteria"]  # the next run still ran
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 @pytest.mark.parametrize("argv", [["sweep", "--n", "1", "--out", "/proc/forbidden"],
                                   ["map", "--x", "8:8.1:2", "--y", "3.6", "--out",
                                    "/proc/forbidden"]])

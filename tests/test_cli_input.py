@@ -137,6 +137,7 @@ def test_bad_input_is_one_line_naming_the_flag(argv, flag, capsys, tmp_path, mon
     assert not list(tmp_path.iterdir())  # nothing was run
 
 
+@pytest.mark.slow
 def test_scan_start_json_is_one_object_when_no_start_is_feasible(capsys, tmp_path):
     import json
 
@@ -156,7 +157,7 @@ def test_scan_start_json_is_one_object_when_no_start_is_feasible(capsys, tmp_pat
 def test_seed_is_a_non_negative_integer():
     import argparse
 
-    from experiments.cli import _seed
+    from experiments.cli.common import seed as _seed
 
     assert _seed("0") == 0 and _seed("17") == 17
     for bad in ("-1", "1.5", "x", "", "1e3"):

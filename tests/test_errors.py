@@ -93,6 +93,7 @@ def test_deadband_backlash_and_gains_move_the_run(paper):
         assert not np.array_equal(r.series["x"], base.series["x"]), errs
 
 
+@pytest.mark.mujoco
 def test_slope_changes_the_drive_effort(paper):
     flat = _run(paper, {}, sim="mujoco")
     # the road rises towards -x: the reversing car climbs and needs more (negative) drive
@@ -106,6 +107,7 @@ def test_slope_changes_the_drive_effort(paper):
         assert r.status.value == "ok"
 
 
+@pytest.mark.mujoco
 def test_payload_and_friction_apply_in_mujoco(paper):
     base = _run(paper, {}, sim="mujoco")
     heavy = _run(paper, {"vehicle": {"payload_kg": 400.0, "payload_x_m": -0.5}}, sim="mujoco")
@@ -142,6 +144,8 @@ def test_kinematic_run_of_a_builtin_profile_lists_what_it_left_out(paper):
     assert r.info["errors_not_applied"] == ["road.slope_deg"]
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_noisy_runs_are_deterministic_across_processes():
     args = [sys.executable, "-m", "experiments.cli", "track", "--json", "--scenario",
             "apollo-kit", "--errors", "apollo-kit-real", "--seed", "7"]
@@ -159,6 +163,8 @@ def test_noisy_runs_are_deterministic_across_processes():
     assert here["max_lateral_error_m"] == outs[0]["max_lateral_error_m"]
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 @pytest.mark.parametrize("text, field", [
     ("[localisation]\nposition_sigma = 0.1\n", "localisation.position_sigma"),
     ("[localisation]\nposition_sigma_m = -0.1\n", "localisation.position_sigma_m"),
@@ -214,6 +220,7 @@ def test_steer_rate_headroom_from_the_geometry():
                                                                                    abs=0.01)
 
 
+@pytest.mark.mujoco
 def test_a_wide_car_at_full_lock_steers_without_clipping():
     """Track 2.0 m on a 1.6 m wheelbase at 0.75 rad: the inner wheel needs 1.79x the bicycle
     rate, which the old fixed 1.6x servo limit would have clipped."""
@@ -237,6 +244,7 @@ def test_a_wide_car_at_full_lock_steers_without_clipping():
     assert left == pytest.approx(want, abs=0.005)
 
 
+@pytest.mark.mujoco
 def test_front_tyre_slip_is_measured(paper):
     r = _run(paper, {}, sim="mujoco")
     m = r.metrics

@@ -45,6 +45,7 @@ def test_random_poses_agree_with_bruteforce():
             assert fast[i] == pytest.approx(dist, abs=5e-4)
 
 
+@pytest.mark.slow
 def test_single_pose_check_equals_the_vectorised_one_and_the_bruteforce():
     """pose_clearance (scalar) against clearance (vectorised) on random poses, overlapping
     and not, over several boxes; and against the brute force on a subset."""
@@ -93,6 +94,7 @@ def test_overlap_detected_and_first_collision():
     assert clr.min_clearance_m == pytest.approx(-0.1, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_paper_plan_feasible_and_start_range():
     sc = get_scenario("paper")
     res = plan(sc)
@@ -109,6 +111,7 @@ def test_paper_plan_feasible_and_start_range():
     assert start_feasibility(sc, rng.max - 1e-3, 3.6) is None
 
 
+@pytest.mark.slow
 def test_max_vehicle_still_parks_and_a_bigger_one_does_not():
     import dataclasses
 

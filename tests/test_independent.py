@@ -80,6 +80,7 @@ def test_bicycle_angle_of_ackermann_wheels_is_the_turn_centres(delta):
         math.atan(wb / centre), abs=1e-12)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["paper", "apollo-kit"])
 def test_start_range_ends_are_feasible_and_just_beyond_are_not(name):
     sc = get_scenario(name)
@@ -92,6 +93,7 @@ def test_start_range_ends_are_feasible_and_just_beyond_are_not(name):
     assert start_feasibility(sc, r.max + 2 * step, y) == r.binds_max
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", builtin_names())
 @pytest.mark.parametrize("controller", ["mpc", "pp"])
 def test_every_ok_run_has_stopped_at_the_end(name, controller):

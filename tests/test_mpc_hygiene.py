@@ -8,7 +8,7 @@ import dataclasses
 import pytest
 
 from control import MPCConfig
-from control.mpc import OSQP_TESTED, _ext_solver
+from control.osqp_ext import OSQP_TESTED, ext_solver
 from models import get_scenario
 from planner import plan
 from sim.runner import make_controller, track
@@ -32,7 +32,7 @@ def test_a_missing_private_path_is_a_clear_error():
         pass
 
     with pytest.raises(RuntimeError, match=r"osqp .*private ext solver.*osqp>=1\.1,<1\.2"):
-        _ext_solver(NoExt())
+        ext_solver(NoExt())
 
 
 def test_nominal_run_uses_no_slack_no_clamp_no_fallback():

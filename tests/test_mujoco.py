@@ -32,6 +32,7 @@ REQUIRED = {
 }
 
 
+@pytest.mark.mujoco
 @pytest.mark.parametrize("name", builtin_names())
 def test_model_compiles_names_everything_and_runs_randomly(name, tmp_path):
     m = mujoco.MjModel.from_xml_path(str(write_model(get_scenario(name), tmp_path)))
@@ -51,6 +52,7 @@ def test_model_compiles_names_everything_and_runs_randomly(name, tmp_path):
     assert np.all(np.isfinite(d.qpos))
 
 
+@pytest.mark.mujoco
 @pytest.mark.parametrize("name", builtin_names())
 def test_committed_models_are_current(name):
     folder = model_dir(name)
@@ -75,6 +77,7 @@ def _obstacle_contacts(m, d) -> list[tuple[str, str]]:
     return out
 
 
+@pytest.mark.mujoco
 @pytest.mark.parametrize("name", builtin_names())
 def test_committed_scenes_start_clear_of_every_obstacle(name):
     """Opened as committed (the default pose) and at the start and goal keyframes, the car
@@ -96,6 +99,7 @@ def test_committed_scenes_start_clear_of_every_obstacle(name):
             assert d.qpos == pytest.approx(start, abs=1e-6)
 
 
+@pytest.mark.mujoco
 def test_the_old_origin_spawn_would_touch():
     """The check above can fail: the car at the origin (the scenes' old default) straddles
     the kerb at the slot's rear line."""
@@ -107,6 +111,7 @@ def test_the_old_origin_spawn_would_touch():
     assert any("kerb" in pair for pair in _obstacle_contacts(m, d))
 
 
+@pytest.mark.mujoco
 def test_cached_models_are_independent_copies(tmp_path):
     sc = get_scenario("paper")
     a, b = load_model(sc), load_model(sc)
@@ -121,6 +126,7 @@ def test_cached_models_are_independent_copies(tmp_path):
     assert np.array_equal(fresh.body_mass, b.body_mass)
 
 
+@pytest.mark.mujoco
 @pytest.mark.parametrize("delta", [-0.5, -0.2, 0.0, 0.3, 0.55])
 def test_ackermann_roundtrip(delta):
     left, right = ackermann(delta, 2.6, 1.435)
@@ -129,6 +135,7 @@ def test_ackermann_roundtrip(delta):
         assert left > delta > right  # the inner (left) wheel turns more
 
 
+@pytest.mark.mujoco
 def test_turn_radius_and_speed_match_the_bicycle_model():
     sc = get_scenario("paper")
     plant = MujocoPlant(sc, plan(sc), (20.0, 20.0, 0.0))
@@ -162,6 +169,7 @@ def parked():
 MUJOCO_TOL = {"max_lateral_error_m": 0.02, "final_position_error_m": 0.03}
 
 
+@pytest.mark.mujoco
 @pytest.mark.parametrize("name", ["paper", "apollo-kit"])
 @pytest.mark.parametrize("ctrl", ["mpc", "pp"])
 def test_parks_in_mujoco(parked, name, ctrl):
@@ -181,12 +189,14 @@ def test_parks_in_mujoco(parked, name, ctrl):
     assert m["max_wheel_steer_tracking_error_rad"] < 0.05
 
 
+@pytest.mark.mujoco
 def test_mujoco_matches_kinematic_closely(parked):
     sc, res = parked["paper", "mpc"]
     kin = track(sc, "mpc")
     assert abs(res.metrics["max_lateral_error_m"] - kin.metrics["max_lateral_error_m"]) < 0.01
 
 
+@pytest.mark.mujoco
 def test_obstacle_on_the_path_is_a_collision():
     sc = get_scenario("paper")
     m = load_model(sc)
@@ -199,6 +209,7 @@ def test_obstacle_on_the_path_is_a_collision():
     assert res.info["collision_geoms"][1] == "car_behind"
 
 
+@pytest.mark.mujoco
 def test_a_contact_between_control_instants_is_latched():
     """A 4 mm post just inside the circle the body's outer front corner sweeps at full lock:
     the corner grazes it for a few physics steps between two 50 ms control instants, which
@@ -246,6 +257,7 @@ def test_a_contact_between_control_instants_is_latched():
     assert plant.fault()[0] is Status.COLLISION
 
 
+@pytest.mark.mujoco
 @pytest.mark.parametrize("options", [{"timestep": 0.5}])
 def test_instability_is_diverged_not_an_exception(options):
     sc = get_scenario("paper")
@@ -253,6 +265,7 @@ def test_instability_is_diverged_not_an_exception(options):
     assert res.status is Status.DIVERGED
 
 
+@pytest.mark.mujoco
 @pytest.mark.parametrize("where", ["qvel", "drive"])
 def test_a_non_finite_value_is_diverged(where):
     sc = get_scenario("paper")
@@ -267,6 +280,7 @@ def test_a_non_finite_value_is_diverged(where):
     assert ("BADQVEL" if where == "qvel" else "BADCTRL") in reason
 
 
+@pytest.mark.mujoco
 def test_absurd_gains_diverge():
     sc = get_scenario("paper")
     m = load_model(sc)
@@ -278,6 +292,7 @@ def test_absurd_gains_diverge():
     assert res.status is Status.DIVERGED
 
 
+@pytest.mark.mujoco
 def test_same_seed_same_qpos_sequence():
     sc = get_scenario("apollo-kit")
     pr = plan(sc)
@@ -287,6 +302,8 @@ def test_same_seed_same_qpos_sequence():
     assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
 
 
+@pytest.mark.mujoco
+@pytest.mark.slow
 def test_video_decodes_with_expected_frames(tmp_path):
     import imageio.v3 as iio
 
@@ -307,6 +324,9 @@ def test_video_decodes_with_expected_frames(tmp_path):
     assert not list(tmp_path.glob(".*partial*"))
 
 
+@pytest.mark.mujoco
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_bad_gl_backend_is_one_line_error(tmp_path):
     import os
     import subprocess

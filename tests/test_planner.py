@@ -109,6 +109,7 @@ def test_sa_deterministic_and_close_to_exact():
     assert all(x >= y for x, y in zip(a.sa.history, a.sa.history[1:], strict=False))
 
 
+@pytest.mark.slow
 def test_exact_minimiser_beats_a_dense_scan():
     f, g = fit_curves((8.05, 3.60), GOAL)
     obj = J1Objective(f, g, 8.05, GOAL[0])

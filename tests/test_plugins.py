@@ -118,15 +118,19 @@ def test_the_step_budget_is_off_by_default_and_ends_a_slow_step():
     assert res.series["t"].size == 3
 
 
+@pytest.mark.mujoco
 def test_a_failing_plugin_in_mujoco_is_a_status_too():
     res = track(get_scenario("apollo-kit"), f"{FAULTS}:RaiseAt10", sim="mujoco")
     assert res.status is Status.PLUGIN_ERROR and "step 10" in res.reason
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_a_campaign_goes_on_past_a_failing_plugin(tmp_path):
-    from experiments.campaign import RUNS_FILE, read_records, run_campaign
+    from experiments.campaign.driver import run_campaign
+    from experiments.campaign.records import RUNS_FILE, read_records
+    from experiments.campaign.spec import spec_from_dict
     from experiments.executors import LocalExecutor
-    from experiments.spec import spec_from_dict
 
     spec = spec_from_dict({"name": "faults", "scenario": "apollo-kit", "sim": "kinematic",
                            "controllers": [f"{FAULTS}:RaiseAt10", "pp"], "seed": 3,

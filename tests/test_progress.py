@@ -44,6 +44,7 @@ ARGV = ["matrix", "--d", "2.7", "--depth", "iso", "--gap", "1.0", "--side", "rig
         "--planner", "paper", "--json"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("tty", [False, True])
 def test_json_on_stdout_parses_whatever_stderr_is(tty, capsys, monkeypatch, tmp_path):
     err = Tty() if tty else io.StringIO()
@@ -55,6 +56,7 @@ def test_json_on_stdout_parses_whatever_stderr_is(tty, capsys, monkeypatch, tmp_
     assert "matrix" in err.getvalue() and "1/1" in err.getvalue()
 
 
+@pytest.mark.slow
 def test_quiet_silences_progress(capsys, tmp_path):
     assert main([*ARGV, "--quiet", "--out", str(tmp_path)]) == 0
     out, err = capsys.readouterr()

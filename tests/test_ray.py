@@ -13,9 +13,11 @@ from pathlib import Path
 
 import pytest
 
-from experiments.campaign import RUNS_FILE, compare_records, read_records, run_campaign
+from experiments.campaign.driver import run_campaign
+from experiments.campaign.records import RUNS_FILE, read_records
+from experiments.campaign.replay import compare_records
+from experiments.campaign.spec import spec_from_dict
 from experiments.executors import LocalExecutor, RayExecutor
-from experiments.spec import spec_from_dict
 
 # loopback only: Ray reads this when it is imported
 os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
@@ -69,6 +71,8 @@ def _records(executor, out):
     return {(r["index"], r["controller"]): r for r in read_records(out / RUNS_FILE)}
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_ray_gives_the_local_records(cluster, tmp_path):
     _, ex, _ = cluster
     assert ray.util.get_node_ip_address() == "127.0.0.1"
@@ -80,6 +84,8 @@ def test_ray_gives_the_local_records(cluster, tmp_path):
         assert compare_records(on_ray[k], on_pool[k]) == [], k
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_cli_joins_the_cluster_by_address(cluster, tmp_path):
     address, _, env = cluster
     p = subprocess.run([sys.executable, "-m", "experiments.cli", "sweep", "--scenario",
@@ -90,6 +96,8 @@ def test_cli_joins_the_cluster_by_address(cluster, tmp_path):
     assert len(read_records(tmp_path / RUNS_FILE)) == 2
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_a_wrong_token_is_a_one_line_error(cluster, tmp_path):
     address, _, env = cluster
     bad = tmp_path / "token"
@@ -104,6 +112,8 @@ def test_a_wrong_token_is_a_one_line_error(cluster, tmp_path):
     assert "Traceback" not in p.stderr
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_a_plugin_given_by_file_runs_on_ray_workers(cluster, tmp_path):
     """The Stanley example, named by its file path, loads on the Ray workers (which import it
     from the spec's absolute path) and gives the local pool's records."""

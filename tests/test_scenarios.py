@@ -8,7 +8,7 @@ import sys
 import pytest
 
 from models import ScenarioError, builtin_names, get_scenario, load_scenario
-from models.scenario import scenario_from_dict
+from models.scenario_file import scenario_from_dict
 
 
 def test_derived_goal_of_paper_matches_paper():
@@ -90,6 +90,8 @@ def _toml(d):
     return "\n".join(out) + "\n"
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 @pytest.mark.parametrize("data,field", BAD)
 def test_cli_bad_input_exit_2(tmp_path, data, field):
     f = tmp_path / "bad.toml"
@@ -102,6 +104,8 @@ def test_cli_bad_input_exit_2(tmp_path, data, field):
     assert len(lines) == 1 and field in lines[0] and "Traceback" not in r.stderr
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 @pytest.mark.parametrize("argv", [["plan", "--start", "8,x"], ["plan", "--nope"],
                                   ["plan", "--scenario", "missing.toml"], ["plan", "--seed", "a"]])
 def test_cli_bad_arguments_exit_2(argv):
@@ -110,6 +114,8 @@ def test_cli_bad_arguments_exit_2(argv):
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_cli_plan_json_and_exit_codes(tmp_path):
     r = subprocess.run([sys.executable, "-m", "experiments.cli", "plan", "--json",
                         "--scan-start", "--plot", str(tmp_path / "p.png")],
@@ -137,6 +143,8 @@ def test_cli_plan_json_and_exit_codes(tmp_path):
     assert d["gear_changes"] == 1 and d["approach"]["manoeuvre"] == "forward"
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_cli_deterministic_across_processes():
     outs = [subprocess.run([sys.executable, "-m", "experiments.cli", "plan", "--json",
                             "--seed", "5"], capture_output=True, text=True).stdout
@@ -144,6 +152,8 @@ def test_cli_deterministic_across_processes():
     assert outs[0] == outs[1]
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_cli_no_curve_is_a_negative_result():
     r = subprocess.run([sys.executable, "-m", "experiments.cli", "plan", "--json", "--start",
                         "1.21,3.6", "--single"], capture_output=True, text=True)

@@ -27,7 +27,7 @@ from experiments.matrix import (
 )
 from models import get_scenario, load_scenario
 from models.criteria import KERB_GAP_M
-from models.scenario import scenario_from_dict
+from models.scenario_file import scenario_from_dict
 from planner.arcs import Arc, merge, reverse_arcs, split_by_direction
 from planner.footprint import clearance, clearance_bruteforce, overlaps
 from planner.planners import plan_search, plan_with
@@ -130,6 +130,7 @@ def test_reversed_arcs_retrace_the_path():
     assert merge(arcs)[1].length == pytest.approx(0.8)
 
 
+@pytest.mark.slow
 def test_overlaps_agrees_with_bruteforce():
     sc = get_scenario("paper")
     rng = np.random.default_rng(3)
@@ -156,6 +157,7 @@ def iso_plan():
     return sc, plan_search(sc), plan_search(sc, smoothed=False)
 
 
+@pytest.mark.slow
 def test_search_path_is_feasible_under_independent_checks(iso_plan):
     sc, smooth, raw = iso_plan
     for p in (smooth, raw):
@@ -201,6 +203,7 @@ def test_smoothing_makes_curvature_continuous_where_it_applies(iso_plan):
     assert raw_jumps > 0.05  # the raw path does jump
 
 
+@pytest.mark.mujoco
 def test_iso_slot_parks_in_mujoco(iso_plan):
     sc, smooth, _ = iso_plan
     res = track(sc, "mpc", sim="mujoco", plan_result=smooth)
@@ -234,6 +237,7 @@ def test_search_negative_results_are_quick_and_clear():
         track(short, "mpc", plan_result=plan)
 
 
+@pytest.mark.slow
 def test_refinement_never_returns_a_costlier_path():
     sc = scenario_from_dict(ISO_NO_KERB)
     cfg = SearchConfig().for_scenario(sc)
@@ -274,6 +278,7 @@ def test_mirror_gives_the_same_run_kinematic():
         assert np.allclose(a.series["y"], -b.series["y"], atol=1e-6)
 
 
+@pytest.mark.mujoco
 def test_mirror_gives_the_same_run_in_mujoco(iso_plan):
     sc, smooth, _ = iso_plan
     left = dataclasses.replace(sc, side="left")
@@ -324,6 +329,7 @@ def test_matrix_axes():
     assert len(cells_of(spec)) == 4
 
 
+@pytest.mark.slow
 def test_matrix_cli_json(capsys, tmp_path):
     rc = main(["matrix", "--d", "2.7", "--depth", "iso", "--gap", "1.0", "--side", "right",
                "--planner", "paper,search", "--json", "--quiet", "--out", str(tmp_path)])
@@ -342,6 +348,7 @@ def test_matrix_cli_json(capsys, tmp_path):
     assert res["cells"][0]["status"] == "no_plan" and res["cells"][0]["reason"]
 
 
+@pytest.mark.slow
 def test_plan_cli_search_json(capsys, tmp_path):
     f = tmp_path / "iso.toml"
     f.write_text('base = "paper"\n[slot]\nlength = 5.375\ndepth = 1.84\nkerb = false\n')
@@ -380,6 +387,8 @@ def test_run_changes_gear_only_at_the_plans_cusps(iso_plan):
     assert (v_cmd[tail] * smooth.segments[-1].direction >= 0).all()
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_matrix_is_the_same_in_process_and_on_workers():
     """Same cells, same numbers: here, and on a two-worker pool (timings aside)."""
     from experiments.executors import LocalExecutor

@@ -91,6 +91,7 @@ def test_outline_is_collision_free_by_brute_force(plans, name):
                 assert not overlaps, (name, i, box.name)
 
 
+@pytest.mark.mujoco
 @pytest.mark.parametrize("sim", ["kinematic", "mujoco"])
 @pytest.mark.parametrize("ctrl", ["mpc", "pp"])
 def test_the_car_rests_at_the_cusp_and_parks(plans, sim, ctrl):
@@ -127,12 +128,14 @@ def test_dry_steering_is_measured():
     assert manoeuvre_metrics(fwd_rev, 0.02)["gear_changes"] == 1
 
 
+@pytest.mark.slow
 def test_no_approach_is_a_negative_result_naming_why():
     # stopped turned 30 deg towards the parked row, 0.5 m from it: no curvature-feasible way
     pr = plan(_stop(12.0, 0.5, -math.radians(30)))
     assert not pr.feasible and "no approach" in pr.reason
 
 
+@pytest.mark.slow
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(x=st.floats(-PAPER.slot.neighbour_length / 2, PAPER.slot.length + 10.0),
        gap=st.floats(0.5, 1.5), yaw=st.floats(-math.radians(5), math.radians(5)))

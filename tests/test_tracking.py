@@ -98,6 +98,7 @@ def test_forced_solver_failure_is_a_status():
     assert not res.series["solver_ok"][-5:].any() and np.all(res.series["solver_code"][-5:] != 1)
 
 
+@pytest.mark.slow
 def test_collision_is_a_status():
     sc = get_scenario("paper")
     wide = dataclasses.replace(sc, vehicle=dataclasses.replace(sc.vehicle, width=2.2))
@@ -114,6 +115,7 @@ def test_same_seed_same_numbers():
     assert a == b
 
 
+@pytest.mark.slow
 def test_tune_np_is_memoised_and_deterministic():
     from experiments.tuning import tune_np
 
@@ -128,13 +130,15 @@ def test_tune_np_is_memoised_and_deterministic():
     assert a.fitness == pytest.approx(direct)
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_cli_track_json_and_exit_codes(tmp_path):
     r = subprocess.run([sys.executable, "-m", "experiments.cli", "track", "--json",
                         "--controller", "pp", "--plot", str(tmp_path / "t.png")],
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
-    from experiments.cli import TRACK_KEYS
+    from experiments.cli.track import TRACK_KEYS
 
     assert set(TRACK_KEYS) <= set(d)
     assert d["status"] == "ok" and d["controller"] == "pp"
@@ -144,6 +148,8 @@ def test_cli_track_json_and_exit_codes(tmp_path):
     assert json.loads(r.stdout)["status"] == "collision"
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 @pytest.mark.parametrize("sim", ["kinematic", "mujoco"])
 def test_same_numbers_across_processes(sim):
     outs = []

@@ -4,7 +4,8 @@ import json
 
 import pytest
 
-from experiments.validate import Validation
+from experiments.validate.registry import BY_NAME, STAGE_NAMES
+from experiments.validate.run import LaneJob, Validation, run_lane
 
 
 @pytest.fixture(scope="module")
@@ -14,6 +15,8 @@ def quick(tmp_path_factory):
     return out
 
 
+@pytest.mark.mujoco
+@pytest.mark.slow
 def test_report_and_results(quick):
     res = json.loads((quick / "results.json").read_text())
     for stage in ("planner", "vehicle", "tracking", "steer_rate", "start_errors",
@@ -62,7 +65,7 @@ def test_planner_stage_numbers_match_the_closed_form_quintic(quick):
 
     import numpy as np
 
-    from experiments.validate import FIG5_STARTS, PAPER_GOAL
+    from experiments.paper import FIG5_STARTS, PAPER_GOAL
     from models import get_scenario
 
     res = json.loads((quick / "results.json").read_text())["planner"]
@@ -129,6 +132,7 @@ def test_table2_in_the_report_is_what_the_runs_measured(quick):
     assert row46["total_lateral_error_m"] == res["mpc"]["total_lateral_error_m"]
 
 
+@pytest.mark.mujoco
 def test_videos_hold_the_frames_the_runs_lasted(quick):
     """Each top-view video decodes to the frame count the results give, which is the run's
     simulated time at the video's frame rate (one frame per 1 / fps s, the first at t = 0)."""
@@ -154,24 +158,45 @@ def test_apollo_kit_is_the_briefs_car(quick):
     assert kit["width"] == pytest.approx(0.89, abs=1e-9)
 
 
-def _boom(self):
+def _boom(ctx):
     raise RuntimeError("stopped")
 
 
+class _Broken:
+    """A registry entry whose stage raises (in this process)."""
+
+    def __init__(self, stage) -> None:
+        self.name, self.lane, self.needs, self.impl = stage.name, stage.lane, stage.needs, "-"
+
+    run = staticmethod(_boom)
+
+
+def _break(monkeypatch, name: str) -> None:
+    monkeypatch.setitem(BY_NAME, name, _Broken(BY_NAME[name]))
+
+
+@pytest.mark.parametrize("name", STAGE_NAMES)
+def test_every_stage_is_registered_with_a_function_and_known_dependencies(name):
+    stage = BY_NAME[name]
+    assert callable(stage.run) and stage.run.__name__ == f"stage_{name}"
+    assert stage.lane in (0, 1, None)
+    assert all(STAGE_NAMES.index(d) < STAGE_NAMES.index(name) for d in stage.needs)
+
+
+@pytest.mark.slow
 def test_a_failing_lane_stage_keeps_the_stages_before_it(tmp_path, monkeypatch):
     """A lane (run here, in-process) ends at its failing stage and returns what it finished."""
-    from experiments.validate import _lane
-
-    monkeypatch.setattr(Validation, "stage_vehicle", _boom)
-    out = _lane([(str(tmp_path), 0, True, False, ("planner", "vehicle", "tracking"))])
-    assert [name for name, *_ in out] == ["planner", "vehicle"]
-    assert out[0][1] is not None and out[1][1] is None and "stopped" in out[1][2]
+    _break(monkeypatch, "vehicle")
+    out = run_lane([LaneJob(str(tmp_path), 0, True, False, ("planner", "vehicle", "tracking"))])
+    assert [r.stage for r in out] == ["planner", "vehicle"]
+    assert out[0].result is not None and out[1].result is None and "stopped" in out[1].error
 
 
+@pytest.mark.slow
 def test_interrupted_run_keeps_finished_stages(tmp_path, monkeypatch):
     # a stage the driver runs itself fails (the lanes are spawned processes, which a
     # patch here does not reach): every stage before it is saved, the rest are pending
-    monkeypatch.setattr(Validation, "stage_real_car", _boom)
+    _break(monkeypatch, "real_car")
     val = Validation(tmp_path, quick=True, video=False,
                      stages=["planner", "vehicle", "steer_rate", "real_car", "start_map"])
     with pytest.raises(RuntimeError, match="stopped"):
@@ -183,6 +208,7 @@ def test_interrupted_run_keeps_finished_stages(tmp_path, monkeypatch):
     assert not list(tmp_path.glob(".results.json*"))
 
 
+@pytest.mark.slow
 def test_only_reruns_just_those_stages_and_keeps_the_rest(quick, tmp_path, monkeypatch):
     import shutil
 
@@ -192,7 +218,7 @@ def test_only_reruns_just_those_stages_and_keeps_the_rest(quick, tmp_path, monke
     fig_mtime = (out / "figures" / "fig03_path.png").stat().st_mtime_ns  # planner's figure
 
     for name in ("campaign", "matrix", "stops"):  # stages the driver runs itself
-        monkeypatch.setattr(Validation, f"stage_{name}", _boom)
+        _break(monkeypatch, name)
     Validation(out, quick=True, video=False, stages=["steer_rate", "start_map"]).run()
     after = json.loads((out / "results.json").read_text())
     assert (out / "figures" / "fig03_path.png").stat().st_mtime_ns == fig_mtime  # not rerun
@@ -211,6 +237,7 @@ def test_only_reruns_just_those_stages_and_keeps_the_rest(quick, tmp_path, monke
         Validation(tmp_path / "empty", quick=True, video=False, stages=["vehicle"])
 
 
+@pytest.mark.browser
 def test_report_html_opens_in_a_real_browser(quick):
     """report.html of the quick run in headless Chromium (Debian's chromium and
     chromium-driver, which .ci/run installs): no console errors, every image loaded, every

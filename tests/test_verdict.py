@@ -10,7 +10,7 @@ import pytest
 
 from models import ScenarioError, get_scenario
 from models.criteria import CriteriaConfig, gear_changes
-from models.scenario import scenario_from_dict
+from models.scenario_file import scenario_from_dict
 from sim.verdict import RunFacts, judge
 
 EPS = 1e-4  # m or rad: how far inside / outside a limit the hand-built poses sit

@@ -3,7 +3,7 @@ and what curvature continuity buys (the paper's curve against the search, same c
 
 from __future__ import annotations
 
-from experiments.report import _table
+from experiments.report.markdown import table
 
 
 def _cell_text(c: dict) -> str:
@@ -51,18 +51,18 @@ def matrix_section(r: dict, video: dict | None = None) -> list[str]:
                         + ["; ".join(f"{p}: {_why(row_cells[p])}" for p in planners
                                      if p in row_cells and _why(row_cells[p]))[:160]])
         lines += [f"**{veh}** (verdict, gear changes, max lateral error):", ""]
-        lines += _table(["d", "d (m)", "slot (m)", *planners, "failing criteria / why no path"],
+        lines += table(["d", "d (m)", "slot (m)", *planners, "failing criteria / why no path"],
                         rows)
     sp = r["smallest_passing_d_m"]
     lines += ["Smallest d at which every cell passes (every required criterion, at most 8 "
               "gear changes):", ""]
-    lines += _table(["car / planner / controller", "smallest passing d (m)"],
+    lines += table(["car / planner / controller", "smallest passing d (m)"],
                     [[k, "none" if v is None else f"{v:.3f}"] for k, v in sp.items()])
     iso = r.get("iso_without_kerb") or []
     if iso:
         lines += ["**The ISO slot without a kerb** (ISO 16787 tests both; the lateral criterion "
                   "then measures to the neighbours' side line):", ""]
-        lines += _table(["car", "planner", "result", "failing criteria / why"],
+        lines += table(["car", "planner", "result", "failing criteria / why"],
                         [[c["vehicle"], c["planner"], _cell_text(c), _why(c) or "-"]
                          for c in iso])
         with_kerb = [c for c in cells if c["d_label"] == "iso" and c["vehicle"] == "paper"
@@ -80,7 +80,13 @@ def matrix_section(r: dict, video: dict | None = None) -> list[str]:
         lines += [f"Video: [`{video['file']}`]({video['file']}) (paper car, ISO slot "
                   f"{video['kerb']} kerb, smoothed search, MPC: {video['verdict']}"
                   + (f", {gears:.0f} gear changes" if gears is not None else "") + ").", ""]
-    cont = r.get("continuity") or []
+    lines += _continuity(r.get("continuity") or [])
+    return lines
+
+
+def _continuity(cont: list[dict]) -> list[str]:
+    """What curvature continuity buys: the paper's curve against the search, raw and smoothed."""
+    lines: list[str] = []
     if cont:
         lines += ["### What curvature continuity buys", "",
                   "Each car's own slot (the built-in scenario, where the paper's planner "
@@ -95,7 +101,7 @@ def matrix_section(r: dict, video: dict | None = None) -> list[str]:
                  None if c.get("mean_lateral_error_m") is None
                  else 1000 * c["mean_lateral_error_m"],
                  c.get("max_steer_rate_rad_s"), c.get("standstill_steer_rad")] for c in cont]
-        lines += _table(["car", "planner", "verdict", "gear changes", "time (s)",
+        lines += table(["car", "planner", "verdict", "gear changes", "time (s)",
                          "max lat. err. (mm)", "mean lat. err. (mm)", "peak steer rate (rad/s)",
                          "steering at standstill (rad)"], rows)
         for veh in dict.fromkeys(c["vehicle"] for c in cont):

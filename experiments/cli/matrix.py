@@ -1,20 +1,40 @@
-"""``parksuite matrix``: the parking test matrix (:mod:`experiments.matrix`) from the command
-line."""
+"""``parksuite matrix``: the parking test matrix from the command line."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 
-from experiments.cli_args import _controller_spec, _planner_spec
+from experiments.cli.common import (
+    EXIT_NEGATIVE,
+    EXIT_OK,
+    add_executor,
+    check_executor,
+    choice_list,
+    controller_spec,
+    executor_from,
+    out_dir,
+    planner_spec,
+    seed,
+    spec_list,
+)
+from experiments.cli.text import matrix_text
 from experiments.io import to_json
-from experiments.matrix import GAPS_PAPER_M, KERBS, MatrixSpec, cells_of, d_values
+from experiments.matrix import (
+    GAPS_PAPER_M,
+    KERBS,
+    MatrixSpec,
+    cells_of,
+    d_values,
+    run_matrix,
+    write_matrix,
+)
+from experiments.progress import Progress
+from models import load_scenario
 from planner.planners import PLANNERS
 
 
-def add_parser(sub, executor_args) -> None:
-    from experiments.cli_args import _seed
-
+def add_parser(sub) -> None:
     p = sub.add_parser("matrix", help="the parking test matrix: slot length L + d, depth, start "
                        "gap and side, per car, planner and controller", allow_abbrev=False)
     p.add_argument("--vehicle", action="append", metavar="NAME|FILE.toml",
@@ -38,91 +58,42 @@ def add_parser(sub, executor_args) -> None:
     p.add_argument("--kerb", choices=(*KERBS, "both"), default="own",
                    help="the scenario's own kerb, with or without one, or both (ISO 16787 "
                    "tests both)")
-    p.add_argument("--seed", type=_seed, default=0, help="random seed (default 0)")
+    p.add_argument("--seed", type=seed, default=0, help="random seed (default 0)")
     p.add_argument("--out", default="matrix", help="output folder (default matrix)")
     p.add_argument("--json", action="store_true",
                    help="{cells, smallest_passing_d_m} as JSON on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
-    executor_args(p)
+    add_executor(p)
     p.set_defaults(func=cmd_matrix)
 
 
-def _canon(token: str) -> str:
-    """A number as the axis labels write it (1.0 -> 1); anything else unchanged."""
-    try:
-        return f"{float(token):g}"
-    except ValueError:
-        return token
-
-
-def _specs(option: str, text: str, check) -> tuple[str, ...]:
-    """A comma-separated list of plugin specs, each checked (``check``: an argparse type)."""
-    import argparse
-
-    from experiments.cli_args import InputError
-
-    items = [t.strip() for t in text.split(",") if t.strip()]
-    if not items:
-        raise InputError(f"{option}: expected a comma-separated list, got {text!r}")
-    out = []
-    for t in items:
-        try:
-            out.append(check(t))
-        except argparse.ArgumentTypeError as exc:
-            raise InputError(f"{option}: {exc}") from None
-    if len(set(out)) != len(out):
-        raise InputError(f"{option}: {text!r} names a value twice")
-    return tuple(out)
-
-
-def _list(option: str, text: str, allowed: tuple[str, ...]) -> tuple[str, ...]:
-    from experiments.cli_args import InputError
-
-    items = tuple(_canon(t.strip()) if option != "--planner" else t.strip()
-                  for t in text.split(",") if t.strip())
-    bad = [t for t in items if t not in allowed]
-    if not items or bad:
-        raise InputError(f"{option}: expected a comma-separated list of {', '.join(allowed)}, "
-                         f"got {text!r}")
-    if len(set(items)) != len(items):
-        raise InputError(f"{option}: {text!r} names a value twice")
-    return items
-
-
 def spec_of(args: argparse.Namespace) -> MatrixSpec:
-    from models import load_scenario
-
     vehicles = tuple(args.vehicle or ["paper"])
     for v in vehicles:
         load_scenario(v)  # a bad name or file: its one-line error
     labels = tuple(str(d) for d, _ in d_values(4.3))
-    gaps = ("all",) if args.gap == "all" else _list(
+    gaps = ("all",) if args.gap == "all" else choice_list(
         "--gap", args.gap, tuple(f"{g:g}" for g in GAPS_PAPER_M))
     return MatrixSpec(
-        vehicles=vehicles, planners=_specs("--planner", args.planner, _planner_spec),
+        vehicles=vehicles, planners=spec_list("--planner", args.planner, planner_spec),
         controllers=(("mpc", "pp") if args.controller == "both"
-                     else _specs("--controller", args.controller, _controller_spec)),
+                     else spec_list("--controller", args.controller, controller_spec)),
         sim=args.sim,
         depths=("iso", "own") if args.depth == "both" else (args.depth,),
         gaps=tuple(range(len(GAPS_PAPER_M))) if gaps == ("all",) else tuple(
             [f"{g:g}" for g in GAPS_PAPER_M].index(g) for g in gaps),
         sides=("right", "left") if args.side == "both" else (args.side,),
-        d_labels=() if args.d is None else _list("--d", args.d, labels),
+        d_labels=() if args.d is None else choice_list("--d", args.d, labels),
         kerbs=("with", "without") if args.kerb == "both" else (args.kerb,),
         seed=args.seed)
 
 
 def cmd_matrix(args: argparse.Namespace) -> int:
-    from experiments.cli_args import EXIT_NEGATIVE, EXIT_OK, _check_executor, _executor, _out_dir
-    from experiments.matrix import matrix_text, run_matrix, write_matrix
-
     spec = spec_of(args)
-    _check_executor(args)
-    out = _out_dir("--out", args.out)
-    from experiments.progress import Progress
-
+    check_executor(args)
+    out = out_dir("--out", args.out)
     cells = cells_of(spec)
-    executor = _executor(args)
+    executor = executor_from(args)
     try:
         with Progress("matrix", len(cells), unit="cell", quiet=args.quiet) as prog:
             result = run_matrix(cells, executor=executor, on_cell=lambda rec: prog.update())

@@ -1,0 +1,285 @@
+"""What every ``parksuite`` command shares: exit codes, the one-line input error and the parser
+that raises it, the argument types and checks, and the options several commands take (defined
+once here: ``--json``, ``--quiet``, ``--seed``, ``--sim``, ``--scenario``, ``--errors`` and the
+executor options)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from collections.abc import Callable
+from pathlib import Path
+
+from control.plugin import resolve_controller
+from experiments.executors import Executor, make_executor
+from models import Scenario, builtin_names, load_scenario
+from planner.planners import BUILTIN_PLANNERS, plan_with
+from planner.plugin import resolve_planner
+from planner.plugin_loader import PluginSpecError, absolute_spec
+from sim.errors import ErrorProfile, is_builtin, load_profile
+
+EXIT_OK, EXIT_NEGATIVE, EXIT_BAD_INPUT = 0, 1, 2
+FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
+SIMS = ("kinematic", "mujoco")
+
+
+class InputError(Exception):
+    """Bad command-line input; the message is one line naming the option and the fix."""
+
+
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one-line :class:`InputError` (no usage dump)."""
+
+    def error(self, message: str) -> None:
+        if message.endswith("expected one argument"):
+            message += " (a value that starts with '-' goes as --option=VALUE)"
+        raise InputError(message)
+
+
+# --------------------------------------------------------------------------- argument types
+
+def pair(text: str) -> tuple[float, float]:
+    """``X,Y`` in metres (argparse type)."""
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected X,Y in metres (for example 8.05,3.60), got {text!r}") from None
+    return x, y
+
+
+def seed(text: str) -> int:
+    """A random seed: a non-negative integer (argparse type)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0 or str(value) != text.strip().lstrip("+"):
+        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text!r}")
+    return value
+
+
+def budget(text: str) -> float:
+    """A per-step wall-time budget, s: a positive number (argparse type)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (value > 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"must be a positive time in s, got {text!r}")
+    return value
+
+
+def option(text: str) -> tuple[str, object]:
+    """KEY=VALUE, the value read as JSON where it parses (numbers, true/false), else text."""
+    key, sep, value = text.partition("=")
+    if not sep or not key.isidentifier():
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE (for example decay_wb=0.8), "
+                                         f"got {text!r}")
+    try:
+        return key, json.loads(value)
+    except json.JSONDecodeError:
+        return key, value
+
+
+def controller_spec(text: str) -> str:
+    """A controller: mpc, pp, NAME (entry point), FILE.py:ATTR or module:ATTR (argparse
+    type); a file path is made absolute, so workers in other folders load the same file."""
+    try:
+        resolve_controller(text)
+    except PluginSpecError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return absolute_spec(text)
+
+
+def planner_spec(text: str) -> str:
+    """A planner: a built-in name, NAME (entry point), FILE.py:ATTR or module:ATTR."""
+    try:
+        resolve_planner(text, BUILTIN_PLANNERS)
+    except PluginSpecError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return absolute_spec(text)
+
+
+def spec_list(option_name: str, text: str, check: Callable[[str], str]) -> tuple[str, ...]:
+    """A comma-separated list of plugin specs, each checked (``check``: an argparse type)."""
+    items = [t.strip() for t in text.split(",") if t.strip()]
+    if not items:
+        raise InputError(f"{option_name}: expected a comma-separated list, got {text!r}")
+    out = []
+    for t in items:
+        try:
+            out.append(check(t))
+        except argparse.ArgumentTypeError as exc:
+            raise InputError(f"{option_name}: {exc}") from None
+    if len(set(out)) != len(out):
+        raise InputError(f"{option_name}: {text!r} names a value twice")
+    return tuple(out)
+
+
+def canon(token: str) -> str:
+    """A number as the axis labels write it (1.0 -> 1); anything else unchanged."""
+    try:
+        return f"{float(token):g}"
+    except ValueError:
+        return token
+
+
+def choice_list(option_name: str, text: str, allowed: tuple[str, ...], *,
+                numeric: bool = True) -> tuple[str, ...]:
+    """A comma-separated list of values of ``allowed`` (numbers written as the labels are)."""
+    items = tuple(canon(t.strip()) if numeric else t.strip() for t in text.split(",")
+                  if t.strip())
+    bad = [t for t in items if t not in allowed]
+    if not items or bad:
+        raise InputError(f"{option_name}: expected a comma-separated list of "
+                         f"{', '.join(allowed)}, got {text!r}")
+    if len(set(items)) != len(items):
+        raise InputError(f"{option_name}: {text!r} names a value twice")
+    return items
+
+
+# --------------------------------------------------------------------------- checks
+
+def out_dir(option_name: str, folder: str) -> Path:
+    """``folder`` created (before any work is done), or a one-line error naming the option."""
+    path = Path(folder)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".parksuite_write_probe"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise InputError(f"{option_name}: cannot write to {folder!r} ({exc.strerror}); choose "
+                         "a writable folder") from None
+    return path
+
+
+def figure_path(option_name: str, path: str | None) -> None:
+    """A figure file ``path`` that can be written (checked before any work), or a one-line
+    error naming the option."""
+    if path is None:
+        return
+    p = Path(path)
+    if p.suffix.lower() not in FIGURE_SUFFIXES:
+        raise InputError(f"{option_name}: expected a {'/'.join(FIGURE_SUFFIXES)} file, got "
+                         f"{path!r}")
+    if p.is_dir():
+        raise InputError(f"{option_name}: {path!r} is a folder; give a file name in it")
+    out_dir(option_name, str(p.parent) if str(p.parent) else ".")
+
+
+def check_executor(args: argparse.Namespace) -> None:
+    """The executor options, checked before any folder is made or work done."""
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers: must be >= 1, got {args.workers}")
+    if args.address is not None and args.executor != "ray":
+        raise InputError("--address: joins a Ray cluster; add --executor ray")
+
+
+def executor_from(args: argparse.Namespace) -> Executor:
+    """The executor the options ask for (checked first)."""
+    check_executor(args)
+    try:
+        return make_executor(args.executor, args.workers, args.address)
+    except ImportError as exc:
+        raise InputError(f"--executor ray: {exc}") from None
+    except ConnectionError as exc:  # Ray's AuthenticationError is one too
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise InputError(f"--address: cannot join the Ray cluster at {args.address} "
+                         f"({first[:160]}); check the address, and give the cluster's token "
+                         "in RAY_AUTH_TOKEN or ~/.ray/auth_token") from None
+
+
+# --------------------------------------------------------------------------- shared options
+
+def scenario_help() -> str:
+    """``--scenario``'s help: every built-in by name, or a file."""
+    return f"built-in name ({', '.join(builtin_names())}) or FILE.toml"
+
+
+def add_json(p: argparse.ArgumentParser, what: str = "one JSON object on stdout") -> None:
+    p.add_argument("--json", action="store_true", help=what)
+
+
+def add_quiet(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+
+def add_seed(p: argparse.ArgumentParser, default: int | None = 0,
+             what: str = "random seed (default 0)") -> None:
+    p.add_argument("--seed", type=seed, default=default, help=what)
+
+
+def add_scenario(p: argparse.ArgumentParser, default: str | None = "paper",
+                 what: str | None = None) -> None:
+    p.add_argument("--scenario", default=default, help=what or scenario_help())
+
+
+def add_sim(p: argparse.ArgumentParser, default: str | None = "kinematic") -> None:
+    p.add_argument("--sim", choices=SIMS, default=default)
+
+
+def add_errors(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--errors", metavar="NAME|FILE.toml", default=None,
+                   help="error profile: ideal (default), apollo-kit-real or a TOML file")
+
+
+def add_executor(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--executor", choices=("local", "ray"), default="local",
+                   help="local process pool (default) or Ray")
+    p.add_argument("--address", metavar="HOST:PORT",
+                   help="join this Ray cluster (token from RAY_AUTH_TOKEN or "
+                   "~/.ray/auth_token); default: a private local Ray on loopback")
+    p.add_argument("--workers", type=int, help="worker processes (default: every core)")
+
+
+def add_plan_options(p: argparse.ArgumentParser) -> None:
+    """The options of the commands that plan (plan, track, tune)."""
+    add_quiet(p)
+    add_scenario(p)
+    p.add_argument("--start", type=pair, metavar="X,Y", help="start P1 override, m")
+    add_seed(p)
+    add_json(p)
+    p.add_argument("--start-yaw", type=float, metavar="RAD",
+                   help="heading where the car stopped, rad (default 0: along the lane)")
+    p.add_argument("--planner", type=planner_spec, default="paper",
+                   metavar="NAME|FILE.py:ATTR|module:ATTR",
+                   help="paper (the paper's curve), search (Hybrid A*, smoothed), "
+                   "search-raw, auto (paper where feasible, else search) or a planner "
+                   "plugin (see parksuite plugins)")
+    p.add_argument("--single", action="store_true",
+                   help="the paper's single reverse curve only: no approach from a start "
+                   "outside its feasible window")
+
+
+# --------------------------------------------------------------------------- shared steps
+
+def scenario_from(args: argparse.Namespace) -> Scenario:
+    """The ``--scenario`` with ``--start`` and ``--start-yaw`` applied."""
+    sc = load_scenario(args.scenario)
+    if getattr(args, "start", None) is not None:
+        sc = sc.with_start(args.start)
+    if getattr(args, "start_yaw", None) is not None:
+        sc = sc.with_start(sc.start, args.start_yaw)
+    return sc
+
+
+def plan_from(args: argparse.Namespace, sc: Scenario):
+    """The plan ``--planner`` asks for (the paper's honours ``--single``)."""
+    if args.planner == "paper":
+        return plan_with(sc, seed=args.seed, approach=not args.single)
+    if args.single:
+        raise InputError("--single: applies to --planner paper only")
+    return plan_with(sc, args.planner, seed=args.seed)
+
+
+def errors_from(args: argparse.Namespace, sim: str) -> ErrorProfile:
+    """The ``--errors`` profile; a file's MuJoCo-only keys on a kinematic run are bad input."""
+    profile = load_profile(getattr(args, "errors", None))
+    if sim == "kinematic" and not is_builtin(args.errors) and profile.mujoco_only_keys():
+        key = profile.mujoco_only_keys()[0]
+        raise InputError(f"--errors: {key} applies only in MuJoCo; run with --sim mujoco or "
+                         f"remove it from {args.errors}")
+    return profile

@@ -1,0 +1,72 @@
+"""``parksuite plan``: plan the parking path (the paper's, the search, or a planner plugin)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from experiments.cli.common import (
+    EXIT_NEGATIVE,
+    EXIT_OK,
+    InputError,
+    add_plan_options,
+    figure_path,
+    plan_from,
+    scenario_from,
+)
+from experiments.cli.text import plan_summary, search_summary
+from experiments.io import to_json
+from experiments.plots import plot_plan
+from planner import PlannerError, scan_start_range
+from planner.plan import scan_bounds
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    figure_path("--plot", args.plot)
+    sc = scenario_from(args)
+    if args.scan_start and args.planner != "paper":
+        raise InputError("--scan-start: scans the paper planner's start window; use "
+                         "--planner paper")
+    try:
+        result = plan_from(args, sc)
+    except PlannerError as exc:  # no curve at all: a negative result, not bad input
+        out = {"scenario": sc.name, "start": list(sc.start), "goal": list(sc.goal),
+               "feasible": False, "reason": str(exc)}
+        sys.stdout.write(to_json(out) + "\n" if args.json else f"no path: {exc}\n")
+        return EXIT_NEGATIVE
+    out = result.to_dict()
+    if result.planner != "paper":
+        if args.plot:
+            out["plot"] = str(plot_plan(result, args.plot))
+        sys.stdout.write(to_json(out) + "\n" if args.json else search_summary(out))
+        return EXIT_OK if result.feasible else EXIT_NEGATIVE
+    if not args.json:
+        out.pop("sa_history")
+    if args.scan_start:
+        try:
+            out["start_x_range"] = scan_start_range(sc).to_dict()
+        except PlannerError as exc:  # no feasible start: still one JSON object, exit 1
+            out["start_x_range"] = {"feasible": False, "reason": str(exc),
+                                    "scanned_x": list(scan_bounds(sc)), "start_y": sc.start[1]}
+            if args.json:
+                sys.stdout.write(to_json({**out, "feasible": False,
+                                          "reason": f"start range: {exc}"}) + "\n")
+            else:
+                sys.stdout.write(plan_summary(out))
+            return EXIT_NEGATIVE
+    if args.plot:
+        out["plot"] = str(plot_plan(result, args.plot))
+    if args.json:
+        sys.stdout.write(to_json(out) + "\n")
+    else:
+        sys.stdout.write(plan_summary(out))
+    return EXIT_OK if result.feasible else EXIT_NEGATIVE
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("plan", help="plan the hybrid parking path", allow_abbrev=False)
+    add_plan_options(p)
+    p.add_argument("--plot", metavar="FILE.png", help="write path and curvature figure")
+    p.add_argument("--scan-start", action="store_true",
+                   help="also find the feasible start-x range (Figs. 10-11)")
+    p.set_defaults(func=cmd_plan)

@@ -1,0 +1,37 @@
+"""``parksuite plugins``: the controllers and planners a name selects."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from control.plugin import available_controllers
+from experiments.cli.common import EXIT_OK, add_json
+from experiments.io import to_json
+from planner.planners import PLANNERS
+from planner.plugin import available_planners
+
+
+def cmd_plugins(args: argparse.Namespace) -> int:
+    """The controllers and planners a name selects: built-ins and installed entry points."""
+
+    out = {"controllers": [{"name": n, "source": src} for n, src in available_controllers()],
+           "planners": [{"name": n, "source": src} for n, src in available_planners(PLANNERS)],
+           "by_path": "FILE.py:ATTR or module:ATTR (see the README, Plugins)"}
+    if args.json:
+        sys.stdout.write(to_json(out) + "\n")
+        return EXIT_OK
+    lines = []
+    for kind in ("controllers", "planners"):
+        lines.append(f"{kind}:")
+        lines += [f"  {d['name']:<14} {d['source']}" for d in out[kind]]
+    lines.append(f"any other: {out['by_path']}")
+    sys.stdout.write("\n".join(lines) + "\n")
+    return EXIT_OK
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("plugins", help="list the controllers and planners by name (built-in "
+                       "and installed entry points)", allow_abbrev=False)
+    add_json(p)
+    p.set_defaults(func=cmd_plugins)

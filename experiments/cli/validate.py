@@ -1,0 +1,63 @@
+"""``parksuite validate``: the full validation run and its report."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from experiments.cli.common import EXIT_OK, InputError, add_quiet, add_seed, out_dir
+from experiments.progress import Progress
+from experiments.validate.registry import STAGE_NAMES, select_stages
+from experiments.validate.run import Validation
+
+
+def _selected(args: argparse.Namespace) -> list[str] | None:
+    """The stages ``--only`` or ``--skip`` select (None: every stage)."""
+    if args.only is not None and args.skip is not None:
+        raise InputError("--only, --skip: give one of them")
+    if args.only is not None:
+        try:
+            return list(select_stages(n.strip() for n in args.only.split(",") if n.strip()))
+        except ValueError as exc:
+            raise InputError(f"--only: {exc}") from None
+    if args.skip is not None:
+        skip = [n.strip() for n in args.skip.split(",") if n.strip()]
+        unknown = [n for n in skip if n not in STAGE_NAMES]
+        if unknown:
+            raise InputError(f"--skip: unknown stage {unknown[0]!r}; the stages are "
+                             f"{', '.join(STAGE_NAMES)}")
+        return [n for n in STAGE_NAMES if n not in skip]
+    return None
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    stages = _selected(args)
+    out_dir("--out", args.out)
+    prog = Progress("validate", len(stages or STAGE_NAMES), unit="stage", quiet=args.quiet)
+    try:
+        val = Validation(args.out, seed=args.seed, quick=args.quick, video=not args.no_video,
+                         log=prog.message, stages=stages, on_stages_done=prog.update)
+    except ValueError as exc:  # the folder's results do not fit the selection
+        raise InputError(f"--only/--skip: {exc}") from None
+    with prog:
+        val.run()
+    sys.stdout.write(f"report: {Path(args.out) / 'report.html'}\n"
+                     f"markdown: {Path(args.out) / 'report.md'}\n"
+                     f"results: {Path(args.out) / 'results.json'}\n")
+    return EXIT_OK
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("validate", help="reproduce the paper's figures and tables, the Apollo "
+                       "kit in MuJoCo and robustness sweeps; write a report", allow_abbrev=False)
+    p.add_argument("--out", default="results", help="output folder (default results)")
+    add_seed(p)
+    p.add_argument("--quick", action="store_true", help="skip the SA tuning of Np and ld")
+    p.add_argument("--no-video", action="store_true", help="do not render MP4s")
+    add_quiet(p)
+    p.add_argument("--only", metavar="STAGE[,STAGE]",
+                   help="run only these stages, keeping the others' results in --out; "
+                   "stages: " + ", ".join(STAGE_NAMES))
+    p.add_argument("--skip", metavar="STAGE[,STAGE]", help="run every stage but these")
+    p.set_defaults(func=cmd_validate)

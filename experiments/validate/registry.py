@@ -1,0 +1,73 @@
+"""The validation stages, in run order, in one registry: each stage's name, its lane, the stages
+whose results it reads, and its implementation. ``validate --help``, ``--only`` / ``--skip``,
+the scheduler and the report read it.
+
+Stages that use one core each run side by side in two worker processes (lanes 0 and 1, in order
+within a lane; ``vehicle`` reads ``planner``'s results); the rest, which spread their runs over
+every core themselves or read the lanes' results, run after them (``lane`` None). Rendering
+happens in the lanes or last: a process that has rendered holds GL threads, and a pool forked
+from it must not render.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+
+from experiments.validate.context import StageContext
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One stage of ``parksuite validate``. ``impl`` names its function as ``MODULE:NAME``
+    (a module of this package), loaded when the stage runs: the command line lists, checks
+    and schedules stages without importing their code (MuJoCo, matplotlib)."""
+
+    name: str
+    impl: str
+    lane: int | None  # 0 or 1: run in that lane, side by side; None: after the lanes
+    needs: tuple[str, ...] = ()  # stages whose results it reads
+
+    @property
+    def run(self) -> Callable[[StageContext], dict]:
+        """The stage's function."""
+        module, _, attr = self.impl.partition(":")
+        return getattr(importlib.import_module(f"experiments.validate.{module}"), attr)
+
+
+STAGES: tuple[Stage, ...] = (
+    Stage("planner", "stages_paper:stage_planner", 0),
+    Stage("vehicle", "stages_paper:stage_vehicle", 0, needs=("planner",)),
+    Stage("tracking", "stages_paper:stage_tracking", 0),
+    Stage("steer_rate", "stages_paper:stage_steer_rate", 0),
+    Stage("start_errors", "stages_paper:stage_start_errors", 0),
+    Stage("third_tracker", "stages_paper:stage_third_tracker", 0),
+    Stage("iso_video", "stages_matrix:stage_iso_video", 0),
+    Stage("max_vehicle", "stages_physics:stage_max_vehicle", 1),
+    Stage("mujoco", "stages_physics:stage_mujoco", 1),
+    Stage("apollo_kit", "stages_physics:stage_apollo_kit", 1),
+    Stage("friction", "stages_physics:stage_friction", 1),
+    Stage("behind_video", "stages_stops:stage_behind_video", 1),
+    Stage("verdicts", "stages_physics:stage_verdicts", None,
+          needs=("tracking", "mujoco", "apollo_kit", "max_vehicle")),
+    Stage("real_car", "stages_real_car:stage_real_car", None),
+    Stage("campaign", "stages_campaign:stage_campaign", None),
+    Stage("start_map", "stages_campaign:stage_start_map", None),
+    Stage("matrix", "stages_matrix:stage_matrix", None),
+    Stage("stops", "stages_stops:stage_stops", None),
+)
+BY_NAME = {s.name: s for s in STAGES}
+STAGE_NAMES = tuple(s.name for s in STAGES)
+LANES = tuple(tuple(s.name for s in STAGES if s.lane == k) for k in (0, 1))
+AFTER = tuple(s.name for s in STAGES if s.lane is None)
+
+
+def select_stages(names: Iterable[str]) -> tuple[str, ...]:
+    """``names`` checked against the registry, in run order (ValueError naming the bad one)."""
+    names = list(names)
+    bad = [n for n in names if n not in BY_NAME]
+    if bad or not names:
+        raise ValueError(f"unknown stage {bad[0]!r}; the stages are {', '.join(STAGE_NAMES)}"
+                         if bad else "name at least one stage")
+    return tuple(n for n in STAGE_NAMES if n in names)

@@ -1,0 +1,83 @@
+"""Validation stages over many runs: the Monte Carlo campaigns and the feasible-start map."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from experiments import plots
+from experiments.campaign.driver import run_campaign
+from experiments.campaign.spec import spec_from_dict
+from experiments.executors import LocalExecutor
+from experiments.startmap import Axis, default_axes, start_map, write_map
+from experiments.validate.context import StageContext
+from experiments.validate.stages_paper import STANLEY
+from models import get_scenario
+from planner import scan_start_range
+from sim.errors import load_profile
+
+CAMPAIGN_RUNS = 200  # parameter samples per scenario in the campaign stage (each controller)
+
+
+def stage_campaign(ctx: StageContext) -> dict:
+    """Monte Carlo campaigns in MuJoCo, MPC against PP on the same samples: the Apollo kit
+    under ``apollo-kit-real`` and the paper car under it scaled by length, each with its
+    start-pose scatter, and the actuation latency and the localisation noise sampled up to
+    twice the profile's."""
+    n = 40 if ctx.quick else CAMPAIGN_RUNS
+    prof = load_profile("apollo-kit-real")
+    kit = get_scenario("apollo-kit")
+    factor = ctx.paper.vehicle.length / kit.vehicle.length
+    out: dict = {}
+    executor = LocalExecutor()
+    try:
+        for name, profile in (("apollo-kit", prof),
+                              ("paper", prof.scaled(factor, name="apollo-kit-real scaled "
+                                                    "to the paper car"))):
+            loc, act = profile.localisation, profile.actuation
+            spec = spec_from_dict({
+                "name": f"{name}-real", "scenario": name,
+                "controllers": ["mpc", "pp", STANLEY],
+                "sim": "mujoco", "errors": profile.to_dict(), "seed": ctx.seed,
+                "sampler": {"kind": "halton", "n": n},
+                "params": {
+                    "errors.actuation.latency_s": {
+                        "dist": "uniform", "low": 0.0, "high": 2 * act.latency_s},
+                    "errors.localisation.position_sigma_m": {
+                        "dist": "uniform", "low": 0.0, "high": 2 * loc.position_sigma_m}}})
+            res = run_campaign(spec, ctx.out / "campaigns" / name, executor=executor,
+                               force=True)
+            out[name] = {"folder": str(Path("campaigns") / name),
+                         "workers": executor.workers, **res.summary}
+    finally:
+        executor.close()
+    return out
+
+
+def stage_start_map(ctx: StageContext) -> dict:
+    """The paper scenario's feasible starts over x and y (the 2-D form of Figs. 10-11),
+    beside the 1-D scan at the nominal y."""
+
+    dx, dy = default_axes(ctx.paper)
+    xs = Axis(dx.low, dx.high, 16 if ctx.quick else 25)
+    ys = Axis(dy.low, dy.high, 7 if ctx.quick else 11)
+    executor = LocalExecutor()
+    try:
+        result = start_map("paper", xs, ys, executor=executor, seed=ctx.seed)
+    finally:
+        executor.close()
+    write_map(result, ctx.out / "start_map")
+    plots.plot_start_map(result, 0.0, ctx.fig("start_map_paper.png"))
+    at_y = [c for c in result["cells"] if abs(c["y"] - ctx.paper.start[1]) < 1e-9]
+    feas = [c for c in result["cells"] if c["outcome"] == "feasible"]
+    return {"counts": result["counts"], "x": [xs.low, xs.high, xs.n],
+            "y": [ys.low, ys.high, ys.n], "cells": len(result["cells"]),
+            "feasible_x": [min(c["x"] for c in feas), max(c["x"] for c in feas)]
+            if feas else None,
+            "feasible_y": [min(c["y"] for c in feas), max(c["y"] for c in feas)]
+            if feas else None,
+            "feasible_rows": [
+                {"y": y, "x_min": min(c["x"] for c in feas if c["y"] == y),
+                 "x_max": max(c["x"] for c in feas if c["y"] == y)}
+                for y in sorted({c["y"] for c in feas})],
+            "scan_at_nominal_y": scan_start_range(ctx.paper).to_dict(),
+            "nominal_y_on_grid": bool(at_y)}

@@ -1,0 +1,172 @@
+"""The import graph: layers models, planner, control, sim, experiments in that order (each
+imports only those before it), no cycle anywhere, imports at the top of the module except the
+few kept lazy on purpose (each listed below with its reason), and no module importing another
+module's underscore names."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+LAYERS = ("models", "planner", "control", "sim", "experiments")
+# (module, imported module): imports kept inside a function, and why
+LAZY = {
+    ("sim.runner", "sim.mujoco_plant"): "MuJoCo reads MUJOCO_GL at import; a kinematic run and "
+    "the CLI's one-line RenderError need it not imported before gl.configure()",
+    ("experiments.executors", "ray"): "Ray is the optional `cluster` extra",
+    ("experiments.cli.view", "mujoco.viewer"): "the viewer needs a display; only `view` opens it",
+}
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for layer in LAYERS:
+        for path in (ROOT / layer).rglob("*.py"):
+            parts = path.relative_to(ROOT).with_suffix("").parts
+            name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+            out[name] = path
+    return out
+
+
+MODULES = _modules()
+
+
+def _imports(name: str, path: Path) -> list[tuple[str, list[str], bool]]:
+    """(imported module, names, at module level) for each import of ``path``."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    top = set(map(id, tree.body))
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out += [(a.name, [], id(node) in top) for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:  # relative
+                pkg = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
+                base = ".".join(pkg[:len(pkg) - node.level + 1] + ([base] if base else []))
+            names = [a.name for a in node.names]
+            # `from pkg import submodule` imports the submodule
+            subs = [f"{base}.{n}" for n in names if f"{base}.{n}" in MODULES]
+            plain = [n for n in names if f"{base}.{n}" not in MODULES]
+            if plain or not subs:
+                out.append((base, plain, id(node) in top))
+            out += [(s, [], id(node) in top) for s in subs]
+    return out
+
+
+def _layer(module: str) -> int | None:
+    head = module.split(".")[0]
+    return LAYERS.index(head) if head in LAYERS else None
+
+
+def test_each_layer_imports_only_the_layers_before_it():
+    bad = []
+    for name, path in MODULES.items():
+        for imported, _, _ in _imports(name, path):
+            k = _layer(imported)
+            if k is not None and k > _layer(name):
+                bad.append(f"{name} imports {imported}")
+    assert not bad, bad
+
+
+def test_no_function_level_imports_but_the_listed_lazy_ones():
+    bad = [f"{name} imports {imported} inside a function"
+           for name, path in MODULES.items()
+           for imported, _, top in _imports(name, path)
+           if not top and (name, imported) not in LAZY]
+    assert not bad, bad
+    used = {(n, i) for n, p in MODULES.items() for i, _, top in _imports(n, p) if not top}
+    assert set(LAZY) <= used, f"stale entries in LAZY: {set(LAZY) - used}"
+
+
+def test_no_module_imports_another_modules_underscore_names():
+    bad = [f"{name}: from {imported} import {n}"
+           for name, path in MODULES.items()
+           for imported, names, _ in _imports(name, path) for n in names
+           if n.startswith("_") and n != "__version__"]
+    assert not bad, bad
+
+
+def _graph() -> dict[str, set[str]]:
+    graph: dict[str, set[str]] = {n: set() for n in MODULES}
+    for name, path in MODULES.items():
+        for imported, _, top in _imports(name, path):
+            if top and imported in MODULES and imported != name:
+                graph[name].add(imported)
+    return graph
+
+
+def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """One cycle of ``graph`` (a depth-first search), or None."""
+    state: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(n: str) -> list[str] | None:
+        state[n] = 1
+        stack.append(n)
+        for m in sorted(graph[n]):
+            if state.get(m) == 1:
+                return stack[stack.index(m):] + [m]
+            if m not in state and (found := visit(m)):
+                return found
+        stack.pop()
+        state[n] = 2
+        return None
+
+    for n in sorted(graph):
+        if n not in state and (found := visit(n)):
+            return found
+    return None
+
+
+def test_no_import_cycle():
+    assert _cycle(_graph()) is None, " -> ".join(_cycle(_graph()))
+
+
+def test_the_cycle_finder_finds_a_cycle():
+    """The check above can fail: a planted cycle is found."""
+    graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}
+    assert _cycle(graph) == ["a", "b", "c", "a"]
+    assert _cycle({"a": {"b"}, "b": set()}) is None
+
+
+# modules over 400 lines, and why each reads better whole
+LONG = {
+    "control.mpc": "one controller: the QP's matrices, their updates and the solve share state",
+    "models.mjcf": "one MJCF document: the car, the scene and their defaults cross-reference",
+    "planner.plan": "the paper's planner: the curves' fit, J1 and the start checks share one "
+    "objective; tests/mutation*.toml name its functions by file",
+}
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_every_module_is_at_most_400_lines(module):
+    lines = MODULES[module].read_text(encoding="utf-8").count("\n")
+    assert lines <= 400 or module in LONG, f"{module}: {lines} lines"
+
+
+# functions over 80 lines, and why each reads better whole
+LONG_FUNCTIONS = {
+    "models.mjcf.car_xml": "one MJCF template: the car's bodies, joints and actuators in order",
+    "models.mjcf.scene_xml": "one MJCF template: the scene's world, lights and obstacles",
+    "planner.search.search": "the Hybrid A* loop: open list, expansion and the analytic shot "
+    "share the loop's state",
+    "sim.loop.run_closed_loop": "the 20 Hz loop: sensing, control, actuation and the end "
+    "conditions share one step's state (the speed issue reworks it)",
+    "sim.runner.track": "one entry point: plan, plant, controller and errors wired in order",
+}
+
+
+def test_no_function_over_80_lines():
+    long = []
+    for name, path in MODULES.items():
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                n = node.end_lineno - node.lineno + 1
+                key = f"{name}.{node.name}"
+                if n > 80 and key not in LONG_FUNCTIONS:
+                    long.append(f"{key}: {n} lines")
+    assert not long, long
