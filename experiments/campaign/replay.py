@@ -1,0 +1,64 @@
+"""Replaying one run of a campaign from its record, and comparing the two records."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+from experiments.campaign.records import (
+    RUNS_FILE,
+    SPEC_FILE,
+    CampaignArgError,
+    RunRecord,
+    Task,
+    read_records,
+)
+from experiments.campaign.runner import record_of, run_task, spec_from_stored
+from sim import RunResult
+
+# metrics that time the machine, not the run: excluded when records are compared
+TIMING_KEYS = ("wall_s", "mpc_step_ms_median", "mpc_step_ms_p99", "real_time_factor")
+
+
+def compare_records(a: dict, b: dict) -> list[str]:
+    """Keys (``metrics.*`` included) on which two records of the same run differ, timings and
+    provenance aside."""
+    diff = []
+    for k in sorted(set(a) | set(b)):
+        if k in ("wall_s", "provenance"):
+            continue
+        if k == "metrics":
+            ma, mb = a.get(k, {}), b.get(k, {})
+            diff += [f"metrics.{m}" for m in sorted(set(ma) | set(mb))
+                     if m not in TIMING_KEYS and ma.get(m) != mb.get(m)]
+        elif a.get(k) != b.get(k):
+            diff.append(k)
+    return diff
+
+
+def replay(out: str | Path, index: int, controller: str | None = None,
+           video: str | None = None) -> tuple[RunRecord, RunResult, RunRecord]:
+    """Re-run run ``index`` of the campaign in ``out``: (its stored record, the new
+    :class:`sim.RunResult`, the new record)."""
+    out = Path(out)
+    spec_path = out / SPEC_FILE
+    if not spec_path.is_file():
+        raise CampaignArgError("out", f"{out} holds no campaign ({SPEC_FILE} missing)")
+    spec = spec_from_stored(json.loads(spec_path.read_text(encoding="utf-8")))
+    recs = [r for r in read_records(out / RUNS_FILE) if r["index"] == index]
+    if not recs:
+        raise CampaignArgError("index", f"no record of run {index} in {out / RUNS_FILE}")
+    if controller is not None:
+        recs = [r for r in recs if r["controller"] == controller]
+        if not recs:
+            raise CampaignArgError("controller", f"run {index} has no {controller} record")
+    elif len(recs) > 1:
+        raise CampaignArgError("controller", f"run {index} ran with "
+                        f"{', '.join(r['controller'] for r in recs)}; choose one")
+    rec = recs[0]
+    task = Task(index=rec["index"], seed=rec["seed"], controller=rec["controller"],
+                params=rec["params"])
+    t0 = time.perf_counter()
+    res = run_task(spec, task, video=video)
+    return rec, res, record_of(task, res, time.perf_counter() - t0)

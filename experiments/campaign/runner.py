@@ -1,0 +1,109 @@
+"""The worker side of a campaign: one run of a task (its scenario, profile and plan from the
+spec and the task's parameters), its record, and a batch of runs (the executors' unit of
+work). Plans and specs are cached per process, keyed by everything they depend on."""
+
+from __future__ import annotations
+
+import functools
+import json
+import platform
+import time
+from importlib import metadata
+
+from experiments.campaign.params import apply_params, base_of
+from experiments.campaign.records import RecordStatus, Task
+from experiments.campaign.spec import CampaignSpec, spec_from_stored_dict
+from experiments.io import json_safe
+from models import Scenario
+from planner import PlannerError
+from planner.planners import plan_with
+from sim import VerdictLabel, track
+
+
+@functools.lru_cache(maxsize=32)
+def cached_plan(scenario: Scenario, seed: int, planner: str = "paper"):
+    return plan_with(scenario, planner, seed=seed)
+
+
+@functools.lru_cache(maxsize=1)
+def provenance() -> dict[str, str]:
+    """Versions and machine of the process that ran a record."""
+    def version(pkg: str) -> str:
+        try:
+            return metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            return "not installed"
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            cpu = next((ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name")),
+                       cpu)
+    except OSError:
+        pass
+    return {"parksuite": version("parksuite"), "mujoco": version("mujoco"),
+            "numpy": version("numpy"), "osqp": version("osqp"),
+            "python": platform.python_version(), "cpu": cpu}
+
+
+def run_task(spec: CampaignSpec, task: Task, *, video: str | None = None):
+    """Run one task ``{index, seed, controller, params}``: the :class:`sim.RunResult`."""
+    sc0, prof0 = base_of(spec.scenario, spec.errors)
+    sc, profile, offset = apply_params(sc0, prof0, task["params"])
+    pr = cached_plan(sc, spec.seed, spec.planner)
+    options = {"video": video, "seed": task["seed"]} if video else None
+    return track(sc, task["controller"], sim=spec.sim, plan_result=pr, errors=profile,
+                 seed=task["seed"], compensate_latency=spec.compensate_latency or None,
+                 start_offset=offset, plant_options=options)
+
+
+def record_of(task: Task, result, wall_s: float) -> dict:
+    """The run's record (JSON-safe)."""
+    d = result.to_dict()
+    metrics = {k: v for k, v in result.metrics.items()
+               if isinstance(v, int | float) and not isinstance(v, bool)}
+    out = {**task, "status": d["status"], "reason": d["reason"],
+           "verdict": d["verdict"], "margin": d["margin"], "criteria": d["criteria"],
+           "metrics": metrics, "wall_s": wall_s, "provenance": provenance()}
+    if d.get("traceback"):  # a controller plugin that raised: its traceback, for the record
+        out["traceback"] = d["traceback"]
+    return json_safe(out)
+
+
+def failed_record(task: Task, status: RecordStatus, reason: str, wall_s: float) -> dict:
+    return json_safe({**task, "status": status, "reason": reason, "verdict": VerdictLabel.FAIL,
+                   "margin": None, "criteria": [], "metrics": {}, "wall_s": wall_s,
+                   "provenance": provenance()})
+
+
+def run_batch(spec_dict: dict, tasks: list[dict]) -> list[dict]:
+    """Run ``tasks`` in this process (the executors' unit of work). A run that raises is a
+    failed record with the reason; it is not retried."""
+    spec = spec_from_stored(spec_dict)
+    out = []
+    for task in tasks:
+        t0 = time.perf_counter()
+        try:
+            res = run_task(spec, task)
+            out.append(record_of(task, res, time.perf_counter() - t0))
+        except PlannerError as exc:
+            out.append(failed_record(task, RecordStatus.NO_PLAN, str(exc),
+                                     time.perf_counter() - t0))
+        except Exception as exc:  # noqa: BLE001 - a crashing run is data, not a crash
+            out.append(failed_record(task, RecordStatus.ERROR, f"{type(exc).__name__}: {exc}",
+                                      time.perf_counter() - t0))
+    return out
+
+
+def lost_batch(tasks: list[dict], reason: str) -> list[dict]:
+    """Records for runs whose worker died on every retry."""
+    return [failed_record(t, RecordStatus.ERROR, reason, 0.0) for t in tasks]
+
+
+@functools.lru_cache(maxsize=8)
+def _spec_cached(key: str) -> CampaignSpec:
+    return spec_from_stored_dict(json.loads(key))
+
+
+def spec_from_stored(d: dict) -> CampaignSpec:
+    return _spec_cached(json.dumps(d, sort_keys=True))
