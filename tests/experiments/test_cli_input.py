@@ -12,7 +12,7 @@ from experiments.cli import main
 UNWRITABLE = "/proc/parksuite-forbidden"  # /proc refuses new entries, even to root
 
 # the example plugin by absolute path (each case runs in a temporary folder)
-STANLEY = f"{Path(__file__).resolve().parent.parent / 'examples' / 'stanley.py'}:Stanley"
+STANLEY = f"{Path(__file__).resolve().parents[2] / 'examples' / 'stanley.py'}:Stanley"
 CASES = [
     # plan
     (["plan", "--seed", "-1"], "--seed"),

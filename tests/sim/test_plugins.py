@@ -17,8 +17,8 @@ from planner.plugin_loader import PluginSpecError
 from sim import Status, track
 
 STANLEY = "examples/stanley.py:Stanley"
-FAULTS = "tests/plugin_faults.py"
-PLANNERS = "tests/plugin_planners.py"
+FAULTS = "tests/plugins/faults.py"
+PLANNERS = "tests/plugins/planners.py"
 
 
 def _fake_entry_points(monkeypatch, group: str, **eps: str) -> None:
@@ -76,6 +76,7 @@ def test_stanley_parks_with_verdict_pass(name, sim):
     assert res.metrics["max_lateral_error_m"] < 0.03
 
 
+@pytest.mark.slow
 def test_stanley_tracks_forward_segments_too():
     """A plan with a forward segment (start behind the slot): the front-axle law in use."""
     res = track(get_scenario("paper-behind"), STANLEY)
@@ -224,7 +225,7 @@ def test_the_readmes_minimal_plugin_runs_as_written(tmp_path):
     """The README's complete minimal example, copied out of the README, parks the paper car."""
     from pathlib import Path
 
-    text = (Path(__file__).parent.parent / "README.md").read_text()
+    text = (Path(__file__).resolve().parents[2] / "README.md").read_text()
     block = next(b.split("\n", 1)[1] for b in text.split("```python")[1:]
                  if "class ShortPreview" in b).split("```")[0]
     (tmp_path / "mine.py").write_text(block)

@@ -57,6 +57,7 @@ def _smoothstep(start, goal, x):
             dy / h**2 * 60 * s * (1 - s) * (1 - 2 * s))
 
 
+@pytest.mark.slow
 def test_planner_stage_numbers_match_the_closed_form_quintic(quick):
     """Fig. 5's curvatures and the 8.15 m quintic's coefficients against the closed-form
     quintic (not the code's 6x6 solve), and each start's verdict against the car's own limit
@@ -86,6 +87,7 @@ def test_planner_stage_numbers_match_the_closed_form_quintic(quick):
     assert not res["fig5"]["8.15,3.60"]["breaks_limit"]
 
 
+@pytest.mark.slow
 def test_front_overhang_threshold_is_where_the_start_stops_clearing(quick):
     """The vehicle stage's bisection result is a real boundary: 1 mm shorter, the 8.41 m start
     plans collision-free; 1 mm longer, it does not."""
@@ -117,6 +119,7 @@ def _md_table(text: str, title: str) -> list[list[str]]:
     return rows
 
 
+@pytest.mark.slow
 def test_table2_in_the_report_is_what_the_runs_measured(quick):
     """Report Table 2 read back from report.md equals the results to the printed digits, and
     its (46, 9) row is the tracking stage's own MPC run (two code paths, one run)."""
@@ -132,6 +135,7 @@ def test_table2_in_the_report_is_what_the_runs_measured(quick):
     assert row46["total_lateral_error_m"] == res["mpc"]["total_lateral_error_m"]
 
 
+@pytest.mark.slow
 @pytest.mark.mujoco
 def test_videos_hold_the_frames_the_runs_lasted(quick):
     """Each top-view video decodes to the frame count the results give, which is the run's
@@ -150,6 +154,7 @@ def test_videos_hold_the_frames_the_runs_lasted(quick):
         assert abs(frames - (math.floor(duration * vid["fps"]) + 1)) <= 1, stage
 
 
+@pytest.mark.slow
 def test_apollo_kit_is_the_briefs_car(quick):
     """The scaled scenario is the Apollo kit of the brief: a 1.43 x 0.89 m car."""
     kit = json.loads((quick / "results.json").read_text())["apollo_kit"]["vehicle"]
@@ -237,6 +242,7 @@ def test_only_reruns_just_those_stages_and_keeps_the_rest(quick, tmp_path, monke
         Validation(tmp_path / "empty", quick=True, video=False, stages=["vehicle"])
 
 
+@pytest.mark.slow
 @pytest.mark.browser
 def test_report_html_opens_in_a_real_browser(quick):
     """report.html of the quick run in headless Chromium (Debian's chromium and

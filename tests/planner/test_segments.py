@@ -31,6 +31,7 @@ def plans():
     return {name: plan(get_scenario(name)) for name in ("paper", "paper-far", "paper-behind")}
 
 
+@pytest.mark.slow  # the module's plans fixture plans the approach (7 s)
 def test_a_start_in_the_window_is_the_papers_one_segment(plans):
     pr = plans["paper"]
     assert len(pr.path_segments) == 1 and pr.approach is None
@@ -39,6 +40,7 @@ def test_a_start_in_the_window_is_the_papers_one_segment(plans):
     assert pr.gear_changes == 1
 
 
+@pytest.mark.slow  # the module's plans fixture plans the approach (7 s)
 def test_past_the_window_is_one_reverse_segment(plans):
     pr = plans["paper-far"]
     assert pr.feasible and pr.approach.manoeuvre == "reverse"
@@ -49,6 +51,7 @@ def test_past_the_window_is_one_reverse_segment(plans):
     assert pr.approach.target[0] == pytest.approx(0.5 * (lo + hi), abs=0.5 * (hi - lo) / 8 + 1e-9)
 
 
+@pytest.mark.slow  # the module's plans fixture plans the approach (7 s)
 def test_behind_the_window_is_forward_then_reverse(plans):
     pr = plans["paper-behind"]
     assert pr.feasible and pr.approach.manoeuvre == "forward"
@@ -57,6 +60,7 @@ def test_behind_the_window_is_forward_then_reverse(plans):
     assert pr.gear_changes == 1
 
 
+@pytest.mark.slow  # the module's plans fixture plans the approach (7 s)
 @pytest.mark.parametrize("name", ["paper-far", "paper-behind"])
 def test_joints_are_continuous_and_curvature_within_a_segment(plans, name):
     pr = plans[name]
@@ -78,6 +82,7 @@ def test_joints_are_continuous_and_curvature_within_a_segment(plans, name):
         segs[-1].path.x[-1] == pytest.approx(pr.goal[0])
 
 
+@pytest.mark.slow  # the module's plans fixture plans the approach (7 s)
 @pytest.mark.parametrize("name", ["paper-far", "paper-behind"])
 def test_outline_is_collision_free_by_brute_force(plans, name):
     pr = plans[name]
@@ -91,6 +96,7 @@ def test_outline_is_collision_free_by_brute_force(plans, name):
                 assert not overlaps, (name, i, box.name)
 
 
+@pytest.mark.slow  # the module's plans fixture plans the approach (7 s)
 @pytest.mark.mujoco
 @pytest.mark.parametrize("sim", ["kinematic", "mujoco"])
 @pytest.mark.parametrize("ctrl", ["mpc", "pp"])

@@ -16,7 +16,10 @@ def test_derived_goal_of_paper_matches_paper():
     assert sc.goal == pytest.approx((1.20, 1.48), abs=0.01)
 
 
-@pytest.mark.parametrize("name", builtin_names())
+# the stops outside the window plan an approach too (seconds each): the slow lane
+@pytest.mark.parametrize("name", [
+    pytest.param(n, marks=pytest.mark.slow) if n.endswith(("-far", "-behind")) else n
+    for n in builtin_names()])
 def test_builtins_are_valid(name):
     sc = load_scenario(name)
     v, s = sc.vehicle, sc.slot
