@@ -217,8 +217,8 @@ def make_executor(kind: str, workers: int | None = None, address: str | None = N
                   ) -> Executor:
     if kind == "local":
         if address is not None:
-            raise ValueError("--address: only with --executor ray")
+            raise ValueError("address: joins a Ray cluster; only with the ray executor")
         return LocalExecutor(workers)
     if kind == "ray":
         return RayExecutor(workers, address)
-    raise ValueError(f"--executor: unknown {kind!r}; use local or ray")
+    raise ValueError(f"kind: unknown executor {kind!r}; use local or ray")

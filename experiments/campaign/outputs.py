@@ -3,8 +3,6 @@ video."""
 
 from __future__ import annotations
 
-from sim import VerdictLabel
-
 import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -14,6 +12,7 @@ from experiments.campaign.records import JUNIT_FILE, SUMMARY_FILE
 from experiments.campaign.replay import replay
 from experiments.campaign.spec import CampaignSpec
 from experiments.io import write_atomic, write_json
+from sim import VerdictLabel
 
 
 def junit_xml(spec: CampaignSpec, records: list[dict]) -> str:

@@ -4,8 +4,6 @@ each parameter, the paired comparison of the controllers."""
 
 from __future__ import annotations
 
-from sim import VerdictLabel
-
 import math
 
 import numpy as np
@@ -17,6 +15,7 @@ from experiments.campaign.intervals import (
     wilson,
 )
 from experiments.campaign.spec import CampaignSpec
+from sim import VerdictLabel
 
 MAIN_METRICS = ("max_lateral_error_m", "measured_max_lateral_error_m", "final_position_error_m",
                 "final_yaw_rad", "min_clearance_swept_m", "duration_s")

@@ -8,13 +8,14 @@ import sys
 from pathlib import Path
 
 from experiments.cli.common import EXIT_NEGATIVE, EXIT_OK, add_scenario, scenario_from
+from models import builtin_names
 from models.mjcf import model_dir, write_model
 
 
 def cmd_view(args: argparse.Namespace) -> int:
 
     sc = scenario_from(args)
-    folder = model_dir(sc.name) if args.scenario in ("paper", "apollo-kit", "max-vehicle") \
+    folder = model_dir(sc.name) if args.scenario in builtin_names() \
         else Path(args.out or "results/model") / sc.name
     scene = write_model(sc, folder)
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
