@@ -15,6 +15,7 @@ import time
 import traceback
 
 from control.base import Command, Observation
+from sim.plugin_process import RemoteFault
 
 PLUGIN_ERROR = "plugin_error"
 DIVERGED = "diverged"
@@ -57,6 +58,19 @@ class GuardedController:
 
     def _fault(self, what: str, exc: BaseException, t: float | None) -> PluginFault:
         when = f"step {self.k}" + (f" (t = {t:.2f} s)" if t is not None else "")
+        if isinstance(exc, RemoteFault):  # the plugin ran in its own process
+            if exc.kind == "raised":
+                return PluginFault(PLUGIN_ERROR, f"controller {self.name} raised "
+                                   f"{exc.remote_type} in {what} at {when}: {exc}",
+                                   exc.remote_traceback)
+            if exc.kind == "wrong_type":
+                return PluginFault(PLUGIN_ERROR, f"controller {self.name} returned "
+                                   f"{exc.remote_type} at {when}; step() must return a "
+                                   "control.Command(steer, speed)")
+            if exc.kind == "timeout":
+                return PluginFault(PLUGIN_ERROR, f"controller {self.name} did not return from "
+                                   f"{what} at {when} within its wall budget; stopped")
+            return PluginFault(PLUGIN_ERROR, f"controller {self.name}: {exc} at {when}")
         return PluginFault(PLUGIN_ERROR, f"controller {self.name} raised "
                            f"{type(exc).__name__} in {what} at {when}: {exc}",
                            traceback.format_exc())
@@ -65,9 +79,13 @@ class GuardedController:
         self.k = 0
         if self.build_error is not None:
             exc = self.build_error
-            raise PluginFault(PLUGIN_ERROR, f"controller {self.name} raised "
-                              f"{type(exc).__name__} when built: {exc}",
-                              "".join(traceback.format_exception(exc)))
+            if isinstance(exc, RemoteFault) and exc.kind != "raised":
+                raise PluginFault(PLUGIN_ERROR, f"controller {self.name}: {exc} when built")
+            name = exc.remote_type if isinstance(exc, RemoteFault) else type(exc).__name__
+            tb = (exc.remote_traceback if isinstance(exc, RemoteFault)
+                  else "".join(traceback.format_exception(exc)))
+            raise PluginFault(PLUGIN_ERROR, f"controller {self.name} raised {name} when "
+                              f"built: {exc}", tb)
         try:
             self.tracker.reset()
         except Exception as exc:

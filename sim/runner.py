@@ -20,6 +20,7 @@ from sim.errors import ErrorProfile
 from sim.kinematic import KinematicPlant
 from sim.loop import LoopLimits, RunResult, Status, run_closed_loop
 from sim.plugin_guard import GuardedController
+from sim.plugin_process import PluginProcess, RemoteFault
 from sim.sensors import Sensing
 from sim.sweep import sweep_bound
 from sim.verdict import RunFacts, Verdict, judge
@@ -189,12 +190,14 @@ def track(scenario: Scenario, controller: str | type = "mpc", *, sim: str = "kin
         else compensate_latency
     v = scenario.vehicle
     build_error = None
-    try:
+    if ref.source == "built-in":  # the built-ins' option checks are input errors
         ctrl = make_controller(ref, scenario, plan_result, options=opts)
-    except Exception as exc:
-        if ref.source == "built-in":  # the built-ins' option checks are input errors
-            raise
-        ctrl, build_error = None, exc
+    else:  # a plugin runs in a process of its own (sim.plugin_process)
+        try:
+            ctrl = PluginProcess(lambda: make_controller(ref, scenario, plan_result,
+                                                         options=opts), step_budget_s)
+        except RemoteFault as exc:
+            ctrl, build_error = None, exc
     cfg = getattr(ctrl, "cfg", None)
     if ctrl is not None and comp and errors.actuation.latency_s > 0:
         ctrl = LatencyCompensated(ctrl, latency_s=errors.actuation.latency_s,
@@ -225,9 +228,15 @@ def track(scenario: Scenario, controller: str | type = "mpc", *, sim: str = "kin
     actuators = None if errors.actuates_exactly else Actuators(plant, errors.actuation)
     limits = LoopLimits.for_vehicle(v)
     wall = time.perf_counter()
-    result = run_closed_loop(plant, guarded, make_reference(scenario, plan_result),
-                             goal=plan_result.goal, dt=CONTROL_DT_S, limits=limits,
-                             sensing=sensing, actuators=actuators)
+    try:
+        result = run_closed_loop(plant, guarded, make_reference(scenario, plan_result),
+                                 goal=plan_result.goal, dt=CONTROL_DT_S, limits=limits,
+                                 sensing=sensing, actuators=actuators)
+    finally:
+        if isinstance(ctrl, PluginProcess):
+            ctrl.close()
+        elif isinstance(getattr(ctrl, "tracker", None), PluginProcess):
+            ctrl.tracker.close()  # latency compensation around a plugin
     wall = time.perf_counter() - wall
     takes = option_names(ref.cls)
     info = {"controller": ref.name, "sim": sim, "scenario": scenario.name,

@@ -154,7 +154,7 @@ class Chatty(PP):
     """Prints on stdout at every step (and through the C library once)."""
 
     def step(self, obs):
-        print("chatty plugin says hello")
+        print("chatty plugin says hello")  # noqa: T201 - the fault under test
         return super().step(obs)
 
 
