@@ -30,6 +30,7 @@ from planner import PlannerError, StartOutcome, plan, start_cell
 from sim import VerdictLabel, track
 
 OUTCOMES = tuple(StartOutcome)
+MAX_MAP_CELLS = 1_000_000  # cells a map may have (each a plan: 0.01-1 s)
 
 
 @dataclass(frozen=True)
@@ -119,6 +120,10 @@ def start_map(scenario: str, xs: Axis, ys: Axis, yaws: Axis | None = None, *,
     """The map as a dict: axes, and per cell its outcome (and verdict with ``track``);
     ``on_cells(n)`` after each batch of n cells (for progress)."""
     sc = load_scenario(scenario)
+    n_cells = xs.n * ys.n * (yaws.n if yaws else 1)
+    if n_cells > MAX_MAP_CELLS:
+        raise ValueError(f"xs, ys, yaws: {n_cells:,} cells is over the limit of "
+                         f"{MAX_MAP_CELLS:,}")
     yaw_vals = yaws.values if yaws else [0.0]
     cells = [MapPoint(k, x, y, yaw) for k, (yaw, y, x) in enumerate(
         (yaw, y, x) for yaw in yaw_vals for y in ys.values for x in xs.values)]

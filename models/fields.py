@@ -4,6 +4,7 @@ raises :class:`models.ScenarioError` (or the subclass given) naming the field an
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterable
 from typing import Any
 
@@ -44,6 +45,19 @@ def text(key: str, value: Any, *, error: type[ScenarioError] = ScenarioError) ->
     """``value``, which must be a string."""
     if not isinstance(value, str):
         raise error(key, f"must be a string, got {value!r}")
+    return value
+
+
+NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,63}")
+
+
+def name(key: str, value: Any, *, error: type[ScenarioError] = ScenarioError) -> str:
+    """A name that becomes part of file paths and of the MJCF: 1-64 letters, digits, ``.``,
+    ``_`` or ``-``, starting with a letter or digit (no ``/``, quote or space to escape)."""
+    value = text(key, value, error=error)
+    if not NAME_RE.fullmatch(value):
+        raise error(key, f"{value!r} is not a plain name; use 1-64 letters, digits, '.', '_' "
+                    "or '-', starting with a letter or digit")
     return value
 
 

@@ -9,7 +9,7 @@ from typing import Any
 
 from models.builtin_scenarios import BUILTINS, get_scenario
 from models.criteria import CriteriaError, criteria_from_dict
-from models.fields import flag, number, point
+from models.fields import NAME_RE, flag, name, number, point
 from models.scenario import Margins, Scenario, ScenarioError, Slot, Vehicle, validate
 from models.toml_file import read_toml
 
@@ -68,11 +68,10 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
     sc = get_scenario(data["base"])
     changes: dict[str, Any] = _section_changes(sc, data)
     if "name" in data:
-        if not isinstance(data["name"], str):
-            raise ScenarioError("name", f"must be a string, got {data['name']!r}")
-        changes["name"] = data["name"]
+        changes["name"] = name("name", data["name"])
     else:
-        changes["name"] = Path(source).stem if source != "<dict>" else sc.name
+        stem = Path(source).stem if source != "<dict>" else sc.name
+        changes["name"] = stem if NAME_RE.fullmatch(stem) else "scenario"
     if "speed" in data:
         changes["speed"] = number("speed", data["speed"])
     if "start_yaw" in data:

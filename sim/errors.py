@@ -154,9 +154,17 @@ class ErrorProfile:
         return {"name": self.name, **{s: dataclasses.asdict(getattr(self, s)) for s in SECTIONS}}
 
 
+MAX_MAGNITUDE = 1e6  # bound on any magnitude, in its own unit (beyond it squares overflow)
+
+
 def _number(key: str, value: Any) -> float:
-    """A profile magnitude: finite, and >= 0 unless ``key`` is signed (:data:`SIGNED`)."""
-    return number(key, value, finite=True, nonneg=key not in SIGNED)
+    """A profile magnitude: finite, at most ``MAX_MAGNITUDE`` in size, and >= 0 unless ``key``
+    is signed (:data:`SIGNED`)."""
+    value = number(key, value, finite=True, nonneg=key not in SIGNED)
+    if abs(value) > MAX_MAGNITUDE:
+        raise ScenarioError(key, f"{value!r} is beyond any physical error; give at most "
+                            f"{MAX_MAGNITUDE:g} in the key's unit")
+    return value
 
 
 def _check(profile: ErrorProfile) -> ErrorProfile:

@@ -33,6 +33,9 @@ STATE_METRICS = ("max_lateral_error_m", "mean_lateral_error_m", "final_lateral_e
                  "final_yaw_rad", "final_position_error_m", "J2", "J3")
 
 
+MAX_SIM_S = 600.0  # simulated time cap of every run, s (the longest built-in manoeuvre: ~60 s)
+
+
 @dataclass(frozen=True)
 class LoopLimits:
     """Thresholds that end a run, scaled with the car (rules given for the 4.30 m paper car,
@@ -41,17 +44,20 @@ class LoopLimits:
     - ``diverge_lateral_m``: a lateral error beyond it ends the run as ``diverged`` (1.5 m,
       about a third of the car's length);
     - ``stop_speed_m_s``: |v| below it counts as stopped (0.02 m/s);
-    - ``end_tolerance_m``: within it of the path's end counts as at the end (0.01 m).
+    - ``end_tolerance_m``: within it of the path's end counts as at the end (0.01 m);
+    - ``max_sim_s``: simulated time no run exceeds, whatever its reference's duration (a speed
+      profile from a near-zero acceleration limit lasts for ever), s.
     """
 
     diverge_lateral_m: float = 1.5
     stop_speed_m_s: float = 0.02
     end_tolerance_m: float = 0.01
+    max_sim_s: float = MAX_SIM_S
 
     @classmethod
     def for_vehicle(cls, vehicle: Vehicle) -> LoopLimits:
         k = length_scale(vehicle.length)
-        return cls(1.5 * k, 0.02 * k, 0.01 * k)
+        return cls(1.5 * k, 0.02 * k, 0.01 * k, MAX_SIM_S)
 
 
 class Status(enum.Enum):
@@ -128,6 +134,8 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
     limits = limits or LoopLimits()
     cusps = len(reference.refs) - 1 if getattr(reference, "is_segmented", False) else 0
     timeout = timeout if timeout is not None else reference.duration + 15.0 + 5.0 * cusps
+    if not timeout <= limits.max_sim_s:  # a huge or non-finite duration
+        timeout = limits.max_sim_s
     rows: list[list] = []  # one record per step, in the order of SERIES_KEYS
     extras: list[tuple] = []  # plant.extra() per step, in the order of plant.extra_keys
     measured: list[tuple] = []  # per step, in the order of MEASURED_KEYS (with sensing)
@@ -235,7 +243,8 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
         extra = np.array(extras, dtype=float).reshape(len(extras), len(plant.extra_keys))
         series.update({k: extra[:, i].copy() for i, k in enumerate(plant.extra_keys)})
     if sensing is not None:
-        mt = np.array(measured, dtype=float).reshape(len(rows), len(MEASURED_KEYS))
+        # a step that ended the run (a controller fault) was sensed but never recorded
+        mt = np.array(measured[:len(rows)], dtype=float).reshape(len(rows), len(MEASURED_KEYS))
         series.update({k: mt[:, i].copy() for i, k in enumerate(MEASURED_KEYS)})
     metrics = compute_metrics(series, goal, dt)
     metrics.update(measured_metrics(series, goal, dt, metrics))

@@ -7,9 +7,14 @@ is the same whatever the executor, the worker count, the order of completion or 
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import functools
+import hashlib
+import itertools
 import json
 import math
+import os
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -17,15 +22,21 @@ from pathlib import Path
 
 from experiments.campaign.outputs import write_outputs
 from experiments.campaign.records import (
+    INPUTS_FILE,
     JUNIT_FILE,
+    LOCK_FILE,
     RUNS_FILE,
     SPEC_FILE,
     SUMMARY_FILE,
     Appender,
+    BadLine,
     FolderError,
     RunRecord,
     Task,
     read_records,
+    refuse_links,
+    rewrite_records,
+    scan_records,
     truncate_torn,
 )
 from experiments.campaign.runner import lost_batch, run_batch
@@ -54,12 +65,19 @@ class CampaignResult:
     summary: dict
     stopped: str | None  # why it stopped before every run was done, or None
     ran: int  # runs this call made (the rest were on disk already)
+    dropped: tuple[str, ...] = ()  # lines of runs.jsonl that were not records (done again)
+
+
+def iter_tasks(spec: CampaignSpec) -> Iterator[Task]:
+    """Every run of the campaign in order, made as asked for: sample i with each controller."""
+    for i, p in enumerate(spec.iter_samples()):
+        for c in spec.controllers:
+            yield Task(index=i, seed=spec.run_seed(i), controller=c, params=p)
 
 
 def tasks_of(spec: CampaignSpec) -> list[Task]:
-    """Every run of the campaign in order: parameter sample i with each controller."""
-    return [Task(index=i, seed=spec.run_seed(i), controller=c, params=p)
-            for i, p in enumerate(spec.samples()) for c in spec.controllers]
+    """Every run of the campaign in order (a list: for small campaigns and tests)."""
+    return list(iter_tasks(spec))
 
 
 def batch_size(n_tasks: int, workers: int, sim: str) -> int:
@@ -69,30 +87,82 @@ def batch_size(n_tasks: int, workers: int, sim: str) -> int:
     return max(1, min(cap, math.ceil(n_tasks / (4 * max(workers, 1)))))
 
 
-def prepare_folder(spec: CampaignSpec, out: Path, *, force: bool = False) -> list[RunRecord]:
-    """``out`` made ready for ``spec``: created, its stored spec checked (another campaign's
-    folder is refused unless ``force``, which starts over), a torn last line cut; the records
-    already there."""
-    if out.exists() and not out.is_dir():
-        raise FolderError(f"{out} is a file; give a folder")
-    out.mkdir(parents=True, exist_ok=True)
-    stored = spec.to_dict()
-    spec_path, runs_path = out / SPEC_FILE, out / RUNS_FILE
+def input_files(spec: CampaignSpec) -> list[str]:
+    """The files the campaign reads besides its spec: a scenario or profile file, plugin
+    files (``FILE.py:ATTR``)."""
+    files = [v for v in (spec.scenario, spec.errors) if isinstance(v, str) and
+             v.endswith(".toml")]
+    files += [c.rpartition(":")[0] for c in (*spec.controllers, spec.planner)
+              if c.rpartition(":")[0].endswith(".py")]
+    return files
+
+
+def fingerprints(spec: CampaignSpec) -> dict[str, str]:
+    """SHA-256 of each of :func:`input_files` (``missing`` for a file that is gone)."""
+    out = {}
+    for f in input_files(spec):
+        try:
+            out[f] = hashlib.sha256(Path(f).read_bytes()).hexdigest()
+        except OSError:
+            out[f] = "missing"
+    return out
+
+
+@contextlib.contextmanager
+def folder_lock(out: Path) -> Iterator[None]:
+    """Hold ``out/.lock`` while a sweep writes the folder; a second sweep on it is refused."""
+    fd = os.open(out / LOCK_FILE, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise FolderError(f"{out} is being written by another sweep (its lock is held); "
+                              "wait for it or give another folder") from None
+        yield
+    finally:
+        os.close(fd)
+
+
+def prepare_folder(spec: CampaignSpec, out: Path, *, force: bool = False
+                   ) -> tuple[list[RunRecord], list[BadLine]]:
+    """``out`` made ready for ``spec`` (call it holding :func:`folder_lock`): its stored spec
+    and input fingerprints checked (another campaign's folder, records without a spec, or an
+    input file changed since the records were made are refused unless ``force``, which starts
+    over), a torn last line cut, bad and duplicate lines dropped (their runs are done again);
+    the records already there and the lines dropped."""
+    stored, prints = spec.to_dict(), fingerprints(spec)
+    spec_path, runs_path, inputs_path = out / SPEC_FILE, out / RUNS_FILE, out / INPUTS_FILE
+    why = None
     if spec_path.exists():
         try:
             old = json.loads(spec_path.read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError):
+        except (OSError, json.JSONDecodeError, UnicodeDecodeError):
             old = None
         if old != stored:
-            if not force:
-                key = _spec_diff(old or {}, stored) or "spec"
-                raise FolderError(f"{out} holds a different campaign (its {key} differs); "
-                                  "give another folder, or force to start it over")
-            for f in (runs_path, out / SUMMARY_FILE, out / JUNIT_FILE):
-                f.unlink(missing_ok=True)
+            why = f"holds a different campaign (its {_spec_diff(old or {}, stored) or 'spec'} " \
+                  "differs)"
+        elif inputs_path.exists():
+            try:
+                before = json.loads(inputs_path.read_text(encoding="utf-8"))
+            except (OSError, json.JSONDecodeError, UnicodeDecodeError):
+                before = {}
+            changed = [f for f in prints if before.get(f) != prints[f]]
+            if changed:
+                why = f"holds runs made with another version of {changed[0]} (it changed since)"
+    elif runs_path.exists() and runs_path.stat().st_size:
+        why = f"holds runs but no {SPEC_FILE} (whose runs they are is not known)"
+    if why is not None:
+        if not force:
+            raise FolderError(f"{out} {why}; give another folder, or force to start it over")
+        for f in (runs_path, out / SUMMARY_FILE, out / JUNIT_FILE):
+            f.unlink(missing_ok=True)
     write_json(spec_path, stored)
+    write_json(inputs_path, prints)
     truncate_torn(runs_path)
-    return read_records(runs_path)
+    records, bad = scan_records(runs_path, controllers=spec.controllers, runs=spec.runs)
+    if bad:
+        rewrite_records(runs_path, records)
+    return records, bad
 
 
 def run_campaign(spec: CampaignSpec, out: str | Path, *, executor: Executor | None = None,
@@ -101,26 +171,37 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, executor: Executor | No
     """Run (or resume) ``spec`` into the folder ``out``; :class:`FolderError` when ``out`` is
     a file or holds another campaign (unless ``force``)."""
     out = Path(out)
-    existing = prepare_folder(spec, out, force=force)
+    refuse_links(out, (SPEC_FILE, RUNS_FILE, SUMMARY_FILE, JUNIT_FILE, INPUTS_FILE, LOCK_FILE))
+    if out.exists() and not out.is_dir():
+        raise FolderError(f"{out} is a file; give a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    with folder_lock(out):
+        return _run(spec, out, executor, force, on_record, videos)
+
+
+def _run(spec: CampaignSpec, out: Path, executor: Executor | None, force: bool,
+         on_record: Callable[[RunRecord], None] | None, videos: int) -> CampaignResult:
+    existing, bad = prepare_folder(spec, out, force=force)
     done = {(r["index"], r["controller"]) for r in existing}
     failures = sum(1 for r in existing if r["verdict"] != VerdictLabel.PASS)
-    todo = [t for t in tasks_of(spec) if (t["index"], t["controller"]) not in done]
+    todo = (t for t in iter_tasks(spec) if (t["index"], t["controller"]) not in done)
+    n_todo = spec.runs * len(spec.controllers) - len(done)
     own = executor is None
     executor = executor or LocalExecutor()
-    size = batch_size(len(todo), executor.workers, spec.sim)
+    size = batch_size(n_todo, executor.workers, spec.sim)
     stopped: str | None = None
     t_start = time.monotonic()
 
     def batches() -> Iterator[list[Task]]:
         nonlocal stopped
-        for k in range(0, len(todo), size):
+        while batch := list(itertools.islice(todo, size)):
             if spec.wall_s and time.monotonic() - t_start > spec.wall_s:
                 stopped = f"wall time {spec.wall_s:g} s reached"
                 return
             if spec.max_failures and failures >= spec.max_failures:
                 stopped = f"{spec.max_failures} failures reached"
                 return
-            yield todo[k:k + size]
+            yield batch
 
     appender = Appender(out / RUNS_FILE)
     ran = 0
@@ -140,4 +221,4 @@ def run_campaign(spec: CampaignSpec, out: str | Path, *, executor: Executor | No
     records = read_records(out / RUNS_FILE)
     summary = summarise(spec, records, stopped=stopped)
     write_outputs(spec, records, summary, out, videos=videos)
-    return CampaignResult(out, summary, stopped, ran)
+    return CampaignResult(out, summary, stopped, ran, tuple(str(b) for b in bad))

@@ -7,13 +7,17 @@ from __future__ import annotations
 import enum
 import json
 import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypedDict
 
+from experiments.io import write_atomic
 from sim import Status
 
 RUNS_FILE, SPEC_FILE, SUMMARY_FILE, JUNIT_FILE = ("runs.jsonl", "spec.json", "summary.json",
                                                   "junit.xml")
+INPUTS_FILE = "inputs.json"  # SHA-256 of the files the spec names, checked on a resume
+LOCK_FILE = ".lock"  # held while a sweep writes the folder
 
 
 class FolderError(ValueError):
@@ -27,6 +31,14 @@ class CampaignArgError(ValueError):
     def __init__(self, argument: str, message: str) -> None:
         self.argument = argument
         super().__init__(message)
+
+
+def refuse_links(out: Path, names: tuple[str, ...]) -> None:
+    """:class:`FolderError` if ``out`` or any of its files ``names`` is a symbolic link."""
+    for p in (out, *(out / n for n in names)):
+        if p.is_symlink():
+            raise FolderError(f"{p} is a symbolic link; nothing is written through a link "
+                              "(give a plain folder)")
 
 
 class RecordStatus(enum.StrEnum):
@@ -67,20 +79,68 @@ class RunRecord(Task, total=False):
     traceback: str
 
 
-def read_records(path: Path) -> list[RunRecord]:
-    """The whole lines of ``runs.jsonl`` (a torn last line from a kill is left out)."""
+RECORD_KEYS = ("index", "seed", "controller", "params", "status", "verdict")  # every record
+
+
+@dataclass(frozen=True)
+class BadLine:
+    """A line of ``runs.jsonl`` that is not a record of the campaign (1-based ``line``)."""
+
+    line: int
+    why: str
+    duplicate: bool = False  # a second record of a run (the first is kept)
+
+    def __str__(self) -> str:
+        then = "the first record of the run is kept" if self.duplicate else \
+            "its run is done again"
+        return f"line {self.line}: {self.why}; dropped, {then}"
+
+
+def scan_records(path: Path, *, controllers: tuple[str, ...] | None = None,
+                 runs: int | None = None) -> tuple[list[RunRecord], list[BadLine]]:
+    """Every record of ``runs.jsonl`` once (the first of duplicates), and the lines that are
+    not records: not JSON, not an object with the record's keys, a run outside the campaign
+    (an index beyond ``runs``, a controller not in ``controllers``) or a duplicate. A torn last
+    line (a kill mid-write) is left out silently."""
     if not path.exists():
-        return []
-    out = []
+        return [], []
+    out: list[RunRecord] = []
+    bad: list[BadLine] = []
+    seen: set[tuple[int, str]] = set()
     with path.open("rb") as fh:
-        for line in fh:
+        for k, line in enumerate(fh, start=1):
             if not line.endswith(b"\n"):
-                break
+                break  # torn
             try:
-                out.append(json.loads(line))
-            except json.JSONDecodeError:
-                break
-    return out
+                rec = json.loads(line)
+            except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+                bad.append(BadLine(k, f"not JSON ({exc.msg if hasattr(exc, 'msg') else exc})"))
+                continue
+            if not isinstance(rec, dict) or any(key not in rec for key in RECORD_KEYS):
+                bad.append(BadLine(k, "not a run record (keys missing)"))
+                continue
+            key = (rec["index"], rec["controller"])
+            if not isinstance(rec["index"], int) or (runs is not None
+                                                     and not 0 <= rec["index"] < runs):
+                bad.append(BadLine(k, f"run index {rec['index']!r} is not in the campaign"))
+            elif controllers is not None and rec["controller"] not in controllers:
+                bad.append(BadLine(k, f"controller {rec['controller']!r} is not in the spec"))
+            elif key in seen:
+                bad.append(BadLine(k, f"run {key[0]} ({key[1]}) recorded twice", True))
+            else:
+                seen.add(key)
+                out.append(rec)
+    return out, bad
+
+
+def read_records(path: Path) -> list[RunRecord]:
+    """The records of ``runs.jsonl``, each run once (see :func:`scan_records`)."""
+    return scan_records(path)[0]
+
+
+def rewrite_records(path: Path, records: list[RunRecord]) -> None:
+    """``runs.jsonl`` with exactly ``records`` (atomically: a crash keeps the old file)."""
+    write_atomic(path, "".join(json.dumps(r, allow_nan=False) + "\n" for r in records))
 
 
 def truncate_torn(path: Path) -> None:
@@ -98,7 +158,12 @@ class Appender:
     """Append whole lines to ``runs.jsonl``: one ``os.write`` per line on an O_APPEND file."""
 
     def __init__(self, path: Path) -> None:
-        self.fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        try:  # never through a link (a runs.jsonl link would append outside the folder)
+            self.fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NOFOLLOW,
+                              0o644)
+        except OSError as exc:
+            raise FolderError(f"cannot append to {path} ({exc.strerror}); it must be a plain "
+                              "file, not a link") from None
 
     def write(self, record: dict) -> None:
         os.write(self.fd, (json.dumps(record, allow_nan=False) + "\n").encode())

@@ -55,8 +55,16 @@ def replay(out: str | Path, index: int, controller: str | None = None,
             raise CampaignArgError("controller", f"run {index} has no {controller} record")
     elif len(recs) > 1:
         raise CampaignArgError("controller", f"run {index} ran with "
-                        f"{', '.join(r['controller'] for r in recs)}; choose one")
+                               f"{', '.join(r['controller'] for r in recs)}; choose one")
     rec = recs[0]
+    if video is not None and spec.sim != "mujoco":
+        raise CampaignArgError("video", f"the campaign in {out} ran in the {spec.sim} loop; "
+                               "videos are rendered in MuJoCo (sim = \"mujoco\")")
+    if rec["controller"] not in spec.controllers:  # only the spec's own code is ever loaded
+        raise CampaignArgError("out", f"the record of run {index} names controller "
+                               f"{rec['controller']!r}, which the campaign's spec does not "
+                               f"run ({', '.join(spec.controllers)}); the record is not "
+                               "trusted")
     task = Task(index=rec["index"], seed=rec["seed"], controller=rec["controller"],
                 params=rec["params"])
     t0 = time.perf_counter()

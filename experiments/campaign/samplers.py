@@ -52,19 +52,22 @@ class RandomSampler:
 
 
 class HaltonSampler:
-    """Scrambled Halton points (scipy), seeded by the root seed; the sequence is drawn once
-    up to the largest index asked for, then kept."""
+    """Scrambled Halton points (scipy), seeded by the root seed, drawn in blocks of ``BLOCK``
+    (a block from the sequence's own position, so memory stays flat at any campaign size)."""
+
+    BLOCK = 4096  # points drawn at a time
 
     def __init__(self, params: Sequence[Dimension], seed: int) -> None:
         self.params, self.seed = tuple(params), seed
-        self._points = np.empty((0, len(self.params)))
+        self._start, self._points = 0, np.empty((0, len(self.params)))
 
     def point(self, index: int) -> dict[str, float]:
-        if index >= len(self._points):
-            n = max(index + 1, 2 * len(self._points))
-            self._points = qmc.Halton(len(self.params), scramble=True,
-                                      seed=self.seed).random(n)
-        row = self._points[index]
+        if not self._start <= index < self._start + len(self._points):
+            self._start = index - index % self.BLOCK
+            engine = qmc.Halton(len(self.params), scramble=True, seed=self.seed)
+            engine.fast_forward(self._start)
+            self._points = engine.random(self.BLOCK)
+        row = self._points[index - self._start]
         return {p.name: p.from_unit(float(x)) for p, x in zip(self.params, row, strict=True)}
 
 

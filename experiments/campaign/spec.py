@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -78,6 +79,7 @@ def _plugin(key: str, spec: str) -> str:
 
 
 SIMS = ("kinematic", "mujoco")
+MAX_RUNS = 10_000_000  # parameter samples a campaign may have (0.05-1 s a run: weeks)
 
 
 DISTS = {"uniform": ("low", "high"), "normal": ("mean", "sigma"),
@@ -174,11 +176,15 @@ class CampaignSpec:
         """Run ``index``'s parameters (the same as ``samples()[index]``)."""
         return self.new_sampler().point(index) if self.params else {}
 
+    def iter_samples(self, start: int = 0) -> Iterator[dict[str, float]]:
+        """Every run's parameters from index ``start`` on, drawn as they are asked for."""
+        sampler = self.new_sampler()
+        for i in range(start, self.runs):
+            yield sampler.point(i) if self.params else {}
+
     def samples(self) -> list[dict[str, float]]:
         """Every run's parameters, in index order."""
-        sampler = self.new_sampler()
-        return [sampler.point(i) for i in range(self.runs)] if self.params else \
-            [{} for _ in range(self.runs)]
+        return list(self.iter_samples())
 
 
 def _num(key: str, value: Any, *, positive: bool = False, nonneg: bool = False) -> float:
@@ -243,10 +249,8 @@ def spec_from_dict(data: dict[str, Any], source: str = "<dict>") -> CampaignSpec
     _known("", data, _TOP)
     kw: dict[str, Any] = {}
     if "name" in data:
-        if not isinstance(data["name"], str):
-            raise SpecError("name", f"must be a string, got {data['name']!r}")
-        kw["name"] = data["name"]
-    elif source != "<dict>":
+        kw["name"] = fields.name("name", data["name"], error=SpecError)
+    elif source != "<dict>" and fields.NAME_RE.fullmatch(Path(source).stem):
         kw["name"] = Path(source).stem
     if isinstance(data.get("errors"), dict):  # an inline profile
         kw["errors"] = data["errors"]
@@ -313,8 +317,13 @@ def spec_from_dict(data: dict[str, Any], source: str = "<dict>") -> CampaignSpec
 
 
 def check(spec: CampaignSpec) -> CampaignSpec:
-    """Refuse a spec whose scenario or profile does not load, or whose sampled parameters
-    leave their domain (tested at each parameter's extremes)."""
+    """Refuse a spec whose scenario or profile does not load, whose size is over
+    :data:`MAX_RUNS`, or whose sampled parameters leave their domain (tested at each
+    parameter's extremes)."""
+    if spec.runs > MAX_RUNS:
+        key = "sampler.n" if spec.sampler != "grid" or spec.n else "params"
+        raise SpecError(key, f"{spec.runs:,} parameter samples is over the limit of "
+                        f"{MAX_RUNS:,}; sample fewer (a rare-event method needs far fewer runs)")
     try:
         sc = load_scenario(spec.scenario)
     except ScenarioError as exc:

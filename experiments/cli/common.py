@@ -8,6 +8,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
@@ -145,11 +147,14 @@ def choice_list(option_name: str, text: str, allowed: tuple[str, ...], *,
 def out_dir(option_name: str, folder: str) -> Path:
     """``folder`` created (before any work is done), or a one-line error naming the option."""
     path = Path(folder)
+    if path.is_symlink():
+        raise InputError(f"{option_name}: {folder!r} is a symbolic link; give the folder it "
+                         "points to, or another (nothing is written through a link)")
     try:
         path.mkdir(parents=True, exist_ok=True)
-        probe = path / ".parksuite_write_probe"
-        probe.write_bytes(b"")
-        probe.unlink()
+        fd, probe = tempfile.mkstemp(prefix=".parksuite_write_probe.", dir=path)  # O_EXCL
+        os.close(fd)
+        os.unlink(probe)
     except OSError as exc:
         raise InputError(f"{option_name}: cannot write to {folder!r} ({exc.strerror}); choose "
                          "a writable folder") from None
@@ -165,6 +170,18 @@ def figure_path(option_name: str, path: str | None) -> None:
     if p.suffix.lower() not in FIGURE_SUFFIXES:
         raise InputError(f"{option_name}: expected a {'/'.join(FIGURE_SUFFIXES)} file, got "
                          f"{path!r}")
+    if p.is_dir():
+        raise InputError(f"{option_name}: {path!r} is a folder; give a file name in it")
+    out_dir(option_name, str(p.parent) if str(p.parent) else ".")
+
+
+def video_path(option_name: str, path: str | None) -> None:
+    """A ``FILE.mp4`` that can be written (checked before any work), or a one-line error."""
+    if path is None:
+        return
+    if not path.endswith(".mp4"):
+        raise InputError(f"{option_name}: expected a FILE.mp4 path, got {path!r}")
+    p = Path(path)
     if p.is_dir():
         raise InputError(f"{option_name}: {path!r} is a folder; give a file name in it")
     out_dir(option_name, str(p.parent) if str(p.parent) else ".")

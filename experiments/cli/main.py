@@ -7,8 +7,11 @@ negative (no feasible path, a run that collided or timed out), 2 bad input (one 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from typing import TextIO
 
 from experiments.cli import map as map_cmd
 from experiments.cli import (
@@ -40,12 +43,45 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+@contextlib.contextmanager
+def results_stream() -> Iterator[TextIO]:
+    """The stream for the command's own output; while it runs, everything else that writes to
+    stdout (a plugin's print, a library's or Ray's messages, at the Python and at the file
+    descriptor level) goes to stderr, so ``--json`` output is one object whatever ran."""
+    out = sys.stdout
+    try:
+        fd = out.fileno()
+    except (AttributeError, OSError, ValueError):  # a captured stream (tests): Python level only
+        fd = None
+    if fd is None:
+        sys.stdout = sys.stderr
+        try:
+            yield out
+        finally:
+            sys.stdout = out
+        return
+    out.flush()
+    saved = os.dup(fd)
+    os.dup2(sys.stderr.fileno(), fd)
+    stream = os.fdopen(os.dup(saved), "w", encoding="utf-8")
+    sys.stdout = sys.stderr
+    try:
+        yield stream
+    finally:
+        stream.flush()
+        stream.close()
+        sys.stdout = out
+        os.dup2(saved, fd)
+        os.close(saved)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     gl.configure()  # MUJOCO_GL must be chosen before anything imports mujoco
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
-        return args.func(args)
+        with results_stream() as args.stdout:
+            return args.func(args)
     except (InputError, ScenarioError, RenderError) as exc:
         sys.stderr.write(f"parksuite: error: {exc}\n")
         return EXIT_BAD_INPUT

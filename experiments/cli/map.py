@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 
 from experiments.cli.common import (
     EXIT_NEGATIVE,
@@ -24,7 +23,7 @@ from experiments.cli.common import (
 from experiments.cli.text import map_text
 from experiments.io import to_json
 from experiments.progress import Progress
-from experiments.startmap import Axis, default_axes, start_map, write_map
+from experiments.startmap import MAX_MAP_CELLS, Axis, default_axes, start_map, write_map
 from models import load_scenario
 
 
@@ -57,11 +56,14 @@ def cmd_map(args: argparse.Namespace) -> int:
     xs = parse_axis("--x", args.x) if args.x else dx
     ys = parse_axis("--y", args.y) if args.y else dy
     yaws = parse_axis("--yaw", args.yaw) if args.yaw else None
+    n_cells = xs.n * ys.n * (yaws.n if yaws else 1)
+    if n_cells > MAX_MAP_CELLS:
+        raise InputError(f"--x, --y, --yaw: {n_cells:,} cells is over the limit of "
+                         f"{MAX_MAP_CELLS:,}; use fewer values per axis")
     check_executor(args)
     out_dir("--out", args.out)
     executor = executor_from(args)
     try:
-        n_cells = xs.n * ys.n * (yaws.n if yaws else 1)
         with Progress("map", n_cells, unit="cell", quiet=args.quiet) as prog:
             result = start_map(args.scenario, xs, ys, yaws, track=args.track,
                                controller=args.controller, sim=args.sim, seed=args.seed,
@@ -70,9 +72,9 @@ def cmd_map(args: argparse.Namespace) -> int:
         executor.close()
     paths = write_map(result, args.out)
     if args.json:
-        sys.stdout.write(to_json(result) + "\n")
+        args.stdout.write(to_json(result) + "\n")
     else:
-        sys.stdout.write(map_text(result) + "".join(f"{k}: {v}\n" for k, v in paths.items()))
+        args.stdout.write(map_text(result) + "".join(f"{k}: {v}\n" for k, v in paths.items()))
     return EXIT_OK if result["counts"]["feasible"] else EXIT_NEGATIVE
 
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
 from experiments.cli.common import (
     EXIT_NEGATIVE,
@@ -101,7 +100,7 @@ def cmd_matrix(args: argparse.Namespace) -> int:
         executor.close()
     path = write_matrix(result, out)
     if args.json:
-        sys.stdout.write(to_json(result) + "\n")
+        args.stdout.write(to_json(result) + "\n")
     else:
-        sys.stdout.write(matrix_text(result) + f"matrix: {path}\n")
+        args.stdout.write(matrix_text(result) + f"matrix: {path}\n")
     return EXIT_OK if all(c["passed"] for c in result["cells"]) else EXIT_NEGATIVE

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
 from experiments.cli.common import (
     EXIT_NEGATIVE,
@@ -32,13 +31,13 @@ def cmd_plan(args: argparse.Namespace) -> int:
     except PlannerError as exc:  # no curve at all: a negative result, not bad input
         out = {"scenario": sc.name, "start": list(sc.start), "goal": list(sc.goal),
                "feasible": False, "reason": str(exc)}
-        sys.stdout.write(to_json(out) + "\n" if args.json else f"no path: {exc}\n")
+        args.stdout.write(to_json(out) + "\n" if args.json else f"no path: {exc}\n")
         return EXIT_NEGATIVE
     out = result.to_dict()
     if result.planner != "paper":
         if args.plot:
             out["plot"] = str(plot_plan(result, args.plot))
-        sys.stdout.write(to_json(out) + "\n" if args.json else search_summary(out))
+        args.stdout.write(to_json(out) + "\n" if args.json else search_summary(out))
         return EXIT_OK if result.feasible else EXIT_NEGATIVE
     if not args.json:
         out.pop("sa_history")
@@ -49,17 +48,17 @@ def cmd_plan(args: argparse.Namespace) -> int:
             out["start_x_range"] = {"feasible": False, "reason": str(exc),
                                     "scanned_x": list(scan_bounds(sc)), "start_y": sc.start[1]}
             if args.json:
-                sys.stdout.write(to_json({**out, "feasible": False,
+                args.stdout.write(to_json({**out, "feasible": False,
                                           "reason": f"start range: {exc}"}) + "\n")
             else:
-                sys.stdout.write(plan_summary(out))
+                args.stdout.write(plan_summary(out))
             return EXIT_NEGATIVE
     if args.plot:
         out["plot"] = str(plot_plan(result, args.plot))
     if args.json:
-        sys.stdout.write(to_json(out) + "\n")
+        args.stdout.write(to_json(out) + "\n")
     else:
-        sys.stdout.write(plan_summary(out))
+        args.stdout.write(plan_summary(out))
     return EXIT_OK if result.feasible else EXIT_NEGATIVE
 
 

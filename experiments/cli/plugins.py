@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
 from control.plugin import available_controllers
 from experiments.cli.common import EXIT_OK, add_json
@@ -19,14 +18,14 @@ def cmd_plugins(args: argparse.Namespace) -> int:
            "planners": [{"name": n, "source": src} for n, src in available_planners(PLANNERS)],
            "by_path": "FILE.py:ATTR or module:ATTR (see the README, Plugins)"}
     if args.json:
-        sys.stdout.write(to_json(out) + "\n")
+        args.stdout.write(to_json(out) + "\n")
         return EXIT_OK
     lines = []
     for kind in ("controllers", "planners"):
         lines.append(f"{kind}:")
         lines += [f"  {d['name']:<14} {d['source']}" for d in out[kind]]
     lines.append(f"any other: {out['by_path']}")
-    sys.stdout.write("\n".join(lines) + "\n")
+    args.stdout.write("\n".join(lines) + "\n")
     return EXIT_OK
 
 

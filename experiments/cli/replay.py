@@ -3,11 +3,17 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
 from experiments.campaign.records import CampaignArgError
 from experiments.campaign.replay import compare_records, replay
-from experiments.cli.common import EXIT_NEGATIVE, EXIT_OK, InputError, add_json, controller_spec
+from experiments.cli.common import (
+    EXIT_NEGATIVE,
+    EXIT_OK,
+    InputError,
+    add_json,
+    controller_spec,
+    video_path,
+)
 from experiments.cli.text import track_summary
 from experiments.io import to_json
 
@@ -16,19 +22,19 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
     if args.run < 0:
         raise InputError(f"--run: a run index is >= 0, got {args.run}")
-    if args.video and not args.video.endswith(".mp4"):
-        raise InputError(f"--video: expected a FILE.mp4 path, got {args.video!r}")
+    video_path("--video", args.video)
     try:
         stored, res, new = replay(args.dir, args.run, args.controller, video=args.video)
     except CampaignArgError as exc:
-        flag = {"out": "DIR", "index": "--run", "controller": "--controller"}[exc.argument]
+        flag = {"out": "DIR", "index": "--run", "controller": "--controller",
+                "video": "--video"}[exc.argument]
         raise InputError(f"{flag}: {exc}") from None
     diff = compare_records(stored, new)
     if args.json:
-        sys.stdout.write(to_json(res.to_dict()) + "\n")
+        args.stdout.write(to_json(res.to_dict()) + "\n")
     else:
-        sys.stdout.write(track_summary(res.to_dict()))
-        sys.stdout.write(f"replay of run {args.run} ({stored['controller']}): "
+        args.stdout.write(track_summary(res.to_dict()))
+        args.stdout.write(f"replay of run {args.run} ({stored['controller']}): "
                          + ("same as the record\n" if not diff else
                             f"DIFFERS from the record in {', '.join(diff)}\n"))
     return EXIT_OK if not diff else EXIT_NEGATIVE

@@ -89,10 +89,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                          .replace("or force", "or --force")) from None
     finally:
         executor.close()
+    for line in res.dropped:
+        sys.stderr.write(f"parksuite: {out / 'runs.jsonl'} {line}\n")
     if args.json:
-        sys.stdout.write(to_json(res.summary) + "\n")
+        args.stdout.write(to_json(res.summary) + "\n")
     else:
-        sys.stdout.write(campaign_summary(res.summary)
+        args.stdout.write(campaign_summary(res.summary)
                          + f"records: {out / 'runs.jsonl'}\nsummary: {out / 'summary.json'}\n"
                          f"junit: {out / 'junit.xml'}\n")
     failed = any(d["passed"] < d["runs"] for d in res.summary["controllers"].values())

@@ -21,6 +21,7 @@ from experiments.cli.common import (
     option,
     plan_from,
     scenario_from,
+    video_path,
 )
 from experiments.cli.text import track_summary
 from experiments.io import to_json
@@ -64,8 +65,7 @@ def cmd_track(args: argparse.Namespace) -> int:
     _check_controller_args(args)
     plant_options = {}
     if args.sim == "mujoco":
-        if args.video and not args.video.endswith(".mp4"):
-            raise InputError(f"--video: expected a FILE.mp4 path, got {args.video!r}")
+        video_path("--video", args.video)
         plant_options = {"video": args.video, "camera": args.camera, "seed": args.seed,
                          "progress": bool(args.video) and sys.stderr.isatty()
                          and not args.quiet}
@@ -75,7 +75,7 @@ def cmd_track(args: argparse.Namespace) -> int:
     plan_result = plan_from(args, sc)
     if not plan_result.path_segments:
         out = plan_result.to_dict()
-        sys.stdout.write(to_json(out) + "\n" if args.json else f"no path: {out['reason']}\n")
+        args.stdout.write(to_json(out) + "\n" if args.json else f"no path: {out['reason']}\n")
         return EXIT_NEGATIVE
     result = track(sc, args.controller, sim=args.sim, np_=args.np, ld=args.ld, seed=args.seed,
                    plan_result=plan_result, controller_options=dict(args.option or []),
@@ -88,9 +88,9 @@ def cmd_track(args: argparse.Namespace) -> int:
     if args.plot:
         out["plot"] = str(plot_tracking(result, sc, args.plot))
     if args.json:
-        sys.stdout.write(to_json(out) + "\n")
+        args.stdout.write(to_json(out) + "\n")
     else:
-        sys.stdout.write(track_summary(out))
+        args.stdout.write(track_summary(out))
     return EXIT_OK if out["verdict"] == VerdictLabel.PASS else EXIT_NEGATIVE
 
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 
 from control.mpc import nc_for
 from experiments.cli.common import (
@@ -35,14 +34,14 @@ def cmd_tune(args: argparse.Namespace) -> int:
         if args.table2:
             out["table2"] = table2(sc, plan_result=pr)
     if args.json:
-        sys.stdout.write(to_json(out) + "\n")
+        args.stdout.write(to_json(out) + "\n")
     else:
-        sys.stdout.write(
+        args.stdout.write(
             f"{out['parameter']} on {sc.name}: best {out['best']} (fitness {out['fitness']:.6g}, "
             f"iteration {out['best_iteration']}), {out['n_simulations']} distinct simulations "
             f"({out['failed_runs']} not ok), {out['n_evaluations']} evaluations\n")
         for row in out.get("table2", []):
-            sys.stdout.write(f"  ({row['Np']}, {row['Nc']}): max {row['max_lateral_error_m']:.6f}"
+            args.stdout.write(f"  ({row['Np']}, {row['Nc']}): max {row['max_lateral_error_m']:.6f}"
                              f" m, total {row['total_lateral_error_m']:.6f} m\n")
     return EXIT_OK if math.isfinite(res.fitness) else EXIT_NEGATIVE
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 from experiments.cli.common import EXIT_OK, InputError, add_quiet, add_seed, out_dir
@@ -42,7 +41,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
         raise InputError(f"--only/--skip: {exc}") from None
     with prog:
         val.run()
-    sys.stdout.write(f"report: {Path(args.out) / 'report.html'}\n"
+    args.stdout.write(f"report: {Path(args.out) / 'report.html'}\n"
                      f"markdown: {Path(args.out) / 'report.md'}\n"
                      f"results: {Path(args.out) / 'results.json'}\n")
     return EXIT_OK
