@@ -8,9 +8,11 @@ in the iterator takes effect at once and the driver holds only the batches in fl
 - :class:`LocalExecutor`: a process pool on this machine (all cores by default; ``fork`` where
   the platform has it, so workers start in milliseconds with the driver's imports). A worker
   that dies (a kill, a crash in native code) breaks the pool: the pool is rebuilt and every
-  batch in flight is resubmitted; a batch that has broken the pool ``MAX_ATTEMPTS`` times is
-  split into single runs, and a single run that keeps killing its worker becomes a failed
-  record (``lost``) instead of stalling the campaign.
+  batch that was in flight runs again, each alone, so that a death is charged only to the
+  batch that ran when it happened (the others are not); a batch charged ``MAX_ATTEMPTS``
+  deaths is split into single runs, and a single run that keeps killing its worker becomes a
+  failed record (``lost``) instead of stalling the campaign. Workers die with the driver
+  (Linux ``PR_SET_PDEATHSIG``): a killed driver leaves none behind.
 - :class:`RayExecutor`: Ray tasks (the ``cluster`` extra). Without an address it starts a
   private local Ray that listens on loopback only; with one it joins that cluster, Ray's token
   authentication on (the token from ``RAY_AUTH_TOKEN``, ``RAY_AUTH_TOKEN_PATH`` or
@@ -23,10 +25,13 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import socket
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Protocol
+
+from sim.plugin_process import die_with_parent
 
 MAX_ATTEMPTS = 3  # tries of a batch whose worker died, before it is split / given up
 WINDOW_PER_WORKER = 2  # batches in flight per worker
@@ -65,7 +70,8 @@ class LocalExecutor:
     def _fresh_pool(self) -> ProcessPoolExecutor:
         if self._pool is not None:
             self._pool.shutdown(wait=False, cancel_futures=True)
-        self._pool = ProcessPoolExecutor(self.workers, mp_context=_context(self.start_method))
+        self._pool = ProcessPoolExecutor(self.workers, mp_context=_context(self.start_method),
+                                         initializer=die_with_parent)
         return self._pool
 
     def __enter__(self) -> LocalExecutor:
@@ -89,49 +95,53 @@ class LocalExecutor:
         pool = self._pool or self._fresh_pool()
         it = iter(batches)
         pending: dict[Future, tuple[list, int]] = {}
-        retry: list[tuple[list, int]] = []
+        retry: list[tuple[list, int]] = []  # to run again, each alone (suspects of a death)
         window = WINDOW_PER_WORKER * self.workers
         exhausted = False
         try:
             while True:
-                while retry and len(pending) < window:
-                    batch, attempts = retry.pop(0)
-                    pending[pool.submit(fn, batch)] = (batch, attempts)
-                while not exhausted and not retry and len(pending) < window:
-                    batch = next(it, None)
-                    if batch is None:
-                        exhausted = True
-                    else:
-                        pending[pool.submit(fn, batch)] = (batch, 1)
+                if retry:  # a suspect runs alone: a death then is its own
+                    if not pending:
+                        batch, attempts = retry.pop(0)
+                        pending[pool.submit(fn, batch)] = (batch, attempts)
+                else:
+                    while not exhausted and len(pending) < window:
+                        batch = next(it, None)
+                        if batch is None:
+                            exhausted = True
+                        else:
+                            pending[pool.submit(fn, batch)] = (batch, 1)
                 if not pending:
                     if exhausted and not retry:
                         return
                     continue
+                alone = len(pending) == 1
                 done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                broken = False
+                broken = []
                 for fut in done:
                     batch, attempts = pending.pop(fut)
                     try:
                         result = fut.result()
                     except BrokenProcessPool:
-                        broken = True
-                        retry.append((batch, attempts))
+                        broken.append((batch, attempts))
                         continue
                     yield result
                 if broken:
-                    # every batch still in flight died with the pool: run them again
-                    retry += list(pending.values())
+                    # every batch in flight died with the pool; only one that ran alone is
+                    # charged the death, the others run again (alone) as they were
+                    suspects = broken + list(pending.values())
                     pending.clear()
                     pool = self._fresh_pool()
-                    again = []
-                    for batch, attempts in retry:
+                    if alone:
+                        (batch, attempts), = suspects
                         if attempts < MAX_ATTEMPTS:
-                            again.append((batch, attempts + 1))
+                            retry.insert(0, (batch, attempts + 1))
                         elif len(batch) > 1:
-                            again += [([t], 1) for t in batch]
+                            retry[:0] = [([t], 1) for t in batch]
                         else:
                             yield lost(batch, f"its worker died {MAX_ATTEMPTS} times")
-                    retry = again
+                    else:
+                        retry[:0] = suspects
         finally:
             for fut in pending:
                 fut.cancel()
@@ -164,6 +174,7 @@ class RayExecutor:
                 ray.init(num_cpus=workers or os.cpu_count() or 1, include_dashboard=False,
                          log_to_driver=False, configure_logging=False, **ip)
             else:
+                reachable(address)
                 ray.init(address=address, log_to_driver=False, configure_logging=False, **ip)
             self._started = True
         self.workers = workers or int(ray.cluster_resources().get("CPU", 1))
@@ -207,6 +218,25 @@ class RayExecutor:
         if self._started:
             self._ray.shutdown()
             self._started = False
+
+
+CONNECT_TIMEOUT_S = 10.0  # how long a cluster's address may take to answer, s
+
+
+def reachable(address: str, timeout_s: float = CONNECT_TIMEOUT_S) -> None:
+    """``HOST:PORT`` parsed and answering a TCP connection within ``timeout_s``; else
+    ValueError (not an address) or ConnectionError (nothing there), each one line. Ray's own
+    connect retries for minutes and ignores SIGTERM meanwhile."""
+    host, sep, port = address.rpartition(":")
+    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ValueError(f"address: expected HOST:PORT (for example 127.0.0.1:6379), got "
+                         f"{address!r}")
+    try:
+        with socket.create_connection((host, int(port)), timeout=timeout_s):
+            pass
+    except OSError as exc:
+        raise ConnectionError(f"nothing answers at {address} "
+                              f"({exc.strerror or type(exc).__name__})") from None
 
 
 def _call(fn, batch):

@@ -74,6 +74,7 @@ class MapContext:
     controller: str = "mpc"
     sim: str = "kinematic"
     seed: int = 0
+    step_budget_s: float | None = None  # wall time a controller step may take, s
 
 
 def map_batch(ctx: MapContext, cells: list[MapPoint]) -> list[dict]:
@@ -94,7 +95,7 @@ def map_batch(ctx: MapContext, cells: list[MapPoint]) -> list[dict]:
             try:
                 res = track(at, ctx.controller, sim=ctx.sim,
                             plan_result=plan(at, seed=ctx.seed), seed=ctx.seed,
-                            start_offset=(0.0, 0.0, yaw))
+                            start_offset=(0.0, 0.0, yaw), step_budget_s=ctx.step_budget_s)
                 cell.update(verdict=res.verdict.label, status=res.status.value,
                             margin=res.verdict.margin)
             except PlannerError as exc:
@@ -116,6 +117,7 @@ def _lost(cells: list[MapPoint], reason: str) -> list[dict]:
 def start_map(scenario: str, xs: Axis, ys: Axis, yaws: Axis | None = None, *,
               track: bool = False, controller: str = "mpc", sim: str = "kinematic",
               seed: int = 0, executor: Executor | None = None,
+              step_budget_s: float | None = None,
               on_cells: Callable[[int], None] | None = None) -> dict:
     """The map as a dict: axes, and per cell its outcome (and verdict with ``track``);
     ``on_cells(n)`` after each batch of n cells (for progress)."""
@@ -127,7 +129,7 @@ def start_map(scenario: str, xs: Axis, ys: Axis, yaws: Axis | None = None, *,
     yaw_vals = yaws.values if yaws else [0.0]
     cells = [MapPoint(k, x, y, yaw) for k, (yaw, y, x) in enumerate(
         (yaw, y, x) for yaw in yaw_vals for y in ys.values for x in xs.values)]
-    ctx = MapContext(scenario, track, controller, sim, seed)
+    ctx = MapContext(scenario, track, controller, sim, seed, step_budget_s)
     own = executor is None
     executor = executor or LocalExecutor()
     size = max(1, math.ceil(len(cells) / (4 * executor.workers)))

@@ -129,6 +129,31 @@ def _is_path(p) -> bool:
             and all(np.isfinite(a).all() for a in arrays))
 
 
+CHECK_DS_M = 0.01  # the obstacle check's spacing of poses, m (the built-ins' sampling)
+CHECK_DYAW_RAD = 0.005  # and of headings between two samples, rad
+MAX_CHECKED_POSES = 2_000_000  # poses a plugin's path may need at that spacing
+
+
+def densify(path) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """The path's poses with poses added on the straight chord between two samples farther
+    apart than ``CHECK_DS_M`` (or turning more than ``CHECK_DYAW_RAD``), so that the obstacle
+    check sees the car between its samples as it sees the built-ins' (a plugin's two samples
+    either side of a parked car are caught). None when that takes over ``MAX_CHECKED_POSES``."""
+    x, y = np.asarray(path.x, dtype=float), np.asarray(path.y, dtype=float)
+    yaw = np.unwrap(np.asarray(path.yaw, dtype=float))
+    step = np.maximum(np.hypot(np.diff(x), np.diff(y)) / CHECK_DS_M,
+                      np.abs(np.diff(yaw)) / CHECK_DYAW_RAD)
+    n = np.maximum(1, np.ceil(np.minimum(step, MAX_CHECKED_POSES))).astype(int)
+    if n.sum() > MAX_CHECKED_POSES:
+        return None
+    if n.max() == 1:
+        return x, y, yaw
+    u = np.concatenate([np.arange(k) / k for k in n] + [np.zeros(1)])
+    i = np.concatenate([np.full(k, j) for j, k in enumerate(n)] + [np.array([len(x) - 2])])
+    u[-1] = 1.0
+    return tuple(a[i] + u * (a[i + 1] - a[i]) for a in (x, y, yaw))
+
+
 def plan_plugin(ref: PluginRef, scenario: Scenario, *, seed: int = 0) -> PluginPlan:
     """Run the planner plugin ``ref`` on ``scenario`` (canonical: slot on the right) and check
     its segments; a plugin that raises or returns the wrong type is a :class:`PlannerError`."""
@@ -153,7 +178,12 @@ def plan_plugin(ref: PluginRef, scenario: Scenario, *, seed: int = 0) -> PluginP
             err = (f"the path {what} {miss:.3f} m and {dyaw:.3f} rad from the scenario's "
                    f"{'start' if i == 0 else 'goal'}")
             break
-    xs, ys, yaws = (np.concatenate([getattr(s.path, k) for s in segs]) for k in ("x", "y", "yaw"))
+    dense = [densify(s.path) for s in segs]
+    if any(d is None for d in dense) or sum(len(d[0]) for d in dense) > MAX_CHECKED_POSES:
+        err = err or (f"the path's samples lie too far apart to check (over "
+                      f"{MAX_CHECKED_POSES:,} poses at {CHECK_DS_M} m)")
+        dense = [(s.path.x, s.path.y, s.path.yaw) for s in segs]
+    xs, ys, yaws = (np.concatenate([d[k] for d in dense]) for k in range(3))
     clr = clearance(scenario.vehicle, scenario.obstacles(), xs, ys, yaws)
     return PluginPlan(scenario, ref.name, scenario.start, scenario.start_yaw, scenario.goal,
                       segs, clr, scenario.vehicle.kappa_limit, err)

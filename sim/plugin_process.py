@@ -42,7 +42,7 @@ class RemoteFault(Exception):
         self.kind, self.remote_type, self.remote_traceback = kind, remote_type, tb
 
 
-def _die_with_parent() -> None:
+def die_with_parent() -> None:
     """Ask Linux to kill this process when its parent dies (a killed driver takes it along)."""
     with contextlib.suppress(OSError, AttributeError):
         ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
@@ -51,7 +51,7 @@ def _die_with_parent() -> None:
 def _serve(conn, build: Callable[[], Any]) -> None:
     """The child: build the tracker, then answer the parent's calls until it closes."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is for the parent, which ends us
-    _die_with_parent()
+    die_with_parent()
     with contextlib.suppress(OSError):
         os.dup2(2, 1)  # the plugin's prints (and its libraries') go to stderr
     sys.stdout = sys.stderr

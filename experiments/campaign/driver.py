@@ -110,12 +110,13 @@ def fingerprints(spec: CampaignSpec) -> dict[str, str]:
 
 @contextlib.contextmanager
 def folder_lock(out: Path) -> Iterator[None]:
-    """Hold ``out/.lock`` while a sweep writes the folder; a second sweep on it is refused."""
+    """Hold ``out/.lock`` while a sweep writes the folder; a second sweep on it is refused.
+    A POSIX record lock: owned by this process, so the pool's forked workers do not hold it."""
     fd = os.open(out / LOCK_FILE, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
     try:
         try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
+            fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
             raise FolderError(f"{out} is being written by another sweep (its lock is held); "
                               "wait for it or give another folder") from None
         yield

@@ -54,7 +54,8 @@ def run_task(spec: CampaignSpec, task: Task, *, video: str | None = None):
     options = {"video": video, "seed": task["seed"]} if video else None
     return track(sc, task["controller"], sim=spec.sim, plan_result=pr, errors=profile,
                  seed=task["seed"], compensate_latency=spec.compensate_latency or None,
-                 start_offset=offset, plant_options=options)
+                 start_offset=offset, plant_options=options,
+                 step_budget_s=spec.step_budget_s or None)
 
 
 def record_of(task: Task, result, wall_s: float) -> dict:

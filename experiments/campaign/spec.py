@@ -18,6 +18,7 @@ A spec is a TOML file (every key optional except where noted; unknown keys rejec
 
     [stop]                            # budget and stop rules (0: no limit)
     wall_s = 0.0                      # stop submitting runs after this long, s
+    step_budget_s = 0.0               # a controller step over this wall time ends its run
     max_failures = 0                  # stop after this many failed runs
 
     [params."errors.localisation.position_sigma_m"]
@@ -145,6 +146,7 @@ class CampaignSpec:
     n: int = 100
     wall_s: float = 0.0
     max_failures: int = 0
+    step_budget_s: float = 0.0  # wall time a controller step may take, s (0: no limit)
     params: tuple[Param, ...] = field(default_factory=tuple)
 
     def to_dict(self) -> dict:
@@ -295,9 +297,11 @@ def spec_from_dict(data: dict[str, Any], source: str = "<dict>") -> CampaignSpec
     elif kw.get("sampler") == "grid":
         kw["n"] = 0  # the full factorial
     stop = _table("stop", data.get("stop", {}))
-    _known("stop", stop, ("wall_s", "max_failures"))
+    _known("stop", stop, ("wall_s", "max_failures", "step_budget_s"))
     if "wall_s" in stop:
         kw["wall_s"] = _num("stop.wall_s", stop["wall_s"], nonneg=True)
+    if "step_budget_s" in stop:
+        kw["step_budget_s"] = _num("stop.step_budget_s", stop["step_budget_s"], nonneg=True)
     if "max_failures" in stop:
         kw["max_failures"] = _int("stop.max_failures", stop["max_failures"])
     params = _table("params", data.get("params", {}))

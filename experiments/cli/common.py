@@ -202,6 +202,8 @@ def executor_from(args: argparse.Namespace) -> Executor:
         return make_executor(args.executor, args.workers, args.address)
     except ImportError as exc:
         raise InputError(f"--executor ray: {exc}") from None
+    except ValueError as exc:  # an address that is not one
+        raise InputError(f"--{exc}") from None
     except ConnectionError as exc:  # Ray's AuthenticationError is one too
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise InputError(f"--address: cannot join the Ray cluster at {args.address} "

@@ -9,7 +9,9 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import signal
 import sys
+import threading
 from collections.abc import Iterator, Sequence
 from typing import TextIO
 
@@ -75,9 +77,24 @@ def results_stream() -> Iterator[TextIO]:
         os.close(saved)
 
 
+def _terminate(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     gl.configure()  # MUJOCO_GL must be chosen before anything imports mujoco
-    parser = build_parser()
+    main_thread = threading.current_thread() is threading.main_thread()
+    # SIGTERM as Ctrl-C: the pools are closed and what finished is kept
+    previous = signal.signal(signal.SIGTERM, _terminate) if main_thread else None
+    try:
+        return _run(build_parser(), argv)
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _run(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:
+    """The command, with every expected failure as one line on stderr and its exit code."""
     try:
         args = parser.parse_args(argv)
         with results_stream() as args.stdout:
@@ -91,3 +108,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write("parksuite: interrupted\n")
         return 130
+    except OSError as exc:  # a full disk, a folder gone read-only: what was written stays whole
+        where = f" {exc.filename}" if exc.filename else ""
+        sys.stderr.write(f"parksuite: error: cannot write{where} ({exc.strerror or exc}); free "
+                         "space or choose another folder\n")
+        return EXIT_BAD_INPUT

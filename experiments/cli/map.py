@@ -15,6 +15,7 @@ from experiments.cli.common import (
     add_scenario,
     add_seed,
     add_sim,
+    budget,
     check_executor,
     controller_spec,
     executor_from,
@@ -61,12 +62,13 @@ def cmd_map(args: argparse.Namespace) -> int:
         raise InputError(f"--x, --y, --yaw: {n_cells:,} cells is over the limit of "
                          f"{MAX_MAP_CELLS:,}; use fewer values per axis")
     check_executor(args)
-    out_dir("--out", args.out)
-    executor = executor_from(args)
+    executor = executor_from(args)  # an unreachable cluster: before any folder
     try:
+        out_dir("--out", args.out)
         with Progress("map", n_cells, unit="cell", quiet=args.quiet) as prog:
             result = start_map(args.scenario, xs, ys, yaws, track=args.track,
                                controller=args.controller, sim=args.sim, seed=args.seed,
+                                   step_budget_s=args.step_budget,
                                executor=executor, on_cells=prog.update)
     finally:
         executor.close()
@@ -91,6 +93,8 @@ def add_parser(sub) -> None:
     p.add_argument("--controller", type=controller_spec, default="mpc",
                    metavar="NAME|FILE.py:ATTR|module:ATTR")
     add_sim(p)
+    p.add_argument("--step-budget", type=budget, metavar="S",
+                   help="wall time a controller step may take, s (tracked runs)")
     add_seed(p)
     add_executor(p)
     p.add_argument("--out", default="startmap", help="output folder (default startmap)")

@@ -90,10 +90,10 @@ def spec_of(args: argparse.Namespace) -> MatrixSpec:
 def cmd_matrix(args: argparse.Namespace) -> int:
     spec = spec_of(args)
     check_executor(args)
-    out = out_dir("--out", args.out)
-    cells = cells_of(spec)
-    executor = executor_from(args)
+    executor = executor_from(args)  # an unreachable cluster: before any folder
     try:
+        out = out_dir("--out", args.out)
+        cells = cells_of(spec)
         with Progress("matrix", len(cells), unit="cell", quiet=args.quiet) as prog:
             result = run_matrix(cells, executor=executor, on_cell=lambda rec: prog.update())
     finally:

@@ -20,6 +20,7 @@ from experiments.cli.common import (
     add_scenario,
     add_seed,
     add_sim,
+    budget,
     check_executor,
     controller_spec,
     executor_from,
@@ -57,6 +58,11 @@ def _sweep_spec(args: argparse.Namespace):
         if len(planners) > 1:
             raise InputError(f"--planner: a campaign runs one planner, got {args.planner!r}")
         data["planner"] = planners[0]
+    if args.step_budget is not None:
+        data.setdefault("stop", {})
+        if not isinstance(data["stop"], dict):
+            raise InputError("--spec: stop must be a table [stop]")
+        data["stop"]["step_budget_s"] = args.step_budget
     if args.seed is not None:
         if args.seed < 0:
             raise InputError(f"--seed: must be >= 0, got {args.seed}")
@@ -78,9 +84,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.videos and spec.sim != "mujoco":
         raise InputError("--videos: the worst runs are rendered in MuJoCo; use sim = mujoco")
     check_executor(args)
-    out = out_dir("--out", args.out)
-    executor = executor_from(args)
+    executor = executor_from(args)  # an unreachable cluster: before any folder
     try:
+        out = out_dir("--out", args.out)
         with Progress("campaign", spec.runs * len(spec.controllers), quiet=args.quiet) as prog:
             res = run_campaign(spec, out, executor=executor, force=args.force,
                                on_record=lambda rec: prog.update(), videos=args.videos)
@@ -123,4 +129,7 @@ def add_parser(sub) -> None:
     p.add_argument("--planner", metavar="NAME|FILE.py:ATTR",
                    help=f"planner, of {', '.join(PLANNERS)} or a plugin (overrides the spec)")
     add_errors(p)
+    p.add_argument("--step-budget", type=budget, metavar="S",
+                   help="wall time a controller step may take, s (overrides the spec's "
+                   "[stop] step_budget_s)")
     p.set_defaults(func=cmd_sweep)

@@ -2,6 +2,8 @@
 
 import dataclasses
 
+import numpy as np
+
 from planner import plan
 
 
@@ -29,3 +31,15 @@ class Raises:
 class ReturnsPath(PaperSegments):
     def plan(self, scenario, *, seed=0):
         return super().plan(scenario, seed=seed)[0].path
+
+
+class OnlyTheEnds(PaperSegments):
+    """The paper's path given by its two end poses only: each is clear of every obstacle, the
+    straight line between them cuts through the car parked ahead of the slot."""
+
+    def plan(self, scenario, *, seed=0):
+        seg = super().plan(scenario, seed=seed)[0]
+        p = seg.path
+        ends = np.array([0, len(p.x) - 1])
+        pick = {k: getattr(p, k)[ends] for k in ("x", "y", "yaw", "kappa", "s")}
+        return [dataclasses.replace(seg, path=dataclasses.replace(p, **pick))]
