@@ -3,6 +3,9 @@
 - One control step of pure pursuit and of MPC called directly against the same step through
   :class:`sim.plugin_guard.GuardedController` (the fault isolation every run now has), on the
   observations of the paper's kinematic closed loop: medians and the ratio.
+- The same step of pure pursuit in a plugin's own process (:mod:`sim.plugin_process`, the
+  isolation every plugin run has; the built-ins stay in the loop's process) against the direct
+  call, and the cost of starting and ending that process once per run.
 - One kinematic run of the paper scenario with the built-in pure pursuit against the same
   class given as a plugin by module path (``control.plugin:PP``), and the Stanley example by
   file path: medians of whole ``track()`` calls (plan given).
@@ -18,6 +21,7 @@ from models import get_scenario
 from planner import plan
 from sim import make_controller, track
 from sim.plugin_guard import GuardedController
+from sim.plugin_process import PluginProcess
 
 ROUNDS = 7
 STANLEY = "examples/stanley.py:Stanley"
@@ -50,6 +54,20 @@ def main() -> None:
         b, g = statistics.median(bare), statistics.median(guarded)
         print(f"{kind} step: direct {b:.1f} us, guarded {g:.1f} us median of {ROUNDS} x "
               f"{len(obs)} steps; guard overhead {g - b:+.1f} us ({g / b:.3f}x)")
+    direct, isolated, start = [], [], []
+    for _ in range(ROUNDS):
+        direct.append(_step_us(make_controller("pp", sc, pr), obs))
+        t0 = time.perf_counter()
+        proc = PluginProcess(lambda: make_controller("pp", sc, pr))
+        start.append(time.perf_counter() - t0)
+        isolated.append(_step_us(proc, obs))
+        t0 = time.perf_counter()
+        proc.close()
+        start[-1] += time.perf_counter() - t0
+    b, i = statistics.median(direct), statistics.median(isolated)
+    print(f"pp step in its own process: {i:.1f} us against {b:.1f} us direct, median of "
+          f"{ROUNDS} x {len(obs)} steps ({i / b:.2f}x, {i - b:+.1f} us a step); process start "
+          f"and end {statistics.median(start) * 1e3:.1f} ms a run")
     runs: dict[str, list[float]] = {"pp": [], "control.plugin:PP": [], STANLEY: []}
     for _ in range(ROUNDS):
         for spec, times in runs.items():
