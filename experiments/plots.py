@@ -1,24 +1,29 @@
-"""Figures in the style of the paper's: scene, path, curvature, tracking errors."""
+"""Figures in the style of the paper's: scene, path, curvature, tracking errors.
+
+matplotlib is imported on the first figure (:class:`models.deferred.Deferred`), with the Agg
+backend (off-screen): every ``parksuite`` command would otherwise pay for it at start."""
 
 from __future__ import annotations
 
+import importlib
 from pathlib import Path
 
-import matplotlib
-from matplotlib.colors import ListedColormap
-from matplotlib.patches import Patch
+import numpy as np
 
-from planner import StartOutcome
+from experiments.io import save_figure
+from models import Scenario
+from models.deferred import Deferred
+from planner import PlanResult, StartOutcome, car_corners
 from sim import VerdictLabel
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import Polygon, Rectangle  # noqa: E402
 
-from experiments.io import save_figure  # noqa: E402
-from models import Scenario  # noqa: E402
-from planner import PlanResult, car_corners  # noqa: E402
+def _agg() -> None:
+    importlib.import_module("matplotlib").use("Agg")
+
+
+plt = Deferred("matplotlib.pyplot", before=_agg)
+patches = Deferred("matplotlib.patches", before=_agg)
+colors = Deferred("matplotlib.colors", before=_agg)
 
 
 def _finish(fig, path: str | Path) -> Path:
@@ -33,8 +38,9 @@ def draw_scene(ax, scenario: Scenario) -> None:
     s = scenario.slot
     ax.plot([0, 0, s.length, s.length], [s.depth, 0, 0, s.depth], color="0.3", lw=1.5)
     for box in scenario.obstacles():
-        ax.add_patch(Rectangle((box.xmin, box.ymin), box.xmax - box.xmin, box.ymax - box.ymin,
-                               color="0.75" if box.name == "kerb" else "tab:gray", alpha=0.6))
+        ax.add_patch(patches.Rectangle((box.xmin, box.ymin), box.xmax - box.xmin,
+                                       box.ymax - box.ymin, alpha=0.6,
+                                       color="0.75" if box.name == "kerb" else "tab:gray"))
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -44,7 +50,7 @@ def draw_outlines(ax, scenario: Scenario, x, y, yaw, every: int, color: str) -> 
     corners = car_corners(scenario.vehicle, np.asarray(x)[::every], np.asarray(y)[::every],
                           np.asarray(yaw)[::every])
     for c in corners:
-        ax.add_patch(Polygon(c, closed=True, fill=False, ec=color, lw=0.5, alpha=0.6))
+        ax.add_patch(patches.Polygon(c, closed=True, fill=False, ec=color, lw=0.5, alpha=0.6))
 
 
 def plot_plan(result: PlanResult, path: str | Path) -> Path:
@@ -272,7 +278,7 @@ def plot_start_map(result: dict, yaw: float, path: str | Path) -> Path:
     dx = (xs[1] - xs[0]) / 2 if xs.size > 1 else 0.05
     dy = (ys[1] - ys[0]) / 2 if ys.size > 1 else 0.05
     ax.imshow(grid, origin="lower", aspect="auto", interpolation="nearest",
-              cmap=ListedColormap([_MAP_COLOURS[n] for n in names]), vmin=-0.5,
+              cmap=colors.ListedColormap([_MAP_COLOURS[n] for n in names]), vmin=-0.5,
               vmax=len(names) - 0.5, extent=(xs[0] - dx, xs[-1] + dx, ys[0] - dy, ys[-1] + dy))
     failed = [c for c in cells if c.get("verdict") == VerdictLabel.FAIL]
     if failed:
@@ -282,7 +288,7 @@ def plot_start_map(result: dict, yaw: float, path: str | Path) -> Path:
     ax.set_xlabel("start x (m)")
     ax.set_ylabel("start y (m)")
     ax.set_title(f"{result['scenario']}: feasible starts (yaw {yaw:+.3f} rad)")
-    handles = [Patch(color=_MAP_COLOURS[n], label=n) for n in names
+    handles = [patches.Patch(color=_MAP_COLOURS[n], label=n) for n in names
                if result["counts"].get(n)]
     ax.legend(handles=handles + ax.get_legend_handles_labels()[0], fontsize=7,
               loc="upper left", bbox_to_anchor=(1.01, 1.0))

@@ -28,9 +28,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import trimesh
 
 from models.ackermann import ackermann, steer_rate_headroom
+from models.deferred import Deferred
 from models.scenario import Box, Scenario, Vehicle
 
 GROUND_CLEARANCE = 0.12  # m, paper-car scale; scaled by wheel radius for other cars
@@ -44,6 +44,8 @@ BRAKE_SPEED = 0.1  # m/s (a viscous brake weakens as the car slows: make it bite
 STEER_BANDWIDTH = 200.0  # rad/s, natural frequency of the critically damped steering servo
 STEER_RATE_MARGIN = 0.05  # per-wheel servo rate limit above the inner wheel's largest need
 FRICTION = 1.0  # tyre-road sliding friction coefficient
+
+trimesh = Deferred("trimesh")  # only the car's meshes need it
 
 
 

@@ -159,7 +159,9 @@ def plan_plugin(ref: PluginRef, scenario: Scenario, *, seed: int = 0) -> PluginP
     its segments; a plugin that raises or returns the wrong type is a :class:`PlannerError`."""
     try:
         segs = ref.cls().plan(scenario, seed=seed)
-    except Exception as exc:
+    except KeyboardInterrupt:  # the user's Ctrl-C (a planner runs in the loop's process)
+        raise
+    except BaseException as exc:  # noqa: BLE001 - sys.exit() in a plugin is its failure
         raise PlannerError(f"planner {ref.name} raised {type(exc).__name__}: {exc}") from exc
     if not isinstance(segs, list | tuple) or not segs or not all(
             isinstance(s, Segment) and s.direction in (1, -1) and _is_path(s.path)

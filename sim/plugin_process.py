@@ -65,11 +65,11 @@ def _serve(conn, build: Callable[[], Any]) -> None:
             if call == "build":
                 tracker, out = build(), None
             elif call == "step":
-                out = tracker.step(arg)
+                out = tracker.step(Observation(*arg))
                 if not isinstance(out, Command):
                     conn.send(("wrong_type", type(out).__name__))
                     continue
-                out = Command(*tuple(out))  # a plain Command, whatever its subclass
+                out = tuple(out)  # plain values: the cheapest to send
             elif call == "advance":
                 adv = getattr(tracker, "advance", None)
                 out = adv() if adv is not None else None
@@ -134,7 +134,7 @@ class PluginProcess:
         self._call("advance", None)
 
     def step(self, obs: Observation) -> Command:
-        return self._call("step", obs)
+        return Command(*self._call("step", tuple(obs)))
 
     def close(self) -> None:
         """End the child (at once; it holds nothing to save)."""

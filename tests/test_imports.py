@@ -6,6 +6,7 @@ module's underscore names."""
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -18,6 +19,18 @@ LAZY = {
     "the CLI's one-line RenderError need it not imported before gl.configure()",
     ("experiments.executors", "ray"): "Ray is the optional `cluster` extra",
     ("experiments.cli.view", "mujoco.viewer"): "the viewer needs a display; only `view` opens it",
+}
+
+
+# (module, deferred module): imported on first use (models.deferred), and why
+DEFERRED = {
+    ("experiments.plots", "matplotlib.pyplot"): "0.7 s with its kin at every command's start",
+    ("experiments.plots", "matplotlib.patches"): "as pyplot",
+    ("experiments.plots", "matplotlib.colors"): "as pyplot",
+    ("experiments.campaign.spec", "scipy.stats"): "0.5 s at every command's start",
+    ("experiments.campaign.intervals", "scipy.stats"): "as above",
+    ("experiments.campaign.samplers", "scipy.stats.qmc"): "as above",
+    ("models.mjcf", "trimesh"): "0.1 s; only the car's meshes need it",
 }
 
 
@@ -170,3 +183,9 @@ def test_no_function_over_80_lines():
                 if n > 80 and key not in LONG_FUNCTIONS:
                     long.append(f"{key}: {n} lines")
     assert not long, long
+
+
+def test_deferred_modules_are_the_listed_ones():
+    found = {(name, m.group(1)) for name, path in MODULES.items()
+             for m in re.finditer(r'Deferred\("([\w.]+)"', path.read_text(encoding="utf-8"))}
+    assert found == set(DEFERRED)

@@ -17,7 +17,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from scipy import stats
+from models.deferred import Deferred
+
+stats = Deferred("scipy.stats")  # 0.5 s at every command's start otherwise
+
 
 
 def wilson(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:

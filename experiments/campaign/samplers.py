@@ -18,8 +18,10 @@ from collections.abc import Sequence
 from typing import Protocol
 
 import numpy as np
-from scipy.stats import qmc
 
+from models.deferred import Deferred
+
+qmc = Deferred("scipy.stats.qmc")  # scipy.stats: 0.5 s at every command's start otherwise
 PARAM_STREAM = 1  # spawn-key tail of a run's parameter draw (the run's own seed has none)
 
 

@@ -53,15 +53,17 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy import stats
 
 from control.plugin import resolve_controller
 from experiments.campaign.params import apply_params, base_profile, param_names
 from experiments.campaign.samplers import SAMPLERS, Sampler, make_sampler
 from models import ScenarioError, fields, load_scenario
+from models.deferred import Deferred
 from planner.planners import BUILTIN_PLANNERS
 from planner.plugin import resolve_planner
 from planner.plugin_loader import PluginSpecError, absolute_spec
+
+stats = Deferred("scipy.stats")  # 0.5 s at every command's start otherwise
 
 CONTROLLERS = ("mpc", "pp")  # built in; plugins too (FILE.py:ATTR, module:ATTR, entry points)
 

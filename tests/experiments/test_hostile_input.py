@@ -285,3 +285,25 @@ def test_killing_the_driver_takes_its_workers_with_it(tmp_path):
         alive = [w for w in workers if Path(f"/proc/{w}").exists()
                  and "Z" not in Path(f"/proc/{w}/stat").read_text().split()[2]]
     assert not alive, f"workers {alive} outlived the driver"
+
+
+def test_a_video_path_that_cannot_be_written_is_refused_before_planning(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("a file, not a folder\n")
+    rc, out, err = _cli(capsys, "track", "--sim", "mujoco", "--video", str(blocker / "v.mp4"))
+    _one_line_error(rc, err, "--video")
+    assert out == ""
+
+
+def test_a_full_disk_is_one_line(tmp_path, capsys, monkeypatch):
+    import errno
+
+    from experiments.cli import map as map_cmd
+
+    def full(*args, **kw):
+        raise OSError(errno.ENOSPC, "No space left on device", str(tmp_path / "o" / "map.json"))
+
+    monkeypatch.setattr(map_cmd, "write_map", full)
+    rc, _, err = _cli(capsys, "map", "--x", "8.0:8.2:2", "--y", "3.6", "--out",
+                      str(tmp_path / "o"), "--quiet")
+    _one_line_error(rc, err, "No space left on device")

@@ -1,6 +1,7 @@
 """Planner plugins for tests/test_plugins.py (loaded by file path)."""
 
 import dataclasses
+import sys
 
 import numpy as np
 
@@ -43,3 +44,10 @@ class OnlyTheEnds(PaperSegments):
         ends = np.array([0, len(p.x) - 1])
         pick = {k: getattr(p, k)[ends] for k in ("x", "y", "yaw", "kappa", "s")}
         return [dataclasses.replace(seg, path=dataclasses.replace(p, **pick))]
+
+
+class Exits:
+    """Calls sys.exit(): the planner's failure, not the command's end."""
+
+    def plan(self, scenario, *, seed=0):
+        sys.exit(5)

@@ -135,6 +135,15 @@ def test_a_planner_plugins_path_is_checked_between_its_samples():
 
 
 @pytest.mark.slow
+def test_a_planner_plugin_that_exits_is_no_path_not_the_end(capsys):
+    from experiments.cli import main
+
+    rc = main(["plan", "--planner", f"{PLANNERS}:Exits", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 1 and not out["feasible"] and "raised SystemExit" in out["reason"]
+
+
+@pytest.mark.slow
 def test_every_run_has_a_simulated_time_cap():
     """Item 15: an acceleration limit of 1e-300 m/s^2 makes the speed profile last for ever;
     the run ends as a timeout at the cap."""
