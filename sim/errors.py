@@ -36,6 +36,7 @@ from typing import Any
 from models import ScenarioError
 from models.fields import number
 from models.toml_file import read_toml
+from sim.error_sources import BUILTIN_SOURCES, UNSOURCED, Assumed, Source
 
 
 @dataclass(frozen=True)
@@ -45,6 +46,8 @@ class Localisation:
     bias_walk_m_per_sqrt_s: float = 0.0  # random-walk intensity per axis, m/sqrt(s)
     rate_hz: float = 20.0  # fix rate, Hz (at most the 20 Hz control rate)
     latency_s: float = 0.0  # age of a fix when it arrives, s
+    wander_sigma_m: float = 0.0  # time-correlated (Gauss-Markov) error per axis, 1 sigma, m
+    wander_tau_s: float = 10.0  # its correlation time, s (sim/gauss_markov.py)
 
 
 @dataclass(frozen=True)
@@ -112,6 +115,21 @@ class ErrorProfile:
     start: StartErrors = field(default_factory=StartErrors)
     estimator: EstimatorOptions = field(default_factory=EstimatorOptions)
     source: str = ""  # where the magnitudes come from (documentation)
+    sources: tuple[tuple[str, Source | Assumed], ...] = ()  # per magnitude (sim/error_sources)
+
+    def magnitudes(self) -> list[str]:
+        """The ``section.key`` of every magnitude that differs from its default (the
+        estimator's options aside: they are the car's software, not an error)."""
+        return [k for s in SECTIONS if s != "estimator" for k in self.non_default(s)]
+
+    def provenance(self) -> dict[str, dict[str, str]]:
+        """Each magnitude's source, assumption or ``unsourced``."""
+        given = dict(self.sources)
+        return {k: given[k].to_dict() if k in given else dict(UNSOURCED)
+                for k in self.magnitudes()}
+
+    def unsourced(self) -> list[str]:
+        return [k for k, v in self.provenance().items() if v["kind"] == "unsourced"]
 
     @property
     def senses_truth(self) -> bool:
@@ -144,14 +162,19 @@ class ErrorProfile:
             self, name=name or f"{self.name} x{factor:.3g}",
             localisation=dataclasses.replace(
                 loc, position_sigma_m=loc.position_sigma_m * factor,
-                bias_walk_m_per_sqrt_s=loc.bias_walk_m_per_sqrt_s * factor),
+                bias_walk_m_per_sqrt_s=loc.bias_walk_m_per_sqrt_s * factor,
+                wander_sigma_m=loc.wander_sigma_m * factor),
             odometry=dataclasses.replace(odo, speed_sigma_m_s=odo.speed_sigma_m_s * factor),
             start=dataclasses.replace(st, x_sigma_m=st.x_sigma_m * factor,
                                       y_sigma_m=st.y_sigma_m * factor),
             vehicle=VehicleErrors(), road=Road())
 
     def to_dict(self) -> dict:
-        return {"name": self.name, **{s: dataclasses.asdict(getattr(self, s)) for s in SECTIONS}}
+        out = {"name": self.name, **{s: dataclasses.asdict(getattr(self, s)) for s in SECTIONS}}
+        if self.sources:  # the TOML shape of [sources]
+            out["sources"] = {k: ({"assumed": v.reason} if isinstance(v, Assumed)
+                                  else dataclasses.asdict(v)) for k, v in self.sources}
+        return out
 
 
 MAX_MAGNITUDE = 1e6  # bound on any magnitude, in its own unit (beyond it squares overflow)
@@ -191,10 +214,34 @@ def _check(profile: ErrorProfile) -> ErrorProfile:
     return profile
 
 
+def _sources(table: Any) -> tuple[tuple[str, Source | Assumed], ...]:
+    """A ``[sources]`` table: per ``section.key``, a document (document, section, figure,
+    derivation) or ``assumed = "reason"``."""
+    if not isinstance(table, dict):
+        raise ScenarioError("sources", f"must be a table [sources], got {table!r}")
+    out = []
+    for key, entry in table.items():
+        section, _, name = key.partition(".")
+        if section not in SECTIONS or name not in {f.name for f in
+                                                   dataclasses.fields(SECTIONS[section])}:
+            raise ScenarioError(f"sources.{key}", "names no magnitude; use section.key")
+        if not isinstance(entry, dict):
+            raise ScenarioError(f"sources.{key}", "must be a table")
+        if set(entry) == {"assumed"} and isinstance(entry["assumed"], str):
+            out.append((key, Assumed(entry["assumed"])))
+        elif set(entry) == {"document", "section", "figure", "derivation"} and all(
+                isinstance(v, str) for v in entry.values()):
+            out.append((key, Source(**entry)))
+        else:
+            raise ScenarioError(f"sources.{key}", "give document, section, figure and "
+                                "derivation (strings), or assumed = \"reason\"")
+    return tuple(out)
+
+
 def profile_from_dict(data: dict[str, Any], source: str = "<dict>",
                       name: str | None = None) -> ErrorProfile:
     """An :class:`ErrorProfile` from the TOML shape; unknown keys and bad values rejected."""
-    allowed = set(SECTIONS) | {"name", "source"}
+    allowed = set(SECTIONS) | {"name", "source", "sources"}
     for key in data:
         if key not in allowed:
             raise ScenarioError(key, f"unknown section in {source}; allowed: "
@@ -224,6 +271,8 @@ def profile_from_dict(data: dict[str, Any], source: str = "<dict>",
             if not isinstance(data[key], str):
                 raise ScenarioError(key, f"must be a string, got {data[key]!r}")
             changes[key] = data[key]
+    if "sources" in data:
+        changes["sources"] = _sources(data["sources"])
     changes.setdefault("name", name or (Path(source).stem if source != "<dict>" else "custom"))
     return _check(ErrorProfile(**changes))
 
@@ -256,6 +305,7 @@ def _apollo_kit_real() -> ErrorProfile:
                             drive_gain_error=-0.05, brake_gain_error=0.05),
         start=StartErrors(x_sigma_m=0.05, y_sigma_m=0.05, yaw_sigma_rad=0.0175),
         source="specifications of the kit's class of RTK GNSS/INS, CAN chassis and EPS; README",
+        sources=tuple(BUILTIN_SOURCES["apollo-kit-real"].items()),
     )
 
 

@@ -28,11 +28,13 @@ SERIES_KEYS = ("t", "x", "y", "yaw", "v", "v_cmd", "steer", "steer_cmd", "steer_
 MEASURED_KEYS = ("m_x", "m_y", "m_yaw", "m_v", "m_steer", "m_lat_err", "m_yaw_err", "m_s",
                  "m_sigma_x", "m_sigma_y", "m_sigma_yaw")
 # metrics that depend on the state: each also as measured by the car (prefix "measured_")
-STATE_METRICS = ("max_lateral_error_m", "mean_lateral_error_m", "final_lateral_error_m",
+STATE_METRICS = ("max_lateral_error_m", "max_lateral_error_after_1m_m",
+                 "mean_lateral_error_m", "final_lateral_error_m",
                  "total_lateral_error_m", "max_yaw_error_rad", "mean_yaw_error_rad",
                  "final_yaw_rad", "final_position_error_m", "J2", "J3")
 
 
+SETTLED_AFTER_M = 1.0  # travel after which a lateral error counts as tracking, m
 MAX_SIM_S = 600.0  # simulated time cap of every run, s (the longest built-in manoeuvre: ~60 s)
 
 
@@ -309,8 +311,15 @@ def compute_metrics(series: dict[str, np.ndarray], goal: tuple[float, float],
     steer_err = series["steer_err"]
     yaw_err = np.abs(series["yaw_err"])
     solve = series["solve_ms"][series["solve_ms"] > 0]
+    # the error once the car has travelled SETTLED_AFTER_M: an offset at the start (a car
+    # placed off its path) is not tracking, and the paper's real test planned from the pose
+    # where the car stood
+    travelled = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(series["x"]),
+                                                          np.diff(series["y"])))])
+    settled = lat[travelled >= SETTLED_AFTER_M]
     return {
         "max_lateral_error_m": float(lat.max()),
+        "max_lateral_error_after_1m_m": float(settled.max()) if settled.size else nan,
         "mean_lateral_error_m": float(lat.mean()),
         "final_lateral_error_m": float(series["lat_err"][-1]),
         "total_lateral_error_m": float(lat.sum()),

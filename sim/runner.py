@@ -244,6 +244,7 @@ def track(scenario: Scenario, controller: str | type = "mpc", *, sim: str = "kin
             "Np": cfg.np_ if cfg else None, "Nc": cfg.nc if cfg else None,
             "ld": (opts.get("ld", DEFAULT_LD_M) if takes is not None and "ld" in takes
                    else None), "errors": errors.name,
+            "errors_unsourced": errors.unsourced(),
             "compensate_latency": bool(comp and errors.actuation.latency_s > 0),
             "seed": seed, "start_pose": list(start), **result.info}
     if not_applied:

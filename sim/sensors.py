@@ -9,7 +9,9 @@ localisation and odometry are ideal, no :class:`Sensing` is made and the control
 true state.
 
 - A fix is taken at the control instants spaced ``1 / rate_hz`` apart (the first at t = 0):
-  the true pose plus the bias (a random walk per axis) plus white noise; it reaches the
+  the true pose plus the bias (a random walk per axis) plus the wander (a first-order
+  Gauss-Markov process per axis, ``wander_sigma_m`` and ``wander_tau_s``, from a stream of its
+  own: :mod:`sim.gauss_markov`) plus white noise; it reaches the
   estimator ``latency_s`` later (at the first control instant at or after that time).
 - Odometry: ``v_meas = (1 + wheel_radius_error) v + N(0, speed_sigma)``.
 - Steering sensor: it reads the actuator side, so a misalignment ``steer_offset_rad`` of the
@@ -27,6 +29,7 @@ from control import Observation
 from control.estimator import BicycleEKF, EstimatorNoise
 from models import Vehicle
 from sim.errors import ErrorProfile
+from sim.gauss_markov import GaussMarkov
 
 EPS_S = 1e-9  # s, tolerance on control-instant times
 DRIVE_ACCEL_M_S2 = 3.0  # the plants' full-drive acceleration, m/s^2 (how fast v can change)
@@ -60,6 +63,10 @@ class Sensing:
         self._bias = [0.0, 0.0]
         self._last_bias_t = 0.0
         self._pending: deque = deque()  # (deliver_t, step, x, y, yaw)
+        # the fixes' slow wander, from its own stream (the white draws stay as they were)
+        self._wander = (GaussMarkov(loc.wander_sigma_m, loc.wander_tau_s,
+                                    np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0]))
+                        if loc.wander_sigma_m > 0 else None)
         steer_sigma = math.sqrt(act.steer_offset_rad**2 + act.steer_deadband_rad**2
                                 + (0.5 * act.steer_backlash_rad) ** 2
                                 + (0.25 * vehicle.max_steer_rate * dt) ** 2)
@@ -83,7 +90,8 @@ class Sensing:
             self._last_bias_t = obs.t
         sp, sh = loc.position_sigma_m, loc.heading_sigma_rad
         nx, ny, nh = rng.standard_normal(3)
-        return (obs.x + self._bias[0] + sp * nx, obs.y + self._bias[1] + sp * ny,
+        wx, wy = self._wander.at(obs.t) if self._wander is not None else (0.0, 0.0)
+        return (obs.x + self._bias[0] + sp * nx + wx, obs.y + self._bias[1] + sp * ny + wy,
                 obs.yaw + sh * nh)
 
     @property

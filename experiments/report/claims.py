@@ -17,6 +17,16 @@ def _rel(ours: float | None, paper: float) -> str:
     return "matches" if abs(ours - paper) <= MATCH_REL * abs(paper) else "differs"
 
 
+def _assumed_note(provenance: dict) -> str:
+    """How much of the real-car claim rests on assumed magnitudes (named as such)."""
+    if not provenance:
+        return ""
+    assumed = [k for k, v in provenance.items() if v["kind"] != "source"]
+    return (f"; {len(assumed)} of {len(provenance)} of the profile's magnitudes are assumed, "
+            "not sourced (start error and actuation among them: see the real-car section), so "
+            "the match rests on assumed inputs")
+
+
 def claims(results: dict) -> list[tuple[str, str, str, str, str]]:
     """(claim, paper, ours, verdict, note) for the summary: each paper figure against ours
     (``matches`` within ``MATCH_REL``, else ``differs`` with the report's reason), and each
@@ -47,7 +57,8 @@ def claims(results: dict) -> list[tuple[str, str, str, str, str]]:
                     f"measured p50 {rc['measured_p50_m']:.3f}, p95 {rc['measured_p95_m']:.3f}",
                     "matches" if rc["measured_p50_m"] <= PAPER["apollo_max_error_m"]
                     <= rc.get("measured_max_m", rc["measured_p95_m"]) else "differs",
-                    "inside our measured distribution under apollo-kit-real counts as matching"))
+                    "inside our measured distribution under apollo-kit-real counts as matching"
+                    + _assumed_note(results["real_car"].get("provenance", {}))))
     rows = results.get("verdicts", {}).get("rows", [])
     if rows:
         n_pass = sum(r["verdict"] == VerdictLabel.PASS for r in rows)

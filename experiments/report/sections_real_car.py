@@ -15,6 +15,7 @@ def real_car_section(r: dict) -> list[str]:
              f"{paper} m. True: the plant's state against the path; measured: the car's own "
              "estimate (EKF of fixes, odometry and steering) against the path, the only one a "
              "real test can report.", ""]
+    lines += _sources(r["profile"], r.get("provenance", {}))
     rows = []
     for label, d in [*[(f"Apollo kit, {k}", v) for k, v in r["apollo_kit"].items()],
                      *[(f"paper car (x{r['paper_scaled']['factor']:.2f}), {k}",
@@ -59,3 +60,26 @@ def real_car_section(r: dict) -> list[str]:
               f"{act_comp['passed']}/{act_comp['n']} ({', '.join(act_comp['statuses'])}). "
               "Figure `figures/real_car_apollo_kit.png`.", ""]
     return lines
+
+
+def _sources(profile: dict, provenance: dict) -> list[str]:
+    """Each magnitude of the profile with its source or the reason it is assumed."""
+    rows = []
+    for key, entry in provenance.items():
+        section, _, name = key.partition(".")
+        value = profile[section][name]
+        if entry["kind"] == "source":
+            what = (f"{entry['document']}, {entry['section']}: {entry['figure']} "
+                    f"({entry['derivation']})")
+        else:
+            what = entry.get("reason", "-")
+        rows.append([key, f"{value:g}" if isinstance(value, float) else str(value),
+                     entry["kind"], what])
+    if not rows:
+        return []
+    n_doc = sum(r[2] == "source" for r in rows)
+    return (["Where each magnitude comes from (`sim/error_sources.py`): "
+             f"{n_doc} of {len(rows)} rest on a document, the other {len(rows) - n_doc} are "
+             "assumed (or unsourced), and a claim about the real car rests on those "
+             "assumptions as much as on the documents.", ""]
+            + table(["magnitude", "value", "kind", "source, or why assumed"], rows))

@@ -61,7 +61,8 @@ def stage_real_car(ctx: StageContext) -> dict:
                                ctx.seed))
         return Job(len(jobs) - 1)
 
-    out: dict = {"profile": prof.to_dict(), "seeds": [seeds.start, seeds.stop - 1]}
+    out: dict = {"profile": prof.to_dict(), "provenance": prof.provenance(),
+                 "seeds": [seeds.start, seeds.stop - 1]}
     kit_runs = {"mpc": job("apollo-kit", prof, "mpc", seeds),
                 "pp": job("apollo-kit", prof, "pp", seeds),
                 "mpc_compensated": job("apollo-kit", prof, "mpc", seeds,
