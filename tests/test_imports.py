@@ -6,6 +6,7 @@ module's underscore names."""
 from __future__ import annotations
 
 import ast
+import functools
 import re
 from pathlib import Path
 
@@ -47,6 +48,7 @@ def _modules() -> dict[str, Path]:
 MODULES = _modules()
 
 
+@functools.cache
 def _imports(name: str, path: Path) -> list[tuple[str, list[str], bool]]:
     """(imported module, names, at module level) for each import of ``path``."""
     tree = ast.parse(path.read_text(encoding="utf-8"))

@@ -155,6 +155,7 @@ def test_another_spec_in_the_folder_is_refused_unless_forced(reference, tmp_path
     assert res.ran == 16 and again.ran == 0
 
 
+@pytest.mark.slow  # the reference campaign (5 s)
 def test_replay_equals_the_record(reference):
     _, out, recs, _ = reference
     worst = min(recs, key=lambda r: r["margin"] if r["margin"] is not None else -1e9)
@@ -286,6 +287,7 @@ def test_cli_sweep_json_names(tmp_path):
     assert p.returncode == (0 if all(json.loads(ln)["verdict"] == "pass" for ln in lines) else 1)
 
 
+@pytest.mark.slow  # the reference campaign (5 s)
 def test_junit_lists_every_run_and_the_failed_criteria(reference):
     spec, out, recs, _ = reference
     root = ET.parse(out / "junit.xml").getroot()
@@ -381,6 +383,7 @@ def test_start_map_inside_the_slot_is_invalid_and_the_nominal_start_feasible():
     assert by[(8.05, 3.6)] == "feasible"
 
 
+@pytest.mark.slow
 @pytest.mark.subprocess
 def test_stop_after_k_failures(tmp_path):
     spec = spec_from_dict({**SMALL, "sampler": {"n": 40},

@@ -29,6 +29,7 @@ def test_corners_match_eq_2():
     assert c[2] == pytest.approx([xc, yc])
 
 
+@pytest.mark.slow
 def test_random_poses_agree_with_bruteforce():
     rng = np.random.default_rng(7)
     n = 300

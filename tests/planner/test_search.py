@@ -263,6 +263,7 @@ def test_short_slot_goal_comes_from_the_kerb_gap_rule():
     assert get_scenario("paper").goal_source == "given"
 
 
+@pytest.mark.slow
 def test_mirror_gives_the_same_run_kinematic():
     for sc, planner in ((get_scenario("paper"), "paper"),
                         (scenario_from_dict(ISO_NO_KERB), "search")):
@@ -278,6 +279,7 @@ def test_mirror_gives_the_same_run_kinematic():
         assert np.allclose(a.series["y"], -b.series["y"], atol=1e-6)
 
 
+@pytest.mark.slow
 @pytest.mark.mujoco
 def test_mirror_gives_the_same_run_in_mujoco(iso_plan):
     sc, smooth, _ = iso_plan

@@ -36,12 +36,14 @@ def series():
     return _series()
 
 
+@pytest.mark.slow  # a 20,000 s series (3 s)
 def test_steady_state_sigma(series):
     # effective samples ~ T / (2 tau) = 5,000: the sample sigma's relative error ~ 1 %
     assert series.std() == pytest.approx(SIGMA_M, rel=0.04)
     assert abs(series.mean()) < 4 * SIGMA_M / math.sqrt(T_S / (2 * TAU_S))
 
 
+@pytest.mark.slow  # a 20,000 s series (3 s)
 @pytest.mark.parametrize("lag_s", [DT_S, 1.0, TAU_S, 2 * TAU_S])
 def test_autocorrelation_is_exp_of_minus_lag_over_tau(series, lag_s):
     """Bartlett: the sample autocorrelation's sigma is about sqrt(tau / T) = 0.01 here."""
@@ -49,6 +51,7 @@ def test_autocorrelation_is_exp_of_minus_lag_over_tau(series, lag_s):
     assert got == pytest.approx(math.exp(-lag_s / TAU_S), abs=0.04)
 
 
+@pytest.mark.slow
 def test_the_discretisation_is_exact_at_any_step():
     """Steps of 1 s give the same sigma and the same correlation at 2 s as steps of 0.05 s
     (an Euler step would not: its variance and correlation depend on the step)."""

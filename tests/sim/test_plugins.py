@@ -39,6 +39,7 @@ def _same_run(a, b) -> None:
         assert a.metrics[key] == b.metrics[key], key
 
 
+@pytest.mark.slow
 def test_file_module_entry_point_and_class_give_the_same_numbers(monkeypatch):
     from examples.stanley import Stanley
 
