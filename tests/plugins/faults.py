@@ -1,4 +1,5 @@
-"""Controller plugins that misbehave, for tests/test_plugins.py (loaded by file path)."""
+"""Controller plugins that misbehave, for tests/sim/test_plugins.py and test_plugin_isolation.py
+(loaded by file path)."""
 
 import ctypes
 import math

@@ -1,4 +1,4 @@
-"""Planner plugins for tests/test_plugins.py (loaded by file path)."""
+"""Planner plugins for tests/sim/test_plugins.py and test_plugin_isolation.py (by file path)."""
 
 import dataclasses
 import sys
