@@ -13,9 +13,28 @@ total), then the misalignment ``steer_offset_rad`` added. Gains: drive and brake
 
 from __future__ import annotations
 
+import dataclasses
 from collections import deque
 
+import numpy as np
+
 from sim.errors import Actuation
+
+
+def draw_per_seed(actuation: Actuation, rng: np.random.Generator) -> Actuation:
+    """One car's actuation errors drawn from the profile's ranges (``per_seed``): the steering
+    offset and the gain errors uniform in +-(the value), deadband and backlash uniform in
+    [0, the value]; the latency as given. The draws come from the run's own stream, in this
+    order."""
+    u = rng.uniform(-1.0, 1.0, 3)
+    v = rng.uniform(0.0, 1.0, 2)
+    return dataclasses.replace(
+        actuation, per_seed=False,
+        steer_offset_rad=abs(actuation.steer_offset_rad) * float(u[0]),
+        drive_gain_error=abs(actuation.drive_gain_error) * float(u[1]),
+        brake_gain_error=abs(actuation.brake_gain_error) * float(u[2]),
+        steer_deadband_rad=actuation.steer_deadband_rad * float(v[0]),
+        steer_backlash_rad=actuation.steer_backlash_rad * float(v[1]))
 
 
 class Actuators:

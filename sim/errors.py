@@ -64,6 +64,9 @@ class Actuation:
     steer_backlash_rad: float = 0.0  # total play, rad
     drive_gain_error: float = 0.0  # fraction (signed)
     brake_gain_error: float = 0.0  # fraction (signed)
+    # each seed draws its own car: offset and gains uniform in +-(the value), deadband and
+    # backlash uniform in [0, the value] (sim/actuators.draw_per_seed); false: the values as given
+    per_seed: bool = False
 
 
 @dataclass(frozen=True)
@@ -120,7 +123,10 @@ class ErrorProfile:
     def magnitudes(self) -> list[str]:
         """The ``section.key`` of every magnitude that differs from its default (the
         estimator's options aside: they are the car's software, not an error)."""
-        return [k for s in SECTIONS if s != "estimator" for k in self.non_default(s)]
+        flags = {f"{s}.{f.name}" for s, cls in SECTIONS.items() for f in dataclasses.fields(cls)
+                 if f.type in (bool, "bool")}
+        return [k for s in SECTIONS if s != "estimator" for k in self.non_default(s)
+                if k not in flags]
 
     def provenance(self) -> dict[str, dict[str, str]]:
         """Each magnitude's source, assumption or ``unsourced``."""
@@ -302,7 +308,7 @@ def _apollo_kit_real() -> ErrorProfile:
         odometry=Odometry(speed_sigma_m_s=0.01, wheel_radius_error=0.01),
         actuation=Actuation(latency_s=0.05, steer_offset_rad=0.0087,
                             steer_deadband_rad=0.0017, steer_backlash_rad=0.0044,
-                            drive_gain_error=-0.05, brake_gain_error=0.05),
+                            drive_gain_error=-0.05, brake_gain_error=0.05, per_seed=True),
         start=StartErrors(x_sigma_m=0.05, y_sigma_m=0.05, yaw_sigma_rad=0.0175),
         source="specifications of the kit's class of RTK GNSS/INS, CAN chassis and EPS; README",
         sources=tuple(BUILTIN_SOURCES["apollo-kit-real"].items()),

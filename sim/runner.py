@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -15,7 +16,7 @@ from models import Scenario
 from planner import PlannerError, PlanResult, pose_clearance
 from planner.planners import plan_with
 from planner.plugin_loader import PluginRef
-from sim.actuators import Actuators
+from sim.actuators import Actuators, draw_per_seed
 from sim.errors import ErrorProfile
 from sim.kinematic import KinematicPlant
 from sim.loop import LoopLimits, RunResult, Status, run_closed_loop
@@ -203,8 +204,12 @@ def track(scenario: Scenario, controller: str | type = "mpc", *, sim: str = "kin
         ctrl = LatencyCompensated(ctrl, latency_s=errors.actuation.latency_s,
                                   wheelbase=v.wheelbase, dt=CONTROL_DT_S)
     guarded = GuardedController(ctrl, ref.name, step_budget_s, build_error=build_error)
-    start_rng, sense_rng = (np.random.default_rng(s) for s in
-                            np.random.SeedSequence([seed, ERROR_STREAM]).spawn(2))
+    # children 0 and 1 as before; 2 only for a profile that draws its actuation per seed
+    streams = np.random.SeedSequence([seed, ERROR_STREAM]).spawn(3)
+    start_rng, sense_rng = (np.random.default_rng(s) for s in streams[:2])
+    actuation = errors.actuation
+    if actuation.per_seed:
+        actuation = draw_per_seed(actuation, np.random.default_rng(streams[2]))
     st = errors.start
     dx, dy, dyaw = start_rng.standard_normal(3) * (st.x_sigma_m, st.y_sigma_m, st.yaw_sigma_rad)
     ox, oy, oyaw = start_offset
@@ -225,7 +230,7 @@ def track(scenario: Scenario, controller: str | type = "mpc", *, sim: str = "kin
         raise ValueError(f"sim: unknown {sim!r}; use kinematic or mujoco")
     sensing = (None if errors.senses_truth
                else Sensing(errors, sense_rng, vehicle=v, dt=CONTROL_DT_S))
-    actuators = None if errors.actuates_exactly else Actuators(plant, errors.actuation)
+    actuators = None if errors.actuates_exactly else Actuators(plant, actuation)
     limits = LoopLimits.for_vehicle(v)
     wall = time.perf_counter()
     try:
@@ -245,6 +250,7 @@ def track(scenario: Scenario, controller: str | type = "mpc", *, sim: str = "kin
             "ld": (opts.get("ld", DEFAULT_LD_M) if takes is not None and "ld" in takes
                    else None), "errors": errors.name,
             "errors_unsourced": errors.unsourced(),
+            "actuation": dataclasses.asdict(actuation) if errors.actuation.per_seed else None,
             "compensate_latency": bool(comp and errors.actuation.latency_s > 0),
             "seed": seed, "start_pose": list(start), **result.info}
     if not_applied:
