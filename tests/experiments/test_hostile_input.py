@@ -58,6 +58,7 @@ def campaign(finished, tmp_path):
 
 # --------------------------------------------------------------------------- item 4
 
+@pytest.mark.slow  # a finished campaign to damage (2.5 s once, then a copy)
 def test_a_bad_middle_line_is_reported_and_its_run_done_again(campaign, capsys):
     lines = (campaign / RUNS_FILE).read_text().splitlines(keepends=True)
     good = json.loads(lines[1])
@@ -74,6 +75,7 @@ def test_a_bad_middle_line_is_reported_and_its_run_done_again(campaign, capsys):
     assert compare_records(redone, good) == []  # the same run, done again
 
 
+@pytest.mark.slow  # a finished campaign to damage (2.5 s once, then a copy)
 def test_a_duplicated_line_counts_once(campaign):
     lines = (campaign / RUNS_FILE).read_text().splitlines(keepends=True)
     (campaign / RUNS_FILE).write_text("".join(lines + [lines[0]]))
@@ -83,6 +85,7 @@ def test_a_duplicated_line_counts_once(campaign):
     assert any("recorded twice" in d for d in res.dropped)
 
 
+@pytest.mark.slow  # a finished campaign to damage (2.5 s once, then a copy)
 def test_a_bad_first_line_is_not_zero_runs(campaign):
     lines = (campaign / RUNS_FILE).read_text().splitlines(keepends=True)
     (campaign / RUNS_FILE).write_text("garbage\n" + "".join(lines[1:]))
@@ -90,6 +93,7 @@ def test_a_bad_first_line_is_not_zero_runs(campaign):
     assert res.summary["done"] == 4 and res.ran == 1
 
 
+@pytest.mark.slow  # a finished campaign to damage (2.5 s once, then a copy)
 @pytest.mark.subprocess
 def test_a_second_sweep_into_a_locked_folder_is_refused(campaign):
     """Another process holds the folder's lock (as a running sweep does)."""
@@ -107,6 +111,7 @@ def test_a_second_sweep_into_a_locked_folder_is_refused(campaign):
     assert run_campaign(spec_from_dict(SPEC), campaign, executor=LocalExecutor(1)).ran == 0
 
 
+@pytest.mark.slow  # a finished campaign to damage (2.5 s once, then a copy)
 def test_records_without_their_spec_are_not_adopted(campaign):
     (campaign / "spec.json").unlink()
     other = spec_from_dict({**SPEC, "seed": 6})
@@ -217,6 +222,7 @@ def test_a_name_given_in_code_is_escaped_in_the_mjcf(tmp_path):
 
 # --------------------------------------------------------------------------- item 9
 
+@pytest.mark.slow  # a finished campaign to damage (2.5 s once, then a copy)
 def test_replay_loads_only_the_campaigns_own_controllers(campaign, tmp_path):
     lines = (campaign / RUNS_FILE).read_text().splitlines()
     rec = json.loads(lines[0])
@@ -254,6 +260,7 @@ def test_an_absurd_error_magnitude_is_one_line(tmp_path, capsys):
     _one_line_error(rc, err, "localisation.position_sigma_m")
 
 
+@pytest.mark.slow  # a finished campaign to damage (2.5 s once, then a copy)
 def test_replay_video_of_a_kinematic_campaign_is_one_line(campaign, capsys, tmp_path):
     rc, _, err = _cli(capsys, "replay", str(campaign), "--run", "0", "--video",
                       str(tmp_path / "v.mp4"))
