@@ -201,6 +201,9 @@ def _check(profile: ErrorProfile) -> ErrorProfile:
     if not 0 < loc.rate_hz <= 20.0:
         raise ScenarioError("localisation.rate_hz", f"must be in (0, 20] Hz (the control rate), "
                             f"got {loc.rate_hz!r}")
+    if not loc.wander_tau_s > 0:
+        raise ScenarioError("localisation.wander_tau_s", f"the wander's correlation time must be "
+                            f"> 0 s, got {loc.wander_tau_s!r}")
     for key, val, top in (("localisation.latency_s", loc.latency_s, 1.0),
                           ("actuation.latency_s", profile.actuation.latency_s, 1.0)):
         if val > top:

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from control import Observation
-from models import get_scenario
+from models import ScenarioError, get_scenario
 from sim import track
-from sim.errors import ErrorProfile, Localisation
+from sim.errors import ErrorProfile, Localisation, profile_from_dict
 from sim.gauss_markov import GaussMarkov
 from sim.sensors import Sensing
 
@@ -58,6 +58,11 @@ def test_the_discretisation_is_exact_at_any_step():
     coarse = _series(h=1.0, seed=2)
     assert coarse.std() == pytest.approx(SIGMA_M, rel=0.04)
     assert _autocorr(coarse, 2) == pytest.approx(math.exp(-1.0), abs=0.04)
+
+
+def test_a_profile_with_no_correlation_time_is_one_line_naming_the_key():
+    with pytest.raises(ScenarioError, match="localisation.wander_tau_s"):
+        profile_from_dict({"localisation": {"wander_sigma_m": 0.01, "wander_tau_s": 0.0}})
 
 
 def test_bad_parameters_are_refused():
