@@ -154,7 +154,7 @@ def prepare_folder(spec: CampaignSpec, out: Path, *, force: bool = False
         why = f"holds runs but no {SPEC_FILE} (whose runs they are is not known)"
     if why is not None:
         if not force:
-            raise FolderError(f"{out} {why}; give another folder, or force to start it over")
+            raise FolderError(f"{out} {why}", forceable=True)
         for f in (runs_path, out / SUMMARY_FILE, out / JUNIT_FILE):
             f.unlink(missing_ok=True)
     write_json(spec_path, stored)

@@ -21,7 +21,13 @@ LOCK_FILE = ".lock"  # held while a sweep writes the folder
 
 
 class FolderError(ValueError):
-    """A campaign folder that cannot be used as asked (the message says why and what to do)."""
+    """A campaign folder that cannot be used as asked. ``problem`` says why; ``forceable``:
+    ``force`` would start the folder over (the message then says so)."""
+
+    def __init__(self, problem: str, *, forceable: bool = False) -> None:
+        self.problem, self.forceable = problem, forceable
+        super().__init__(problem + ("; give another folder, or force to start it over"
+                                    if forceable else ""))
 
 
 class CampaignArgError(ValueError):

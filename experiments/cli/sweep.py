@@ -91,8 +91,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             res = run_campaign(spec, out, executor=executor, force=args.force,
                                on_record=lambda rec: prog.update(), videos=args.videos)
     except FolderError as exc:
-        raise InputError(f"--out: {str(exc).replace('another folder', 'another --out')}"
-                         .replace("or force", "or --force")) from None
+        raise InputError(f"--out: {exc.problem}" + ("; give another --out, or --force to start "
+                                                      "it over" if exc.forceable else "")) from None
     finally:
         executor.close()
     for line in res.dropped:

@@ -82,13 +82,17 @@ class Validation:
                  on_stages_done: Callable[[int], None] | None = None) -> None:
         self.ctx = StageContext(Path(out), seed=seed, quick=quick, video=video,
                                 results={"seed": seed, "quick": quick, "stages": {}})
-        self.out, self.seed, self.quick, self.video = self.ctx.out, seed, quick, video
-        self.results = self.ctx.results
         self.log = log or (lambda msg: None)
         self.on_stages_done = on_stages_done or (lambda n: None)
         self.selected = STAGE_NAMES if stages is None else select_stages(stages)
         if self.selected != STAGE_NAMES:
             self._keep_previous()
+
+    out = property(lambda self: self.ctx.out)
+    seed = property(lambda self: self.ctx.seed)
+    quick = property(lambda self: self.ctx.quick)
+    video = property(lambda self: self.ctx.video)
+    results = property(lambda self: self.ctx.results)
 
     def _keep_previous(self) -> None:
         """A run of some stages keeps the other stages' results from ``out`` (same seed and
