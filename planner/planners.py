@@ -25,6 +25,7 @@ from models import Scenario
 from planner import reeds_shepp
 from planner.arcs import chain_end, merge, sample_arcs, split_by_direction
 from planner.curves import PlannerError
+from planner.exit_first import MAX_GEAR_CHANGES, exit_first, parking_gear_changes
 from planner.footprint import Clearance, clearance, overlaps, prepare
 from planner.path import Path
 from planner.plan import PlanResult, plan
@@ -77,7 +78,8 @@ class SearchPlan(SegmentedPlan):
             "goal_own_frame": list(self.scenario.in_own_frame(*self.goal)),
             "goal_source": self.scenario.goal_source,
             "feasible": self.feasible, "reason": self.reason,
-            "search": {"stop": self.search.stop.value, "expansions": self.search.expansions,
+            "search": {"stop": self.search.stop.value, "method": self.search.method,
+                       "expansions": self.search.expansions,
                        "time_s": self.search.time_s, "margin_m": cfg.margin_m,
                        "xy_resolution_m": cfg.xy_resolution_m, "step_m": cfg.step_m,
                        "yaw_resolution_rad": cfg.yaw_resolution_rad},
@@ -93,10 +95,26 @@ class SearchPlan(SegmentedPlan):
         }
 
 
+FALLBACK_SEARCH_S = 1.5  # the search's budget where exit-first found too many moves, s
+
+
 @functools.lru_cache(maxsize=64)
 def cached_search(scenario: Scenario, start: tuple, goal: tuple, cfg: SearchConfig) -> SearchResult:
-    """The search, cached: ``search`` and ``search-raw`` of one scenario share it."""
-    return search(scenario, start, goal, cfg)
+    """The search planner's manoeuvre, cached (``search`` and ``search-raw`` of one scenario
+    share it; the key is every input): the exit-first construction
+    (:func:`planner.exit_first.exit_first`) as a first try; where it finds nothing or needs
+    more than GB/T's gear changes, Hybrid A* (:func:`planner.search.search`) too, and the
+    result with fewer gear changes."""
+    first = exit_first(scenario, start, goal)
+    if first.found and parking_gear_changes(first.arcs) <= MAX_GEAR_CHANGES:
+        return first
+    if first.found:  # a manoeuvre exists: the search only looks for fewer moves, briefly
+        cfg = dataclasses.replace(cfg, max_time_s=min(cfg.max_time_s, FALLBACK_SEARCH_S))
+    second = search(scenario, start, goal, cfg)
+    if not first.found or (second.found and parking_gear_changes(second.arcs)
+                           < parking_gear_changes(first.arcs)):
+        return dataclasses.replace(second, time_s=first.time_s + second.time_s)
+    return dataclasses.replace(first, time_s=first.time_s + second.time_s)
 
 
 def plan_search(scenario: Scenario, *, smoothed: bool = True, ds: float = 0.01,
@@ -106,7 +124,8 @@ def plan_search(scenario: Scenario, *, smoothed: bool = True, ds: float = 0.01,
     start = (*scenario.start, scenario.start_yaw)
     goal = (*scenario.goal, scenario.goal_yaw)
     res = cached_search(scenario, start, goal, cfg)
-    return plan_of(scenario, "search" if smoothed else "search-raw", res, smoothed, cfg, ds)
+    return plan_of(scenario, "search" if smoothed else "search-raw", res, smoothed, res.config,
+                   ds)
 
 
 def plan_of(scenario: Scenario, name: str, res: SearchResult, smoothed: bool,

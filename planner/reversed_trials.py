@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from models import Scenario
-from planner.arcs import Arc, Pose, arc_end, arc_poses, reverse_arcs
+from planner.arcs import Arc, Pose, arc_end, arc_poses, chain_end, reverse_arcs
 from planner.footprint import overlaps, prepare
 
 MAX_YAW_RAD = math.radians(80.0)  # a move turns the car at most this far from the lane, rad
@@ -73,35 +73,62 @@ def runs(arcs: list[Arc]) -> list[list[Arc]]:
     return out
 
 
+class Mover:
+    """Full-lock moves of one car among a scenario's obstacles (the 2.5-D check grown by
+    ``margin_m``): each as long as the space allows, to the nearest ``step_m``. ``turn`` is the
+    side of the lane: +1 on the car's left (the canonical frame), -1 on its right."""
+
+    def __init__(self, scenario: Scenario, margin_m: float, step_m: float = 0.01,
+                 steer_fraction: float = 1.0, turn: int = 1) -> None:
+        self.vehicle, self.margin_m, self.step_m = scenario.vehicle, margin_m, step_m
+        self.prep = prepare(self.vehicle, scenario.obstacles())
+        self.kappa = steer_fraction * math.tan(self.vehicle.max_steer) / self.vehicle.wheelbase
+        self.turn = turn
+
+    def ok(self, x, y, yaw) -> np.ndarray:
+        return (~overlaps(self.vehicle, self.prep, x, y, yaw, self.margin_m)
+                & (np.abs(yaw) <= MAX_YAW_RAD))
+
+    def free(self, x, y, yaw) -> bool:
+        return bool(self.ok(x, y, yaw).all())
+
+    def drive(self, pose: Pose, direction: int, k: float) -> float:
+        """The longest free arc of curvature ``k`` from ``pose`` (m), to the nearest step."""
+        reach = min(MAX_YAW_RAD / abs(k), 2.0 * self.vehicle.length)
+        s = np.arange(self.step_m, reach + self.step_m / 2, self.step_m)
+        x, y, yaw = arc_poses(pose, Arc(direction, k, float(s[-1])), s)
+        bad = np.flatnonzero(~self.ok(x, y, yaw))
+        n = int(bad[0]) if bad.size else s.size
+        return float(s[n - 1]) if n > 0 else 0.0
+
+    def pair(self, pose: Pose) -> list[Arc]:
+        """One forward move with the wheels turned towards the lane and one backward with them
+        turned away (both turn the nose out), each as long as the space allows."""
+        k = self.turn * self.kappa
+        out: list[Arc] = []
+        fwd = self.drive(pose, 1, k)
+        if fwd > 0:
+            out.append(Arc(1, k, fwd))
+            pose = arc_end(pose, out[-1])
+        back = self.drive(pose, -1, -k)
+        if back > 0:
+            out.append(Arc(-1, -k, back))
+        return out
+
+
 def reversed_trials(scenario: Scenario, margin_m: float = 0.05, step_m: float = 0.01,
                     max_moves: int = 40, steer_fraction: float = 1.0) -> Trials:
     """The construction for ``scenario`` (a slot layout, canonical frame) from its goal, at
     ``steer_fraction`` of the steer limit (1: full lock, the construction's own)."""
     sc = scenario.canonical
     v = sc.vehicle
-    prep = prepare(v, sc.obstacles())
-    kappa = steer_fraction * math.tan(v.max_steer) / v.wheelbase
-    depth = sc.slot.depth
-
-    def ok(x, y, yaw) -> np.ndarray:
-        return ~overlaps(v, prep, x, y, yaw, margin_m) & (np.abs(yaw) <= MAX_YAW_RAD)
-
-    def free(x, y, yaw) -> bool:
-        return bool(ok(x, y, yaw).all())
-
-    def drive(pose: Pose, direction: int, k: float) -> float:
-        """The longest free arc from ``pose`` (m), to the nearest step."""
-        reach = min(MAX_YAW_RAD / abs(k), 2.0 * v.length)
-        s = np.arange(step_m, reach + step_m / 2, step_m)
-        x, y, yaw = arc_poses(pose, Arc(direction, k, float(s[-1])), s)
-        bad = np.flatnonzero(~ok(x, y, yaw))
-        n = int(bad[0]) if bad.size else s.size
-        return float(s[n - 1]) if n > 0 else 0.0
+    mover = Mover(sc, margin_m, step_m, steer_fraction)
+    kappa, depth, free = mover.kappa, sc.slot.depth, mover.free
 
     def way_out(pose: Pose) -> list[Arc] | None:
         """A left-lock arc and then a straight into the lane, both free, if one exists: past
         the car ahead the lane is open, so the car is out."""
-        left_free = drive(pose, 1, kappa)  # the longest free left-lock arc bounds it
+        left_free = mover.drive(pose, 1, kappa)  # the longest free left-lock arc bounds it
         straight = Arc(1, 0.0, EXIT_STRAIGHT_L * v.length)
         s2 = np.arange(0.0, straight.length + step_m / 2, 4 * step_m)
         for dyaw in np.radians(EXIT_GRID_DEG):
@@ -127,14 +154,9 @@ def reversed_trials(scenario: Scenario, margin_m: float = 0.05, step_m: float = 
         out = way_out(pose)
         if out is not None:
             return Trials(True, (*moves, *out))
-        fwd = drive(pose, 1, kappa)
-        if fwd > 0:
-            moves.append(Arc(1, kappa, fwd))
-            pose = arc_end(pose, moves[-1])
-        back = drive(pose, -1, -kappa)
-        if back > 0:
-            moves.append(Arc(-1, -kappa, back))
-            pose = arc_end(pose, moves[-1])
+        pair = mover.pair(pose)
+        moves += pair
+        pose = chain_end(pose, pair)
         if pose[2] - last_yaw < MIN_GAIN_RAD:
             return Trials(False, tuple(moves), "the car cannot rotate in the slot's depth: a "
                           "forward and a backward move gain no heading")

@@ -142,6 +142,7 @@ class SearchResult:
     reason: str | None = None
     config: SearchConfig = field(default_factory=SearchConfig)
     cost: float = math.inf  # the path's cost (the costs of SearchConfig), m
+    method: str = "hybrid-a*"  # what found it: hybrid-a*, exit-first, exit-first + hybrid-a*
 
     @property
     def found(self) -> bool:
@@ -182,10 +183,12 @@ def search(scenario: Scenario, start: Pose, goal: Pose,
     boxes: tuple[Box, ...] = scenario.obstacles()
     box_arr = prepare(v, boxes)
     lo_x, hi_x, lo_y, hi_y = _bounds(scenario, start, goal)
+    # parallel parking in a slot never faces across the lane; a scene's start may face anywhere
+    max_yaw = MAX_YAW_RAD if scenario.layout == "slot" else math.inf
 
     def free(x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> bool:
         if (x.min() < lo_x or x.max() > hi_x or y.min() < lo_y or y.max() > hi_y
-                or np.abs(yaw).max() > MAX_YAW_RAD):
+                or np.abs(yaw).max() > max_yaw):
             return False
         return not overlaps(v, box_arr, x, y, yaw, cfg.margin_m).any()
 
@@ -294,7 +297,7 @@ def search(scenario: Scenario, start: Pose, goal: Pose,
         mid = th0 + 0.5 * dth
         cxs, cys, cths = x0 + chord * np.cos(mid), y0 + chord * np.sin(mid), th0 + dth
         ok = ((cxs.min(axis=1) >= lo_x) & (cxs.max(axis=1) <= hi_x) & (cys.min(axis=1) >= lo_y)
-              & (cys.max(axis=1) <= hi_y) & (np.abs(cths).max(axis=1) <= MAX_YAW_RAD))
+              & (cys.max(axis=1) <= hi_y) & (np.abs(cths).max(axis=1) <= max_yaw))
         if ok.any():
             hit = overlaps(v, box_arr, cxs[ok].ravel(), cys[ok].ravel(), cths[ok].ravel(),
                            cfg.margin_m).reshape(-1, n_sub - 1).any(axis=1)

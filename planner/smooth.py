@@ -12,8 +12,10 @@ Where one quintic breaks the curvature limit or comes too near an obstacle, the 
 halved at the arc joint nearest its middle (the raw pose there, the mean of the two arcs'
 curvatures) and each half gets its own quintic, C2 at the join, up to ``MAX_SPLITS`` halvings.
 Each result is checked against the car's curvature limit and, with the search's margin, against
-every obstacle; a segment that fails at every depth keeps its raw shape, and the reason is
-returned.
+every obstacle. A segment of several arcs that fails at every depth gets its own arcs with
+curvature ramps at their joints (:mod:`planner.ramps`: the same geometry within millimetres,
+continuous curvature), checked the same way; one that fails that too keeps its raw shape, and the
+reason is returned.
 """
 
 from __future__ import annotations
@@ -24,10 +26,12 @@ import math
 import numpy as np
 
 from models import Scenario
+from models.criteria import length_scale
 from planner.approach import QuinticBC
 from planner.arcs import Arc, Pose, chain_end, sample_arcs
 from planner.footprint import overlaps
 from planner.path import Path, sample_path
+from planner.ramps import ramped
 from planner.segments import Segment
 
 
@@ -37,6 +41,7 @@ def _slope_d2(yaw: float, kappa: float) -> tuple[float, float]:
     return d1, kappa * (1.0 + d1 * d1) ** 1.5
 
 
+MAX_RAMP_BEND_M = 0.05  # largest start miss a ramped segment's bend may close (paper car), m
 MAX_SPLITS = 3  # depth of the halving: a segment becomes at most 2**3 quintics
 
 
@@ -115,16 +120,57 @@ def smooth_segment(start: Pose, arcs: list[Arc], scenario: Scenario, kappa_limit
             why = f"within {margin:.3f} m of an obstacle at x = {path.x[int(np.argmax(hit))]:.2f} m"
             continue
         return path, f"quintic x{len(knots) - 1}"
+    if len(arcs) > 1:  # the arcs themselves with curvature ramps at their joints
+        path, bend = ramped(start, arcs, scenario.vehicle, scenario.speed, ds)
+        k = float(np.abs(path.kappa).max())
+        hit = overlaps(scenario.vehicle, scenario.obstacles(), path.x, path.y, path.yaw,
+                       margin)
+        if bend > MAX_RAMP_BEND_M * length_scale(scenario.vehicle.length):
+            why += f"; ramped, its start {1000 * bend:.1f} mm off before the bend"
+        elif k > kappa_limit:
+            why += f"; ramped, |kappa| {k:.4f} 1/m"
+        elif hit.any():
+            why += f"; ramped, within {margin:.3f} m of an obstacle"
+        else:
+            return path, f"ramps x{len(arcs) - 1} (bent {1000 * bend:.1f} mm)"
     return raw, f"raw: with {2 ** MAX_SPLITS} quintics, {why}"
+
+
+STOP_STEER_STEP_RAD = 0.2  # a joint's steering step above which a raw run stops there, rad
+
+
+def _split_at_steps(arcs: list[Arc], wheelbase: float) -> list[list[Arc]]:
+    """``arcs`` cut at every joint whose steering step exceeds ``STOP_STEER_STEP_RAD``."""
+    out = [[arcs[0]]]
+    for a, b in itertools.pairwise(arcs):
+        step = abs(math.atan(wheelbase * b.kappa) - math.atan(wheelbase * a.kappa))
+        if step > STOP_STEER_STEP_RAD:
+            out.append([b])
+        else:
+            out[-1].append(b)
+    return out
 
 
 def smooth(start: Pose, runs: list[list[Arc]], scenario: Scenario, kappa_limit: float,
            margin: float, ds: float = 0.01) -> tuple[tuple[Segment, ...], tuple[str, ...]]:
-    """Every segment smoothed where it can be: (segments, what each one used)."""
+    """Every segment smoothed where it can be: (segments, what each one used). A run that
+    stays raw is cut where its steering steps by more than ``STOP_STEER_STEP_RAD``: the car
+    stops there and steers at standstill, as at a cusp, in the same gear (a stop is not a gear
+    change), and each part is smoothed on its own."""
     segs, used, pose = [], [], start
     for arcs in runs:
         path, how = smooth_segment(pose, arcs, scenario, kappa_limit, margin, ds)
-        segs.append(Segment(arcs[0].direction, path))
-        used.append(how)
+        parts = _split_at_steps(arcs, scenario.vehicle.wheelbase) if how.startswith("raw") \
+            else [arcs]
+        if len(parts) == 1:
+            segs.append(Segment(arcs[0].direction, path))
+            used.append(how)
+        else:
+            for part in parts:
+                path, how = smooth_segment(pose, part, scenario, kappa_limit, margin, ds)
+                segs.append(Segment(part[0].direction, path))
+                used.append(f"{how}; stop-and-steer part")
+                pose = chain_end(pose, part)
+            continue
         pose = chain_end(pose, arcs)
     return tuple(segs), tuple(used)

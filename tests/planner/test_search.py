@@ -187,7 +187,7 @@ def test_smoothing_makes_curvature_continuous_where_it_applies(iso_plan):
     assert any(h.startswith("quintic") for h in smooth.smoothing)
     for seg, how, rseg in zip(smooth.segments, smooth.smoothing, raw.segments, strict=True):
         jump = np.abs(np.diff(seg.path.kappa)).max()
-        if how.startswith("quintic"):
+        if how.startswith(("quintic", "ramps")):
             assert jump < 0.01  # 1/m per 1 cm sample: continuous
         else:
             assert how.startswith("raw")
@@ -307,7 +307,9 @@ def test_plan_cli_search_json(capsys, tmp_path):
     d = json.loads(capsys.readouterr().out)
     assert d["planner"] == "search" and d["goal_source"] == "kerb_gap"
     assert d["gear_changes"] == len(d["segments"])  # starts in reverse: every segment counts
-    assert d["search"]["expansions"] > 0 and d["search"]["time_s"] > 0
+    assert d["search"]["time_s"] > 0
+    # found by leaving the slot first (no expansions) or by the search (some)
+    assert (d["search"]["method"] == "exit-first") == (d["search"]["expansions"] == 0)
     assert main(["plan", "--scenario", "paper", "--planner", "auto", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["planner"] == "paper"
     assert main(["plan", "--planner", "nope"]) == 2
