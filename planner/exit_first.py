@@ -81,8 +81,8 @@ class ExitConfig:
 
     def for_vehicle(self, car_length_m: float) -> ExitConfig:
         k = length_scale(car_length_m)
-        return dataclasses.replace(self, margin_m=max(self.margin_m * k, MIN_MARGIN_M), step_m=self.step_m * k,
-                                   sample_m=self.sample_m * k,
+        return dataclasses.replace(self, margin_m=max(self.margin_m * k, MIN_MARGIN_M),
+                                   step_m=self.step_m * k, sample_m=self.sample_m * k,
                                    min_segment_m=self.min_segment_m * k)
 
 
