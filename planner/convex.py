@@ -46,6 +46,38 @@ def _min_overlap(corners: np.ndarray, poly: np.ndarray) -> np.ndarray:
     return (np.minimum(pc.max(-1), pp.max(-1)) - np.maximum(pc.min(-1), pp.min(-1))).min(1)
 
 
+def piece_axes(poly: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A convex piece's edge normals (k, 2) and its projections' (min, max) on them, for
+    :func:`rect_overlap` (computed once per piece)."""
+    nrm = _normals(poly)
+    proj = poly @ nrm.T  # (vertices, k)
+    return nrm, proj.min(axis=0), proj.max(axis=0)
+
+
+def rect_overlap(rect: Rect, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, margin: float,
+                 poly: np.ndarray, axes: tuple[np.ndarray, np.ndarray, np.ndarray]
+                 ) -> np.ndarray:
+    """:func:`overlap` of ``rect`` grown by ``margin`` at rear-axle poses against one convex
+    piece, with the piece's :func:`piece_axes`: the separating-axis test on the car's two axes
+    (its projections are intervals about the pose) and the piece's edge normals."""
+    lon0, lon1, lat0, lat1 = rect
+    c, s = np.cos(yaw), np.sin(yaw)
+    # the car's own axes: heading u = (c, s) and its left n = (-s, c)
+    pu = poly[:, 0][None, :] * c[:, None] + poly[:, 1][None, :] * s[:, None]  # (n, v)
+    pn = -poly[:, 0][None, :] * s[:, None] + poly[:, 1][None, :] * c[:, None]
+    ou, on = x * c + y * s, -x * s + y * c
+    sep = ((pu.max(1) < ou + lon0 - margin) | (pu.min(1) > ou + lon1 + margin)
+           | (pn.max(1) < on + lat0 - margin) | (pn.min(1) > on + lat1 + margin))
+    nrm, lo, hi = axes
+    lon = np.array([lon1 + margin, lon0 - margin, lon0 - margin, lon1 + margin])
+    lat = np.array([lat1 + margin, lat1 + margin, lat0 - margin, lat0 - margin])
+    cx = x[:, None] + lon[None, :] * c[:, None] - lat[None, :] * s[:, None]  # (n, 4)
+    cy = y[:, None] + lon[None, :] * s[:, None] + lat[None, :] * c[:, None]
+    proj = cx[:, :, None] * nrm[None, None, :, 0] + cy[:, :, None] * nrm[None, None, :, 1]
+    sep |= ((proj.max(1) < lo[None, :]) | (proj.min(1) > hi[None, :])).any(axis=1)
+    return ~sep
+
+
 def segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Distance from points p (..., 2) to segments a-b (..., 2), broadcast."""
     ab = b - a

@@ -20,9 +20,10 @@ import numpy as np
 
 from models import Box, Vehicle
 from planner.car_parts import outline, parts_touching
-from planner.convex import overlap as convex_overlap
 from planner.convex import (
+    piece_axes,
     rect_corners,
+    rect_overlap,
     segment_distance,
     signed_clearance,
     signed_clearance_one,
@@ -271,18 +272,38 @@ def box_array(obstacles: Sequence[Box]) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class Pair:
+    """One car part against one convex piece of an obstacle, with what rules it out cheaply:
+    the piece's bounding box and the part's reach (the farthest of its corners from the rear
+    axle, m): a pose whose rear axle is farther than that from the box cannot overlap."""
+
+    rect: tuple[float, float, float, float]
+    piece: np.ndarray
+    lo: tuple[float, float]
+    hi: tuple[float, float]
+    reach_m: float
+    axes: tuple[np.ndarray, np.ndarray, np.ndarray]  # planner.convex.piece_axes
+
+
+@dataclass(frozen=True)
 class Prepared:
     """Obstacles ready for :func:`overlaps`: the boxes the whole outline can touch as
-    :func:`box_array` rows, and every other (car part, convex piece) pair."""
+    :func:`box_array` rows, and every other (car part, convex piece) :class:`Pair`."""
 
     boxes: np.ndarray
-    pairs: tuple[tuple[tuple[float, float, float, float], np.ndarray], ...]
+    pairs: tuple[Pair, ...]
+
+
+def _pair(rect: tuple[float, float, float, float], piece) -> Pair:
+    arr = np.asarray(piece, dtype=float)
+    reach = max(math.hypot(a, b) for a in rect[:2] for b in rect[2:])
+    return Pair(rect, arr, (float(arr[:, 0].min()), float(arr[:, 1].min())),
+                (float(arr[:, 0].max()), float(arr[:, 1].max())), reach, piece_axes(arr))
 
 
 def prepare(vehicle: Vehicle, obstacles: Sequence) -> Prepared:
     whole = [o for o in obstacles if _is_whole_box(vehicle, o)]
-    pairs = tuple((rect, np.asarray(piece, dtype=float)) for o in obstacles
-                  if not _is_whole_box(vehicle, o)
+    pairs = tuple(_pair(rect, piece) for o in obstacles if not _is_whole_box(vehicle, o)
                   for rect in parts_touching(vehicle, o.height_m) for piece in o.pieces)
     return Prepared(box_array(whole) if whole else np.zeros((0, 4)), pairs)
 
@@ -299,8 +320,18 @@ def overlaps(vehicle: Vehicle, obstacles, x: np.ndarray, y: np.ndarray, yaw: np.
     x, y, yaw = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw))
     hit = (_overlaps_boxes(vehicle, prep.boxes, x, y, yaw, margin) if len(prep.boxes)
            else np.zeros(x.shape, dtype=bool))
-    for rect, piece in prep.pairs:
-        hit |= convex_overlap(rect_corners(rect, x, y, yaw, margin), piece)
+    if not prep.pairs:
+        return hit
+    x_lo, x_hi, y_lo, y_hi = float(x.min()), float(x.max()), float(y.min()), float(y.max())
+    for p in prep.pairs:
+        r = p.reach_m + margin
+        if x_lo > p.hi[0] + r or x_hi < p.lo[0] - r or y_lo > p.hi[1] + r or y_hi < p.lo[1] - r:
+            continue  # every pose is out of this piece's reach
+        near = ((x >= p.lo[0] - r) & (x <= p.hi[0] + r) & (y >= p.lo[1] - r)
+                & (y <= p.hi[1] + r) & ~hit)
+        idx = np.flatnonzero(near)
+        if idx.size:
+            hit[idx] = rect_overlap(p.rect, x[idx], y[idx], yaw[idx], margin, p.piece, p.axes)
     return hit
 
 

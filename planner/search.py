@@ -36,8 +36,10 @@ from models import Box, Scenario
 from models.criteria import length_scale
 from planner.arcs import Arc, Pose, arc_end, arc_poses, chain_end, reverse_arcs
 from planner.footprint import overlaps, prepare
+from planner.grid_heuristic import GridHeuristic
 from planner.reeds_shepp import shortest
 
+GRID_RESOLUTION_M = 0.2  # cell of the holonomic heuristic's grid (paper car, scaled), m
 FINE_BELOW_M = 2.0  # paper-car slot free length below which the fine grid is used, m
 MAX_YAW_RAD = math.radians(80.0)  # |yaw| bound: parallel parking never faces across the lane
 
@@ -92,6 +94,9 @@ class SearchConfig:
     max_expansions : int
     max_time_s : float
         Wall-time budget of one search, s.
+    heuristic_weight : float
+        The heuristic's weight (weighted A*: above 1 the search expands towards the target
+        first and its path may cost up to that factor more than the cheapest).
     """
 
     xy_resolution_m: float = 0.10
@@ -108,6 +113,7 @@ class SearchConfig:
     min_segment_m: float = 0.10
     max_expansions: int = 20000
     max_time_s: float = 10.0
+    heuristic_weight: float = 1.0
 
     def for_vehicle(self, car_length_m: float) -> SearchConfig:
         """The length settings scaled by the car's length over the paper car's."""
@@ -219,9 +225,14 @@ def search(scenario: Scenario, start: Pose, goal: Pose,
                 int(math.floor(p[1] / cfg.xy_resolution_m)),
                 int(math.floor(p[2] / cfg.yaw_resolution_rad)), d)
 
+    grid = GridHeuristic(boxes, (lo_x, hi_x, lo_y, hi_y), target[:2], 0.5 * v.width,
+                         GRID_RESOLUTION_M * length_scale(v.length))
+
     def heuristic(p: Pose) -> float:
         dyaw = abs((p[2] - target[2] + math.pi) % (2 * math.pi) - math.pi)
-        return max(math.hypot(p[0] - target[0], p[1] - target[1]), radius * dyaw)
+        h = max(math.hypot(p[0] - target[0], p[1] - target[1]), radius * dyaw)
+        around = grid(p[0], p[1])  # around the obstacles, where the grid has a value
+        return cfg.heuristic_weight * (max(h, around) if around < math.inf else h)
 
     def shot(node: _Node) -> list[Arc] | None:
         arcs = shortest(node.pose, target, radius)

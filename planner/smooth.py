@@ -41,6 +41,7 @@ def _slope_d2(yaw: float, kappa: float) -> tuple[float, float]:
     return d1, kappa * (1.0 + d1 * d1) ** 1.5
 
 
+STEER_RATE_SHARE = 0.8  # of the car's steering-rate limit a smoothed segment may ask for
 MAX_RAMP_BEND_M = 0.05  # largest start miss a ramped segment's bend may close (paper car), m
 MAX_SPLITS = 3  # depth of the halving: a segment becomes at most 2**3 quintics
 
@@ -98,6 +99,16 @@ def _quintics(knots: list[tuple[Pose, float]], ds: float) -> Path:
     return Path(**{f: np.interp(s, s_cat, v) for f, v in cat.items()}, s=s)
 
 
+def steer_rate_needed(path: Path, scenario: Scenario) -> float:
+    """The steering rate (rad/s) that following ``path`` at the scenario's reference speed
+    takes: max |d atan(l kappa) / ds| |v_ref|."""
+    if len(path) < 2:
+        return 0.0
+    delta = np.arctan(scenario.vehicle.wheelbase * path.kappa)
+    return float(np.abs(np.diff(delta) / np.maximum(np.diff(path.s), 1e-12)).max()
+                 * abs(scenario.speed))
+
+
 def smooth_segment(start: Pose, arcs: list[Arc], scenario: Scenario, kappa_limit: float,
                    margin: float, ds: float = 0.01) -> tuple[Path, str]:
     """One raw segment as a C2 chain of quintics (one, else halved up to ``MAX_SPLITS``
@@ -114,6 +125,10 @@ def smooth_segment(start: Pose, arcs: list[Arc], scenario: Scenario, kappa_limit
         if k > kappa_limit:
             why = f"|kappa| {k:.4f} 1/m exceeds {kappa_limit:.4f} 1/m"
             continue
+        rate = steer_rate_needed(path, scenario)
+        if rate > STEER_RATE_SHARE * scenario.vehicle.max_steer_rate:
+            why = f"its steering would turn at {rate:.2f} rad/s at the reference speed"
+            continue
         hit = overlaps(scenario.vehicle, scenario.obstacles(), path.x, path.y, path.yaw,
                        margin)
         if hit.any():
@@ -129,6 +144,8 @@ def smooth_segment(start: Pose, arcs: list[Arc], scenario: Scenario, kappa_limit
             why += f"; ramped, its start {1000 * bend:.1f} mm off before the bend"
         elif k > kappa_limit:
             why += f"; ramped, |kappa| {k:.4f} 1/m"
+        elif steer_rate_needed(path, scenario) > STEER_RATE_SHARE * scenario.vehicle.max_steer_rate:
+            why += "; ramped, a ramp too short for the steering rate (clipped to its arcs)"
         elif hit.any():
             why += f"; ramped, within {margin:.3f} m of an obstacle"
         else:

@@ -164,8 +164,9 @@ def test_search_path_is_feasible_under_independent_checks(iso_plan):
             (*sc.start, sc.start_yaw), abs=1e-9)
         assert math.hypot(last.x[-1] - sc.goal[0], last.y[-1] - sc.goal[1]) < 0.01
         assert abs(last.yaw[-1]) < math.radians(1.0)
-        for a, b in zip(p.segments[:-1], p.segments[1:], strict=True):  # joined at the cusps
-            assert a.direction != b.direction
+        for a, b, how in zip(p.segments[:-1], p.segments[1:], p.smoothing[1:], strict=True):
+            # joined at the cusps, or at a stop-and-steer point in one direction
+            assert a.direction != b.direction or "stop-and-steer" in how
             assert math.hypot(a.path.x[-1] - b.path.x[0], a.path.y[-1] - b.path.y[0]) < 1e-6
         for seg in p.segments:
             path = seg.path
@@ -185,15 +186,26 @@ def test_search_path_is_feasible_under_independent_checks(iso_plan):
 def test_smoothing_makes_curvature_continuous_where_it_applies(iso_plan):
     _, smooth, raw = iso_plan
     assert any(h.startswith("quintic") for h in smooth.smoothing)
-    for seg, how, rseg in zip(smooth.segments, smooth.smoothing, raw.segments, strict=True):
+    for seg, how in zip(smooth.segments, smooth.smoothing, strict=True):
         jump = np.abs(np.diff(seg.path.kappa)).max()
         if how.startswith(("quintic", "ramps")):
             assert jump < 0.01  # 1/m per 1 cm sample: continuous
         else:
             assert how.startswith("raw")
-        # the same ends as the raw segment
-        assert seg.path.x[[0, -1]] == pytest.approx(rseg.path.x[[0, -1]], abs=1e-6)
-        assert seg.path.y[[0, -1]] == pytest.approx(rseg.path.y[[0, -1]], abs=1e-6)
+    # a run cut for stop-and-steer is several segments of one direction: the runs (between
+    # cusps) have the raw segments' ends
+    runs: list[list] = []
+    for seg in smooth.segments:
+        if runs and runs[-1][-1].direction == seg.direction:
+            runs[-1].append(seg)
+        else:
+            runs.append([seg])
+    assert len(runs) == len(raw.segments)
+    for run, rseg in zip(runs, raw.segments, strict=True):
+        ends_x = (run[0].path.x[0], run[-1].path.x[-1])
+        ends_y = (run[0].path.y[0], run[-1].path.y[-1])
+        assert ends_x == pytest.approx(tuple(rseg.path.x[[0, -1]]), abs=1e-6)
+        assert ends_y == pytest.approx(tuple(rseg.path.y[[0, -1]]), abs=1e-6)
     raw_jumps = max(np.abs(np.diff(s.path.kappa)).max() for s in raw.segments)
     assert raw_jumps > 0.05  # the raw path does jump
 
@@ -306,7 +318,9 @@ def test_plan_cli_search_json(capsys, tmp_path):
     assert main(["plan", "--scenario", str(f), "--planner", "search", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["planner"] == "search" and d["goal_source"] == "kerb_gap"
-    assert d["gear_changes"] == len(d["segments"])  # starts in reverse: every segment counts
+    dirs = [s["direction"] for s in d["segments"]]
+    runs = 1 + sum(a != b for a, b in zip(dirs, dirs[1:], strict=False))
+    assert d["gear_changes"] == runs  # starts in reverse: every run between cusps counts
     assert d["search"]["time_s"] > 0
     # found by leaving the slot first (no expansions) or by the search (some)
     assert (d["search"]["method"] == "exit-first") == (d["search"]["expansions"] == 0)
