@@ -41,15 +41,15 @@ from experiments.io import write_json
 from experiments.plots import plot_matrix
 from models import Scenario, load_scenario
 from models.criteria import MAX_GEAR_CHANGES, length_scale
+from planner.exit_first import ExitConfig
 from planner.planners import plan_with
 from planner.reversed_trials import reversed_trials
 from sim import VerdictLabel, track
 
-D_PAPER_M: tuple[float | str, ...] = (2.7, 1.5, "iso", 1.2, 1.0, 0.8, 0.6, 0.5, 0.4)
+D_PAPER_M: tuple[float | str, ...] = (2.7, 1.5, "iso", 1.2, 1.0, 0.8, 0.7, 0.6, 0.5, 0.4)
 GAPS_PAPER_M = (0.5, 1.0, 1.5)
 ISO_DEPTH_EXTRA_M = 0.2  # ISO 16787: slot depth W + 0.2 m
 ISO_LENGTH_SHARE = 0.25  # ISO 16787: slot length L + 0.25 L for 4 m < L < 6 m
-TRIALS_MARGIN_M = 0.05  # the construction's clearance for the paper car, scaled by L / 4.30 m
 
 
 def d_values(vehicle_length_m: float) -> list[tuple[str, float]]:
@@ -183,8 +183,8 @@ def _steer_rate_peak(series: dict) -> float:
 def trials_count(geometry: Scenario) -> tuple[int | None, str]:
     """The reversed-trials construction's gear changes for one slot geometry (a scenario
     without its start: the cells of one d, depth and kerb share it), and why it cannot."""
-    t = reversed_trials(geometry, margin_m=TRIALS_MARGIN_M * length_scale(
-        geometry.vehicle.length))
+    margin = ExitConfig().for_vehicle(geometry.vehicle.length).margin_m  # the planners' rule
+    t = reversed_trials(geometry, margin_m=margin)
     return t.gear_changes, t.reason
 
 

@@ -20,11 +20,9 @@ the start's side of the goal (in the goal's frame, which a scene is recentred an
 Margins: every pose keeps ``margin_m`` from every obstacle under the 2.5-D rule: 0.02 m for the
 paper car, scaled by L / 4.30 m, but at least ``MIN_MARGIN_M``. The rule (README, "Tight
 slots"): at least twice the largest lateral tracking error that MPC makes in MuJoCo on the
-in-slot moves of these plans (measured 0.0039 m for both cars; asserted in
-``tests/sim/test_tight_slots.py``), and an absolute floor for what does not scale with the car:
-the kit's scaled 0.0067 m ended in MuJoCo contact with the car ahead at a swept clearance of
-0.0003 m of the planning outline (the body boxes pitch and roll as the car stops; the outline is
-checked at the 50 ms control instants), 0.010 m parked every cell.
+in-slot moves of these plans (asserted in ``tests/sim/test_tight_slots.py``). Measured: the
+paper car up to 0.0024 m (0.02 m leaves 4x), the kit up to 0.0039 m, whose double (0.0078 m)
+is above its scaled 0.0067 m: hence the floor of 0.010 m.
 """
 
 from __future__ import annotations

@@ -211,15 +211,12 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
             v_cmd = guard.speed(v_cmd, remaining, belief_ref.active.direction)
         at_end = s_seen >= end_s and (not segmented or belief_ref.is_last)
         if at_end or at_cusp:
-            # at (or past) the manoeuvre's end the car stops where it is: a command against
-            # the last segment's direction (a tracker correcting an overshoot) would be a gear
-            # change and a move of its own, so it is not driven. At a cusp such a command is
-            # the next segment's direction: it is driven, and the gear change is the cusp's;
-            # at a stop between two segments of one direction (stop-and-steer) it is not.
+            # at (or past) a segment's end the car stops where it is: a command against the
+            # segment's direction (a tracker correcting an overshoot) would be a gear change
+            # and a move of its own, so it is not driven; the next segment (the other gear at
+            # a cusp, the same at a stop-and-steer point) starts once the car stands
             direction = (belief_ref.active if segmented else belief_ref).direction
-            onward = (belief_ref.refs[belief_ref.k + 1].direction if at_cusp
-                      else direction)
-            if v_cmd * direction < 0.0 and onward == direction:
+            if v_cmd * direction < 0.0:
                 v_cmd = 0.0
         row = [obs.t, obs.x, obs.y, obs.yaw, obs.v, v_cmd, obs.steer, cmd.steer, delta_r,
                lat, obs.yaw - yaw_r, obs.steer - delta_r, s, clr, cmd.solve_ms, not cmd.failed,

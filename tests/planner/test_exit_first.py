@@ -1,0 +1,62 @@
+"""The search planner's first try (planner/exit_first.py) against the reversed-trials
+construction on the same slots, and the fast overlap test against the one it replaced.
+
+The search may need up to 2 more gear changes than the construction: the construction turns at
+full lock, the planner at 0.9 of it (the rest is the tracker's), so each of its moves turns the
+car less, and one more pair of moves is sometimes needed (the paper car at L + 1.0 m: 7 against
+5)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from experiments.matrix import cell_scenario, d_values, trials_count
+from models import get_scenario
+from planner.convex import overlap, piece_axes, rect_corners, rect_overlap
+from planner.exit_first import ExitConfig
+from planner.planners import plan_with
+
+EXTRA_GEARS = 2  # the search's allowance over the construction (module docstring)
+
+
+@pytest.mark.parametrize("name", ["paper", "apollo-kit"])
+def test_the_search_needs_at_most_two_more_gear_changes_than_the_construction(name):
+    base = get_scenario(name)
+    small = base.vehicle.length < 4
+    for label, d in d_values(base.vehicle.length):
+        sc = cell_scenario(base, d, "iso", (0.33 if small else 1.0), "right", "with")
+        count, _ = trials_count(sc.canonical)
+        if count is None:  # the construction cannot get out: see the next test
+            continue
+        if count > ExitConfig().max_moves:  # more moves than the planner tries (the paper
+            continue  # car at L + 0.4 m: 29); the matrix flags the cell (beyond_trials)
+        plan = plan_with(sc, "search")
+        assert plan.feasible, (label, plan.reason)
+        assert plan.gear_changes <= count + EXTRA_GEARS, (label, plan.gear_changes, count)
+
+
+def test_where_the_construction_cannot_rotate_the_planner_finds_nothing_quickly():
+    base = get_scenario("apollo-kit")
+    sc = cell_scenario(base, dict(d_values(base.vehicle.length))["0.6"], "iso", 0.33, "right",
+                       "with")
+    count, why = trials_count(sc.canonical)
+    assert count is None and "cannot rotate" in why
+    plan = plan_with(sc, "search")
+    assert not plan.feasible and plan.search.time_s < 3.0
+
+
+def test_the_fast_overlap_test_agrees_with_the_general_one():
+    rng = np.random.default_rng(0)
+    rect = (-0.95, 3.35, -0.82, 0.82)  # the paper car's outline
+    for _ in range(200):
+        k = int(rng.integers(3, 8))
+        ang = np.sort(rng.uniform(0, 2 * np.pi, k))
+        r = rng.uniform(0.3, 2.0)
+        poly = np.stack([r * np.cos(ang) + rng.uniform(-3, 3),
+                         r * np.sin(ang) + rng.uniform(-3, 3)], axis=1)
+        x, y, yaw = rng.uniform(-5, 5, 40), rng.uniform(-5, 5, 40), rng.uniform(-3, 3, 40)
+        m = float(rng.uniform(0.0, 0.1))
+        fast = rect_overlap(rect, x, y, yaw, m, poly, piece_axes(poly))
+        slow = overlap(rect_corners(rect, x, y, yaw, m), poly)
+        assert (fast == slow).all()

@@ -1,0 +1,87 @@
+"""Tight slots with a kerb in MuJoCo (issue: park where the geometry allows): the paper car in
+the ISO 16787 slot and in L + 0.8 m, the Apollo kit in the smallest slot the reversed-trials
+construction leaves in 8 gear changes, and a TPCAP-format case; each with MPC, every required
+criterion passing; and the margin rule the plans keep (the margin at least twice the largest
+lateral tracking error on the in-slot moves).
+
+Why the kit is not tested in its ISO slot (L + 0.25 L): under the margin rule the construction
+itself needs 9 gear changes there (asserted below), so no planner is expected to do it in 8.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from experiments.matrix import cell_scenario, d_values, trials_count
+from models import get_scenario
+from models.criteria import MAX_GEAR_CHANGES, length_scale
+from models.tpcap import read_case
+from planner.exit_first import ExitConfig
+from planner.planners import plan_with
+from sim import track
+
+DATA = __import__("pathlib").Path(__file__).parent.parent / "data"
+
+
+def _cell(name: str, label: str, gap_paper_m: float, side: str):
+    base = get_scenario(name)
+    d = dict(d_values(base.vehicle.length))[label]
+    gap = gap_paper_m * (length_scale(base.vehicle.length) if base.vehicle.length < 4 else 1.0)
+    return cell_scenario(base, d, "iso", gap, side, "with")
+
+
+def _park(sc):
+    plan = plan_with(sc, "search")
+    assert plan.feasible, plan.reason
+    res = track(sc, "mpc", sim="mujoco", plan_result=plan, seed=0)
+    return plan, res
+
+
+def _in_slot_error(plan, res) -> float:
+    """The largest lateral error on the one-arc moves after the first segment (the moves the
+    construction makes inside the slot), m."""
+    errs = [res.metrics[f"segment{k}_max_lateral_error_m"]
+            for k, how in enumerate(plan.smoothing) if k > 0 and "stop-and-steer" not in how
+            and f"segment{k}_max_lateral_error_m" in res.metrics]
+    return max(errs)
+
+
+@pytest.mark.mujoco
+@pytest.mark.parametrize("name, label, gap, side", [
+    ("paper", "iso", 0.5, "right"), ("paper", "iso", 1.5, "left"),
+    ("paper", "0.8", 1.0, "right"),
+    ("apollo-kit", "1.5", 0.5, "right"), ("apollo-kit", "1.2", 1.5, "right"),
+])
+def test_tight_slot_with_a_kerb_parks_in_mujoco(name, label, gap, side):
+    sc = _cell(name, label, gap, side)
+    assert sc.slot.kerb and not sc.slot.kerb_is_wall  # the 2.5-D kerb
+    plan, res = _park(sc)
+    assert res.status.value == "ok", res.reason
+    assert res.verdict.passed, res.verdict.failed()
+    assert res.metrics["gear_changes"] <= MAX_GEAR_CHANGES
+    assert res.metrics["gear_changes"] == plan.gear_changes  # no extra moves at the cusps
+    margin = ExitConfig().for_vehicle(sc.vehicle.length).margin_m
+    assert plan.clearance.min_clearance_m >= margin - 1e-9
+    # the rule: the margin at least twice the tracking error on the in-slot moves
+    assert 2.0 * _in_slot_error(plan, res) <= margin
+
+
+def test_the_kit_iso_slot_is_beyond_the_construction_in_8():
+    sc = _cell("apollo-kit", "iso", 1.0, "right")
+    count, _ = trials_count(sc.canonical)
+    assert count is not None and count > MAX_GEAR_CHANGES
+    count_12, _ = trials_count(_cell("apollo-kit", "1.2", 1.0, "right").canonical)
+    assert count_12 is not None and count_12 <= MAX_GEAR_CHANGES
+
+
+@pytest.mark.mujoco
+def test_a_tpcap_format_case_plans_and_parks():
+    # tests/data/tpcap_parallel.csv: a 5.9 m slot (L + 1.21 m for TPCAP's 4.689 m car) between
+    # two parked cars with a wall behind, the lane on the left, the start 6.8 m ahead and 3.3 m
+    # out; the whole case turned by 30 deg and moved by (12, -4) m, so the import recentres it
+    sc = read_case(DATA / "tpcap_parallel.csv")
+    assert sc.layout == "scene" and sc.frame_yaw == pytest.approx(0.5235988, abs=1e-6)
+    plan, res = _park(sc)
+    assert plan.search.time_s < 3.0
+    assert res.status.value == "ok", res.reason
+    assert res.verdict.passed, res.verdict.failed()
