@@ -1,56 +1,142 @@
-"""Benchmark: the search planner's planning time (Hybrid A* with Reeds-Shepp shots, smoothed)
-and the reversed-trials planner's (``--planner trials``) for the paper car in the ISO 16787
-slot (L + 0.25 L, depth W + 0.2 m) and in L + 0.8 m, with and without a kerb, beside the paper
-planner's time on its own scenario, in the same process.
+"""Benchmark: the search planner's planning time on the tight slots and the TPCAP parallel
+cases, beside the planner before the tight-slot work (a baseline revision checked out into a
+temporary folder and timed in a subprocess of this run).
 
-Prints the median of several runs of each, the expansions, the gear changes, and the ratio to
-the paper planner. Target: under 2 s for the ISO slot on a 2-core machine.
+Cases: the paper car in the ISO 16787 slot (L + 0.25 L, depth W + 0.2 m) and in L + 0.8 m,
+both with the kerb, at the matrix's three start gaps; the Apollo kit at L + 0.399 m (the
+construction's smallest in 8 gear changes); and every TPCAP case file in ``--tpcap DIR``
+whose slot reads as parallel (``models.tpcap.slot_type``). For each: the median and worst of
+``--repeats`` runs (the planner's cache cleared), the gear changes and the method; then the
+baseline's time on the same case and the ratio. Target (issue): median <= 1 s and worst <= 3 s.
+
+    python benchmarks/bench_search.py [--tpcap DIR] [--baseline REV] [--repeats N]
+
+The TPCAP case files are not in this repository: fetch them from
+https://github.com/libai1943/TPCAP_benchmarks (``--tpcap`` points at the folder of
+``Case1.csv`` ...). ``--baseline none`` skips the baseline.
 """
 
 from __future__ import annotations
 
+import argparse
+import json
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 from experiments.matrix import cell_scenario
 from models import get_scenario
-from planner import plan
-from planner.planners import cached_search, plan_search, plan_trials
+from models.tpcap import read_case, slot_type
+from planner.planners import cached_search, plan_search
 
-REPEATS = 5
+BASELINE_REV = "42b2dc5"  # main before the tight-slot work (issue 24)
+ROOT = Path(__file__).resolve().parent.parent
+
+# run inside the baseline's checkout: the old planner on each case, its time and outcome
+_BASELINE_SCRIPT = r"""
+import json, sys, time
+from experiments.matrix import cell_scenario
+from models import get_scenario
+from models.tpcap import read_case
+from planner.planners import cached_search, plan_search
+out = []
+for spec in json.loads(sys.argv[1]):
+    if spec["kind"] == "cell":
+        sc = cell_scenario(get_scenario(spec["car"]), spec["d"], "iso", spec["gap"], "right",
+                           "with")
+    else:
+        sc = read_case(spec["file"])
+    cached_search.cache_clear()
+    t0 = time.perf_counter()
+    p = plan_search(sc)
+    out.append({"time_s": time.perf_counter() - t0, "feasible": bool(p.feasible),
+                "gear_changes": p.gear_changes if p.segments else None})
+print(json.dumps(out))
+"""
 
 
-def _median(fn, repeats: int = REPEATS) -> tuple[float, object]:
-    times, out = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
+def cases(tpcap: Path | None) -> list[tuple[str, dict]]:
+    """(label, spec) of every case; a spec builds the scenario here and in the baseline."""
+    out = []
+    paper, kit = get_scenario("paper"), get_scenario("apollo-kit")
+    L = paper.vehicle.length
+    for label, d in (("ISO 16787", 0.25 * L), ("L + 0.8 m", 0.8)):
+        for gap in (0.5, 1.0, 1.5):
+            out.append((f"paper, {label}, kerb, gap {gap} m",
+                        {"kind": "cell", "car": "paper", "d": d, "gap": gap}))
+    k = kit.vehicle.length / L
+    out.append(("apollo kit, L + 0.399 m, kerb, gap 0.33 m",
+                {"kind": "cell", "car": "apollo-kit", "d": 1.2 * k, "gap": 1.0 * k}))
+    if tpcap is not None:
+        files = sorted(tpcap.glob("Case*.csv"), key=lambda p: int(p.stem[4:]))
+        for f in files:
+            if slot_type(read_case(f)) == "parallel":
+                out.append((f"TPCAP {f.stem}", {"kind": "tpcap", "file": str(f)}))
+    return out
+
+
+def scenario_of(spec: dict):
+    if spec["kind"] == "cell":
+        return cell_scenario(get_scenario(spec["car"]), spec["d"], "iso", spec["gap"],
+                             "right", "with")
+    return read_case(spec["file"])
+
+
+def baseline_times(rev: str, specs: list[dict]) -> list[dict] | None:
+    """The baseline revision's planner on ``specs``, run from a temporary checkout."""
+    with tempfile.TemporaryDirectory() as tmp:
+        tree = Path(tmp) / "baseline"
+        try:
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree),
+                            rev], check=True, capture_output=True)
+        except (subprocess.CalledProcessError, FileNotFoundError) as exc:
+            sys.stderr.write(f"bench_search: no baseline ({exc}); timing the new planner only\n")
+            return None
+        try:
+            run = subprocess.run([sys.executable, "-c", _BASELINE_SCRIPT, json.dumps(specs)],
+                                 cwd=tree, env={"PYTHONPATH": str(tree), "PATH": "/usr/bin"},
+                                 check=True, capture_output=True, text=True)
+            return json.loads(run.stdout.strip().splitlines()[-1])
+        finally:
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force",
+                            str(tree)], capture_output=True)
 
 
 def main() -> None:
-    paper = get_scenario("paper")
-    t_paper, _ = _median(lambda: plan(paper, seed=0))
-    print(f"paper planner, paper scenario (7.0 m slot): median {t_paper:.3f} s")
-    L = paper.vehicle.length
-    for label, d in (("ISO 16787, L + 0.25 L", 0.25 * L), ("L + 0.8 m", 0.8)):
-        for kerb in ("with", "without"):
-            sc = cell_scenario(paper, d, "iso", 1.0, "right", kerb)
-
-            def run(sc=sc):
-                cached_search.cache_clear()  # time the search itself, not the cache
-                return plan_search(sc)
-
-            t, p = _median(run)
-            print(f"search, {label} ({sc.slot.length:.3f} m x {sc.slot.depth:.2f} m, {kerb} "
-                  f"kerb): median {t:.3f} s, {p.search.stop.value}, {p.search.expansions} "
-                  f"expansions, {p.gear_changes if p.segments else '-'} gear changes; "
-                  f"{t / t_paper:.2f}x the paper planner")
-            tt, pt = _median(lambda sc=sc: plan_trials(sc))
-            print(f"  trials, same slot: median {tt:.3f} s, "
-                  f"{pt.gear_changes if pt.segments else '-'} gear changes "
-                  f"({'feasible' if pt.feasible else pt.reason}); {tt / t:.3f}x the search")
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--tpcap", type=Path, default=None, help="folder of TPCAP Case*.csv")
+    ap.add_argument("--baseline", default=BASELINE_REV, help="revision to compare (or none)")
+    ap.add_argument("--repeats", type=int, default=3)
+    args = ap.parse_args()
+    todo = cases(args.tpcap)
+    base = None if args.baseline == "none" else baseline_times(args.baseline,
+                                                                [s for _, s in todo])
+    medians, worsts = [], []
+    print(f"{'case':44s} {'median s':>9s} {'worst s':>8s} {'gears':>5s} {'method':24s}"
+          f"{'baseline s':>11s} {'ratio':>7s}")
+    for k, (label, spec) in enumerate(todo):
+        sc = scenario_of(spec)
+        times, plan = [], None
+        for _ in range(args.repeats):
+            cached_search.cache_clear()  # time the planner itself, not its cache
+            t0 = time.perf_counter()
+            plan = plan_search(sc)
+            times.append(time.perf_counter() - t0)
+        med, worst = statistics.median(times), max(times)
+        medians.append(med)
+        worsts.append(worst)
+        gears = str(plan.gear_changes) if plan.feasible else "-"
+        line = f"{label:44s} {med:9.3f} {worst:8.3f} {gears:>5s} {plan.search.method:24s}"
+        if base is not None:
+            b = base[k]
+            bg = b["gear_changes"] if b["feasible"] else "-"
+            line += f"{b['time_s']:9.3f} ({bg}) {b['time_s'] / med:6.1f}x"
+        print(line)
+    print(f"over {len(todo)} cases: median of medians {statistics.median(medians):.3f} s, "
+          f"worst {max(worsts):.3f} s (target: median <= 1 s, worst <= 3 s per case)")
 
 
 if __name__ == "__main__":

@@ -21,7 +21,7 @@ Margins: every pose keeps ``margin_m`` from every obstacle under the 2.5-D rule:
 paper car, scaled by L / 4.30 m, but at least ``MIN_MARGIN_M``. The rule (README, "Tight
 slots"): at least twice the largest lateral tracking error that MPC makes in MuJoCo on the
 in-slot moves of these plans (asserted in ``tests/sim/test_tight_slots.py``). Measured: the
-paper car up to 0.0024 m (0.02 m leaves 4x), the kit up to 0.0039 m, whose double (0.0078 m)
+paper car up to 0.0024 m (0.02 m is 8x that), the kit up to 0.0039 m, whose double (0.0078 m)
 is above its scaled 0.0067 m: hence the floor of 0.010 m.
 """
 
@@ -108,8 +108,11 @@ def exit_first(scenario: Scenario, start: Pose, goal: Pose,
         goal[2]) >= 0 else -1
     mover = Mover(scenario, cfg.margin_m, cfg.step_m, cfg.steer_fraction, turn)
     radius = 1.0 / mover.kappa
+    # the search to the way out is in open space: every Reeds-Shepp word tried at a shot
+    # (measured on TPCAP case 13: 49 expansions against 2038 with the shortest word alone)
     search_cfg = dataclasses.replace(SearchConfig().for_vehicle(v.length),
-                                     margin_m=cfg.margin_m, max_time_s=cfg.search_time_s)
+                                     margin_m=cfg.margin_m, max_time_s=cfg.search_time_s,
+                                     shot_words=6, shot_every=6)
 
     def done(stop: SearchStop, why: str | None, arcs: tuple[Arc, ...] = (),
              expansions: int = 0) -> SearchResult:

@@ -25,7 +25,7 @@ from models import Scenario
 from planner import reeds_shepp
 from planner.arcs import chain_end, merge, sample_arcs, split_by_direction
 from planner.curves import PlannerError
-from planner.exit_first import MAX_GEAR_CHANGES, exit_first, parking_gear_changes
+from planner.exit_first import MAX_GEAR_CHANGES, ExitConfig, exit_first, parking_gear_changes
 from planner.footprint import Clearance, clearance, overlaps, prepare
 from planner.path import Path
 from planner.plan import PlanResult, plan
@@ -102,12 +102,23 @@ FALLBACK_SEARCH_S = 1.5  # the search's budget where exit-first found too many m
 def cached_search(scenario: Scenario, start: tuple, goal: tuple, cfg: SearchConfig) -> SearchResult:
     """The search planner's manoeuvre, cached (``search`` and ``search-raw`` of one scenario
     share it; the key is every input): the exit-first construction
-    (:func:`planner.exit_first.exit_first`) as a first try; where it finds nothing or needs
-    more than GB/T's gear changes, Hybrid A* (:func:`planner.search.search`) too, and the
-    result with fewer gear changes."""
-    first = exit_first(scenario, start, goal)
+    (:func:`planner.exit_first.exit_first`) as a first try, at 0.9 of full lock and then at
+    full lock; where it finds nothing or needs more than GB/T's gear changes, Hybrid A*
+    (:func:`planner.search.search`) too, and the result with fewer gear changes."""
+    exit_cfg = ExitConfig().for_vehicle(scenario.vehicle.length)
+    first = exit_first(scenario, start, goal, exit_cfg)
     if first.found and parking_gear_changes(first.arcs) <= MAX_GEAR_CHANGES:
         return first
+    # at full lock each move turns the car further (no steering left for corrections: MPC
+    # parks the paper car in L + 0.7 m so with 7 gear changes, where 0.9 of lock needs 9)
+    full = exit_first(scenario, start, goal, dataclasses.replace(exit_cfg, steer_fraction=1.0))
+    if full.found and (not first.found or parking_gear_changes(full.arcs)
+                       < parking_gear_changes(first.arcs)):
+        full = dataclasses.replace(full, time_s=first.time_s + full.time_s,
+                                   method=full.method + " at full lock")
+        if parking_gear_changes(full.arcs) <= MAX_GEAR_CHANGES:
+            return full
+        first = full
     if first.found:  # a manoeuvre exists: the search only looks for fewer moves, briefly
         cfg = dataclasses.replace(cfg, max_time_s=min(cfg.max_time_s, FALLBACK_SEARCH_S))
     second = search(scenario, start, goal, cfg)

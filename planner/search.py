@@ -37,7 +37,7 @@ from models.criteria import length_scale
 from planner.arcs import Arc, Pose, arc_end, arc_poses, chain_end, reverse_arcs
 from planner.footprint import overlaps, prepare
 from planner.grid_heuristic import GridHeuristic
-from planner.reeds_shepp import shortest
+from planner.reeds_shepp import shortest, words
 
 GRID_RESOLUTION_M = 0.2  # cell of the holonomic heuristic's grid (paper car, scaled), m
 FINE_BELOW_M = 2.0  # paper-car slot free length below which the fine grid is used, m
@@ -94,6 +94,8 @@ class SearchConfig:
     max_expansions : int
     max_time_s : float
         Wall-time budget of one search, s.
+    shot_words : int
+        Reeds-Shepp words a shot tries, shortest first (1: the shortest alone).
     heuristic_weight : float
         The heuristic's weight (weighted A*: above 1 the search expands towards the target
         first and its path may cost up to that factor more than the cheapest).
@@ -112,8 +114,9 @@ class SearchConfig:
     refine_expansions: int = 0
     min_segment_m: float = 0.10
     max_expansions: int = 20000
-    max_time_s: float = 10.0
+    max_time_s: float = 3.0
     heuristic_weight: float = 1.0
+    shot_words: int = 1
 
     def for_vehicle(self, car_length_m: float) -> SearchConfig:
         """The length settings scaled by the car's length over the paper car's."""
@@ -235,9 +238,13 @@ def search(scenario: Scenario, start: Pose, goal: Pose,
         return cfg.heuristic_weight * (max(h, around) if around < math.inf else h)
 
     def shot(node: _Node) -> list[Arc] | None:
-        arcs = shortest(node.pose, target, radius)
-        if arcs is None:
-            return None
+        for arcs in (words(node.pose, target, radius)[:cfg.shot_words] if cfg.shot_words > 1
+                     else [shortest(node.pose, target, radius)]):
+            if arcs is not None and shot_ok(node, arcs):
+                return arcs
+        return None
+
+    def shot_ok(node: _Node, arcs: list[Arc]) -> bool:
         # every one-direction run that ends at a cusp (the node's own, if the shot turns back,
         # and the shot's inner ones) must be at least min_segment_m long
         runs, cur_d = [], node.direction
@@ -249,15 +256,15 @@ def search(scenario: Scenario, start: Pose, goal: Pose,
             cur_d = a.direction
             cur_len += a.length
         if any(r < cfg.min_segment_m for r in runs):
-            return None
+            return False
         p = node.pose
         for a in arcs:
             m = max(2, int(math.ceil(a.length / sample_step)) + 1)
             xs, ys, ths = arc_poses(p, a, np.linspace(0.0, a.length, m))
             if not free(xs, ys, ths):
-                return None
+                return False
             p = arc_end(p, a)
-        return arcs
+        return True
 
     start_node = _Node(root, 0, 0.0, 0.0, None, None)
     best_g: dict[tuple[int, int, int, int], float] = {key(root, 0): 0.0}

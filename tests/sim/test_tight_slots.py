@@ -49,7 +49,7 @@ def _in_slot_error(plan, res) -> float:
 @pytest.mark.mujoco
 @pytest.mark.parametrize("name, label, gap, side", [
     ("paper", "iso", 0.5, "right"), ("paper", "iso", 1.5, "left"),
-    ("paper", "0.8", 1.0, "right"),
+    ("paper", "0.8", 1.0, "right"), ("paper", "0.7", 1.5, "left"),
     ("apollo-kit", "1.5", 0.5, "right"), ("apollo-kit", "1.2", 1.5, "right"),
 ])
 def test_tight_slot_with_a_kerb_parks_in_mujoco(name, label, gap, side):
