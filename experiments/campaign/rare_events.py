@@ -55,9 +55,10 @@ class Estimate:
     points: np.ndarray | None = None  # every evaluated point, (runs, d)
     margins: np.ndarray | None = None  # their margins, (runs,)
     stage: np.ndarray | None = None  # each point's level (subset) or iteration (CE)
-    # each point's weight in the estimate, p = sum(weight) (Monte Carlo: 1 / n per failure);
-    # None for subset simulation (the product of the levels' fractions) and for OpenTURNS'
-    # cross-entropy (its last importance density is not exposed)
+    # each point's weight in the estimate, p = sum(weight): Monte Carlo 1 / n per failure;
+    # subset simulation p0^(levels - 1) / n per failing state of the last level (a point
+    # that a chain stayed at counts once per stay); cross-entropy phi(u) / q(u) / n per
+    # failure of the last iteration, q its Gaussian importance density
     weight: np.ndarray | None = None
 
     @property
@@ -118,7 +119,10 @@ def subset_simulation(g: LimitState, dim: int, n: int, rng: np.random.Generator,
     u = rng.standard_normal((n, dim))
     m = np.asarray(g(u), dtype=float)
     pts, mar, lev = [u], [m], [np.zeros(n, dtype=int)]
+    idx = np.arange(n)  # each state's row among the evaluated points (a rejected move repeats)
+    n_points = n
     p, var, levels = 1.0, 0.0, []
+    weight = None
     for j in range(max_levels + 1):
         order = np.argsort(m, kind="stable")
         b = float(m[order[nc - 1]])
@@ -127,6 +131,9 @@ def subset_simulation(g: LimitState, dim: int, n: int, rng: np.random.Generator,
             ind = (m <= 0).reshape(ns, nc).T if j else None
             gamma = _gamma(ind, pj) if ind is not None else 0.0
             var += (1 - pj) / (pj * n) * (1 + gamma) if pj > 0 else math.inf
+            # p = p0^j * (failing states) / n: each failing state carries p0^j / n, so an
+            # evaluated point's weight is that times the states it is
+            weight = np.bincount(idx[m <= 0], minlength=n_points) * (p / n)
             p *= pj
             levels.append(0.0)
             break
@@ -136,24 +143,28 @@ def subset_simulation(g: LimitState, dim: int, n: int, rng: np.random.Generator,
         p *= p0
         levels.append(b)
         # chains from the level's nc best points, ns states each (the seed is the first)
-        cur_u, cur_m = u[order[:nc]], m[order[:nc]]
-        states_u, states_m = [cur_u], [cur_m]
+        cur_u, cur_m, cur_i = u[order[:nc]], m[order[:nc]], idx[order[:nc]]
+        states_u, states_m, states_i = [cur_u], [cur_m], [cur_i]
         for _ in range(ns - 1):
             prop = rho * cur_u + math.sqrt(1 - rho * rho) * rng.standard_normal(cur_u.shape)
             pm = np.asarray(g(prop), dtype=float)
             ok = pm <= b
             cur_u = np.where(ok[:, None], prop, cur_u)
             cur_m = np.where(ok, pm, cur_m)
+            cur_i = np.where(ok, n_points + np.arange(nc), cur_i)
+            n_points += nc
             states_u.append(cur_u)
             states_m.append(cur_m)
+            states_i.append(cur_i)
             pts.append(prop)
             mar.append(pm)
             lev.append(np.full(nc, j + 1))
         u = np.concatenate(states_u)  # step-major: row s * nc + c is chain c at step s
         m = np.concatenate(states_m)
+        idx = np.concatenate(states_i)
     points, margins = np.concatenate(pts), np.concatenate(mar)
     return Estimate("subset", p, math.sqrt(var), int(points.shape[0]), tuple(levels), points,
-                    margins, np.concatenate(lev))
+                    margins, np.concatenate(lev), weight)
 
 
 def cross_entropy(g: LimitState, dim: int, n: int, seed: int, *,
@@ -174,12 +185,19 @@ def cross_entropy(g: LimitState, dim: int, n: int, seed: int, *,
     event = ot.ThresholdEvent(ot.CompositeRandomVector(f, ot.RandomVector(ot.Normal(dim))),
                               ot.LessOrEqual(), 0.0)
     algo = ot.StandardSpaceCrossEntropyImportanceSampling(event, quantile)
-    algo.setMaximumOuterSampling(n)
-    algo.setBlockSize(1)
+    algo.setMaximumOuterSampling(1)  # one block of n per iteration: one batch of runs
+    algo.setBlockSize(n)
     algo.run()
     res = algo.getResult()
     points, margins = np.concatenate(pts), np.concatenate(mar)
     stage = np.concatenate([np.full(len(a), k) for k, a in enumerate(pts)])
     p = float(res.getProbabilityEstimate())
+    # the weights of the last iteration's failures, phi(u) / q(u) / n (they sum to p)
+    last = np.asarray(res.getAuxiliaryInputSample(), dtype=float)
+    q = np.asarray(res.getAuxiliaryDistribution().computePDF(last), dtype=float).ravel()
+    phi = np.exp(-0.5 * np.einsum("ij,ij->i", last, last)) / (2 * math.pi) ** (dim / 2)
+    weight = np.zeros(points.shape[0])
+    tail = slice(points.shape[0] - last.shape[0], None)
+    weight[tail] = np.where(margins[tail] <= 0, phi / q, 0.0) / last.shape[0]
     return Estimate("ce", p, float(res.getCoefficientOfVariation()), int(points.shape[0]),
-                    (), points, margins, stage)
+                    (), points, margins, stage, weight)

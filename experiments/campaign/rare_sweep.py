@@ -13,10 +13,12 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Callable
 
 import numpy as np
 
 from experiments.campaign.driver import batch_size
+from experiments.campaign.falsify import Falsification, falsify
 from experiments.campaign.rare_events import Estimate, cross_entropy, subset_simulation
 from experiments.campaign.records import Task
 from experiments.campaign.runner import lost_batch, run_batch
@@ -25,20 +27,28 @@ from models.deferred import Deferred
 
 stats = Deferred("scipy.stats")  # 0.5 s at every command's start otherwise
 
-METHODS = ("mc", "subset", "ce")
+METHODS = ("mc", "subset", "ce", "falsify")
 NO_MARGIN = -1.0  # the margin of a run with no plan, or that raised
 
 
 class RareSweep:
     """The limit state of ``spec`` with one ``controller`` on ``executor``; it keeps every
-    run's record (with the batch it came in)."""
+    run's record (with the batch it came in and its point ``z``). ``previous`` (records by
+    index, from an interrupted estimate's folder) are reused where their index, controller
+    and point match instead of run again; ``on_batch`` gets each batch's new records (the
+    folder appends them)."""
 
-    def __init__(self, spec: CampaignSpec, controller: str, executor) -> None:
+    def __init__(self, spec: CampaignSpec, controller: str, executor, *,
+                 previous: dict[int, dict] | None = None,
+                 on_batch: Callable[[list[dict]], None] | None = None) -> None:
         self.spec, self.controller, self.executor = spec, controller, executor
         self.params = [p for p in spec.params if p.dist != "fixed"]
         self.fixed = {p.name: p.args["value"] for p in spec.params if p.dist == "fixed"}
         self.records: list[dict] = []
         self.batch = 0
+        self.previous = previous or {}
+        self.on_batch = on_batch
+        self.reused = 0
 
     @property
     def dim(self) -> int:
@@ -50,33 +60,58 @@ class RareSweep:
         return {**self.fixed, **{p.name: p.from_unit(float(ui))
                                  for p, ui in zip(self.params, u, strict=True)}}
 
+    def _stored(self, index: int, z: np.ndarray) -> dict | None:
+        r = self.previous.get(index)
+        if (r is None or r.get("controller") != self.controller
+                or not np.allclose(r.get("z", []), z, rtol=0.0, atol=1e-12)):
+            return None
+        return r
+
     def __call__(self, z: np.ndarray) -> np.ndarray:
+        z = np.atleast_2d(z)
         k0 = len(self.records)
+        stored = [self._stored(k0 + i, zi) for i, zi in enumerate(z)]
         tasks = [Task(index=k0 + i, seed=self.spec.run_seed(k0 + i),
                       controller=self.controller, params=self.values(zi))
-                 for i, zi in enumerate(np.atleast_2d(z))]
-        size = batch_size(len(tasks), self.executor.workers, self.spec.sim)
+                 for i, zi in enumerate(z) if stored[i] is None]
+        size = batch_size(max(len(tasks), 1), self.executor.workers, self.spec.sim)
         chunks = [tasks[i:i + size] for i in range(0, len(tasks), size)]
-        recs = [r for out in self.executor.imap(functools.partial(run_batch,
-                                                                  self.spec.to_dict()),
-                                                chunks, lost=lost_batch) for r in out]
-        recs.sort(key=lambda r: r["index"])
-        for r, zi in zip(recs, np.atleast_2d(z), strict=True):
-            r["batch"], r["z"] = self.batch, zi.tolist()
+        new = [r for out in self.executor.imap(functools.partial(run_batch,
+                                                                 self.spec.to_dict()),
+                                               chunks, lost=lost_batch) for r in out]
+        for r in new:
+            r["batch"], r["z"] = self.batch, z[r["index"] - k0].tolist()
+        if new and self.on_batch is not None:
+            self.on_batch(new)
+        by_index = {r["index"]: r for r in new}
+        recs = [stored[i] if stored[i] is not None else by_index[k0 + i]
+                for i in range(len(z))]
+        self.reused += sum(r is not None for r in stored)
         self.batch += 1
         self.records += recs
         return np.array([r["tracking_margin"] if r.get("tracking_margin") is not None
                          else NO_MARGIN for r in recs], dtype=float)
 
+    def annotate(self, est: Estimate) -> None:
+        """Each record's ``stage`` and ``weight`` in ``est`` (whose points are this sweep's,
+        in the order it ran them)."""
+        for k, r in enumerate(self.records):
+            r["stage"] = int(est.stage[k]) if est.stage is not None else None
+            r["weight"] = float(est.weight[k]) if est.weight is not None else None
+
 
 def estimate(spec: CampaignSpec, controller: str, executor, *, method: str = "subset",
              level_size: int = 500, budget: int = 5000, seed: int | None = None,
-             target_cov: float | None = None) -> tuple[Estimate, RareSweep]:
+             target_cov: float | None = None, previous: dict[int, dict] | None = None,
+             on_batch: Callable[[list[dict]], None] | None = None
+             ) -> tuple[Estimate | Falsification, RareSweep]:
     """The failure probability of ``spec`` with ``controller`` by ``method``: Monte Carlo of
     at most ``budget`` runs in chunks of ``level_size`` (stopping once its CoV is at most
     ``target_cov``), or subset simulation / cross-entropy with ``level_size`` runs per level
-    or iteration (subset: at most ``budget`` runs in all)."""
-    sweep = RareSweep(spec, controller, executor)
+    or iteration (subset: at most ``budget`` runs in all); or (``falsify``) the worst cases by
+    CMA-ES within ``budget`` runs, ``level_size`` per generation. Every record gets its stage
+    and weight (:meth:`RareSweep.annotate`)."""
+    sweep = RareSweep(spec, controller, executor, previous=previous, on_batch=on_batch)
     if sweep.dim == 0:
         raise ValueError("params: the spec samples no parameter; give at least one a "
                          "distribution")
@@ -89,8 +124,15 @@ def estimate(spec: CampaignSpec, controller: str, executor, *, method: str = "su
         est = subset_simulation(sweep, sweep.dim, level_size, rng, max_levels=levels)
     elif method == "ce":
         est = cross_entropy(sweep, sweep.dim, level_size, root)
+    elif method == "falsify":
+        res = falsify(lambda u: sweep(stats.norm.ppf(u)), sweep.dim, budget, root,
+                      popsize=level_size)
+        for r, k in zip(sweep.records, res.stage, strict=True):
+            r["stage"], r["weight"] = int(k), None
+        return res, sweep
     else:
         raise ValueError(f"method: {method!r}; use one of {', '.join(METHODS)}")
+    sweep.annotate(est)
     return est, sweep
 
 
@@ -119,20 +161,32 @@ def monte_carlo_to_cov(sweep: RareSweep, budget: int, chunk: int, rng: np.random
                     np.where(m <= 0, 1.0 / n, 0.0))
 
 
-def summary(est: Estimate, sweep: RareSweep, top: int = 10) -> dict:
+def summary(est: Estimate | Falsification, sweep: RareSweep, top: int = 10) -> dict:
     """The estimate as the command prints it: p, CoV, interval, runs; the failures (worst
     base density first: the most probable); the most probable failure point's parameters;
     and each parameter's importance factor alpha_i^2 = (z*_i / |z*|)^2 at it (FORM's: the
-    share of the design point's distance each parameter carries)."""
+    share of the design point's distance each parameter carries). For a falsification: the
+    ``top`` smallest margins (the worst cases), each with its run index for ``replay``."""
     recs = sweep.records
+
+    def row(r: dict) -> dict:
+        return {"index": r["index"], "batch": r["batch"], "stage": r.get("stage"),
+                "params": r["params"], "tracking_margin": r.get("tracking_margin"),
+                "status": r["status"], "verdict": r["verdict"]}
+    if isinstance(est, Falsification):
+        worst = [recs[int(k)] for k in est.worst(top)]
+        return {"method": "falsify", "runs": est.runs, "reused": sweep.reused,
+                "stop": est.stop, "failures": sum(r["verdict"] != "pass" for r in recs),
+                "generations": int(est.stage.max()) + 1,
+                "best_per_generation": [float(est.margins[est.stage == g].min())
+                                        for g in range(int(est.stage.max()) + 1)],
+                "worst": [row(r) for r in worst]}
     fails = [r for r in recs if r["verdict"] != "pass"]
     fails.sort(key=lambda r: float(np.dot(r["z"], r["z"])))
     mpp = est.most_probable_failure
     out = {"method": est.method, "p": est.p, "cov": est.cov, "ci95": list(est.ci95),
-           "runs": est.runs, "levels": list(est.levels), "failures": len(fails),
-           "worst": [{"index": r["index"], "batch": r["batch"], "params": r["params"],
-                      "tracking_margin": r.get("tracking_margin"), "status": r["status"]}
-                     for r in fails[:top]]}
+           "runs": est.runs, "reused": sweep.reused, "levels": list(est.levels),
+           "failures": len(fails), "worst": [row(r) for r in fails[:top]]}
     if mpp is not None:
         norm = float(np.linalg.norm(mpp))
         out["most_probable_failure"] = {

@@ -18,6 +18,8 @@ from experiments.campaign.runner import record_of, run_task, spec_from_stored
 from sim import RunResult
 
 # metrics that time the machine, not the run: excluded when records are compared
+# what a rare-event estimate adds to a run's record (its place in the estimate, not the run)
+RARE_KEYS = ("batch", "z", "stage", "weight")
 TIMING_KEYS = ("wall_s", "mpc_step_ms_median", "mpc_step_ms_p99", "real_time_factor")
 
 
@@ -26,7 +28,7 @@ def compare_records(a: dict, b: dict) -> list[str]:
     provenance aside."""
     diff = []
     for k in sorted(set(a) | set(b)):
-        if k in ("wall_s", "provenance"):
+        if k in ("wall_s", "provenance") or k in RARE_KEYS:
             continue
         if k == "metrics":
             ma, mb = a.get(k, {}), b.get(k, {})

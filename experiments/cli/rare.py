@@ -1,12 +1,17 @@
 """``parksuite rare``: a campaign spec's failure probability by plain Monte Carlo, subset
-simulation or cross-entropy importance sampling (:mod:`experiments.campaign.rare_sweep`)."""
+simulation or cross-entropy importance sampling, or its worst cases by falsification
+(:mod:`experiments.campaign.rare_sweep`); with ``--out`` a folder that ``replay`` reads and an
+interrupted estimate resumes from (:mod:`experiments.campaign.rare_store`)."""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
+from experiments.campaign import rare_store
+from experiments.campaign.driver import folder_lock
 from experiments.campaign.rare_sweep import METHODS, estimate, summary
+from experiments.campaign.records import RUNS_FILE, Appender, FolderError
 from experiments.campaign.spec import spec_from_dict
 from experiments.cli.common import (
     EXIT_NEGATIVE,
@@ -28,7 +33,9 @@ def cmd_rare(args: argparse.Namespace) -> int:
     if path.suffix != ".toml" or not path.is_file():
         raise InputError(f"--spec: expected an existing FILE.toml, got {args.spec!r}")
     spec = spec_from_dict(read_toml(args.spec, "--spec"), source=str(path))
-    for flag, value, low in (("--budget", args.budget, 1), ("--level-size", args.level_size, 10)):
+    least = 4 if args.method == "falsify" else 10  # a CMA-ES population; a level's runs
+    for flag, value, low in (("--budget", args.budget, 1), ("--level-size", args.level_size,
+                                                            least)):
         if value < low:
             raise InputError(f"{flag}: must be >= {low}, got {value}")
     if args.target_cov is not None and not args.target_cov > 0:
@@ -38,47 +45,94 @@ def cmd_rare(args: argparse.Namespace) -> int:
                          f"got {args.level_size}")
     controller = args.controller or spec.controllers[0]
     check_executor(args)
+    settings = {"method": args.method, "controller": controller, "level_size": args.level_size,
+                "budget": args.budget, "seed": spec.seed if args.seed is None else args.seed,
+                "target_cov": args.target_cov}
+    if args.out is None:
+        return _run(args, spec, controller, settings, None)
+    out = Path(args.out)
+    if out.is_symlink() or (out.exists() and not out.is_dir()):
+        raise InputError(f"--out: {out} is a file or a link; give a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    try:
+        with folder_lock(out):
+            previous = rare_store.prepare(out, spec, settings, force=args.force)
+            return _run(args, spec, controller, settings, out, previous)
+    except FolderError as exc:
+        hint = "; --force starts it over" if exc.forceable else ""
+        raise InputError(f"--out: {exc}{hint}") from None
+
+
+def _run(args, spec, controller: str, settings: dict, out: Path | None,
+         previous: dict[int, dict] | None = None) -> int:
     executor = executor_from(args)
+    appender = Appender(out / RUNS_FILE) if out is not None else None
     try:
         est, sweep = estimate(spec, controller, executor, method=args.method,
                               level_size=args.level_size, budget=args.budget, seed=args.seed,
-                              target_cov=args.target_cov)
+                              target_cov=args.target_cov, previous=previous,
+                              on_batch=(lambda recs: [appender.write(r) for r in recs])
+                              if appender is not None else None)
     except ValueError as exc:
         raise InputError(f"--spec: {exc}") from None
     finally:
         executor.close()
-    out = {"spec": spec.name, "controller": controller, **summary(est, sweep)}
+        if appender is not None:
+            appender.close()
+    out_d = {"spec": spec.name, "controller": controller, "settings": settings,
+             **summary(est, sweep)}
+    if out is not None:
+        rare_store.finish(out, sweep.records, out_d)
     if args.json:
-        args.stdout.write(to_json(out) + "\n")
+        args.stdout.write(to_json(out_d) + "\n")
+    elif out_d["method"] == "falsify":
+        args.stdout.write(f"{spec.name}, {controller}, falsify: {out_d['runs']} runs in "
+                          f"{out_d['generations']} generations ({out_d['stop']}), "
+                          f"{out_d['failures']} failing\n")
+        for w in out_d["worst"][:5]:
+            args.stdout.write(f"  run {w['index']}: margin {w['tracking_margin']:.4g} "
+                              f"({w['status']}, {w['verdict']}); " + ", ".join(
+                                  f"{k} = {v:.4g}" for k, v in w["params"].items()) + "\n")
     else:
-        lo, hi = out["ci95"]
+        lo, hi = out_d["ci95"]
         args.stdout.write(f"{spec.name}, {controller}, {est.method}: p = {est.p:.3g} (CoV "
                           f"{est.cov:.2f}, 95 % {lo:.3g}-{hi:.3g}) from {est.runs} runs, "
-                          f"{out['failures']} failures\n")
-        mpp = out.get("most_probable_failure")
+                          f"{out_d['failures']} failures\n")
+        mpp = out_d.get("most_probable_failure")
         if mpp:
             drivers = sorted(mpp["importance"].items(), key=lambda kv: -kv[1])
             args.stdout.write("most probable failure: " + ", ".join(
                 f"{k} = {mpp['params'][k]:.4g}" for k, _ in drivers) + "; importance "
                 + ", ".join(f"{k} {v:.2f}" for k, v in drivers) + "\n")
-    return EXIT_NEGATIVE if est.p > 0 else EXIT_OK
+    if out is not None:
+        args.stdout.write(f"rare: {out} (replay a run: parksuite replay {out} --run K)\n")
+    failing = out_d["failures"] if out_d["method"] == "falsify" else est.p
+    return EXIT_NEGATIVE if failing else EXIT_OK
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("rare", help="a spec's failure probability: Monte Carlo, subset "
-                       "simulation or cross-entropy", allow_abbrev=False)
+    p = sub.add_parser("rare", help="a spec's failure probability (Monte Carlo, subset "
+                       "simulation, cross-entropy) or its worst cases (falsify)",
+                       allow_abbrev=False)
     p.add_argument("--spec", required=True, metavar="FILE.toml",
                    help="campaign spec: its params' distributions are the probability model")
     p.add_argument("--method", choices=METHODS, default="subset")
     p.add_argument("--budget", type=int, default=5000, metavar="RUNS",
-                   help="Monte Carlo's runs, or subset simulation's most (default 5000)")
+                   help="Monte Carlo's runs, subset simulation's or falsification's most "
+                   "(default 5000)")
     p.add_argument("--level-size", type=int, default=500, metavar="N",
-                   help="runs per subset level or cross-entropy iteration (default 500)")
+                   help="runs per subset level, cross-entropy iteration or CMA-ES "
+                   "generation (default 500)")
     p.add_argument("--target-cov", type=float, metavar="C",
                    help="Monte Carlo: stop once the CoV is at most C (checked per chunk of "
                    "--level-size runs)")
     p.add_argument("--controller", type=controller_spec,
                    help="the controller (default: the spec's first)")
+    p.add_argument("--out", metavar="DIR",
+                   help="write spec.json, rare.json, runs.jsonl (every run, with its stage "
+                   "and weight) and estimate.json here; an interrupted estimate resumes")
+    p.add_argument("--force", action="store_true",
+                   help="start --out over if it holds another estimate")
     add_seed(p, None, "root seed (default the spec's)")
     add_executor(p)
     add_json(p)
