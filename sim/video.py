@@ -60,7 +60,8 @@ class Video:
         m, d, h = self.plant.m, self.plant.d, self.plant._timestep
         end = d.time + n * h - 1e-9
         while d.time < end:
-            k = max(1, min(round((self.next_frame - d.time) / h), round((end - d.time) / h) + 1))
+            # up to the next frame, never past the period (end is a hair before its last step)
+            k = max(1, min(round((self.next_frame - d.time) / h), round((end - d.time) / h)))
             if latch and self.plant.collision is None:
                 for _ in range(k):
                     mujoco.mj_step(m, d)

@@ -60,10 +60,15 @@ class Estimate:
     # that a chain stayed at counts once per stay); cross-entropy phi(u) / q(u) / n per
     # failure of the last iteration, q its Gaussian importance density
     weight: np.ndarray | None = None
+    # where no run failed: the one-sided 95 % upper bound, 1 - 0.05^(1/n) of the last stage's
+    # n runs (Clopper-Pearson at zero), times the levels' product for subset simulation
+    zero_bound: float | None = None
 
     @property
     def ci95(self) -> tuple[float, float]:
-        """The 95 % interval (lognormal)."""
+        """The 95 % interval (lognormal); with no failure, zero to the upper bound."""
+        if self.p == 0 and self.zero_bound is not None:
+            return (0.0, self.zero_bound)
         if not (self.p > 0 and math.isfinite(self.cov)):
             return (0.0, self.p if self.p > 0 else 0.0)
         s = math.sqrt(math.log1p(self.cov**2))
@@ -81,6 +86,11 @@ class Estimate:
         return pts[np.argmin(np.einsum("ij,ij->i", pts, pts))]
 
 
+def zero_bound(n: int) -> float:
+    """The one-sided 95 % upper bound of a probability from ``n`` runs with no failure."""
+    return 1.0 - 0.05 ** (1.0 / n)
+
+
 def monte_carlo(g: LimitState, dim: int, n: int, rng: np.random.Generator) -> Estimate:
     """Plain Monte Carlo with ``n`` runs."""
     u = rng.standard_normal((n, dim))
@@ -89,7 +99,7 @@ def monte_carlo(g: LimitState, dim: int, n: int, rng: np.random.Generator) -> Es
     p = k / n
     cov = math.sqrt((1 - p) / (n * p)) if k else math.inf
     return Estimate("mc", p, cov, n, (), u, m, np.zeros(n, dtype=int),
-                    np.where(m <= 0, 1.0 / n, 0.0))
+                    np.where(m <= 0, 1.0 / n, 0.0), zero_bound(n))
 
 
 def _gamma(ind: np.ndarray, p: float) -> float:
@@ -122,7 +132,7 @@ def subset_simulation(g: LimitState, dim: int, n: int, rng: np.random.Generator,
     idx = np.arange(n)  # each state's row among the evaluated points (a rejected move repeats)
     n_points = n
     p, var, levels = 1.0, 0.0, []
-    weight = None
+    weight, bound = None, None
     for j in range(max_levels + 1):
         order = np.argsort(m, kind="stable")
         b = float(m[order[nc - 1]])
@@ -134,6 +144,7 @@ def subset_simulation(g: LimitState, dim: int, n: int, rng: np.random.Generator,
             # p = p0^j * (failing states) / n: each failing state carries p0^j / n, so an
             # evaluated point's weight is that times the states it is
             weight = np.bincount(idx[m <= 0], minlength=n_points) * (p / n)
+            bound = p * zero_bound(n)
             p *= pj
             levels.append(0.0)
             break
@@ -164,7 +175,7 @@ def subset_simulation(g: LimitState, dim: int, n: int, rng: np.random.Generator,
         idx = np.concatenate(states_i)
     points, margins = np.concatenate(pts), np.concatenate(mar)
     return Estimate("subset", p, math.sqrt(var), int(points.shape[0]), tuple(levels), points,
-                    margins, np.concatenate(lev), weight)
+                    margins, np.concatenate(lev), weight, bound)
 
 
 def cross_entropy(g: LimitState, dim: int, n: int, seed: int, *,

@@ -19,7 +19,12 @@ import numpy as np
 
 from experiments.campaign.driver import batch_size
 from experiments.campaign.falsify import Falsification, falsify
-from experiments.campaign.rare_events import Estimate, cross_entropy, subset_simulation
+from experiments.campaign.rare_events import (
+    Estimate,
+    cross_entropy,
+    subset_simulation,
+    zero_bound,
+)
 from experiments.campaign.records import Task
 from experiments.campaign.runner import lost_batch, run_batch
 from experiments.campaign.spec import CampaignSpec
@@ -158,7 +163,7 @@ def monte_carlo_to_cov(sweep: RareSweep, budget: int, chunk: int, rng: np.random
     p = k / n
     return Estimate("mc", p, math.sqrt((1 - p) / (n * p)) if k else math.inf, n, (), u, m,
                     np.concatenate([np.full(len(a), i) for i, a in enumerate(u_all)]),
-                    np.where(m <= 0, 1.0 / n, 0.0))
+                    np.where(m <= 0, 1.0 / n, 0.0), zero_bound(n))
 
 
 def summary(est: Estimate | Falsification, sweep: RareSweep, top: int = 10) -> dict:

@@ -95,9 +95,10 @@ def _run(args, spec, controller: str, settings: dict, out: Path | None,
                                   f"{k} = {v:.4g}" for k, v in w["params"].items()) + "\n")
     else:
         lo, hi = out_d["ci95"]
-        args.stdout.write(f"{spec.name}, {controller}, {est.method}: p = {est.p:.3g} (CoV "
-                          f"{est.cov:.2f}, 95 % {lo:.3g}-{hi:.3g}) from {est.runs} runs, "
-                          f"{out_d['failures']} failures\n")
+        told = (f"p < {hi:.3g} (95 %, no run failed)" if est.p == 0 else
+                f"p = {est.p:.3g} (CoV {est.cov:.2f}, 95 % {lo:.3g}-{hi:.3g})")
+        args.stdout.write(f"{spec.name}, {controller}, {est.method}: {told} from {est.runs} "
+                          f"runs, {out_d['failures']} failures\n")
         mpp = out_d.get("most_probable_failure")
         if mpp:
             drivers = sorted(mpp["importance"].items(), key=lambda kv: -kv[1])

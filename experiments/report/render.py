@@ -11,6 +11,7 @@ from experiments.report import (
     sections_matrix,
     sections_paper,
     sections_physics,
+    sections_rare,
     sections_real_car,
 )
 from experiments.report.markdown import inline_media
@@ -31,6 +32,7 @@ SECTIONS: tuple[tuple[str, Section], ...] = (
     ("verdicts", lambda r, _: sections_physics.verdicts_section(r)),
     ("real_car", lambda r, _: sections_real_car.real_car_section(r)),
     ("campaign", lambda r, _: sections_campaign.campaign_section(r)),
+    ("rare", sections_rare.rare_section),
     ("start_map", lambda r, _: sections_campaign.start_map_section(r)),
     ("stops", lambda r, _: sections_campaign.stops_section(r)),
     ("matrix", lambda r, results: sections_matrix.matrix_section(r, results.get("iso_video"))),

@@ -53,9 +53,11 @@ STAGES: tuple[Stage, ...] = (
           needs=("tracking", "mujoco", "apollo_kit", "max_vehicle")),
     Stage("real_car", "stages_real_car:stage_real_car", None),
     Stage("campaign", "stages_campaign:stage_campaign", None),
+    Stage("rare", "stages_rare:stage_rare", None),
     Stage("start_map", "stages_campaign:stage_start_map", None),
     Stage("matrix", "stages_matrix:stage_matrix", None),
     Stage("stops", "stages_stops:stage_stops", None),
+    Stage("rare_video", "stages_rare:stage_rare_video", None, needs=("rare",)),
 )
 BY_NAME = {s.name: s for s in STAGES}
 STAGE_NAMES = tuple(s.name for s in STAGES)

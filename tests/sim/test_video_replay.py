@@ -1,0 +1,28 @@
+"""Rendering a run must not change it: a MuJoCo campaign run replayed with a video is the
+same as its record (it was not: the video path stepped one physics step more per control
+period, and seeded the plant from the run's seed where the run without a video used 0)."""
+
+from __future__ import annotations
+
+import pytest
+
+from experiments.campaign.driver import run_campaign
+from experiments.campaign.records import RUNS_FILE, read_records
+from experiments.campaign.replay import compare_records, replay
+from experiments.campaign.spec import spec_from_dict
+from experiments.executors import LocalExecutor
+
+
+@pytest.mark.mujoco
+@pytest.mark.slow
+def test_a_replay_with_a_video_is_the_record(tmp_path):
+    spec = spec_from_dict({"name": "v", "scenario": "apollo-kit", "controllers": ["pp"],
+                           "sim": "mujoco", "errors": "apollo-kit-real", "seed": 5,
+                           "sampler": {"n": 1}})
+    with LocalExecutor(1) as ex:
+        run_campaign(spec, tmp_path / "c", executor=ex)
+    rec = read_records(tmp_path / "c" / RUNS_FILE)[0]
+    assert rec["seed"] != 0  # the plant's seed matters: a run seeded 0 would hide the bug
+    stored, res, new = replay(tmp_path / "c", rec["index"], video=str(tmp_path / "v.mp4"))
+    assert compare_records(stored, new) == []
+    assert (tmp_path / "v.mp4").stat().st_size > 0
