@@ -22,7 +22,7 @@ A spec is a TOML file (every key optional except where noted; unknown keys rejec
     max_failures = 0                  # stop after this many failed runs
 
     [params."errors.localisation.position_sigma_m"]
-    dist = "uniform"                  # uniform | normal | truncnormal | choice | fixed
+    dist = "uniform"                  # uniform | normal | truncnormal | lognormal | choice | fixed
     low = 0.0
     high = 0.03
 
@@ -32,7 +32,9 @@ records; a changed car or slot re-plans) and ``start.x_m``, ``start.y_m``, ``sta
 start-pose offset from the plan's start, m, m, rad).
 
 Distributions: ``uniform`` (low, high), ``normal`` (mean, sigma), ``truncnormal`` (mean, sigma,
-low, high), ``choice`` (values; equally likely), ``fixed`` (value). With ``kind = "grid"`` every
+low, high), ``lognormal`` (median, log_sigma: the natural log of the value is normal with mean
+ln(median) and standard deviation log_sigma; median in the parameter's unit, log_sigma without
+one), ``choice`` (values; equally likely), ``fixed`` (value). With ``kind = "grid"`` every
 parameter is a ``choice`` (its listed values), a ``uniform`` with ``levels`` (evenly spaced,
 ends included) or ``fixed``; the campaign is their full factorial.
 
@@ -86,6 +88,7 @@ MAX_RUNS = 10_000_000  # parameter samples a campaign may have (0.05-1 s a run: 
 
 
 DISTS = {"uniform": ("low", "high"), "normal": ("mean", "sigma"),
+         "lognormal": ("median", "log_sigma"),
          "truncnormal": ("mean", "sigma", "low", "high"), "choice": ("values",),
          "fixed": ("value",)}
 
@@ -119,6 +122,9 @@ class Param:
         if d == "normal":
             return float(stats.norm.ppf(u, loc=a["mean"], scale=a["sigma"])) if a["sigma"] \
                 else a["mean"]
+        if d == "lognormal":  # median exp(log_sigma z): ln(value) ~ N(ln median, log_sigma)
+            return float(a["median"] * math.exp(a["log_sigma"] * stats.norm.ppf(u))) \
+                if a["log_sigma"] else a["median"]
         lo, hi = (a["low"] - a["mean"]) / a["sigma"], (a["high"] - a["mean"]) / a["sigma"]
         return float(stats.truncnorm.ppf(u, lo, hi, loc=a["mean"], scale=a["sigma"]))
 
@@ -218,7 +224,7 @@ def _param(name: str, table: Any, grid: bool) -> Param:
     missing = [k for k in need if k not in table]
     if missing:
         raise SpecError(f"{key}.{missing[0]}", f"missing for dist = \"{dist}\"")
-    if grid and dist in ("normal", "truncnormal"):
+    if grid and dist in ("normal", "truncnormal", "lognormal"):
         raise SpecError(f"{key}.dist", "a grid takes choice, fixed or uniform with levels")
     args: dict[str, Any] = {}
     if dist == "choice":
@@ -231,7 +237,9 @@ def _param(name: str, table: Any, grid: bool) -> Param:
             if k == "levels":
                 args[k] = _int(f"{key}.levels", table[k], low=2)
             else:
-                args[k] = _num(f"{key}.{k}", table[k], nonneg=(k == "sigma"))
+                args[k] = _num(f"{key}.{k}", table[k], nonneg=k in ("sigma", "log_sigma"))
+    if dist == "lognormal" and not args["median"] > 0:
+        raise SpecError(f"{key}.median", f"must be > 0 for a lognormal, got {args['median']}")
     if "low" in args and args["low"] > args["high"]:
         raise SpecError(f"{key}.low", f"{args['low']} is above high = {args['high']}; swap them")
     if dist == "truncnormal":

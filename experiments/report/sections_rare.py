@@ -37,7 +37,7 @@ def rare_section(r: dict, results: dict) -> list[str]:
         lo, hi = e["ci95"]
         p_text = f"< {hi:.2g} (none failed)" if e["p"] == 0 else f"{e['p']:.3g}"
         rows.append([name, controller, e["method"], str(e["runs"]), p_text,
-                     f"{e['cov']:.2f}" if e["cov"] != float("inf") else "inf",
+                     "-" if e["cov"] is None or e["cov"] == float("inf") else f"{e['cov']:.2f}",
                      f"[{lo:.3g}, {hi:.3g}]", str(e["failures"]),
                      ", ".join(f"{b:.4g}" for b in e["levels"]),
                      _campaign_rate(results.get("campaign"), name, controller)])

@@ -33,6 +33,31 @@ def test_points_map_through_each_distribution():
     assert t.cdf(v["errors.actuation.latency_s"]) == pytest.approx(0.5, abs=1e-9)
 
 
+def test_a_lognormal_maps_through_its_median_and_log_sigma():
+    spec = spec_from_dict({**SPEC, "params": {"errors.actuation.latency_s": {
+        "dist": "lognormal", "median": 0.05, "log_sigma": 0.3}}})
+    with LocalExecutor(1) as ex:
+        sweep = RareSweep(spec, "pp", ex)
+        # ln(value) = ln(0.05) + 0.3 z: z = 0 is the median, z = +-1 a factor e^0.3 either way
+        assert sweep.values(np.array([0.0]))["errors.actuation.latency_s"] == \
+            pytest.approx(0.05)
+        assert sweep.values(np.array([1.0]))["errors.actuation.latency_s"] == \
+            pytest.approx(0.05 * np.exp(0.3))
+        assert sweep.values(np.array([-2.0]))["errors.actuation.latency_s"] == \
+            pytest.approx(0.05 * np.exp(-0.6))
+
+
+@pytest.mark.parametrize("table, field", [
+    ({"dist": "lognormal", "median": 0.0, "log_sigma": 0.3}, "median"),
+    ({"dist": "lognormal", "median": 0.05, "log_sigma": -0.1}, "log_sigma"),
+])
+def test_a_bad_lognormal_names_its_field(table, field):
+    from experiments.campaign.spec import SpecError
+    with pytest.raises(SpecError) as err:
+        spec_from_dict({**SPEC, "params": {"errors.actuation.latency_s": table}})
+    assert field in str(err.value)
+
+
 @pytest.mark.slow
 @pytest.mark.subprocess
 def test_the_estimate_is_the_same_on_one_worker_or_two():

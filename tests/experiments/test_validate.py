@@ -286,7 +286,7 @@ def test_report_html_opens_in_a_real_browser(quick):
               .then(() => done(vs.map(v => v.duration)));""")
         load_s = time.perf_counter() - t0
         assert len(widths) >= 15 and min(widths) > 0, widths
-        assert len(durations) == 4 and all(d and np.isfinite(d) and d > 0 for d in durations), \
+        assert len(durations) == 5 and all(d and np.isfinite(d) and d > 0 for d in durations), \
             durations
         severe = [e for e in drv.get_log("browser") if e["level"] == "SEVERE"]
         assert not severe, severe
