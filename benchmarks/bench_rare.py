@@ -7,11 +7,11 @@ parking case where subset simulation is checked against a plain Monte Carlo of 5
    against plain Monte Carlo's 1 / (p 0.3^2) = 111,111; the ratio (target: at least 20x).
 2. Parking (this is the cross-check the issue asks for, as a benchmark: about 15 minutes on
    two cores): the Apollo kit with pure pursuit, the kinematic loop, the actuation latency
-   truncated-normal (mean 0.10 s, sd 0.08 s, at least 0): a failure probability near 1e-2
-   (the kit fails above about 0.3 s). Subset simulation (200 runs per level) beside plain
-   Monte Carlo of ``--mc-runs`` runs, both on the local pool: the estimates, their 95 %
-   intervals, whether they overlap, the runs and the wall time, and the runs each needs for a
-   CoV of 0.3.
+   truncated-normal (mean 0.08 s, sd 0.05 s, at least 0): a failure probability near 1e-2
+   (the kit fails above about 0.196 s: p was 0.115 with mean 0.10 s and sd 0.08 s). Subset
+   simulation (200 runs per level) beside plain Monte Carlo of ``--mc-runs`` runs, both on the
+   local pool: the estimates, their 95 % intervals, whether they overlap, the runs and the wall
+   time, and the runs each needs for a CoV of 0.3.
 
     python benchmarks/bench_rare.py [--mc-runs 5000] [--skip-parking] [--workers N]
 """
@@ -35,8 +35,8 @@ BETA = 3.719
 TARGET_COV = 0.3
 PARKING = {"name": "kit-latency-rare", "scenario": "apollo-kit", "controllers": ["pp"],
            "sim": "kinematic", "errors": "ideal", "seed": 11,
-           "params": {"errors.actuation.latency_s": {"dist": "truncnormal", "mean": 0.10,
-                                                     "sigma": 0.08, "low": 0.0,
+           "params": {"errors.actuation.latency_s": {"dist": "truncnormal", "mean": 0.08,
+                                                     "sigma": 0.05, "low": 0.0,
                                                      "high": 1.0}}}
 
 
@@ -66,7 +66,7 @@ def analytic() -> None:
 def parking(mc_runs: int, workers: int | None) -> None:
     spec = spec_from_dict(PARKING)
     print(f"parking: {PARKING['scenario']}, {PARKING['controllers'][0]}, latency "
-          "truncnormal(0.10, 0.08) s, kinematic")
+          "truncnormal(0.08, 0.05) s, kinematic")
     with LocalExecutor(workers) as ex:
         t0 = time.perf_counter()
         sub, _ = estimate(spec, "pp", ex, method="subset", level_size=200, budget=1000)

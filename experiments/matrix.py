@@ -224,7 +224,7 @@ def run_cell(cell: Cell, *, video: str | None = None, video_fps: float | None = 
                plan_kappa_max=plan.kappa_max,
                smoothing=list(getattr(plan, "smoothing", ())) or None,
                expansions=plan.search.expansions if hasattr(plan, "search") else None)
-    options = {"video": video, "seed": cell["seed"], "video_fps": video_fps} if video else None
+    options = {"video": video, "video_fps": video_fps} if video else None  # plant seed as without
     res = track(sc, cell["controller"], sim=cell["sim"], plan_result=plan, seed=cell["seed"],
                 plant_options=options)
     m = res.metrics

@@ -225,8 +225,6 @@ def track(scenario: Scenario, controller: str | type = "mpc", *, sim: str = "kin
     guarded = GuardedController(ctrl, ref.name, step_budget_s, build_error=build_error)
     not_applied: list[str] = []
     options = dict(plant_options or {})
-    if sim == "mujoco":  # the plant's own draws (its settling perturbation) follow the run's
-        options.setdefault("seed", seed)  # seed, with a video or without
     if sim == "kinematic":
         not_applied = errors.mujoco_only_keys()
         plant = KinematicLoopPlant(scenario, start, steer_ramp=steer_ramp, **options)

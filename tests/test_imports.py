@@ -33,6 +33,7 @@ DEFERRED = {
     ("experiments.campaign.samplers", "scipy.stats.qmc"): "as above",
     ("experiments.report.sections_real_car", "scipy.stats"): "as above",
     ("experiments.campaign.rare_events", "openturns"): "0.3 s; only cross-entropy needs it",
+    ("experiments.campaign.falsify", "cma"): "0.2 s; only falsification needs it",
     ("experiments.campaign.rare_sweep", "scipy.stats"): "0.5 s at every command's start",
     ("models.mjcf", "trimesh"): "0.1 s; only the car's meshes need it",
     ("models.mjcf_obstacles", "trimesh"): "as above: only the obstacles' meshes",

@@ -51,7 +51,9 @@ def run_task(spec: CampaignSpec, task: Task, *, video: str | None = None):
     sc0, prof0 = base_of(spec.scenario, spec.errors)
     sc, profile, offset = apply_params(sc0, prof0, task["params"])
     pr = cached_plan(sc, spec.seed, spec.planner)
-    options = {"video": video, "seed": task["seed"]} if video else None
+    # the video only: the plant's own seed (its settling perturbation, not an error source)
+    # stays the one the run without a video has, so that a rendered replay is the record
+    options = {"video": video} if video else None
     return track(sc, task["controller"], sim=spec.sim, plan_result=pr, errors=profile,
                  seed=task["seed"], compensate_latency=spec.compensate_latency or None,
                  start_offset=offset, plant_options=options,

@@ -132,3 +132,23 @@ def test_a_plugin_given_by_file_runs_on_ray_workers(cluster, tmp_path):
     assert not {r["status"] for r in a.values()} & {"error", "plugin_error"}
     for k in a:
         assert compare_records(a[k], b[k]) == [], k
+
+
+@pytest.mark.slow
+def test_a_rare_event_estimate_on_ray_is_the_local_one(cluster):
+    # subset simulation's levels and a falsification's generations as Ray batches: the same
+    # estimate and the same records as on the local pool (the runs' seeds come from their
+    # indices, the points from the root seed)
+    from experiments.campaign.rare_sweep import estimate
+
+    _, ex, _ = cluster
+    spec = spec_from_dict({**SPEC, "controllers": ["pp"], "sampler": {"n": 1}})
+    for method, size, budget in (("subset", 10, 20), ("falsify", 4, 8)):
+        a, sa = estimate(spec, "pp", ex, method=method, level_size=size, budget=budget)
+        with LocalExecutor(2) as local:
+            b, sb = estimate(spec, "pp", local, method=method, level_size=size, budget=budget)
+        assert [r["tracking_margin"] for r in sa.records] == [
+            r["tracking_margin"] for r in sb.records], method
+        assert [r["stage"] for r in sa.records] == [r["stage"] for r in sb.records]
+        if method == "subset":
+            assert (a.p, a.cov, a.runs) == (b.p, b.cov, b.runs)

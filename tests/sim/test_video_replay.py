@@ -1,6 +1,7 @@
 """Rendering a run must not change it: a MuJoCo campaign run replayed with a video is the
 same as its record (it was not: the video path stepped one physics step more per control
-period, and seeded the plant from the run's seed where the run without a video used 0)."""
+period, and seeded the plant's settling perturbation from the run's seed where the run without
+a video used the plant's default)."""
 
 from __future__ import annotations
 
@@ -26,3 +27,21 @@ def test_a_replay_with_a_video_is_the_record(tmp_path):
     stored, res, new = replay(tmp_path / "c", rec["index"], video=str(tmp_path / "v.mp4"))
     assert compare_records(stored, new) == []
     assert (tmp_path / "v.mp4").stat().st_size > 0
+
+
+@pytest.mark.mujoco
+@pytest.mark.slow
+def test_a_video_at_any_frame_rate_leaves_the_run_as_it_is(tmp_path):
+    # 8 frames per s of simulated time: frames fall inside control periods (0.05 s), where
+    # stepping to the next frame must not run past the period's end
+    from models import get_scenario
+    from planner import plan
+    from sim import track
+
+    sc = get_scenario("apollo-kit")
+    pr = plan(sc)
+    plain = track(sc, "pp", sim="mujoco", plan_result=pr)
+    shot = track(sc, "pp", sim="mujoco", plan_result=pr,
+                 plant_options={"video": str(tmp_path / "v.mp4"), "video_fps": 8.0})
+    for k in ("x", "y", "yaw", "v", "steer"):
+        assert (plain.series[k] == shot.series[k]).all(), k
