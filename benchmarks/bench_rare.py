@@ -9,9 +9,9 @@ parking case where subset simulation is checked against a plain Monte Carlo of 5
    two cores): the Apollo kit with pure pursuit, the kinematic loop, the actuation latency
    truncated-normal (mean 0.08 s, sd 0.05 s, at least 0): a failure probability near 1e-2
    (the kit fails above about 0.196 s: p was 0.115 with mean 0.10 s and sd 0.08 s). Subset
-   simulation (200 runs per level) beside plain Monte Carlo of ``--mc-runs`` runs, both on the
-   local pool: the estimates, their 95 % intervals, whether they overlap, the runs and the wall
-   time, and the runs each needs for a CoV of 0.3.
+   simulation and cross-entropy (200 runs per level or iteration) beside plain Monte Carlo of
+   ``--mc-runs`` runs, all on the local pool: the estimates, their 95 % intervals, whether
+   they overlap, the runs and the wall time, and the runs each needs for a CoV of 0.3.
 
     python benchmarks/bench_rare.py [--mc-runs 5000] [--skip-parking] [--workers N]
 """
@@ -72,17 +72,22 @@ def parking(mc_runs: int, workers: int | None) -> None:
         sub, _ = estimate(spec, "pp", ex, method="subset", level_size=200, budget=1000)
         t_sub = time.perf_counter() - t0
         t0 = time.perf_counter()
+        ce, _ = estimate(spec, "pp", ex, method="ce", level_size=200)
+        t_ce = time.perf_counter() - t0
+        t0 = time.perf_counter()
         mc, _ = estimate(spec, "pp", ex, method="mc", level_size=500, budget=mc_runs)
         t_mc = time.perf_counter() - t0
         w = ex.workers
-    for e, t in ((sub, t_sub), (mc, t_mc)):
+    for e, t in ((sub, t_sub), (ce, t_ce), (mc, t_mc)):
         lo, hi = e.ci95
         need = e.runs * (e.cov / TARGET_COV) ** 2 if math.isfinite(e.cov) else math.inf
         print(f"  {e.method:6s}: p = {e.p:.4g}, CoV {e.cov:.3f}, 95 % [{lo:.4g}, {hi:.4g}], "
               f"{e.runs} runs in {t:.0f} s on {w} workers ({e.runs / t:.1f} runs/s); "
               f"{need:,.0f} runs for CoV {TARGET_COV}")
-    overlap = sub.ci95[0] <= mc.ci95[1] and mc.ci95[0] <= sub.ci95[1]
-    print(f"  intervals overlap: {overlap}; subset / Monte Carlo = {sub.p / mc.p:.2f}")
+    for e in (sub, ce):
+        overlap = e.ci95[0] <= mc.ci95[1] and mc.ci95[0] <= e.ci95[1]
+        print(f"  {e.method} against Monte Carlo: intervals overlap: {overlap}; ratio "
+              f"{e.p / mc.p:.2f}")
 
 
 def main() -> None:
