@@ -4,9 +4,10 @@ parameter's inverse CDF), its runs' graded margin (:attr:`sim.verdict.Verdict.tr
 as the limit state, and an estimator of :mod:`experiments.campaign.rare_events` on top.
 
 Each batch of points (a subset level's chain step, a cross-entropy iteration, a Monte Carlo
-chunk) runs on the campaign executors as campaign tasks: run k (the k-th point evaluated) has
-the seed the spec gives index k, so an estimate is deterministic per root seed whatever the
-number of workers. A run with no plan or that raised has margin -1 (a failure).
+chunk) runs on the campaign executors as campaign tasks: a run's seed comes from its point's
+last coordinate (:data:`NOISE`, see :class:`RareSweep`), so an estimate is deterministic per
+root seed whatever the number of workers. A run with no plan or that raised has margin -1 (a
+failure).
 """
 
 from __future__ import annotations
@@ -34,6 +35,8 @@ stats = Deferred("scipy.stats")  # 0.5 s at every command's start otherwise
 
 METHODS = ("mc", "subset", "ce", "falsify")
 NO_MARGIN = -1.0  # the margin of a run with no plan, or that raised
+NOISE = "run.noise_seed"  # the last coordinate: the run's own draws (its seed)
+SEEDS = 2**32  # run seeds are u * SEEDS, u the noise coordinate's CDF value
 
 
 class RareSweep:
@@ -41,7 +44,15 @@ class RareSweep:
     run's record (with the batch it came in and its point ``z``). ``previous`` (records by
     index, from an interrupted estimate's folder) are reused where their index, controller
     and point match instead of run again; ``on_batch`` gets each batch's new records (the
-    folder appends them)."""
+    folder appends them).
+
+    The point has one coordinate per sampled parameter and a last one, :data:`NOISE`, for
+    the run's own random draws (GNSS noise, per-seed actuation errors): the run's seed is
+    floor(Phi(z_last) 2^32). So the margin is a function of the point alone, as the
+    estimators assume; with the seed from the run's index instead, a failure that the noise
+    causes is invisible to them (measured: the paper car with PP fails 3 of 200 campaign runs
+    under the campaign stage's model, and subset simulation, moving the parameters alone,
+    reported p < 5.8e-4)."""
 
     def __init__(self, spec: CampaignSpec, controller: str, executor, *,
                  previous: dict[int, dict] | None = None,
@@ -57,13 +68,24 @@ class RareSweep:
 
     @property
     def dim(self) -> int:
-        return len(self.params)
+        return len(self.params) + 1
+
+    @property
+    def names(self) -> list[str]:
+        """The point's coordinates: the sampled parameters, then :data:`NOISE`."""
+        return [p.name for p in self.params] + [NOISE]
 
     def values(self, z: np.ndarray) -> dict[str, float]:
-        """The parameters at the standard normal point ``z``."""
-        u = np.clip(stats.norm.cdf(z), 1e-15, 1 - 1e-15)
+        """The parameters at the standard normal point ``z`` (the noise coordinate aside)."""
+        u = np.clip(stats.norm.cdf(np.asarray(z)[:len(self.params)]), 1e-15, 1 - 1e-15)
         return {**self.fixed, **{p.name: p.from_unit(float(ui))
                                  for p, ui in zip(self.params, u, strict=True)}}
+
+    @staticmethod
+    def seed_of(z: np.ndarray) -> int:
+        """The run's seed from the noise coordinate (the point's last)."""
+        u = float(stats.norm.cdf(np.asarray(z)[-1]))
+        return min(int(u * SEEDS), SEEDS - 1)
 
     def _stored(self, index: int, z: np.ndarray) -> dict | None:
         r = self.previous.get(index)
@@ -76,8 +98,8 @@ class RareSweep:
         z = np.atleast_2d(z)
         k0 = len(self.records)
         stored = [self._stored(k0 + i, zi) for i, zi in enumerate(z)]
-        tasks = [Task(index=k0 + i, seed=self.spec.run_seed(k0 + i),
-                      controller=self.controller, params=self.values(zi))
+        tasks = [Task(index=k0 + i, seed=self.seed_of(zi), controller=self.controller,
+                      params=self.values(zi))
                  for i, zi in enumerate(z) if stored[i] is None]
         size = batch_size(max(len(tasks), 1), self.executor.workers, self.spec.sim)
         chunks = [tasks[i:i + size] for i in range(0, len(tasks), size)]
@@ -195,7 +217,8 @@ def summary(est: Estimate | Falsification, sweep: RareSweep, top: int = 10) -> d
     if mpp is not None:
         norm = float(np.linalg.norm(mpp))
         out["most_probable_failure"] = {
-            "params": sweep.values(mpp), "z": mpp.tolist(), "beta": norm,
-            "importance": {p.name: float((zi / norm) ** 2) if norm > 0 else math.nan
-                           for p, zi in zip(sweep.params, mpp, strict=True)}}
+            "params": {**sweep.values(mpp), NOISE: sweep.seed_of(mpp)}, "z": mpp.tolist(),
+            "beta": norm,
+            "importance": {name: float((zi / norm) ** 2) if norm > 0 else math.nan
+                           for name, zi in zip(sweep.names, mpp, strict=True)}}
     return out

@@ -26,9 +26,9 @@ def _records(out):
 def folder(tmp_path_factory):
     d = tmp_path_factory.mktemp("rare")
     spec = d / "spec.toml"
-    # latency above about 0.3 s makes the kit fail with PP: a few per cent on [0, 0.32] s,
+    # latency above about 0.2 s makes the kit fail with PP: a few per cent on [0, 0.21] s,
     # so that subset simulation needs a second level
-    spec.write_text(SPEC.format(high=0.32))
+    spec.write_text(SPEC.format(high=0.21))
     out = d / "out"
     assert main(["rare", "--spec", str(spec), *ARGS, "--out", str(out), "--json"]) in (0, 1)
     return spec, out, json.loads((out / "estimate.json").read_text())
