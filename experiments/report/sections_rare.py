@@ -22,8 +22,9 @@ def rare_section(r: dict, results: dict) -> list[str]:
     lines = ["## Rare failures: subset simulation and falsification (MuJoCo)", "",
              "The campaign stage's probability model (`apollo-kit-real`, for the paper car "
              "scaled by length; the actuation latency and the localisation noise uniform from "
-             "zero to twice the profile's), mapped from standard normal space; the limit state "
-             "is each run's graded tracking margin. Subset simulation (Au and Beck 2001) with "
+             "zero to twice the profile's), mapped from standard normal space, with each run's "
+             "own noise (its seed) a coordinate too; the limit state is each run's graded "
+             "tracking margin. Subset simulation (Au and Beck 2001) with "
              f"{r['level_size']} runs per level and at most {r['max_levels']} levels past the "
              "first (a budget for `make run`); where no run failed, p is given as its one-sided "
              "95 % upper bound (zero failures in the last level's runs, times the levels' "
