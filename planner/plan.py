@@ -51,12 +51,25 @@ class J1Objective:
         _, self.g1, self.g2 = g.derivs(self.x)
         self.d1 = self.f1 - self.g1
         self.d2 = self.f2 - self.g2
+        self._buf = tuple(np.empty(n) for _ in range(3))
 
     def kappa(self, w1: float) -> np.ndarray:
         return curvature(self.g1 + w1 * self.d1, self.g2 + w1 * self.d2)
 
     def __call__(self, w1: float) -> float:
-        k = np.abs(self.kappa(w1))
+        # kappa(w1) in place in buffers kept on the objective (the annealing calls it some
+        # 2,500 times a plan): the same operations as curvature(), so the same numbers
+        a, t, k = self._buf
+        np.multiply(self.d1, w1, out=a)
+        a += self.g1  # h' = g' + w1 (f' - g')
+        np.multiply(a, a, out=t)
+        t += 1.0
+        np.sqrt(t, out=a)
+        t *= a  # (1 + h'^2)^(3/2)
+        np.multiply(self.d2, w1, out=k)
+        k += self.g2
+        k /= t
+        np.abs(k, out=k)
         return W2 * (k[0] + k[-1]) + W3 * k.max()
 
     def exact(self, w1: float) -> float:
