@@ -15,6 +15,7 @@ from control.plugin import MPC, PP
 from control.segments import SegmentedReference, SegmentSequencer
 from experiments.matrix import cell_scenario
 from models import get_scenario
+from models.criteria import length_scale
 from planner.arcs import Arc, sample_arcs
 from planner.planners import plan_with
 from sim import track
@@ -34,8 +35,8 @@ class Plant:
 
     extra_keys: tuple[str, ...] = ()
 
-    def __init__(self, start, stuck: bool = False) -> None:
-        self.p = KinematicPlant(CAR, start)
+    def __init__(self, start, stuck: bool = False, car=CAR) -> None:
+        self.p = KinematicPlant(car, start)
         self.step_s, self.stuck = self.p.dt, stuck
 
     def swept(self):
@@ -61,39 +62,47 @@ class Plant:
         return ()
 
 
-def _manoeuvre(middle_m: float):
+def _manoeuvre(middle_m: float, car=CAR):
     """Reverse 1.5 m on a left arc, forward ``middle_m`` on a right arc, reverse 1.5 m
-    straight: its references and where it ends."""
-    start = (5.0, 0.0, 0.0)
-    arcs = [Arc(-1, KAPPA, 1.5), Arc(1, -KAPPA, middle_m), Arc(-1, 0.0, 1.5)]
+    straight (lengths of the arcs scaled with the car): its references and where it ends."""
+    k = length_scale(car.length)
+    kappa = 0.8 * car.kappa_limit
+    start = (5.0 * k, 0.0, 0.0)
+    arcs = [Arc(-1, kappa, 1.5 * k), Arc(1, -kappa, middle_m), Arc(-1, 0.0, 1.5 * k)]
     refs, pose = [], start
     for a in arcs:
-        path = sample_arcs(pose, [a], 0.005)
-        refs.append(Reference(path, 0.5 * a.direction, 0.5 * CAR.max_accel, CAR.wheelbase))
+        path = sample_arcs(pose, [a], 0.005 * k)
+        refs.append(Reference(path, 0.5 * k * a.direction, 0.5 * car.max_accel,
+                              car.wheelbase))
         pose = (float(path.x[-1]), float(path.y[-1]), float(path.yaw[-1]))
     return start, refs, pose
 
 
-def _trackers(kind: str, refs):
+def _trackers(kind: str, refs, car=CAR):
     cls = MPC if kind == "mpc" else PP
-    return SegmentSequencer([cls(copy.copy(r), CAR, dt=DT) for r in refs])
+    return SegmentSequencer([cls(copy.copy(r), car, dt=DT) for r in refs])
 
 
 @pytest.mark.parametrize("kind", ["mpc", "pp"])
-def test_a_short_middle_segment_is_driven_to_its_end(kind):
-    start, refs, end = _manoeuvre(0.1)
+@pytest.mark.parametrize("name, middle_m", [("paper", 0.1), ("apollo-kit", 0.03)])
+def test_a_short_middle_segment_is_driven_to_its_end(kind, name, middle_m):
+    car = get_scenario(name).vehicle
+    policy = CuspPolicy().for_vehicle(car)
+    start, refs, end = _manoeuvre(middle_m, car)
     ref = SegmentedReference(refs)
-    guard = SegmentGuard(POLICY, CAR.wheelbase, LoopLimits.for_vehicle(CAR).stop_speed_m_s)
-    res = run_closed_loop(Plant(start), _trackers(kind, refs), ref, goal=end[:2], dt=DT,
-                          limits=LoopLimits.for_vehicle(CAR), segment_guard=guard)
+    limits = LoopLimits.for_vehicle(car)
+    guard = SegmentGuard(policy, car.wheelbase, limits.stop_speed_m_s)
+    res = run_closed_loop(Plant(start, car=car), _trackers(kind, refs, car), ref,
+                          goal=end[:2], dt=DT, limits=limits, segment_guard=guard)
     assert res.status is Status.OK, res.reason
     seg = res.series["segment"]
     assert set(seg.tolist()) == {0.0, 1.0, 2.0}  # every segment driven
-    # the middle one over its 0.1 m, to within the loop's end tolerance and the stop distance
+    # the middle one over its length, to within the stop distance and 1 cm (scaled)
     s1 = res.series["s"][seg == 1]
-    assert s1.max() - s1.min() == pytest.approx(0.1, abs=POLICY.stop_distance_m + 0.01)
+    assert s1.max() - s1.min() == pytest.approx(
+        middle_m, abs=policy.stop_distance_m + 0.01 * length_scale(car.length))
     assert res.metrics["gear_changes"] == 3.0
-    assert res.metrics["final_position_error_m"] < 0.05
+    assert res.metrics["final_position_error_m"] < 0.05 * length_scale(car.length)
 
 
 def test_the_steering_is_set_standing_still_before_a_curved_segment():
