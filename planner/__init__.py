@@ -10,9 +10,9 @@ from planner.footprint import (
     clearance_bruteforce,
     pose_clearance,
 )
+from planner.objective import CurveStats
 from planner.path import Path, sample_path
 from planner.plan import (
-    CurveStats,
     PlanResult,
     StartCell,
     StartOutcome,

@@ -78,6 +78,20 @@ def merge(arcs: Sequence[Arc], tol: float = 1e-12) -> list[Arc]:
     return out
 
 
+def cusp_runs(arcs: Sequence[Arc], direction0: int = 0, length0: float = 0.0) -> list[float]:
+    """Lengths (m) of the one-direction runs that end at a cusp when ``arcs`` follow a run of
+    ``direction0`` (0: none) already ``length0`` long: that run's, if the arcs turn back, and
+    every inner one (the last run, which ends where the arcs do, is not among them)."""
+    runs, cur_d, cur = [], direction0, length0
+    for a in arcs:
+        if a.direction != cur_d and cur_d != 0:
+            runs.append(cur)
+            cur = 0.0
+        cur_d = a.direction
+        cur += a.length
+    return runs
+
+
 def split_by_direction(arcs: Sequence[Arc]) -> list[list[Arc]]:
     """The pieces grouped into runs of one direction (the segments between cusps)."""
     runs: list[list[Arc]] = []

@@ -35,8 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from models import Scenario
-from models.criteria import MAX_GEAR_CHANGES, gear_changes, length_scale
-from planner.arcs import Arc, Pose, arc_poses, chain_end, merge, reverse_arcs
+from models.criteria import gear_changes, length_scale
+from planner.arcs import Arc, Pose, arc_poses, chain_end, cusp_runs, merge, reverse_arcs
 from planner.footprint import overlaps
 from planner.reeds_shepp import words
 from planner.reversed_trials import MIN_GAIN_RAD, Mover
@@ -84,19 +84,6 @@ class ExitConfig:
                                    min_segment_m=self.min_segment_m * k)
 
 
-def _inner_runs(prev_direction: int, arcs: list[Arc]) -> list[float]:
-    """Lengths of the runs of one direction in ``arcs`` that end at a cusp inside them (the
-    first run continues the previous move when it has its direction)."""
-    runs, cur_d, cur = [], prev_direction, math.inf
-    for a in arcs:
-        if a.direction != cur_d:
-            if cur_d != 0:
-                runs.append(cur)
-            cur_d, cur = a.direction, 0.0
-        cur += a.length
-    return runs[1:] if prev_direction == 0 else runs
-
-
 def exit_first(scenario: Scenario, start: Pose, goal: Pose,
                config: ExitConfig | None = None) -> SearchResult:
     """A manoeuvre from ``start`` to ``goal`` (rear-axle poses) found by leaving the slot at
@@ -131,7 +118,8 @@ def exit_first(scenario: Scenario, start: Pose, goal: Pose,
 
     def connect(pose: Pose, prev_direction: int) -> list[Arc] | None:
         for word in words(pose, start, radius):  # shortest first
-            if any(r < cfg.min_segment_m for r in _inner_runs(prev_direction, word)):
+            # the trial move before the word is as long as the space allowed: no minimum
+            if any(r < cfg.min_segment_m for r in cusp_runs(word, prev_direction, math.inf)):
                 continue
             if clear(word, pose):
                 return word
@@ -173,4 +161,4 @@ def parking_gear_changes(arcs: tuple[Arc, ...]) -> int:
     return gear_changes([a.direction for a in arcs])
 
 
-__all__ = ["MAX_GEAR_CHANGES", "ExitConfig", "exit_first", "parking_gear_changes"]
+__all__ = ["ExitConfig", "exit_first", "parking_gear_changes"]

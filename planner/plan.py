@@ -11,98 +11,16 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize
 
 from models import Scenario
 from models.criteria import gear_changes
 from planner.annealing import AnnealResult, anneal
 from planner.approach import ApproachInfo, plan_approach
-from planner.curves import Hybrid, PlannerError, Quintic, Sigmoid, curvature
+from planner.curves import Hybrid, PlannerError, Quintic, Sigmoid
 from planner.footprint import Clearance, clearance, overlaps
+from planner.objective import CurveStats, J1Objective, curve_stats
 from planner.path import Path, sample_path
 from planner.segments import Segment
-
-W2 = 2.0  # Eq. (16) weight of the end curvatures
-W3 = 13.0  # Eq. (16) weight of the maximum curvature
-N_GRID = 2001  # x samples on which J1 is evaluated
-
-
-@dataclass(frozen=True)
-class CurveStats:
-    """Curvature summary of one curve, 1/m (absolute values)."""
-
-    kappa_start: float
-    kappa_goal: float
-    kappa_max: float
-
-
-class J1Objective:
-    """J1(w1) = w2 (|k_start| + |k_goal|) + w3 k_max on a fixed x grid.
-
-    f and g do not depend on w1, so their first and second derivatives are computed once;
-    each evaluation is two axpy's and one curvature pass over the grid.
-    """
-
-    def __init__(self, f: Quintic, g: Sigmoid, x_start: float, x_goal: float,
-                 n: int = N_GRID) -> None:
-        self.f, self.g = f, g
-        self.x = np.linspace(x_goal, x_start, n)
-        _, self.f1, self.f2 = f.derivs(self.x)
-        _, self.g1, self.g2 = g.derivs(self.x)
-        self.d1 = self.f1 - self.g1
-        self.d2 = self.f2 - self.g2
-        self._buf = tuple(np.empty(n) for _ in range(3))
-
-    def kappa(self, w1: float) -> np.ndarray:
-        return curvature(self.g1 + w1 * self.d1, self.g2 + w1 * self.d2)
-
-    def __call__(self, w1: float) -> float:
-        # kappa(w1) in place in buffers kept on the objective (the annealing calls it some
-        # 2,500 times a plan): the same operations as curvature(), so the same numbers
-        a, t, k = self._buf
-        np.multiply(self.d1, w1, out=a)
-        a += self.g1  # h' = g' + w1 (f' - g')
-        np.multiply(a, a, out=t)
-        t += 1.0
-        np.sqrt(t, out=a)
-        t *= a  # (1 + h'^2)^(3/2)
-        np.multiply(self.d2, w1, out=k)
-        k += self.g2
-        k /= t
-        np.abs(k, out=k)
-        return W2 * (k[0] + k[-1]) + W3 * k.max()
-
-    def exact(self, w1: float) -> float:
-        """J1 with k_max refined off the grid by a bounded scalar maximisation."""
-        return W2 * (abs(self.kappa(w1)[0]) + abs(self.kappa(w1)[-1])) + W3 * self.kappa_max(w1)
-
-    def kappa_max(self, w1: float) -> float:
-        k = np.abs(self.kappa(w1))
-        i = int(np.argmax(k))
-        lo, hi = self.x[max(i - 1, 0)], self.x[min(i + 1, self.x.size - 1)]
-        h = Hybrid(self.f, self.g, w1)
-        res = optimize.minimize_scalar(lambda x: -abs(float(h.curvature(x))), bounds=(lo, hi),
-                                       method="bounded", options={"xatol": 1e-10})
-        return max(float(k[i]), -float(res.fun))
-
-    def minimise_exact(self, exact: bool = True) -> tuple[float, float]:
-        """Global minimiser of J1 on [0, 1]: dense scan, then bounded Brent on the bracket, of
-        J1 with k_max refined off the grid (``exact``), or of J1 on the grid after a scan of a
-        quarter the density (a fifth of the cost)."""
-        ws = np.linspace(0.0, 1.0, 401 if exact else 101)
-        vals = [self(w) for w in ws]
-        i = int(np.argmin(vals))
-        lo, hi = ws[max(i - 1, 0)], ws[min(i + 1, ws.size - 1)]
-        res = optimize.minimize_scalar(self.exact if exact else self, bounds=(lo, hi),
-                                       method="bounded", options={"xatol": 1e-9})
-        return float(res.x), float(res.fun)
-
-
-def curve_stats(d1: np.ndarray, d2: np.ndarray) -> CurveStats:
-    """|curvature| at the start (the grid's last point), at the goal (its first) and its
-    maximum over the grid, 1/m, from the first and second derivatives on the grid."""
-    k = np.abs(curvature(d1, d2))
-    return CurveStats(float(k[-1]), float(k[0]), float(k.max()))
 
 
 @dataclass(frozen=True)
@@ -300,20 +218,13 @@ def _plan_curve(scenario: Scenario, seed: int, ds: float) -> PlanResult:
     curves = {
         "quintic": curve_stats(obj.f1, obj.f2),
         "sigmoid": curve_stats(obj.g1, obj.g2),
-        "hybrid": CurveStats(*(float(v) for v in _hybrid_stats(obj, sa.x))),
+        "hybrid": obj.stats(sa.x),
     }
     path = sample_path(hybrid, start[0], goal[0], ds=ds)
     clr = clearance(scenario.vehicle, scenario.obstacles(), path.x, path.y, path.yaw)
     return PlanResult(scenario, start, goal, f, g, hybrid, sa, w1_exact, j1_exact, curves,
                       scenario.vehicle.kappa_limit, clr, path)
 
-
-def _hybrid_stats(obj: J1Objective, w1: float) -> tuple[float, float, float]:
-    k = np.abs(obj.kappa(w1))
-    return k[-1], k[0], obj.kappa_max(w1)
-
-
-# --------------------------------------------------------------------------- start range
 
 @dataclass(frozen=True)
 class StartRange:

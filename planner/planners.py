@@ -22,10 +22,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from models import Scenario
+from models.criteria import MAX_GEAR_CHANGES
 from planner import reeds_shepp
 from planner.arcs import chain_end, merge, sample_arcs, split_by_direction
 from planner.curves import PlannerError
-from planner.exit_first import MAX_GEAR_CHANGES, ExitConfig, exit_first, parking_gear_changes
+from planner.exit_first import ExitConfig, exit_first, parking_gear_changes
 from planner.footprint import Clearance, clearance, overlaps, prepare
 from planner.path import Path
 from planner.plan import PlanResult, plan
@@ -105,27 +106,29 @@ def cached_search(scenario: Scenario, start: tuple, goal: tuple, cfg: SearchConf
     (:func:`planner.exit_first.exit_first`) as a first try, at 0.9 of full lock and then at
     full lock; where it finds nothing or needs more than GB/T's gear changes, Hybrid A*
     (:func:`planner.search.search`) too, and the result with fewer gear changes."""
+    t0 = time.perf_counter()
     exit_cfg = ExitConfig().for_vehicle(scenario.vehicle.length)
-    first = exit_first(scenario, start, goal, exit_cfg)
-    if first.found and parking_gear_changes(first.arcs) <= MAX_GEAR_CHANGES:
-        return first
+    best: SearchResult | None = None
+
+    def fewer(res: SearchResult) -> bool:
+        return res.found and (best is None or parking_gear_changes(res.arcs)
+                              < parking_gear_changes(best.arcs))
+
     # at full lock each move turns the car further (no steering left for corrections: MPC
     # parks the paper car in L + 0.7 m so with 7 gear changes, where 0.9 of lock needs 9)
-    full = exit_first(scenario, start, goal, dataclasses.replace(exit_cfg, steer_fraction=1.0))
-    if full.found and (not first.found or parking_gear_changes(full.arcs)
-                       < parking_gear_changes(first.arcs)):
-        full = dataclasses.replace(full, time_s=first.time_s + full.time_s,
-                                   method=full.method + " at full lock")
-        if parking_gear_changes(full.arcs) <= MAX_GEAR_CHANGES:
-            return full
-        first = full
-    if first.found:  # a manoeuvre exists: the search only looks for fewer moves, briefly
+    for fraction, label in ((exit_cfg.steer_fraction, ""), (1.0, " at full lock")):
+        res = exit_first(scenario, start, goal,
+                         dataclasses.replace(exit_cfg, steer_fraction=fraction))
+        if fewer(res):
+            best = dataclasses.replace(res, method=res.method + label)
+        if best is not None and parking_gear_changes(best.arcs) <= MAX_GEAR_CHANGES:
+            return dataclasses.replace(best, time_s=time.perf_counter() - t0)
+    if best is not None:  # a manoeuvre exists: the search only looks for fewer moves, briefly
         cfg = dataclasses.replace(cfg, max_time_s=min(cfg.max_time_s, FALLBACK_SEARCH_S))
-    second = search(scenario, start, goal, cfg)
-    if not first.found or (second.found and parking_gear_changes(second.arcs)
-                           < parking_gear_changes(first.arcs)):
-        return dataclasses.replace(second, time_s=first.time_s + second.time_s)
-    return dataclasses.replace(first, time_s=first.time_s + second.time_s)
+    res = search(scenario, start, goal, cfg)
+    if fewer(res) or best is None:
+        best = res
+    return dataclasses.replace(best, time_s=time.perf_counter() - t0)
 
 
 def plan_search(scenario: Scenario, *, smoothed: bool = True, ds: float = 0.01,

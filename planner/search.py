@@ -34,7 +34,7 @@ import numpy as np
 
 from models import Box, Scenario
 from models.criteria import length_scale
-from planner.arcs import Arc, Pose, arc_end, arc_poses, chain_end, reverse_arcs
+from planner.arcs import Arc, Pose, arc_end, arc_poses, chain_end, cusp_runs, reverse_arcs
 from planner.footprint import overlaps, prepare
 from planner.grid_heuristic import GridHeuristic
 from planner.reeds_shepp import shortest, words
@@ -247,14 +247,7 @@ def search(scenario: Scenario, start: Pose, goal: Pose,
     def shot_ok(node: _Node, arcs: list[Arc]) -> bool:
         # every one-direction run that ends at a cusp (the node's own, if the shot turns back,
         # and the shot's inner ones) must be at least min_segment_m long
-        runs, cur_d = [], node.direction
-        cur_len = _run_length(node) if node.direction else 0.0
-        for a in arcs:
-            if a.direction != cur_d and cur_d != 0:
-                runs.append(cur_len)
-                cur_len = 0.0
-            cur_d = a.direction
-            cur_len += a.length
+        runs = cusp_runs(arcs, node.direction, _run_length(node) if node.direction else 0.0)
         if any(r < cfg.min_segment_m for r in runs):
             return False
         p = node.pose

@@ -109,6 +109,22 @@ def steer_rate_needed(path: Path, scenario: Scenario) -> float:
                  * abs(scenario.speed))
 
 
+def _refusal(path: Path, scenario: Scenario, kappa_limit: float, margin: float) -> str | None:
+    """Why a smoothed segment cannot replace the raw one (cheapest check first), or None: its
+    curvature over the limit, its steering faster than ``STEER_RATE_SHARE`` of the car's rate,
+    or a pose within ``margin`` of an obstacle."""
+    k = float(np.abs(path.kappa).max())
+    if k > kappa_limit:
+        return f"|kappa| {k:.4f} 1/m exceeds {kappa_limit:.4f} 1/m"
+    rate = steer_rate_needed(path, scenario)
+    if rate > STEER_RATE_SHARE * scenario.vehicle.max_steer_rate:
+        return f"its steering would turn at {rate:.2f} rad/s at the reference speed"
+    hit = overlaps(scenario.vehicle, scenario.obstacles(), path.x, path.y, path.yaw, margin)
+    if hit.any():
+        return f"within {margin:.3f} m of an obstacle at x = {path.x[int(np.argmax(hit))]:.2f} m"
+    return None
+
+
 def smooth_segment(start: Pose, arcs: list[Arc], scenario: Scenario, kappa_limit: float,
                    margin: float, ds: float = 0.01) -> tuple[Path, str]:
     """One raw segment as a C2 chain of quintics (one, else halved up to ``MAX_SPLITS``
@@ -121,33 +137,15 @@ def smooth_segment(start: Pose, arcs: list[Arc], scenario: Scenario, kappa_limit
     for depth in range(MAX_SPLITS + 1):
         knots = _knots(start, arcs, depth)
         path = _quintics(knots, ds)
-        k = float(np.abs(path.kappa).max())
-        if k > kappa_limit:
-            why = f"|kappa| {k:.4f} 1/m exceeds {kappa_limit:.4f} 1/m"
-            continue
-        rate = steer_rate_needed(path, scenario)
-        if rate > STEER_RATE_SHARE * scenario.vehicle.max_steer_rate:
-            why = f"its steering would turn at {rate:.2f} rad/s at the reference speed"
-            continue
-        hit = overlaps(scenario.vehicle, scenario.obstacles(), path.x, path.y, path.yaw,
-                       margin)
-        if hit.any():
-            why = f"within {margin:.3f} m of an obstacle at x = {path.x[int(np.argmax(hit))]:.2f} m"
-            continue
-        return path, f"quintic x{len(knots) - 1}"
+        why = _refusal(path, scenario, kappa_limit, margin) or ""
+        if not why:
+            return path, f"quintic x{len(knots) - 1}"
     if len(arcs) > 1:  # the arcs themselves with curvature ramps at their joints
         path, bend = ramped(start, arcs, scenario.vehicle, scenario.speed, ds)
-        k = float(np.abs(path.kappa).max())
-        hit = overlaps(scenario.vehicle, scenario.obstacles(), path.x, path.y, path.yaw,
-                       margin)
         if bend > MAX_RAMP_BEND_M * length_scale(scenario.vehicle.length):
             why += f"; ramped, its start {1000 * bend:.1f} mm off before the bend"
-        elif k > kappa_limit:
-            why += f"; ramped, |kappa| {k:.4f} 1/m"
-        elif steer_rate_needed(path, scenario) > STEER_RATE_SHARE * scenario.vehicle.max_steer_rate:
-            why += "; ramped, a ramp too short for the steering rate (clipped to its arcs)"
-        elif hit.any():
-            why += f"; ramped, within {margin:.3f} m of an obstacle"
+        elif refused := _refusal(path, scenario, kappa_limit, margin):
+            why += f"; ramped, {refused}"
         else:
             return path, f"ramps x{len(arcs) - 1} (bent {1000 * bend:.1f} mm)"
     return raw, f"raw: with {2 ** MAX_SPLITS} quintics, {why}"

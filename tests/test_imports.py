@@ -158,8 +158,6 @@ def test_the_cycle_finder_finds_a_cycle():
 LONG = {
     "control.mpc": "one controller: the QP's matrices, their updates and the solve share state",
     "models.mjcf": "one MJCF document: the car, the scene and their defaults cross-reference",
-    "planner.plan": "the paper's planner: the curves' fit, J1 and the start checks share one "
-    "objective; tests/mutation*.toml name its functions by file",
 }
 
 

@@ -23,9 +23,12 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from experiments.campaign.driver import folder_lock
+from experiments.campaign.rare_sweep import estimate, summary
 from experiments.campaign.records import (
     RUNS_FILE,
     SPEC_FILE,
+    Appender,
     FolderError,
     refuse_links,
     rewrite_records,
@@ -43,9 +46,6 @@ def prepare(out: Path, spec: CampaignSpec, settings: dict, *, force: bool = Fals
     """``out`` ready for this estimate; the records already there, by index (empty when it
     starts afresh)."""
     refuse_links(out, (SPEC_FILE, RUNS_FILE, SETTINGS_FILE, ESTIMATE_FILE))
-    if out.exists() and not out.is_dir():
-        raise FolderError(f"{out} is a file; give a folder")
-    out.mkdir(parents=True, exist_ok=True)
     spec_path, set_path, runs_path = out / SPEC_FILE, out / SETTINGS_FILE, out / RUNS_FILE
     why = None
     for path, want, what in ((spec_path, spec.to_dict(), "campaign spec"),
@@ -77,3 +77,26 @@ def finish(out: Path, records: list[dict], summary: dict) -> None:
     """The final records (with their stages and weights) and the estimate, atomically."""
     rewrite_records(out / RUNS_FILE, records)
     write_json(out / ESTIMATE_FILE, summary)
+
+
+def estimate_in(out: Path, spec: CampaignSpec, controller: str, executor, settings: dict, *,
+                force: bool = False, **kw) -> tuple:
+    """:func:`experiments.campaign.rare_sweep.estimate` into the folder ``out`` (holding its
+    lock): what is there reused, each batch appended as it arrives, the records and the
+    estimate written at the end. ``kw`` goes to ``estimate``; (estimate, sweep, summary)."""
+    if out.exists() and not out.is_dir():
+        raise FolderError(f"{out} is a file; give a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    with folder_lock(out):
+        previous = prepare(out, spec, settings, force=force)
+        appender = Appender(out / RUNS_FILE)
+        try:
+            est, sweep = estimate(spec, controller, executor, previous=previous,
+                                  on_batch=lambda recs: [appender.write(r) for r in recs],
+                                  **kw)
+        finally:
+            appender.close()
+        res = {"spec": spec.name, "controller": controller, "settings": settings,
+               **summary(est, sweep)}
+        finish(out, sweep.records, res)
+    return est, sweep, res

@@ -9,9 +9,8 @@ import argparse
 from pathlib import Path
 
 from experiments.campaign import rare_store
-from experiments.campaign.driver import folder_lock
 from experiments.campaign.rare_sweep import METHODS, estimate, summary
-from experiments.campaign.records import RUNS_FILE, Appender, FolderError
+from experiments.campaign.records import FolderError
 from experiments.campaign.spec import spec_from_dict
 from experiments.cli.common import (
     EXIT_NEGATIVE,
@@ -40,6 +39,9 @@ def cmd_rare(args: argparse.Namespace) -> int:
             raise InputError(f"{flag}: must be >= {low}, got {value}")
     if args.target_cov is not None and not args.target_cov > 0:
         raise InputError(f"--target-cov: must be > 0, got {args.target_cov}")
+    if args.method == "falsify" and args.budget < args.level_size:
+        raise InputError(f"--budget: {args.budget} runs is less than one CMA-ES generation "
+                         f"(--level-size {args.level_size}); give at least that many")
     if args.method == "subset" and args.level_size % 10:
         raise InputError(f"--level-size: subset simulation needs a multiple of 10 (1 / p0), "
                          f"got {args.level_size}")
@@ -48,41 +50,33 @@ def cmd_rare(args: argparse.Namespace) -> int:
     settings = {"method": args.method, "controller": controller, "level_size": args.level_size,
                 "budget": args.budget, "seed": spec.seed if args.seed is None else args.seed,
                 "target_cov": args.target_cov}
-    if args.out is None:
-        return _run(args, spec, controller, settings, None)
-    out = Path(args.out)
-    if out.is_symlink() or (out.exists() and not out.is_dir()):
-        raise InputError(f"--out: {out} is a file or a link; give a folder")
-    out.mkdir(parents=True, exist_ok=True)
+    out = None if args.out is None else Path(args.out)
+    if out is not None:
+        if out.is_symlink() or (out.exists() and not out.is_dir()):
+            raise InputError(f"--out: {out} is a file or a link; give a folder")
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise InputError(f"--out: cannot create {out} ({exc.strerror}); give a folder "
+                             "that can be written") from None
+    executor = executor_from(args)
+    kw = {"method": args.method, "level_size": args.level_size, "budget": args.budget,
+          "seed": args.seed, "target_cov": args.target_cov}
     try:
-        with folder_lock(out):
-            previous = rare_store.prepare(out, spec, settings, force=args.force)
-            return _run(args, spec, controller, settings, out, previous)
+        if out is None:
+            est, sweep = estimate(spec, controller, executor, **kw)
+            out_d = {"spec": spec.name, "controller": controller, "settings": settings,
+                     **summary(est, sweep)}
+        else:
+            est, sweep, out_d = rare_store.estimate_in(out, spec, controller, executor,
+                                                       settings, force=args.force, **kw)
     except FolderError as exc:
         hint = "; --force starts it over" if exc.forceable else ""
         raise InputError(f"--out: {exc}{hint}") from None
-
-
-def _run(args, spec, controller: str, settings: dict, out: Path | None,
-         previous: dict[int, dict] | None = None) -> int:
-    executor = executor_from(args)
-    appender = Appender(out / RUNS_FILE) if out is not None else None
-    try:
-        est, sweep = estimate(spec, controller, executor, method=args.method,
-                              level_size=args.level_size, budget=args.budget, seed=args.seed,
-                              target_cov=args.target_cov, previous=previous,
-                              on_batch=(lambda recs: [appender.write(r) for r in recs])
-                              if appender is not None else None)
     except ValueError as exc:
         raise InputError(f"--spec: {exc}") from None
     finally:
         executor.close()
-        if appender is not None:
-            appender.close()
-    out_d = {"spec": spec.name, "controller": controller, "settings": settings,
-             **summary(est, sweep)}
-    if out is not None:
-        rare_store.finish(out, sweep.records, out_d)
     if args.json:
         args.stdout.write(to_json(out_d) + "\n")
     elif out_d["method"] == "falsify":
@@ -105,7 +99,7 @@ def _run(args, spec, controller: str, settings: dict, out: Path | None,
             args.stdout.write("most probable failure: " + ", ".join(
                 f"{k} = {mpp['params'][k]:.4g}" for k, _ in drivers) + "; importance "
                 + ", ".join(f"{k} {v:.2f}" for k, v in drivers) + "\n")
-    if out is not None:
+    if out is not None and not args.json:  # stdout is the JSON alone under --json
         args.stdout.write(f"rare: {out} (replay a run: parksuite replay {out} --run K)\n")
     failing = out_d["failures"] if out_d["method"] == "falsify" else est.p
     return EXIT_NEGATIVE if failing else EXIT_OK

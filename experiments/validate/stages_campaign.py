@@ -18,32 +18,34 @@ from sim.errors import load_profile
 CAMPAIGN_RUNS = 200  # parameter samples per scenario in the campaign stage (each controller)
 
 
-def stage_campaign(ctx: StageContext) -> dict:
-    """Monte Carlo campaigns in MuJoCo, MPC against PP on the same samples: the Apollo kit
-    under ``apollo-kit-real`` and the paper car under it scaled by length (each run planned
-    from its first fix), the actuation latency and the localisation noise sampled up to twice
-    the profile's."""
-    n = 40 if ctx.quick else CAMPAIGN_RUNS
+def real_model(name: str, seed: int) -> dict:
+    """The campaigns' probability model for car ``name`` (a spec without its name,
+    controllers and sampler): ``apollo-kit-real`` (for another car scaled by length; each run
+    planned from its first fix), the actuation latency and the localisation noise uniform
+    from zero to twice the profile's, in MuJoCo."""
     prof = load_profile("apollo-kit-real")
-    kit = get_scenario("apollo-kit")
-    factor = ctx.paper.vehicle.length / kit.vehicle.length
+    if name != "apollo-kit":
+        factor = get_scenario(name).vehicle.length / get_scenario("apollo-kit").vehicle.length
+        prof = prof.scaled(factor, name=f"apollo-kit-real scaled to the {name} car")
+    loc, act = prof.localisation, prof.actuation
+    return {"scenario": name, "sim": "mujoco", "errors": prof.to_dict(), "seed": seed,
+            "params": {"errors.actuation.latency_s": {"dist": "uniform", "low": 0.0,
+                                                      "high": 2 * act.latency_s},
+                       "errors.localisation.position_sigma_m": {
+                           "dist": "uniform", "low": 0.0, "high": 2 * loc.position_sigma_m}}}
+
+
+def stage_campaign(ctx: StageContext) -> dict:
+    """Monte Carlo campaigns in MuJoCo, MPC against PP on the same samples, the Apollo kit
+    and the paper car under :func:`real_model`."""
+    n = 40 if ctx.quick else CAMPAIGN_RUNS
     out: dict = {}
     executor = LocalExecutor()
     try:
-        for name, profile in (("apollo-kit", prof),
-                              ("paper", prof.scaled(factor, name="apollo-kit-real scaled "
-                                                    "to the paper car"))):
-            loc, act = profile.localisation, profile.actuation
-            spec = spec_from_dict({
-                "name": f"{name}-real", "scenario": name,
-                "controllers": ["mpc", "pp", STANLEY],
-                "sim": "mujoco", "errors": profile.to_dict(), "seed": ctx.seed,
-                "sampler": {"kind": "halton", "n": n},
-                "params": {
-                    "errors.actuation.latency_s": {
-                        "dist": "uniform", "low": 0.0, "high": 2 * act.latency_s},
-                    "errors.localisation.position_sigma_m": {
-                        "dist": "uniform", "low": 0.0, "high": 2 * loc.position_sigma_m}}})
+        for name in ("apollo-kit", "paper"):
+            spec = spec_from_dict({"name": f"{name}-real", **real_model(name, ctx.seed),
+                                   "controllers": ["mpc", "pp", STANLEY],
+                                   "sampler": {"kind": "halton", "n": n}})
             res = run_campaign(spec, ctx.out / "campaigns" / name, executor=executor,
                                force=True)
             out[name] = {"folder": str(Path("campaigns") / name),

@@ -15,14 +15,11 @@ from __future__ import annotations
 from pathlib import Path
 
 from experiments.campaign import rare_store
-from experiments.campaign.rare_sweep import estimate, summary
-from experiments.campaign.records import RUNS_FILE, Appender
 from experiments.campaign.replay import replay
 from experiments.campaign.spec import spec_from_dict
 from experiments.executors import LocalExecutor
 from experiments.validate.context import StageContext
-from models import get_scenario
-from sim.errors import load_profile
+from experiments.validate.stages_campaign import real_model
 
 LEVEL_SIZE = 50  # runs per subset level (quick: 20)
 MAX_LEVELS = 2  # levels past the first (quick: 1)
@@ -32,32 +29,13 @@ CASES = (("apollo-kit", "mpc"), ("paper", "pp"))
 
 def spec_of(name: str, controller: str, seed: int) -> dict:
     """The campaign stage's probability model for ``name``, with one controller."""
-    prof = load_profile("apollo-kit-real")
-    if name != "apollo-kit":
-        factor = get_scenario(name).vehicle.length / get_scenario("apollo-kit").vehicle.length
-        prof = prof.scaled(factor, name=f"apollo-kit-real scaled to the {name} car")
-    loc, act = prof.localisation, prof.actuation
-    return {"name": f"{name}-rare", "scenario": name, "controllers": [controller],
-            "sim": "mujoco", "errors": prof.to_dict(), "seed": seed,
-            "params": {"errors.actuation.latency_s": {"dist": "uniform", "low": 0.0,
-                                                      "high": 2 * act.latency_s},
-                       "errors.localisation.position_sigma_m": {
-                           "dist": "uniform", "low": 0.0, "high": 2 * loc.position_sigma_m}}}
+    return {"name": f"{name}-rare", **real_model(name, seed), "controllers": [controller]}
 
 
 def _run(out: Path, spec, controller: str, executor, **kw) -> dict:
-    settings = {"controller": controller, **{k: v for k, v in kw.items()}}
-    rare_store.prepare(out, spec, settings, force=True)
-    appender = Appender(out / RUNS_FILE)
-    try:
-        est, sweep = estimate(spec, controller, executor,
-                              on_batch=lambda recs: [appender.write(r) for r in recs], **kw)
-    finally:
-        appender.close()
-    res = {"spec": spec.name, "controller": controller, "settings": settings,
-           **summary(est, sweep)}
-    rare_store.finish(out, sweep.records, res)
-    return res
+    settings = {"controller": controller, **kw}
+    return rare_store.estimate_in(out, spec, controller, executor, settings, force=True,
+                                  **kw)[2]
 
 
 def stage_rare(ctx: StageContext) -> dict:

@@ -75,7 +75,7 @@ def test_an_interrupted_estimate_resumes_to_the_same_numbers(folder, tmp_path, c
     (cut / "runs.jsonl").write_text("".join(kept) + lines[cut_at][:40])
     capsys.readouterr()
     assert main(["rare", "--spec", str(spec), *ARGS, "--out", str(cut), "--json"]) in (0, 1)
-    again = json.loads(capsys.readouterr().out.split("\nrare: ")[0])
+    again = json.loads(capsys.readouterr().out)  # --json: the JSON alone
     assert again["reused"] == cut_at
     for k in ("p", "cov", "ci95", "runs", "levels", "failures"):
         assert again[k] == est[k], k
@@ -98,7 +98,7 @@ def test_falsification_finds_the_failing_latencies(tmp_path, capsys):
     out = tmp_path / "f"
     main(["rare", "--spec", str(spec), "--method", "falsify", "--level-size", "6",
           "--budget", "24", "--out", str(out), "--json", "--workers", "2"])
-    res = json.loads(capsys.readouterr().out.split("\nrare: ")[0])
+    res = json.loads(capsys.readouterr().out)  # --json: the JSON alone
     worst = res["worst"][0]
     assert worst["tracking_margin"] <= 0 and worst["verdict"] == "fail"
     assert worst["params"]["errors.actuation.latency_s"] > 0.25

@@ -13,7 +13,7 @@ from models import Box, get_scenario
 from planner import PlannerError, anneal, clearance, plan
 from planner.curves import Quintic, Sigmoid, curvature
 from planner.footprint import box_array, overlaps
-from planner.plan import J1Objective
+from planner.objective import J1Objective
 
 SC = get_scenario("paper")
 

@@ -11,8 +11,8 @@ import pytest
 from models import get_scenario
 from planner import clearance, sample_path
 from planner.curves import Hybrid
+from planner.objective import J1Objective
 from planner.plan import (
-    J1Objective,
     fit_curves,
     scan_bounds,
     start_cell,

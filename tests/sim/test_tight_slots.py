@@ -10,6 +10,8 @@ itself needs 9 gear changes there (asserted below), so no planner is expected to
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from experiments.matrix import cell_scenario, d_values, trials_count
@@ -20,7 +22,7 @@ from planner.exit_first import ExitConfig
 from planner.planners import plan_with
 from sim import track
 
-DATA = __import__("pathlib").Path(__file__).parent.parent / "data"
+DATA = Path(__file__).parent.parent / "data"
 
 
 def _cell(name: str, label: str, gap_paper_m: float, side: str):
