@@ -50,6 +50,12 @@ def _ccw(points: list[tuple[float, float]]) -> tuple[tuple[float, float], ...]:
     return tuple(points if area2 > 0 else points[::-1])
 
 
+def _distinct(points: tuple[tuple[float, float], ...]) -> tuple[tuple[float, float], ...]:
+    """``points`` without a vertex equal to the one before it (around the ring): TPCAP's
+    files list each vertex three times, and a zero-length edge has no normal."""
+    return tuple(p for i, p in enumerate(points) if p != points[i - 1])
+
+
 def _convex(points: tuple[tuple[float, float], ...]) -> bool:
     n = len(points)
     for i in range(n):
@@ -92,9 +98,9 @@ class Obstacle:
 
     @cached_property
     def pieces(self) -> tuple[tuple[tuple[float, float], ...], ...]:
-        """Convex pieces covering the polygon, each counter-clockwise."""
+        """Convex pieces covering the polygon, each counter-clockwise, no vertex repeated."""
         if _convex(self.polygon):
-            return (self.polygon,)
+            return (_distinct(self.polygon),)
         tris = shapely.constrained_delaunay_triangles(shapely.Polygon(self.polygon)).geoms
         pieces = [shapely.Polygon(t.exterior.coords) for t in tris]
         merged = True
@@ -114,7 +120,8 @@ class Obstacle:
                         break
                 if merged:
                     break
-        return tuple(_ccw([tuple(c) for c in list(p.exterior.coords)[:-1]]) for p in pieces)
+        return tuple(_distinct(_ccw([tuple(c) for c in list(p.exterior.coords)[:-1]]))
+                     for p in pieces)
 
     @property
     def bounds(self) -> tuple[float, float, float, float]:

@@ -3,7 +3,9 @@
 import numpy as np
 import pytest
 
-from models import Box, get_scenario
+from models import Box, Obstacle, get_scenario
+from models.scene import check_polygon
+from planner.footprint import overlaps
 from planner import (
     car_corners,
     clearance,
@@ -121,3 +123,27 @@ def test_max_vehicle_still_parks_and_a_bigger_one_does_not():
     wider = dataclasses.replace(sc, vehicle=dataclasses.replace(sc.vehicle, width=2.10))
     res = plan(wider)
     assert not res.collision_free and "obstacle" in res.reason
+
+
+@pytest.mark.parametrize("points", [
+    [(5.0, 10.0), (9.0, 10.0), (9.0, 13.0), (5.0, 13.0)],
+    [(5.0, 10.0), (9.0, 10.0), (9.0, 13.0), (7.0, 11.0), (5.0, 13.0)],  # a V
+])
+def test_vertices_repeated_as_in_tpcap_files_give_the_same_checks(points):
+    # TPCAP lists every vertex three times: the polygon keeps them, its convex pieces drop the
+    # repeats (a zero-length edge has no normal: its NaN axis once hid overlaps)
+    car = get_scenario("paper").vehicle
+    tripled, plain = (Obstacle("o", check_polygon(p), 1.0)
+                      for p in ([q for q in points for _ in range(3)], points))
+    assert len(tripled.polygon) == 3 * len(points)
+    for piece in tripled.pieces:
+        assert all(p != piece[i - 1] for i, p in enumerate(piece))
+    x, y, yaw = np.array([6.0, 1.0, 4.0]), np.array([11.5, 11.5, 7.5]), np.array([0.3, 0.0, 0.0])
+    got = clearance(car, [tripled], x, y, yaw)
+    want = clearance(car, [plain], x, y, yaw)
+    # distances agree; a penetration depth depends on how a concave polygon is cut
+    np.testing.assert_allclose(got.per_pose_m[1:], want.per_pose_m[1:], atol=1e-12)
+    assert got.per_pose_m[0] < 0.0 < got.per_pose_m[1]  # inside; behind it
+    # below it, level: the gap from the car's left side to the edge y = 10 m
+    assert got.per_pose_m[2] == pytest.approx(10.0 - 7.5 - car.width / 2, abs=1e-9)
+    np.testing.assert_array_equal(overlaps(car, [tripled], x, y, yaw), [True, False, False])
