@@ -10,6 +10,8 @@ both polygons' edge normals (a penetration depth), as :mod:`planner.footprint` r
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -54,27 +56,55 @@ def piece_axes(poly: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return nrm, proj.min(axis=0), proj.max(axis=0)
 
 
-def rect_overlap(rect: Rect, x: np.ndarray, y: np.ndarray, yaw: np.ndarray, margin: float,
-                 poly: np.ndarray, axes: tuple[np.ndarray, np.ndarray, np.ndarray]
-                 ) -> np.ndarray:
-    """:func:`overlap` of ``rect`` grown by ``margin`` at rear-axle poses against one convex
-    piece, with the piece's :func:`piece_axes`: the separating-axis test on the car's two axes
-    (its projections are intervals about the pose) and the piece's edge normals."""
-    lon0, lon1, lat0, lat1 = rect
-    c, s = np.cos(yaw), np.sin(yaw)
+@dataclass(frozen=True)
+class Pieces:
+    """Convex pieces stacked for :func:`rect_overlap`, padded to one vertex count (the last
+    vertex repeated: the projections are the same) and one axis count (the first normal
+    repeated: the same test again)."""
+
+    vertices: np.ndarray  # (p, v, 2), m
+    normals: np.ndarray  # (p, k, 2)
+    lo: np.ndarray  # (p, k): each piece's projections' minimum on its normals, m
+    hi: np.ndarray  # (p, k): and maximum, m
+
+    @classmethod
+    def stack(cls, pieces: Sequence[np.ndarray]) -> Pieces:
+        n = max(len(p) for p in pieces)
+        verts = np.stack([np.concatenate([p, np.repeat(p[-1:], n - len(p), axis=0)])
+                          for p in pieces])
+        axes = [piece_axes(p) for p in pieces]
+
+        def pad(a: np.ndarray) -> np.ndarray:
+            return np.concatenate([a, np.repeat(a[:1], n - len(a), axis=0)])
+
+        return cls(verts, np.stack([pad(a[0]) for a in axes]),
+                   np.stack([pad(a[1]) for a in axes]), np.stack([pad(a[2]) for a in axes]))
+
+    def take(self, idx: np.ndarray) -> Pieces:
+        return Pieces(self.vertices[idx], self.normals[idx], self.lo[idx], self.hi[idx])
+
+
+def rect_overlap(rect: np.ndarray, x: np.ndarray, y: np.ndarray, yaw: np.ndarray,
+                 margin: float, pieces: Pieces) -> np.ndarray:
+    """:func:`overlap` of car rectangles ``rect`` (n, 4) grown by ``margin`` at rear-axle
+    poses (n,) against convex ``pieces`` (n of them), pair by pair: the separating-axis test
+    on the car's two axes (its projections are intervals about the pose) and the pieces' edge
+    normals, in one vectorised pass over all the pairs."""
+    lon0, lon1, lat0, lat1 = (rect[:, i] for i in range(4))
+    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    vx, vy = pieces.vertices[..., 0], pieces.vertices[..., 1]  # (n, v)
     # the car's own axes: heading u = (c, s) and its left n = (-s, c)
-    pu = poly[:, 0][None, :] * c[:, None] + poly[:, 1][None, :] * s[:, None]  # (n, v)
-    pn = -poly[:, 0][None, :] * s[:, None] + poly[:, 1][None, :] * c[:, None]
-    ou, on = x * c + y * s, -x * s + y * c
+    pu, pn = vx * c + vy * s, -vx * s + vy * c
+    ou, on = x * c[:, 0] + y * s[:, 0], -x * s[:, 0] + y * c[:, 0]
     sep = ((pu.max(1) < ou + lon0 - margin) | (pu.min(1) > ou + lon1 + margin)
            | (pn.max(1) < on + lat0 - margin) | (pn.min(1) > on + lat1 + margin))
-    nrm, lo, hi = axes
-    lon = np.array([lon1 + margin, lon0 - margin, lon0 - margin, lon1 + margin])
-    lat = np.array([lat1 + margin, lat1 + margin, lat0 - margin, lat0 - margin])
-    cx = x[:, None] + lon[None, :] * c[:, None] - lat[None, :] * s[:, None]  # (n, 4)
-    cy = y[:, None] + lon[None, :] * s[:, None] + lat[None, :] * c[:, None]
-    proj = cx[:, :, None] * nrm[None, None, :, 0] + cy[:, :, None] * nrm[None, None, :, 1]
-    sep |= ((proj.max(1) < lo[None, :]) | (proj.min(1) > hi[None, :])).any(axis=1)
+    lon = np.stack([lon1 + margin, lon0 - margin, lon0 - margin, lon1 + margin], axis=1)
+    lat = np.stack([lat1 + margin, lat1 + margin, lat0 - margin, lat0 - margin], axis=1)
+    cx = x[:, None] + lon * c - lat * s  # (n, 4)
+    cy = y[:, None] + lon * s + lat * c
+    nrm = pieces.normals
+    proj = cx[:, :, None] * nrm[:, None, :, 0] + cy[:, :, None] * nrm[:, None, :, 1]
+    sep |= ((proj.max(1) < pieces.lo) | (proj.min(1) > pieces.hi)).any(axis=1)
     return ~sep
 
 

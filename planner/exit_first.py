@@ -43,6 +43,12 @@ from planner.reversed_trials import MIN_GAIN_RAD, Mover
 from planner.search import SearchConfig, SearchResult, SearchStop, search
 
 MIN_MARGIN_M = 0.010  # the margin's floor, whatever the car's size, m
+# the lattice of the search through open space to the way out (paper car; scaled): 0.5 m
+# cells, 5 deg, 0.8 m steps, the heuristic weighted 1.5 and shots only in sight of the target
+# (measured on TPCAP case 19, 70 m through a car park: 2941 expansions, 2.6 s, where the fine
+# lattice of SearchConfig found nothing in 60 s)
+COARSE = SearchConfig(xy_resolution_m=0.5, yaw_resolution_rad=math.radians(5.0), step_m=0.8,
+                      heuristic_weight=3.0, shot_every=4, shot_detour=1.1)
 
 
 @dataclass(frozen=True)
@@ -91,15 +97,22 @@ def exit_first(scenario: Scenario, start: Pose, goal: Pose,
     cfg = config or ExitConfig().for_vehicle(scenario.vehicle.length)
     t0 = time.perf_counter()
     v = scenario.vehicle
-    turn = 1 if (start[1] - goal[1]) * math.cos(goal[2]) - (start[0] - goal[0]) * math.sin(
+    side = 1 if (start[1] - goal[1]) * math.cos(goal[2]) - (start[0] - goal[0]) * math.sin(
         goal[2]) >= 0 else -1
-    mover = Mover(scenario, cfg.margin_m, cfg.step_m, cfg.steer_fraction, turn)
+    movers = {turn: Mover(scenario, cfg.margin_m, cfg.step_m, cfg.steer_fraction, turn)
+              for turn in (side, -side)}
+    mover = movers[side]
     radius = 1.0 / mover.kappa
     # the search to the way out is in open space: every Reeds-Shepp word tried at a shot
     # (measured on TPCAP case 13: 49 expansions against 2038 with the shortest word alone)
-    search_cfg = dataclasses.replace(SearchConfig().for_vehicle(v.length),
-                                     margin_m=cfg.margin_m, max_time_s=cfg.search_time_s,
-                                     shot_words=6, shot_every=6)
+    fine_cfg = dataclasses.replace(SearchConfig().for_vehicle(v.length),
+                                   margin_m=cfg.margin_m, shot_words=6, shot_every=6)
+    # through open space the car drives longer and faster than in the slot, and tracks with
+    # more error (MPC in MuJoCo on TPCAP case 19: 0.022 m over 70 m): the search's own margin
+    # there (0.05 m, scaled), the slot's only where the way out is closer than that
+    coarse_cfg = COARSE.for_vehicle(v.length)
+    tries = (coarse_cfg, dataclasses.replace(coarse_cfg, margin_m=cfg.margin_m), fine_cfg)
+    search_cfg = fine_cfg
 
     def done(stop: SearchStop, why: str | None, arcs: tuple[Arc, ...] = (),
              expansions: int = 0) -> SearchResult:
@@ -125,35 +138,70 @@ def exit_first(scenario: Scenario, start: Pose, goal: Pose,
                 return word
         return None
 
+    def way_out(pose: Pose, moves: list[Arc], mover: Mover) -> tuple[Pose, list[Arc]] | None:
+        """Where the car leaves the slot from ``pose``, and the moves there from the goal:
+        the pose itself where it can turn out at the moves' lock, forwards or else backwards
+        (45 deg, or two car lengths: TPCAP case 20 leaves backwards); at the goal, also a car
+        length straight back or ahead, where the slot is a bay open at one end (case 19)."""
+        turn_out = min(math.radians(45.0) / mover.kappa, 2.0 * v.length) - cfg.step_m
+        for direction in (1, -1):
+            if mover.drive(pose, direction, mover.turn * mover.kappa) >= turn_out:
+                return pose, list(moves)
+        if not moves:
+            for direction in (-1, 1):
+                if mover.drive(pose, direction, 0.0) >= v.length:
+                    out = Arc(direction, 0.0, v.length)
+                    return chain_end(pose, [out]), [out]
+        return None
+
     if not mover.free(*(np.array([c]) for c in goal)):
         return done(SearchStop.GOAL_BLOCKED, f"the car at the goal is within "
                     f"{cfg.margin_m:.3f} m of an obstacle")
-    pose, moves, last_yaw = goal, [], goal[2]
     exit_pose: tuple[Pose, list[Arc]] | None = None  # where the car can leave the slot
-    while len(moves) <= cfg.max_moves:
-        way = connect(pose, moves[-1].direction if moves else 0)
-        if way is not None:
-            return done(SearchStop.FOUND, None, tuple(reverse_arcs(merge([*moves, *way]))))
-        if exit_pose is None and mover.drive(pose, 1, turn * mover.kappa) >= min(
-                math.radians(45.0) / mover.kappa, 2.0 * v.length) - cfg.step_m:
-            exit_pose = (pose, list(moves))
-        pair = mover.pair(pose)  # forward towards the lane, backward away from it
-        if not pair or turn * (chain_end(pose, pair)[2] - last_yaw) < MIN_GAIN_RAD:
+    moves: list[Arc] = []
+    # the nose out first, towards the start's side (a parallel slot beside the lane); where
+    # that finds no way out at all, the rear out first, then both towards the other side (a
+    # scene's slot may open anywhere: TPCAP case 20 is left backwards, away from the start)
+    for turn, lead in ((side, 1), (side, -1), (-side, 1), (-side, -1)):
+        mover = movers[turn]
+        pose, moves, last_yaw = goal, [], goal[2]
+        while len(moves) <= cfg.max_moves:
+            way = connect(pose, moves[-1].direction if moves else 0)
+            if way is not None:
+                return done(SearchStop.FOUND, None, tuple(reverse_arcs(merge([*moves, *way]))))
+            if exit_pose is None:
+                exit_pose = way_out(pose, moves, mover)
+            pair = mover.pair(pose, lead)
+            if not pair or lead * turn * (chain_end(pose, pair)[2] - last_yaw) < MIN_GAIN_RAD:
+                break
+            moves += pair
+            pose = chain_end(pose, pair)
+            last_yaw = pose[2]
+        if exit_pose is not None:
             break
-        moves += pair
-        pose = chain_end(pose, pair)
-        last_yaw = pose[2]
     if exit_pose is None:
         return done(SearchStop.EXHAUSTED, f"exit first: no way out of the slot in "
                     f"{len(moves)} moves, and no Reeds-Shepp word to the start")
-    # the search from the start to where the car can leave: open space
+    # the search from the start to where the car can leave: open space, on a coarse lattice
+    # first (quick over tens of metres), then the fine one, in one budget
     where, before = exit_pose
-    res = search(scenario, start, where, search_cfg)
-    if not res.found:
-        return done(res.stop, f"exit first: no Reeds-Shepp word to the start from any trial "
-                    f"pose; the search to the way out: {res.reason}", (), res.expansions)
-    return done(SearchStop.FOUND, None, tuple(merge([*res.arcs, *reverse_arcs(before)])),
-                res.expansions)
+    expansions, res = 0, None
+    for search_cfg in tries:
+        left = cfg.search_time_s - (time.perf_counter() - t0)
+        if left <= 0.0:
+            break
+        res = search(scenario, start, where, dataclasses.replace(search_cfg, max_time_s=left))
+        expansions += res.expansions
+        if res.stop in (SearchStop.GOAL_BLOCKED, SearchStop.START_BLOCKED):
+            continue  # within this margin of an obstacle: the next, narrower one
+        if res.found:
+            return done(SearchStop.FOUND, None, tuple(merge([*res.arcs,
+                                                             *reverse_arcs(before)])),
+                        expansions)
+    why = res.reason if res is not None else "no time left"
+    return done(res.stop if res is not None else SearchStop.TIME_LIMIT,
+                f"exit first: no Reeds-Shepp word to the start from any trial pose; the search "
+                f"to the way out: {why}", (), expansions)
 
 
 def parking_gear_changes(arcs: tuple[Arc, ...]) -> int:

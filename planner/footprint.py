@@ -12,6 +12,7 @@ dense boundary sampling for distance), used to test the fast ones.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -21,13 +22,14 @@ import numpy as np
 from models import Box, Vehicle
 from planner.car_parts import outline, parts_touching
 from planner.convex import (
-    piece_axes,
+    Pieces,
     rect_corners,
     rect_overlap,
     segment_distance,
     signed_clearance,
     signed_clearance_one,
 )
+from planner.distance_field import CarCover, DistanceField
 
 
 def car_corners(vehicle: Vehicle, x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> np.ndarray:
@@ -272,40 +274,66 @@ def box_array(obstacles: Sequence[Box]) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class Pair:
-    """One car part against one convex piece of an obstacle, with what rules it out cheaply:
-    the piece's bounding box and the part's reach (the farthest of its corners from the rear
-    axle, m): a pose whose rear axle is farther than that from the box cannot overlap."""
+class Pairs:
+    """Every (car part, convex piece of an obstacle) pair, stacked, with what rules a pair out
+    cheaply: the piece's bounding box and the part's reach (the farthest of its corners from
+    the rear axle, m): a pose whose rear axle is farther than that from the box cannot
+    overlap."""
 
-    rect: tuple[float, float, float, float]
-    piece: np.ndarray
-    lo: tuple[float, float]
-    hi: tuple[float, float]
-    reach_m: float
-    axes: tuple[np.ndarray, np.ndarray, np.ndarray]  # planner.convex.piece_axes
+    rects: np.ndarray  # (p, 4): each part as (lon0, lon1, lat0, lat1) in the car frame, m
+    pieces: Pieces
+    lo: np.ndarray  # (p, 2): the piece's bounding box, lower corner, m
+    hi: np.ndarray  # (p, 2): upper corner, m
+    reach_m: np.ndarray  # (p,)
+
+    def __len__(self) -> int:
+        return len(self.reach_m)
+
+    @classmethod
+    def of(cls, pairs: Sequence[tuple[tuple[float, float, float, float], np.ndarray]]
+           ) -> Pairs:
+        rects = np.array([r for r, _ in pairs], dtype=float).reshape(-1, 4)
+        polys = [np.asarray(p, dtype=float) for _, p in pairs]
+        if not polys:
+            empty = np.zeros((0, 2))
+            return cls(rects, Pieces(np.zeros((0, 3, 2)), np.zeros((0, 3, 2)),
+                                     np.zeros((0, 3)), np.zeros((0, 3))), empty, empty,
+                       np.zeros(0))
+        reach = np.array([max(math.hypot(a, b) for a in r[:2] for b in r[2:])
+                          for r, _ in pairs])
+        return cls(rects, Pieces.stack(polys), np.array([p.min(axis=0) for p in polys]),
+                   np.array([p.max(axis=0) for p in polys]), reach)
 
 
 @dataclass(frozen=True)
 class Prepared:
     """Obstacles ready for :func:`overlaps`: the boxes the whole outline can touch as
-    :func:`box_array` rows, and every other (car part, convex piece) :class:`Pair`."""
+    :func:`box_array` rows, every other (car part, convex piece) pair (:class:`Pairs`), and
+    optionally a distance field with the car's disc cover that clears most poses without a
+    polygon test (:mod:`planner.distance_field`; used where its margin is at least the
+    test's)."""
 
     boxes: np.ndarray
-    pairs: tuple[Pair, ...]
+    pairs: Pairs
+    field: DistanceField | None = None
+    cover: CarCover | None = None
 
 
-def _pair(rect: tuple[float, float, float, float], piece) -> Pair:
-    arr = np.asarray(piece, dtype=float)
-    reach = max(math.hypot(a, b) for a in rect[:2] for b in rect[2:])
-    return Pair(rect, arr, (float(arr[:, 0].min()), float(arr[:, 1].min())),
-                (float(arr[:, 0].max()), float(arr[:, 1].max())), reach, piece_axes(arr))
-
-
-def prepare(vehicle: Vehicle, obstacles: Sequence) -> Prepared:
+def prepare(vehicle: Vehicle, obstacles: Sequence,
+            field: tuple[tuple[float, float, float, float], float, float] | None = None
+            ) -> Prepared:
+    """``obstacles`` ready for :func:`overlaps`; with ``field`` = (bounds, resolution_m,
+    margin_m), a :class:`~planner.distance_field.DistanceField` over those bounds (m) and
+    the car's cover for that margin."""
     whole = [o for o in obstacles if _is_whole_box(vehicle, o)]
-    pairs = tuple(_pair(rect, piece) for o in obstacles if not _is_whole_box(vehicle, o)
-                  for rect in parts_touching(vehicle, o.height_m) for piece in o.pieces)
-    return Prepared(box_array(whole) if whole else np.zeros((0, 4)), pairs)
+    pairs = Pairs.of([(rect, piece) for o in obstacles if not _is_whole_box(vehicle, o)
+                      for rect in parts_touching(vehicle, o.height_m) for piece in o.pieces])
+    boxes = box_array(whole) if whole else np.zeros((0, 4))
+    if field is None:
+        return Prepared(boxes, pairs)
+    bounds, resolution_m, margin_m = field
+    return Prepared(boxes, pairs, DistanceField(obstacles, bounds, resolution_m),
+                    CarCover(vehicle, margin_m))
 
 
 def overlaps(vehicle: Vehicle, obstacles, x: np.ndarray, y: np.ndarray, yaw: np.ndarray,
@@ -318,20 +346,27 @@ def overlaps(vehicle: Vehicle, obstacles, x: np.ndarray, y: np.ndarray, yaw: np.
         return _overlaps_boxes(vehicle, obstacles, x, y, yaw, margin)
     prep = obstacles if isinstance(obstacles, Prepared) else prepare(vehicle, obstacles)
     x, y, yaw = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw))
+    if prep.field is not None and prep.cover.margin_m >= margin:  # type: ignore[union-attr]
+        unsure = np.flatnonzero(~prep.cover.clear(prep.field, x, y, yaw))  # type: ignore
+        hit = np.zeros(x.shape, dtype=bool)
+        if unsure.size:
+            hit[unsure] = overlaps(vehicle, dataclasses.replace(prep, field=None), x[unsure],
+                                   y[unsure], yaw[unsure], margin)
+        return hit
     hit = (_overlaps_boxes(vehicle, prep.boxes, x, y, yaw, margin) if len(prep.boxes)
            else np.zeros(x.shape, dtype=bool))
-    if not prep.pairs:
+    pairs = prep.pairs
+    if not len(pairs):
         return hit
-    x_lo, x_hi, y_lo, y_hi = float(x.min()), float(x.max()), float(y.min()), float(y.max())
-    for p in prep.pairs:
-        r = p.reach_m + margin
-        if x_lo > p.hi[0] + r or x_hi < p.lo[0] - r or y_lo > p.hi[1] + r or y_hi < p.lo[1] - r:
-            continue  # every pose is out of this piece's reach
-        near = ((x >= p.lo[0] - r) & (x <= p.hi[0] + r) & (y >= p.lo[1] - r)
-                & (y <= p.hi[1] + r) & ~hit)
-        idx = np.flatnonzero(near)
-        if idx.size:
-            hit[idx] = rect_overlap(p.rect, x[idx], y[idx], yaw[idx], margin, p.piece, p.axes)
+    r = pairs.reach_m[None, :] + margin
+    near = ((x[:, None] >= pairs.lo[None, :, 0] - r) & (x[:, None] <= pairs.hi[None, :, 0] + r)
+            & (y[:, None] >= pairs.lo[None, :, 1] - r) & (y[:, None] <= pairs.hi[None, :, 1] + r)
+            & ~hit[:, None])
+    pose, pair = np.nonzero(near)  # every (pose, pair) within reach, tested in one pass
+    if pose.size:
+        ov = rect_overlap(pairs.rects[pair], x[pose], y[pose], yaw[pose], margin,
+                          pairs.pieces.take(pair))
+        hit[pose[ov]] = True
     return hit
 
 

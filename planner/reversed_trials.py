@@ -94,25 +94,27 @@ class Mover:
 
     def drive(self, pose: Pose, direction: int, k: float) -> float:
         """The longest free arc of curvature ``k`` from ``pose`` (m), to the nearest step."""
-        reach = min(MAX_YAW_RAD / abs(k), 2.0 * self.vehicle.length)
+        reach = min(MAX_YAW_RAD / abs(k) if k else math.inf, 2.0 * self.vehicle.length)
         s = np.arange(self.step_m, reach + self.step_m / 2, self.step_m)
         x, y, yaw = arc_poses(pose, Arc(direction, k, float(s[-1])), s)
         bad = np.flatnonzero(~self.ok(x, y, yaw))
         n = int(bad[0]) if bad.size else s.size
         return float(s[n - 1]) if n > 0 else 0.0
 
-    def pair(self, pose: Pose) -> list[Arc]:
-        """One forward move with the wheels turned towards the lane and one backward with them
-        turned away (both turn the nose out), each as long as the space allows."""
+    def pair(self, pose: Pose, lead: int = 1) -> list[Arc]:
+        """Two moves that turn the car out, each as long as the space allows: with ``lead``
+        +1, one forward with the wheels turned towards the lane and one backward with them
+        turned away (the nose turns out); with -1, backward with the wheels towards the lane
+        and forward with them away (the rear turns out)."""
         k = self.turn * self.kappa
         out: list[Arc] = []
-        fwd = self.drive(pose, 1, k)
-        if fwd > 0:
-            out.append(Arc(1, k, fwd))
+        first = self.drive(pose, lead, k)
+        if first > 0:
+            out.append(Arc(lead, k, first))
             pose = arc_end(pose, out[-1])
-        back = self.drive(pose, -1, -k)
-        if back > 0:
-            out.append(Arc(-1, -k, back))
+        second = self.drive(pose, -lead, -k)
+        if second > 0:
+            out.append(Arc(-lead, -k, second))
         return out
 
 

@@ -40,6 +40,7 @@ from planner.grid_heuristic import GridHeuristic
 from planner.reeds_shepp import shortest, words
 
 GRID_RESOLUTION_M = 0.2  # cell of the holonomic heuristic's grid (paper car, scaled), m
+FIELD_RESOLUTION_M = 0.07  # cell of the distance field that clears poses (paper car, scaled), m
 FINE_BELOW_M = 2.0  # paper-car slot free length below which the fine grid is used, m
 MAX_YAW_RAD = math.radians(80.0)  # |yaw| bound: parallel parking never faces across the lane
 
@@ -99,6 +100,10 @@ class SearchConfig:
     heuristic_weight : float
         The heuristic's weight (weighted A*: above 1 the search expands towards the target
         first and its path may cost up to that factor more than the cheapest).
+    shot_detour : float
+        A shot is tried only where the way around the obstacles to the target (the grid
+        heuristic) is at most this factor longer than the straight line, plus one grid cell
+        (an obstacle in between makes the shot fail anyway); infinite: always.
     """
 
     xy_resolution_m: float = 0.10
@@ -117,6 +122,7 @@ class SearchConfig:
     max_time_s: float = 3.0
     heuristic_weight: float = 1.0
     shot_words: int = 1
+    shot_detour: float = math.inf
 
     def for_vehicle(self, car_length_m: float) -> SearchConfig:
         """The length settings scaled by the car's length over the paper car's."""
@@ -190,8 +196,10 @@ def search(scenario: Scenario, start: Pose, goal: Pose,
     t0 = time.perf_counter()
     v = scenario.vehicle
     boxes: tuple[Box, ...] = scenario.obstacles()
-    box_arr = prepare(v, boxes)
     lo_x, hi_x, lo_y, hi_y = _bounds(scenario, start, goal)
+    pad = v.length + cfg.margin_m  # a disc of the car's cover is at most this far from the axle
+    box_arr = prepare(v, boxes, ((lo_x - pad, hi_x + pad, lo_y - pad, hi_y + pad),
+                                 FIELD_RESOLUTION_M * length_scale(v.length), cfg.margin_m))
     # parallel parking in a slot never faces across the lane; a scene's start may face anywhere
     max_yaw = MAX_YAW_RAD if scenario.layout == "slot" else math.inf
 
@@ -236,6 +244,12 @@ def search(scenario: Scenario, start: Pose, goal: Pose,
         h = max(math.hypot(p[0] - target[0], p[1] - target[1]), radius * dyaw)
         around = grid(p[0], p[1])  # around the obstacles, where the grid has a value
         return cfg.heuristic_weight * (max(h, around) if around < math.inf else h)
+
+    def in_sight(p: Pose) -> bool:
+        if cfg.shot_detour == math.inf:
+            return True
+        straight = math.hypot(p[0] - target[0], p[1] - target[1])
+        return grid(p[0], p[1]) <= cfg.shot_detour * straight + grid.res
 
     def shot(node: _Node) -> list[Arc] | None:
         for arcs in (words(node.pose, target, radius)[:cfg.shot_words] if cfg.shot_words > 1
@@ -292,7 +306,7 @@ def search(scenario: Scenario, start: Pose, goal: Pose,
         if k in closed:
             continue
         closed.add(k)
-        if expansions % cfg.shot_every == 0:
+        if expansions % cfg.shot_every == 0 and in_sight(node.pose):
             arcs = shot(node)
             if arcs is not None:
                 cost = shot_cost(node, arcs)

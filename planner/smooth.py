@@ -125,21 +125,54 @@ def _refusal(path: Path, scenario: Scenario, kappa_limit: float, margin: float) 
     return None
 
 
+MAX_FRAME_TURN_RAD = math.radians(80.0)  # heading off a quintic's x axis it may take, rad
+
+
+def _frame_heading(raw: Path) -> float | None:
+    """The heading of the x axis a segment's quintic y(x) is fitted along, rad: the frame's
+    own (0) where the car's heading stays within ``MAX_FRAME_TURN_RAD`` of it (every slot of
+    the canonical frame, and so the paper's own curves), else the mean of the segment's end
+    headings (a scene's legs run any way: TPCAP case 19 drives 70 m through a car park);
+    None where the heading strays too far from that too."""
+    for theta in (0.0, math.atan2(math.sin(raw.yaw[0]) + math.sin(raw.yaw[-1]),
+                                  math.cos(raw.yaw[0]) + math.cos(raw.yaw[-1]))):
+        off = np.abs((raw.yaw - theta + math.pi) % (2.0 * math.pi) - math.pi)
+        if float(off.max()) <= MAX_FRAME_TURN_RAD:
+            return theta
+    return None
+
+
+def _turned(path: Path, origin: Pose, theta: float) -> Path:
+    """``path``, given in a frame at ``origin``'s point turned by ``theta`` (rad), in the
+    scene's frame."""
+    c, s = math.cos(theta), math.sin(theta)
+    return Path(x=origin[0] + c * path.x - s * path.y, y=origin[1] + s * path.x + c * path.y,
+                yaw=path.yaw + theta, kappa=path.kappa, s=path.s)
+
+
 def smooth_segment(start: Pose, arcs: list[Arc], scenario: Scenario, kappa_limit: float,
                    margin: float, ds: float = 0.01) -> tuple[Path, str]:
     """One raw segment as a C2 chain of quintics (one, else halved up to ``MAX_SPLITS``
     times), or the raw samples; and what was used (``quintic xN`` or ``raw: <why>``)."""
     raw = sample_arcs(start, arcs, ds)
-    end = chain_end(start, arcs)
-    if abs(end[0] - start[0]) < 1e-6:
+    theta = _frame_heading(raw)
+    # the segment in a frame turned by theta about its start (the scene's own where theta = 0)
+    local = start if not theta else (0.0, 0.0, start[2] - theta)
+    end = chain_end(local, arcs)
+    if theta is None:
+        why = f"its heading turns more than {math.degrees(MAX_FRAME_TURN_RAD):.0f} deg " \
+              "from its mean: no y(x) quintic"
+    elif abs(end[0]) < 1e-6:
         return raw, "raw: the segment has no extent along the lane"
-    why = ""
-    for depth in range(MAX_SPLITS + 1):
-        knots = _knots(start, arcs, depth)
-        path = _quintics(knots, ds)
-        why = _refusal(path, scenario, kappa_limit, margin) or ""
-        if not why:
-            return path, f"quintic x{len(knots) - 1}"
+    else:
+        why = ""
+        for depth in range(MAX_SPLITS + 1):
+            knots = _knots(local, arcs, depth)
+            path = _quintics(knots, ds)
+            path = _turned(path, start, theta) if theta else path
+            why = _refusal(path, scenario, kappa_limit, margin) or ""
+            if not why:
+                return path, f"quintic x{len(knots) - 1}"
     if len(arcs) > 1:  # the arcs themselves with curvature ramps at their joints
         path, bend = ramped(start, arcs, scenario.vehicle, scenario.speed, ds)
         if bend > MAX_RAMP_BEND_M * length_scale(scenario.vehicle.length):

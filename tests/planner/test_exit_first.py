@@ -13,7 +13,7 @@ import pytest
 
 from experiments.matrix import cell_scenario, d_values, trials_count
 from models import get_scenario
-from planner.convex import overlap, piece_axes, rect_corners, rect_overlap
+from planner.convex import Pieces, overlap, rect_corners, rect_overlap
 from planner.exit_first import ExitConfig
 from planner.planners import plan_with
 
@@ -47,16 +47,26 @@ def test_where_the_construction_cannot_rotate_the_planner_finds_nothing_quickly(
 
 
 def test_the_fast_overlap_test_agrees_with_the_general_one():
+    # 200 random convex pieces of 3 to 7 vertices, stacked (padded to 7) into one batch of
+    # (pose, piece) pairs, against the general test one piece at a time
     rng = np.random.default_rng(0)
     rect = (-0.95, 3.35, -0.82, 0.82)  # the paper car's outline
-    for _ in range(200):
+    polys, xs, ys, yaws, idx = [], [], [], [], []
+    for i in range(200):
         k = int(rng.integers(3, 8))
         ang = np.sort(rng.uniform(0, 2 * np.pi, k))
         r = rng.uniform(0.3, 2.0)
-        poly = np.stack([r * np.cos(ang) + rng.uniform(-3, 3),
-                         r * np.sin(ang) + rng.uniform(-3, 3)], axis=1)
-        x, y, yaw = rng.uniform(-5, 5, 40), rng.uniform(-5, 5, 40), rng.uniform(-3, 3, 40)
-        m = float(rng.uniform(0.0, 0.1))
-        fast = rect_overlap(rect, x, y, yaw, m, poly, piece_axes(poly))
-        slow = overlap(rect_corners(rect, x, y, yaw, m), poly)
-        assert (fast == slow).all()
+        polys.append(np.stack([r * np.cos(ang) + rng.uniform(-3, 3),
+                               r * np.sin(ang) + rng.uniform(-3, 3)], axis=1))
+        xs.append(rng.uniform(-5, 5, 40))
+        ys.append(rng.uniform(-5, 5, 40))
+        yaws.append(rng.uniform(-3, 3, 40))
+        idx.append(np.full(40, i))
+    m = 0.07
+    x, y, yaw, pair = (np.concatenate(a) for a in (xs, ys, yaws, idx))
+    fast = rect_overlap(np.tile(rect, (len(x), 1)), x, y, yaw, m,
+                        Pieces.stack(polys).take(pair))
+    slow = np.concatenate([overlap(rect_corners(rect, xs[i], ys[i], yaws[i], m), polys[i])
+                           for i in range(200)])
+    assert 0.1 < slow.mean() < 0.9  # both outcomes are tested
+    assert (fast == slow).all()
