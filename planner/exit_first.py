@@ -103,16 +103,7 @@ def exit_first(scenario: Scenario, start: Pose, goal: Pose,
               for turn in (side, -side)}
     mover = movers[side]
     radius = 1.0 / mover.kappa
-    # the search to the way out is in open space: every Reeds-Shepp word tried at a shot
-    # (measured on TPCAP case 13: 49 expansions against 2038 with the shortest word alone)
-    fine_cfg = dataclasses.replace(SearchConfig().for_vehicle(v.length),
-                                   margin_m=cfg.margin_m, shot_words=6, shot_every=6)
-    # through open space the car drives longer and faster than in the slot, and tracks with
-    # more error (MPC in MuJoCo on TPCAP case 19: 0.022 m over 70 m): the search's own margin
-    # there (0.05 m, scaled), the slot's only where the way out is closer than that
-    coarse_cfg = COARSE.for_vehicle(v.length)
-    tries = (coarse_cfg, dataclasses.replace(coarse_cfg, margin_m=cfg.margin_m), fine_cfg)
-    search_cfg = fine_cfg
+    search_cfg = SearchConfig().for_vehicle(v.length)  # what the result reports
 
     def done(stop: SearchStop, why: str | None, arcs: tuple[Arc, ...] = (),
              expansions: int = 0) -> SearchResult:
@@ -138,22 +129,6 @@ def exit_first(scenario: Scenario, start: Pose, goal: Pose,
                 return word
         return None
 
-    def way_out(pose: Pose, moves: list[Arc], mover: Mover) -> tuple[Pose, list[Arc]] | None:
-        """Where the car leaves the slot from ``pose``, and the moves there from the goal:
-        the pose itself where it can turn out at the moves' lock, forwards or else backwards
-        (45 deg, or two car lengths: TPCAP case 20 leaves backwards); at the goal, also a car
-        length straight back or ahead, where the slot is a bay open at one end (case 19)."""
-        turn_out = min(math.radians(45.0) / mover.kappa, 2.0 * v.length) - cfg.step_m
-        for direction in (1, -1):
-            if mover.drive(pose, direction, mover.turn * mover.kappa) >= turn_out:
-                return pose, list(moves)
-        if not moves:
-            for direction in (-1, 1):
-                if mover.drive(pose, direction, 0.0) >= v.length:
-                    out = Arc(direction, 0.0, v.length)
-                    return chain_end(pose, [out]), [out]
-        return None
-
     if not mover.free(*(np.array([c]) for c in goal)):
         return done(SearchStop.GOAL_BLOCKED, f"the car at the goal is within "
                     f"{cfg.margin_m:.3f} m of an obstacle")
@@ -170,7 +145,7 @@ def exit_first(scenario: Scenario, start: Pose, goal: Pose,
             if way is not None:
                 return done(SearchStop.FOUND, None, tuple(reverse_arcs(merge([*moves, *way]))))
             if exit_pose is None:
-                exit_pose = way_out(pose, moves, mover)
+                exit_pose = _way_out(pose, moves, mover, cfg.step_m)
             pair = mover.pair(pose, lead)
             if not pair or lead * turn * (chain_end(pose, pair)[2] - last_yaw) < MIN_GAIN_RAD:
                 break
@@ -182,26 +157,60 @@ def exit_first(scenario: Scenario, start: Pose, goal: Pose,
     if exit_pose is None:
         return done(SearchStop.EXHAUSTED, f"exit first: no way out of the slot in "
                     f"{len(moves)} moves, and no Reeds-Shepp word to the start")
-    # the search from the start to where the car can leave: open space, on a coarse lattice
-    # first (quick over tens of metres), then the fine one, in one budget
-    where, before = exit_pose
-    expansions, res = 0, None
-    for search_cfg in tries:
+    res = _to_way_out(scenario, start, exit_pose[0], cfg, t0)
+    search_cfg = res.config
+    if not res.found:
+        return done(res.stop, f"exit first: no Reeds-Shepp word to the start from any trial "
+                    f"pose; the search to the way out: {res.reason}", (), res.expansions)
+    return done(SearchStop.FOUND, None, tuple(merge([*res.arcs, *reverse_arcs(exit_pose[1])])),
+                res.expansions)
+
+
+def _way_out(pose: Pose, moves: list[Arc], mover: Mover,
+             step_m: float) -> tuple[Pose, list[Arc]] | None:
+    """Where the car leaves the slot from ``pose``, and the moves there from the goal: the
+    pose itself where it can turn out at the mover's lock, forwards or else backwards (45 deg,
+    or two car lengths: TPCAP case 20 leaves backwards); at the goal (no ``moves`` yet), also a
+    car length straight back or ahead, where the slot is a bay open at one end (case 19)."""
+    length = mover.vehicle.length
+    turn_out = min(math.radians(45.0) / mover.kappa, 2.0 * length) - step_m
+    for direction in (1, -1):
+        if mover.drive(pose, direction, mover.turn * mover.kappa) >= turn_out:
+            return pose, list(moves)
+    if not moves:
+        for direction in (-1, 1):
+            if mover.drive(pose, direction, 0.0) >= length:
+                out = Arc(direction, 0.0, length)
+                return chain_end(pose, [out]), [out]
+    return None
+
+
+def _to_way_out(scenario: Scenario, start: Pose, where: Pose, cfg: ExitConfig,
+                t0: float) -> SearchResult:
+    """The search from the start to where the car leaves the slot, through open space: on
+    the coarse lattice first (quick over tens of metres) with the search's own margin, then
+    with the slot's, then on the fine lattice, in one budget (``cfg.search_time_s`` from
+    ``t0``); the expansions are those of every try."""
+    v = scenario.vehicle
+    # in open space the car drives longer and faster than in the slot, and tracks with more
+    # error (MPC in MuJoCo on TPCAP case 19: 0.022 m over 70 m): the search's own margin
+    # there (0.05 m, scaled), the slot's only where the way out is closer than that
+    coarse = COARSE.for_vehicle(v.length)
+    # the fine lattice tries every Reeds-Shepp word at a shot (measured on TPCAP case 13:
+    # 49 expansions against 2038 with the shortest word alone)
+    fine = dataclasses.replace(SearchConfig().for_vehicle(v.length), margin_m=cfg.margin_m,
+                               shot_words=6, shot_every=6)
+    expansions = 0
+    res = SearchResult(SearchStop.TIME_LIMIT, (), 0, 0.0, "no time left", fine)
+    for try_cfg in (coarse, dataclasses.replace(coarse, margin_m=cfg.margin_m), fine):
         left = cfg.search_time_s - (time.perf_counter() - t0)
         if left <= 0.0:
             break
-        res = search(scenario, start, where, dataclasses.replace(search_cfg, max_time_s=left))
+        res = search(scenario, start, where, dataclasses.replace(try_cfg, max_time_s=left))
         expansions += res.expansions
-        if res.stop in (SearchStop.GOAL_BLOCKED, SearchStop.START_BLOCKED):
-            continue  # within this margin of an obstacle: the next, narrower one
-        if res.found:
-            return done(SearchStop.FOUND, None, tuple(merge([*res.arcs,
-                                                             *reverse_arcs(before)])),
-                        expansions)
-    why = res.reason if res is not None else "no time left"
-    return done(res.stop if res is not None else SearchStop.TIME_LIMIT,
-                f"exit first: no Reeds-Shepp word to the start from any trial pose; the search "
-                f"to the way out: {why}", (), expansions)
+        if res.found:  # else (blocked within this margin, out of cells): the next try
+            break
+    return dataclasses.replace(res, expansions=expansions)
 
 
 def parking_gear_changes(arcs: tuple[Arc, ...]) -> int:
