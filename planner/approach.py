@@ -106,7 +106,7 @@ def _check(scenario: Scenario, curve, xa: float, xb: float) -> tuple[str | None,
     kmax = float(np.abs(path.kappa).max())
     if kmax > v.kappa_limit:
         return f"curvature {kmax:.3f} 1/m above {v.kappa_limit:.3f}", path
-    clr = clearance(v, scenario.obstacles(), path.x, path.y, path.yaw)
+    clr = clearance(v, scenario.obstacles(), path.x, path.y, path.yaw, per_pose=False)
     if not clr.collision_free:
         return (f"the outline meets {clr.nearest_obstacle} "
                 f"({clr.min_clearance_m:.3f} m)"), path
@@ -180,7 +180,8 @@ def plan_approach(scenario: Scenario, hybrid_plan, stop: tuple[float, float, flo
                 if segs is None:
                     continue
             whole = segs[-1].path
-            clr = clearance(scenario.vehicle, scenario.obstacles(), whole.x, whole.y, whole.yaw)
+            clr = clearance(scenario.vehicle, scenario.obstacles(), whole.x, whole.y, whole.yaw,
+                            per_pose=False)
             if not clr.collision_free:
                 tried.append(f"{manoeuvre} to x {xt:.3f}: the joined path meets "
                              f"{clr.nearest_obstacle}")

@@ -69,7 +69,7 @@ class Clearance:
     """
 
     min_clearance_m: float
-    per_pose_m: np.ndarray
+    per_pose_m: np.ndarray | None  # None where only the minima were asked for
     nearest_obstacle: str
     first_collision: int | None
     per_obstacle_m: dict[str, float] | None = None  # each obstacle's minimum, m
@@ -130,8 +130,14 @@ def obstacle_clearance(vehicle: Vehicle, obstacle, x: np.ndarray, y: np.ndarray,
 
 
 def clearance(vehicle: Vehicle, obstacles: Sequence, x: np.ndarray, y: np.ndarray,
-              yaw: np.ndarray) -> Clearance:
-    """Clearance of the car at rear-axle poses (x, y, yaw) to ``obstacles``."""
+              yaw: np.ndarray, *, per_pose: bool = True) -> Clearance:
+    """Clearance of the car at rear-axle poses (x, y, yaw) to ``obstacles``.
+
+    Without ``per_pose`` (``per_pose_m`` None), the same minima, nearest obstacle and first
+    collision, computed exactly but only where they can be (:func:`_least_clearance`): a plan
+    or a run asks for these alone, over thousands of poses."""
+    if not per_pose:
+        return _clearance_minima(vehicle, obstacles, x, y, yaw)
     corners = car_corners(vehicle, x, y, yaw)
     per_box = np.stack([obstacle_clearance(vehicle, b, x, y, yaw, corners)
                         for b in obstacles])  # (obstacles, n)
@@ -199,6 +205,53 @@ def pose_clearance(vehicle: Vehicle, obstacles: Sequence[Box], x: float, y: floa
         if value < best:
             best, name = value, box.name
     return best, name
+
+
+def _least_clearance(vehicle: Vehicle, obstacle, x: np.ndarray, y: np.ndarray,
+                     yaw: np.ndarray, lower: np.ndarray, chunk: int = 64) -> float:
+    """The smallest of :func:`obstacle_clearance` over the poses, exactly, by branch and
+    bound: poses in order of ``lower`` (a lower bound on each pose's clearance wherever it is
+    positive), the exact clearance in chunks (``chunk`` poses, then twice as many each time),
+    until the next bound exceeds the best found (or 0, while the best is an overlap: a
+    penetration depth has no bound here)."""
+    order = np.argsort(lower, kind="stable")
+    best, k = math.inf, 0
+    while k < order.size:
+        idx = order[k:k + chunk]
+        if lower[idx[0]] > max(best, 0.0):
+            break
+        best = min(best, float(obstacle_clearance(vehicle, obstacle, x[idx], y[idx],
+                                                  yaw[idx]).min()))
+        k, chunk = k + chunk, 2 * chunk
+    return best
+
+
+def _clearance_minima(vehicle: Vehicle, obstacles: Sequence, x: np.ndarray, y: np.ndarray,
+                      yaw: np.ndarray) -> Clearance:
+    """:func:`clearance` without ``per_pose_m``: each obstacle's minimum by
+    :func:`_least_clearance`, its bound the distance from the nearest disc of the car's cover
+    (:class:`~planner.distance_field.CarCover`, outline and tyres) to the obstacle's bounding
+    box, less the disc's radius; the first collision from the overlap test, confirmed by the
+    clearance's sign."""
+    x, y, yaw = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw))
+    cover = CarCover(vehicle, 0.0)
+    cx = x[:, None] + cover.lon[None, :] * np.cos(yaw)[:, None]
+    cy = y[:, None] + cover.lon[None, :] * np.sin(yaw)[:, None]
+    per_obstacle: dict[str, float] = {}
+    for o in obstacles:
+        x0, x1, y0, y1 = (o.xmin, o.xmax, o.ymin, o.ymax) if isinstance(o, Box) else o.bounds
+        gap = np.hypot(np.maximum(np.maximum(x0 - cx, cx - x1), 0.0),
+                       np.maximum(np.maximum(y0 - cy, cy - y1), 0.0))
+        per_obstacle[o.name] = _least_clearance(vehicle, o, x, y, yaw,
+                                                gap.min(axis=1) - cover.radius_m)
+    name = min(per_obstacle, key=per_obstacle.__getitem__)  # the first at the minimum
+    first = None
+    for i in np.flatnonzero(overlaps(vehicle, obstacles, x, y, yaw, 0.0)).tolist():
+        if min(float(obstacle_clearance(vehicle, o, x[i:i + 1], y[i:i + 1], yaw[i:i + 1])[0])
+               for o in obstacles) < 0.0:
+            first = i
+            break
+    return Clearance(per_obstacle[name], None, name, first, per_obstacle)
 
 
 # --------------------------------------------------------------------------- brute force

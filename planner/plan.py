@@ -34,8 +34,6 @@ class PlanResult:
     sigmoid: Sigmoid
     hybrid: Hybrid
     sa: AnnealResult
-    w1_exact: float
-    J1_exact: float
     curves: dict[str, CurveStats]
     kappa_limit: float
     clearance: Clearance
@@ -45,6 +43,23 @@ class PlanResult:
     segments: tuple[Segment, ...] = ()  # empty: the paper's curve alone, ``path``
     approach: ApproachInfo | None = None
     approach_failure: str | None = None  # why no approach reaches the window
+
+    @functools.cached_property
+    def _exact(self) -> tuple[float, float]:
+        # J1's global minimiser beside SA's: for the report, so a plan computes it only when
+        # asked (a campaign's replans never are; the same numbers either way)
+        obj = J1Objective(self.quintic, self.sigmoid, self.start[0], self.goal[0])
+        return obj.minimise_exact()
+
+    @property
+    def w1_exact(self) -> float:
+        """The exact minimiser of J1 on [0, 1] (dense scan, then bounded Brent)."""
+        return self._exact[0]
+
+    @property
+    def J1_exact(self) -> float:  # noqa: N802 (the paper's symbol)
+        """J1 at ``w1_exact``, with k_max refined off the grid."""
+        return self._exact[1]
 
     @property
     def path_segments(self) -> tuple[Segment, ...]:
@@ -213,7 +228,6 @@ def _plan_curve(scenario: Scenario, seed: int, ds: float) -> PlanResult:
     f, g = fit_curves(start, goal)
     obj = J1Objective(f, g, start[0], goal[0])
     sa = anneal(obj, (0.0, 1.0), seed=seed)
-    w1_exact, j1_exact = obj.minimise_exact()
     hybrid = Hybrid(f, g, sa.x)
     curves = {
         "quintic": curve_stats(obj.f1, obj.f2),
@@ -221,8 +235,9 @@ def _plan_curve(scenario: Scenario, seed: int, ds: float) -> PlanResult:
         "hybrid": obj.stats(sa.x),
     }
     path = sample_path(hybrid, start[0], goal[0], ds=ds)
-    clr = clearance(scenario.vehicle, scenario.obstacles(), path.x, path.y, path.yaw)
-    return PlanResult(scenario, start, goal, f, g, hybrid, sa, w1_exact, j1_exact, curves,
+    clr = clearance(scenario.vehicle, scenario.obstacles(), path.x, path.y, path.yaw,
+                    per_pose=False)
+    return PlanResult(scenario, start, goal, f, g, hybrid, sa, curves,
                       scenario.vehicle.kappa_limit, clr, path)
 
 
@@ -276,7 +291,8 @@ def start_check(scenario: Scenario, x1: float, y1: float, w1: float | None = Non
     if not always_clearance:  # the verdict only: the separating-axis overlap test
         hit = overlaps(scenario.vehicle, scenario.obstacles(), path.x, path.y, path.yaw).any()
         return ("obstacle" if hit else None), hybrid, kmax, None
-    clr = clearance(scenario.vehicle, scenario.obstacles(), path.x, path.y, path.yaw)
+    clr = clearance(scenario.vehicle, scenario.obstacles(), path.x, path.y, path.yaw,
+                    per_pose=False)
     if kmax > scenario.vehicle.kappa_limit:
         return "curvature", hybrid, kmax, clr
     return (None if clr.collision_free else "obstacle"), hybrid, kmax, clr

@@ -163,7 +163,7 @@ def plan_of(scenario: Scenario, name: str, res: SearchResult, smoothed: bool,
             segs, used = tuple(out), ("raw",) * len(out)
         xs, ys, yaws = (np.concatenate([getattr(s.path, k) for s in segs])
                         for k in ("x", "y", "yaw"))
-        clr = clearance(scenario.vehicle, scenario.obstacles(), xs, ys, yaws)
+        clr = clearance(scenario.vehicle, scenario.obstacles(), xs, ys, yaws, per_pose=False)
     return SearchPlan(scenario, name, scenario.start, scenario.start_yaw, scenario.goal, res,
                       segs, used, clr, scenario.vehicle.kappa_limit)
 

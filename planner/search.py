@@ -40,7 +40,7 @@ from planner.grid_heuristic import GridHeuristic
 from planner.reeds_shepp import shortest, words
 
 GRID_RESOLUTION_M = 0.2  # cell of the holonomic heuristic's grid (paper car, scaled), m
-FIELD_RESOLUTION_M = 0.07  # cell of the distance field that clears poses (paper car, scaled), m
+FIELD_RESOLUTION_M = 0.10  # cell of the distance field that clears poses (paper car, scaled), m
 FINE_BELOW_M = 2.0  # paper-car slot free length below which the fine grid is used, m
 MAX_YAW_RAD = math.radians(80.0)  # |yaw| bound: parallel parking never faces across the lane
 

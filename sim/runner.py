@@ -309,7 +309,7 @@ def _obstacle_clearances(scenario: Scenario, series: dict[str, np.ndarray]) -> d
     if not series["x"].size:
         return {}
     clr = clearance(scenario.vehicle, scenario.obstacles(), series["x"], series["y"],
-                    series["yaw"])
+                    series["yaw"], per_pose=False)
     return {"clearance_per_obstacle_m": clr.per_obstacle_m,
             "nearest_obstacle": clr.nearest_obstacle}
 

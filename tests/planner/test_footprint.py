@@ -5,7 +5,6 @@ import pytest
 
 from models import Box, Obstacle, get_scenario
 from models.scene import check_polygon
-from planner.footprint import overlaps
 from planner import (
     car_corners,
     clearance,
@@ -14,6 +13,7 @@ from planner import (
     pose_clearance,
     scan_start_range,
 )
+from planner.footprint import overlaps
 
 V = get_scenario("paper").vehicle
 BOX = Box("test", 0.0, 2.0, 0.0, 1.0)
@@ -147,3 +147,42 @@ def test_vertices_repeated_as_in_tpcap_files_give_the_same_checks(points):
     # below it, level: the gap from the car's left side to the edge y = 10 m
     assert got.per_pose_m[2] == pytest.approx(10.0 - 7.5 - car.width / 2, abs=1e-9)
     np.testing.assert_array_equal(overlaps(car, [tripled], x, y, yaw), [True, False, False])
+
+
+@pytest.mark.parametrize("name", ["paper", "apollo-kit"])
+def test_the_minima_alone_are_the_full_checks_minima(name):
+    # branch and bound over the poses (per_pose=False) against every pose computed: the same
+    # minima to the bit, nearest obstacle and first collision, on the plan's path, on paths
+    # pushed into the obstacles (overlaps) and on random poses among polygons and a kerb
+    sc = get_scenario(name)
+    car, obs = sc.vehicle, list(sc.obstacles())
+    obs.append(Obstacle("v", check_polygon([(1.0, 3.0), (3.0, 3.0), (3.0, 4.0), (2.0, 3.5),
+                                            (1.0, 4.0)]), 1.0))
+    p = plan(sc).path
+    rng = np.random.default_rng(5)
+    cases = [(p.x, p.y, p.yaw), (p.x, p.y - 0.15, p.yaw), (p.x + 0.4, p.y, p.yaw + 0.1)]
+    cases.append((rng.uniform(-2, 12, 3000), rng.uniform(-1, 6, 3000),
+                  rng.uniform(-np.pi, np.pi, 3000)))
+    firsts = []
+    for x, y, yaw in cases:
+        full = clearance(car, obs, x, y, yaw)
+        fast = clearance(car, obs, x, y, yaw, per_pose=False)
+        assert fast.per_pose_m is None
+        assert fast.min_clearance_m == full.min_clearance_m
+        assert fast.per_obstacle_m == full.per_obstacle_m
+        assert fast.nearest_obstacle == full.nearest_obstacle
+        assert fast.first_collision == full.first_collision
+        firsts.append(full.first_collision)
+    assert firsts[0] is None and any(f is not None for f in firsts[1:])
+
+
+def test_branch_and_bound_goes_on_through_overlaps_whatever_their_bound():
+    # a penetration depth has no bound: after an overlap the search stops only at a positive
+    # bound, so a deeper overlap behind a higher (negative) bound is still found
+    from planner.footprint import _least_clearance, obstacle_clearance
+    box = Box("b", 0.0, 2.0, 0.0, 1.0, height_m=1.0)
+    x, y, yaw = np.array([-3.25, -2.8]), np.array([0.5, 0.5]), np.array([0.0, 0.0])
+    exact = obstacle_clearance(V, box, x, y, yaw)
+    assert -0.2 < exact[0] < 0.0 and exact[1] < exact[0] - 0.3  # shallow, then deep
+    got = _least_clearance(V, box, x, y, yaw, np.array([-0.5, -0.05]), chunk=1)
+    assert got == exact[1]

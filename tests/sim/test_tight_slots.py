@@ -17,7 +17,7 @@ import pytest
 from experiments.matrix import cell_scenario, d_values, trials_count
 from models import get_scenario
 from models.criteria import MAX_GEAR_CHANGES, length_scale
-from models.tpcap import read_case
+from models.tpcap import case_from_numbers, read_case
 from planner.exit_first import ExitConfig
 from planner.planners import plan_with
 from sim import track
@@ -87,3 +87,44 @@ def test_a_tpcap_format_case_plans_and_parks():
     assert plan.search.time_s < 3.0
     assert res.status.value == "ok", res.reason
     assert res.verdict.passed, res.verdict.failed()
+
+
+def _box(x0: float, x1: float, y0: float, y1: float) -> list[float]:
+    return [x0, y0, x1, y0, x1, y1, x0, y1]
+
+
+def _case(start: tuple, boxes: list[list[float]], name: str):
+    """A TPCAP-format case vector: start, goal (0, 0, 0), the obstacles as 4-vertex boxes."""
+    v = [*start, 0.0, 0.0, 0.0, len(boxes), *[4] * len(boxes)]
+    for b in boxes:
+        v += b
+    return case_from_numbers(v, name)
+
+
+@pytest.mark.mujoco
+def test_a_bay_open_at_its_rear_is_left_straight_back_and_parked_from_far():
+    # TPCAP case 19's shape: a 3 m wide bay, walls on three sides, its open end behind the
+    # car; the start 25 m away facing away from it, past a block. The trials (nose out) cannot
+    # turn in the bay; the way out is a car length straight back (measured: the search alone
+    # found no path in 60 s on case 19)
+    sc = _case((-22.0, 12.0, 2.2), [
+        _box(-1.0, 5.0, 1.5, 1.7), _box(-1.0, 5.0, -1.7, -1.5), _box(4.3, 4.6, -1.5, 1.5),
+        _box(-14.0, -9.0, -2.0, 8.0)], "bay")
+    plan, res = _park(sc)
+    assert plan.search.method.startswith("exit-first + hybrid-a*") and plan.search.time_s < 3.0
+    assert res.status.value == "ok", res.reason
+    assert res.verdict.passed, res.verdict.failed()
+
+
+def test_a_slot_open_only_away_from_the_start_is_left_on_that_side():
+    # TPCAP case 20's shape: the start on the car's left, beyond a wall along the slot's left
+    # side; the lane that leads out is on the right. The trials towards the start's side wedge
+    # at once, those towards the other side get out
+    sc = _case((0.0, 6.0, 0.0), [
+        _box(-9.0, 9.0, 1.3, 1.5),  # the wall on the left, 0.33 m from the car
+        _box(-6.0, -1.45, -1.0, 1.0), _box(4.7, 9.0, -1.0, 1.0)], "other-side")  # L + 1.46 m
+    plan = plan_with(sc, "search")
+    assert plan.feasible, plan.reason
+    assert plan.search.method.startswith("exit-first") and plan.search.time_s < 3.0
+    res = track(sc, "mpc", plan_result=plan, seed=0)  # kinematic
+    assert res.status.value == "ok", res.reason
