@@ -13,8 +13,8 @@ import numpy as np
 
 from models import get_scenario
 from planner import anneal
-from planner.curves import Hybrid
-from planner.plan import N_GRID, W2, W3, J1Objective, fit_curves
+from planner.curves import Hybrid, fit_curves
+from planner.objective import N_GRID, W2, W3, J1Objective
 
 
 def _median_time(fn, repeats: int) -> float:

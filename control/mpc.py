@@ -302,6 +302,47 @@ def qp_maps(cfg: MPCConfig, du_max: tuple[float, float], u_max: tuple[float, flo
     return kp, kq, kb
 
 
+@dataclass(frozen=True)
+class _QPStructure:
+    """What an MPC's QP holds fixed for its settings and the car's limits: the constraint
+    matrix, P's pattern and first values, and :func:`qp_maps`' matrices (read-only)."""
+
+    amat: sp.csc_matrix
+    p0: sp.csc_matrix
+    p_rows: np.ndarray
+    p_cols: np.ndarray
+    p_indptr: np.ndarray
+    p_indices: np.ndarray
+    kp: np.ndarray
+    kq: np.ndarray
+    kb: np.ndarray
+
+
+@functools.lru_cache(maxsize=64)
+def _structure(cfg: MPCConfig, du_max: tuple[float, float],
+               u_max: tuple[float, float]) -> _QPStructure:
+    """The QP's fixed part, built once per process for each (settings, limits): every input
+    is the key, so a changed weight or limit builds anew (a campaign builds 200 MPCs alike)."""
+    nc, nz = cfg.nc, 2 * cfg.nc + 1
+    # Constraint matrix (constant): [I 0; S -1; S 1; 0 1] with S the cumulative sum.
+    eye = sp.eye(2 * nc, format="csc")
+    cum = sp.csc_matrix(np.kron(np.tril(np.ones((nc, nc))), np.eye(2)))
+    col = sp.csc_matrix(np.ones((2 * nc, 1)))
+    zero = sp.csc_matrix((2 * nc, 1))
+    amat = sp.vstack([sp.hstack([eye, zero]), sp.hstack([cum, -col]),
+                      sp.hstack([cum, col]),
+                      sp.hstack([sp.csc_matrix((1, 2 * nc)), sp.eye(1)])], format="csc")
+    pat = sp.triu(np.ones((nz, nz)), format="csc")
+    p_rows = pat.indices.copy()
+    p_cols = np.repeat(np.arange(pat.shape[1]), np.diff(pat.indptr))
+    kp, kq, kb = qp_maps(cfg, du_max, u_max, p_rows, p_cols)
+    p0 = sp.csc_matrix((np.eye(nz)[p_rows, p_cols], pat.indices, pat.indptr), shape=(nz, nz))
+    arrays = (p_rows, p_cols, pat.indptr, pat.indices, kp, kq, kb)
+    for a in arrays:
+        a.flags.writeable = False  # shared by every MPC of these settings
+    return _QPStructure(amat, p0, *arrays)
+
+
 class MPCController:
     """Condensed MPC with one OSQP object, set up once and ``update()``d every step.
 
@@ -323,27 +364,17 @@ class MPCController:
         self.du_max = (max_accel * cfg.dt, max_steer_rate * cfg.dt)
         nc, nz = cfg.nc, 2 * cfg.nc + 1
         self._q = tuple(float(v) for v in cfg.q)
-        # Constraint matrix (constant): [I 0; S -1; S 1; 0 1] with S the cumulative sum.
-        eye = sp.eye(2 * nc, format="csc")
-        cum = sp.csc_matrix(np.kron(np.tril(np.ones((nc, nc))), np.eye(2)))
-        col = sp.csc_matrix(np.ones((2 * nc, 1)))
-        zero = sp.csc_matrix((2 * nc, 1))
-        amat = sp.vstack([sp.hstack([eye, zero]), sp.hstack([cum, -col]),
-                          sp.hstack([cum, col]),
-                          sp.hstack([sp.csc_matrix((1, 2 * nc)), sp.eye(1)])], format="csc")
-        pat = sp.triu(np.ones((nz, nz)), format="csc")
-        self._p_rows, self._p_cols = self._pattern(pat)
-        self._p_indptr, self._p_indices = pat.indptr, pat.indices
+        qp = _structure(cfg, self.du_max, self.u_max)
+        amat, p0 = qp.amat, qp.p0
+        self._p_rows, self._p_cols = qp.p_rows, qp.p_cols
+        self._p_indptr, self._p_indices = qp.p_indptr, qp.p_indices
         self._nz = nz
-        self._kp, self._kq, self._kb = qp_maps(cfg, self.du_max, self.u_max, self._p_rows,
-                                               self._p_cols)
+        self._kp, self._kq, self._kb = qp.kp, qp.kq, qp.kb
         self._px = np.empty(self._kp.shape[0])
         self._g = np.empty(nz)
         self._bounds = np.empty(self._kb.shape[0])  # (l, u) of the QP, one buffer
         self._lo, self._hi = self._bounds[: 6 * nc + 1], self._bounds[6 * nc + 1:]
         np.matmul(self._kb, np.r_[np.zeros(self._kb.shape[1] - 1), 1.0], out=self._bounds)
-        p0 = sp.csc_matrix((np.eye(nz)[self._p_rows, self._p_cols], pat.indices, pat.indptr),
-                           shape=(nz, nz))
         self._solver = osqp.OSQP()
         self._solver.setup(p0, np.zeros(nz), amat, self._lo, self._hi, verbose=False,
                            eps_abs=cfg.eps, eps_rel=cfg.eps, polishing=False, warm_starting=True,
@@ -351,11 +382,6 @@ class MPCController:
                            alpha=cfg.alpha, scaling=cfg.scaling)
         self._ext = ext_solver(self._solver)
         self.reset()
-
-    @staticmethod
-    def _pattern(pat: sp.csc_matrix) -> tuple[np.ndarray, np.ndarray]:
-        cols = np.repeat(np.arange(pat.shape[1]), np.diff(pat.indptr))
-        return pat.indices.copy(), cols
 
     def reset(self) -> None:
         self.ref.reset()

@@ -12,12 +12,11 @@ from planner.footprint import (
 )
 from planner.objective import CurveStats
 from planner.path import Path, sample_path
-from planner.plan import (
-    PlanResult,
+from planner.plan import PlanResult, plan
+from planner.start_range import (
     StartCell,
     StartOutcome,
     StartRange,
-    plan,
     scan_start_range,
     start_cell,
 )

@@ -171,3 +171,8 @@ class Hybrid:
         """Signed curvature of h, 1/m."""
         _, d1, d2 = self.derivs(x)
         return curvature(d1, d2)
+
+
+def fit_curves(start: tuple[float, float], goal: tuple[float, float]) -> tuple[Quintic, Sigmoid]:
+    """The quintic and sigmoid between ``start`` and ``goal``."""
+    return Quintic.fit(start, goal), Sigmoid.fit(start, goal)

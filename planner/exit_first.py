@@ -37,7 +37,7 @@ import numpy as np
 from models import Scenario
 from models.criteria import gear_changes, length_scale
 from planner.arcs import Arc, Pose, arc_poses, chain_end, cusp_runs, merge, reverse_arcs
-from planner.footprint import overlaps
+from planner.overlap import overlaps
 from planner.reeds_shepp import words
 from planner.reversed_trials import MIN_GAIN_RAD, Mover
 from planner.search import SearchConfig, SearchResult, SearchStop, search

@@ -12,7 +12,6 @@ dense boundary sampling for distance), used to test the fast ones.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -20,16 +19,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from models import Box, Vehicle
-from planner.car_parts import outline, parts_touching
+from planner.car_parts import parts_touching
 from planner.convex import (
-    Pieces,
     rect_corners,
-    rect_overlap,
     segment_distance,
     signed_clearance,
     signed_clearance_one,
 )
-from planner.distance_field import CarCover, DistanceField
+from planner.distance_field import CarCover
+from planner.overlap import is_whole_box, overlaps
 
 
 def car_corners(vehicle: Vehicle, x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> np.ndarray:
@@ -107,17 +105,11 @@ def _clearance_one_box(corners: np.ndarray, box: Box) -> np.ndarray:
     return np.where(min_overlap > 0.0, -min_overlap, dist)
 
 
-def _is_whole_box(vehicle: Vehicle, obstacle) -> bool:
-    """A box that every part of the car touches: the original rectangle-to-box check."""
-    return isinstance(obstacle, Box) and parts_touching(vehicle, obstacle.height_m) == (
-        outline(vehicle),)
-
-
 def obstacle_clearance(vehicle: Vehicle, obstacle, x: np.ndarray, y: np.ndarray,
                        yaw: np.ndarray, corners: np.ndarray | None = None) -> np.ndarray:
     """Signed clearance (m) of each rear-axle pose to one obstacle, over the parts it can
     touch and each of its convex pieces."""
-    if _is_whole_box(vehicle, obstacle):
+    if is_whole_box(vehicle, obstacle):
         return _clearance_one_box(car_corners(vehicle, x, y, yaw) if corners is None
                                   else corners, obstacle)
     x, y, yaw = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw))
@@ -170,7 +162,7 @@ def pose_clearance(vehicle: Vehicle, obstacles: Sequence[Box], x: float, y: floa
     ey = abs(s) * half_lon + abs(c) * half
     best, name = math.inf, ""
     for box in obstacles:
-        if not _is_whole_box(vehicle, box):  # parts or polygon pieces: the general check
+        if not is_whole_box(vehicle, box):  # parts or polygon pieces: the general check
             value = min(signed_clearance_one(rect, x, y, yaw, piece)
                         for rect in parts_touching(vehicle, box.height_m)
                         for piece in box.pieces)
@@ -318,130 +310,3 @@ def clearance_bruteforce(vehicle: Vehicle, box: Box, x: float, y: float, yaw: fl
     dy = np.maximum(np.maximum(box.ymin - pts[:, 1], pts[:, 1] - box.ymax), 0.0)
     return False, float(np.hypot(dx, dy).min())
 # pragma: no mutate end
-
-
-def box_array(obstacles: Sequence[Box]) -> np.ndarray:
-    """Obstacles as rows (centre x, centre y, half width, half height), m, for :func:`overlaps`."""
-    return np.array([[(o.xmin + o.xmax) / 2, (o.ymin + o.ymax) / 2, (o.xmax - o.xmin) / 2,
-                      (o.ymax - o.ymin) / 2] for o in obstacles])
-
-
-@dataclass(frozen=True)
-class Pairs:
-    """Every (car part, convex piece of an obstacle) pair, stacked, with what rules a pair out
-    cheaply: the piece's bounding box and the part's reach (the farthest of its corners from
-    the rear axle, m): a pose whose rear axle is farther than that from the box cannot
-    overlap."""
-
-    rects: np.ndarray  # (p, 4): each part as (lon0, lon1, lat0, lat1) in the car frame, m
-    pieces: Pieces
-    lo: np.ndarray  # (p, 2): the piece's bounding box, lower corner, m
-    hi: np.ndarray  # (p, 2): upper corner, m
-    reach_m: np.ndarray  # (p,)
-
-    def __len__(self) -> int:
-        return len(self.reach_m)
-
-    @classmethod
-    def of(cls, pairs: Sequence[tuple[tuple[float, float, float, float], np.ndarray]]
-           ) -> Pairs:
-        rects = np.array([r for r, _ in pairs], dtype=float).reshape(-1, 4)
-        polys = [np.asarray(p, dtype=float) for _, p in pairs]
-        if not polys:
-            empty = np.zeros((0, 2))
-            return cls(rects, Pieces(np.zeros((0, 3, 2)), np.zeros((0, 3, 2)),
-                                     np.zeros((0, 3)), np.zeros((0, 3))), empty, empty,
-                       np.zeros(0))
-        reach = np.array([max(math.hypot(a, b) for a in r[:2] for b in r[2:])
-                          for r, _ in pairs])
-        return cls(rects, Pieces.stack(polys), np.array([p.min(axis=0) for p in polys]),
-                   np.array([p.max(axis=0) for p in polys]), reach)
-
-
-@dataclass(frozen=True)
-class Prepared:
-    """Obstacles ready for :func:`overlaps`: the boxes the whole outline can touch as
-    :func:`box_array` rows, every other (car part, convex piece) pair (:class:`Pairs`), and
-    optionally a distance field with the car's disc cover that clears most poses without a
-    polygon test (:mod:`planner.distance_field`; used where its margin is at least the
-    test's)."""
-
-    boxes: np.ndarray
-    pairs: Pairs
-    field: DistanceField | None = None
-    cover: CarCover | None = None
-
-
-def prepare(vehicle: Vehicle, obstacles: Sequence,
-            field: tuple[tuple[float, float, float, float], float, float] | None = None
-            ) -> Prepared:
-    """``obstacles`` ready for :func:`overlaps`; with ``field`` = (bounds, resolution_m,
-    margin_m), a :class:`~planner.distance_field.DistanceField` over those bounds (m) and
-    the car's cover for that margin."""
-    whole = [o for o in obstacles if _is_whole_box(vehicle, o)]
-    pairs = Pairs.of([(rect, piece) for o in obstacles if not _is_whole_box(vehicle, o)
-                      for rect in parts_touching(vehicle, o.height_m) for piece in o.pieces])
-    boxes = box_array(whole) if whole else np.zeros((0, 4))
-    if field is None:
-        return Prepared(boxes, pairs)
-    bounds, resolution_m, margin_m = field
-    return Prepared(boxes, pairs, DistanceField(obstacles, bounds, resolution_m),
-                    CarCover(vehicle, margin_m))
-
-
-def overlaps(vehicle: Vehicle, obstacles, x: np.ndarray, y: np.ndarray, yaw: np.ndarray,
-             margin: float = 0.0) -> np.ndarray:
-    """Whether the car grown by ``margin`` (m, on every side) overlaps any obstacle at each
-    rear-axle pose, under the 2.5-D rule: ``obstacles`` a sequence, :func:`prepare`'s
-    :class:`Prepared` (the search planner prepares once) or :func:`box_array`'s rows (boxes
-    the whole outline touches)."""
-    if isinstance(obstacles, np.ndarray):
-        return _overlaps_boxes(vehicle, obstacles, x, y, yaw, margin)
-    prep = obstacles if isinstance(obstacles, Prepared) else prepare(vehicle, obstacles)
-    x, y, yaw = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw))
-    if prep.field is not None and prep.cover.margin_m >= margin:  # type: ignore[union-attr]
-        unsure = np.flatnonzero(~prep.cover.clear(prep.field, x, y, yaw))  # type: ignore
-        hit = np.zeros(x.shape, dtype=bool)
-        if unsure.size:
-            hit[unsure] = overlaps(vehicle, dataclasses.replace(prep, field=None), x[unsure],
-                                   y[unsure], yaw[unsure], margin)
-        return hit
-    hit = (_overlaps_boxes(vehicle, prep.boxes, x, y, yaw, margin) if len(prep.boxes)
-           else np.zeros(x.shape, dtype=bool))
-    pairs = prep.pairs
-    if not len(pairs):
-        return hit
-    r = pairs.reach_m[None, :] + margin
-    near = ((x[:, None] >= pairs.lo[None, :, 0] - r) & (x[:, None] <= pairs.hi[None, :, 0] + r)
-            & (y[:, None] >= pairs.lo[None, :, 1] - r) & (y[:, None] <= pairs.hi[None, :, 1] + r)
-            & ~hit[:, None])
-    pose, pair = np.nonzero(near)  # every (pose, pair) within reach, tested in one pass
-    if pose.size:
-        ov = rect_overlap(pairs.rects[pair], x[pose], y[pose], yaw[pose], margin,
-                          pairs.pieces.take(pair))
-        hit[pose[ov]] = True
-    return hit
-
-
-def _overlaps_boxes(vehicle: Vehicle, obstacles: np.ndarray, x: np.ndarray,
-                    y: np.ndarray, yaw: np.ndarray, margin: float = 0.0) -> np.ndarray:
-    """Whether the car outline grown by ``margin`` (m, on every side) overlaps any obstacle at
-    each rear-axle pose: the separating-axis test of a rectangle against axis-aligned boxes
-    (four axes each), vectorised over poses and boxes. The search planner's collision check;
-    exact for rectangles, so it agrees with :func:`clearance` (``min_clearance_m < margin``
-    where they do not overlap). ``obstacles`` may be :func:`box_array`'s rows."""
-    x, y, yaw = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw))
-    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
-    front, rear = vehicle.wheelbase + vehicle.front_overhang, vehicle.rear_overhang
-    a = 0.5 * (front + rear) + margin  # half length, m
-    b = 0.5 * vehicle.width + margin  # half width, m
-    off = 0.5 * (front - rear)  # body centre ahead of the rear axle, m
-    cx, cy = x[:, None] + off * c, y[:, None] + off * s
-    boxes = obstacles
-    qx, qy, hx, hy = (boxes[None, :, i] for i in range(4))
-    dx, dy = cx - qx, cy - qy
-    ac, as_ = np.abs(c), np.abs(s)
-    sep = ((np.abs(dx) > hx + a * ac + b * as_) | (np.abs(dy) > hy + a * as_ + b * ac)
-           | (np.abs(dx * c + dy * s) > a + hx * ac + hy * as_)
-           | (np.abs(-dx * s + dy * c) > b + hx * as_ + hy * ac))
-    return ~sep.all(axis=1)

@@ -27,7 +27,8 @@ from planner import reeds_shepp
 from planner.arcs import chain_end, merge, sample_arcs, split_by_direction
 from planner.curves import PlannerError
 from planner.exit_first import ExitConfig, exit_first, parking_gear_changes
-from planner.footprint import Clearance, clearance, overlaps, prepare
+from planner.footprint import Clearance, clearance
+from planner.overlap import overlaps, prepare
 from planner.path import Path
 from planner.plan import PlanResult, plan
 from planner.plugin import PluginPlan, plan_plugin, resolve_planner

@@ -34,7 +34,7 @@ import numpy as np
 
 from models import Scenario
 from planner.arcs import Arc, Pose, arc_end, arc_poses, chain_end, reverse_arcs
-from planner.footprint import overlaps, prepare
+from planner.overlap import overlaps, prepare
 
 MAX_YAW_RAD = math.radians(80.0)  # a move turns the car at most this far from the lane, rad
 MIN_GAIN_RAD = math.radians(0.05)  # heading a pair of moves must gain, rad

@@ -3,7 +3,7 @@ and Diebel, "Path planning for autonomous vehicles in unknown semi-structured en
 IJRR 29(5), 2010), for slots too short for the paper's one-move curve.
 
 The search runs over cells of (x, y, yaw, direction) on the car's own footprint check
-(:func:`planner.footprint.overlaps`, the outline grown by a clearance margin), expanding each
+(:func:`planner.overlap.overlaps`, the outline grown by a clearance margin), expanding each
 node by arcs of one step length at a few steering levels in both directions. Every few
 expansions it tries an analytic Reeds-Shepp shot (:mod:`planner.reeds_shepp`) to the target; the
 first collision-free shot is a path; the search goes on for ``refine_expansions`` more (or until
@@ -35,8 +35,8 @@ import numpy as np
 from models import Box, Scenario
 from models.criteria import length_scale
 from planner.arcs import Arc, Pose, arc_end, arc_poses, chain_end, cusp_runs, reverse_arcs
-from planner.footprint import overlaps, prepare
 from planner.grid_heuristic import GridHeuristic
+from planner.overlap import overlaps, prepare
 from planner.reeds_shepp import shortest, words
 
 GRID_RESOLUTION_M = 0.2  # cell of the holonomic heuristic's grid (paper car, scaled), m

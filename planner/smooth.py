@@ -29,7 +29,7 @@ from models import Scenario
 from models.criteria import length_scale
 from planner.approach import QuinticBC
 from planner.arcs import Arc, Pose, chain_end, sample_arcs
-from planner.footprint import overlaps
+from planner.overlap import overlaps
 from planner.path import Path, sample_path
 from planner.ramps import ramped
 from planner.segments import Segment

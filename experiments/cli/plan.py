@@ -17,7 +17,7 @@ from experiments.cli.text import plan_summary, search_summary
 from experiments.io import to_json
 from experiments.plots import plot_plan
 from planner import PlannerError, scan_start_range
-from planner.plan import scan_bounds
+from planner.start_range import scan_bounds
 
 
 def cmd_plan(args: argparse.Namespace) -> int:

@@ -17,8 +17,9 @@ from experiments.tuning import table2, tune_ld, tune_np
 from experiments.validate.context import StageContext
 from models import get_scenario
 from planner import Quintic, plan, sample_path, scan_start_range
-from planner.curves import curvature
-from planner.plan import J1Objective, fit_curves, start_check
+from planner.curves import curvature, fit_curves
+from planner.objective import J1Objective
+from planner.start_range import start_check
 from sim import track
 
 W_MAX_SWEEP = [0.5, 0.75, 1.0, 1.5, 2.0]  # rad/s

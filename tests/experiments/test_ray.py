@@ -6,9 +6,11 @@ from __future__ import annotations
 
 import os
 import secrets
+import shutil
 import socket
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -39,7 +41,9 @@ def _free_port() -> int:
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory):
     """A head node on 127.0.0.1 with its own token; this process connected to it."""
-    folder = tmp_path_factory.mktemp("ray")
+    # a short folder: Ray's socket paths under it must stay within the 107 characters of a
+    # Unix socket (pytest-xdist's per-worker folders are longer)
+    folder = Path(tempfile.mkdtemp(prefix="ray", dir="/tmp"))
     token = folder / "auth_token"
     token.write_text(secrets.token_hex(32))
     env = {**os.environ, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0",
@@ -59,6 +63,7 @@ def cluster(tmp_path_factory):
         ex.close()
     finally:
         subprocess.run([str(RAY), "stop", "--force"], env=env, capture_output=True, check=False)
+        shutil.rmtree(folder, ignore_errors=True)
         for k, v in saved.items():
             if v is None:
                 os.environ.pop(k, None)

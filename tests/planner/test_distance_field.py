@@ -13,7 +13,7 @@ import shapely
 from models import Obstacle, ObstacleKind, get_scenario
 from models.scene import check_polygon
 from planner.distance_field import CarCover, DistanceField
-from planner.footprint import overlaps, prepare
+from planner.overlap import overlaps, prepare
 
 CAR = get_scenario("paper").vehicle
 BOUNDS = (-6.0, 6.0, -5.0, 5.0)  # m

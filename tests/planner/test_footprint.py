@@ -13,7 +13,7 @@ from planner import (
     pose_clearance,
     scan_start_range,
 )
-from planner.footprint import overlaps
+from planner.overlap import overlaps
 
 V = get_scenario("paper").vehicle
 BOX = Box("test", 0.0, 2.0, 0.0, 1.0)
@@ -106,7 +106,7 @@ def test_paper_plan_feasible_and_start_range():
     assert rng.binds_min == "curvature" and rng.binds_max == "obstacle"
     assert rng.min < 8.05 < rng.max
     # the ends really are ends: a step outside fails, a step inside passes
-    from planner.plan import start_feasibility
+    from planner.start_range import start_feasibility
 
     assert start_feasibility(sc, rng.min - 2e-3, 3.6) == "curvature"
     assert start_feasibility(sc, rng.min + 1e-3, 3.6) is None

@@ -13,7 +13,8 @@ import pytest
 
 from models import Obstacle, ObstacleKind, get_scenario
 from planner import plan
-from planner.footprint import clearance, overlaps, pose_clearance
+from planner.footprint import clearance, pose_clearance
+from planner.overlap import overlaps
 from sim.mujoco_plant import MujocoPlant
 
 CAR = get_scenario("paper").vehicle  # bumpers 0.20 / 0.25 m, body 0.14 m, tyres r 0.31 m

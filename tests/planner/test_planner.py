@@ -9,7 +9,8 @@ from hypothesis import strategies as st
 
 from models import get_scenario
 from planner import Hybrid, Quintic, Sigmoid, plan, sample_path
-from planner.plan import J1Objective, fit_curves
+from planner.curves import fit_curves
+from planner.objective import J1Objective
 
 GOAL = (1.20, 1.48)
 PAPER_STARTS = [(8.05, 3.60), (8.15, 3.60), (8.15, 3.70), (8.25, 3.60), (8.15, 3.50)]

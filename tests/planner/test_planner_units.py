@@ -12,8 +12,8 @@ import pytest
 from models import Box, get_scenario
 from planner import PlannerError, anneal, clearance, plan
 from planner.curves import Quintic, Sigmoid, curvature
-from planner.footprint import box_array, overlaps
 from planner.objective import J1Objective
+from planner.overlap import box_array, overlaps
 
 SC = get_scenario("paper")
 
@@ -258,7 +258,7 @@ def test_the_fast_overlap_test_agrees_with_the_clearance_on_rotated_poses():
 def test_a_fixed_blend_is_what_the_start_check_uses():
     """From 8.05 m the pure quintic (w1 = 1) breaks the curvature limit (paper Fig. 5); the
     optimal blend and the pure sigmoid do not."""
-    from planner.plan import start_feasibility
+    from planner.start_range import start_feasibility
 
     assert start_feasibility(SC, 8.05, 3.60, w1=1.0) == "curvature"
     assert start_feasibility(SC, 8.05, 3.60) is None

@@ -21,7 +21,8 @@ from models import get_scenario
 from models.criteria import KERB_GAP_M
 from models.scenario_file import scenario_from_dict
 from planner.arcs import Arc, merge, reverse_arcs, split_by_direction
-from planner.footprint import clearance, clearance_bruteforce, overlaps
+from planner.footprint import clearance, clearance_bruteforce
+from planner.overlap import overlaps
 from planner.planners import plan_search, plan_with
 from planner.reeds_shepp import shortest
 from planner.search import SearchConfig, SearchStop, end_error, search

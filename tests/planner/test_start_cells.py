@@ -10,10 +10,9 @@ import pytest
 
 from models import get_scenario
 from planner import clearance, sample_path
-from planner.curves import Hybrid
+from planner.curves import Hybrid, fit_curves
 from planner.objective import J1Objective
-from planner.plan import (
-    fit_curves,
+from planner.start_range import (
     scan_bounds,
     start_cell,
     start_check,

@@ -12,7 +12,7 @@ from control.mpc import linearise
 from models import builtin_names, get_scenario
 from models.ackermann import ackermann, bicycle_from_wheels
 from planner import scan_start_range
-from planner.plan import start_feasibility
+from planner.start_range import start_feasibility
 from sim.loop import LoopLimits
 from sim.runner import track
 
