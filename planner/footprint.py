@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from models import Box, Vehicle
-from planner.car_parts import parts_touching
+from planner.car_parts import outline, parts_touching
 from planner.convex import (
     rect_corners,
     segment_distance,
@@ -145,58 +145,78 @@ def pose_clearance(vehicle: Vehicle, obstacles: Sequence[Box], x: float, y: floa
                    yaw: float) -> tuple[float, str]:
     """:func:`clearance` of one rear-axle pose: (clearance m, nearest obstacle's name).
 
-    Both shapes are rectangles, so each is an axis-aligned box in its own frame: the distance
-    between the disjoint outlines is the smallest distance from a vertex of one to the other,
-    each a point-to-box distance (the car's in the car frame). On overlap the clearance is
-    minus the smallest separating-axis overlap over the axes x, y and the car's two axes, as
-    in :func:`clearance`.
+    Each car part an obstacle can touch (the whole outline, or under the 2.5-D rule the
+    sections and tyres its height reaches) is a rectangle; against an axis-aligned box each
+    is a box in its own frame (:func:`_rect_box_clearance`), against a polygon's convex piece
+    the general test (:func:`planner.convex.signed_clearance_one`). A part whose bounding
+    circle is farther from the obstacle's box than the best clearance so far is skipped (its
+    clearance is at least that far): the same minimum, sooner (the kinematic plant asks at
+    every 2 ms substep near the obstacles).
     """
     c, s = math.cos(yaw), math.sin(yaw)
-    front = vehicle.wheelbase + vehicle.front_overhang
-    rear, half = vehicle.rear_overhang, vehicle.width / 2.0
-    centre_lon, half_lon = 0.5 * (front - rear), 0.5 * (front + rear)
-    cx, cy = x + centre_lon * c, y + centre_lon * s  # the outline's centre
-    corners = [(x + lon * c - lat * s, y + lon * s + lat * c)
-               for lon, lat in ((front, half), (-rear, half), (-rear, -half), (front, -half))]
-    ex = abs(c) * half_lon + abs(s) * half  # the outline's half-extents along x and y
-    ey = abs(s) * half_lon + abs(c) * half
     best, name = math.inf, ""
     for box in obstacles:
-        if not is_whole_box(vehicle, box):  # parts or polygon pieces: the general check
-            value = min(signed_clearance_one(rect, x, y, yaw, piece)
-                        for rect in parts_touching(vehicle, box.height_m)
-                        for piece in box.pieces)
+        rects = (outline(vehicle),) if is_whole_box(vehicle, box) else parts_touching(
+            vehicle, box.height_m)
+        bx0, bx1, by0, by1 = (box.xmin, box.xmax, box.ymin, box.ymax) if isinstance(
+            box, Box) else box.bounds
+        for rect in rects:
+            lon0, lon1, lat0, lat1 = rect
+            lc, tc = 0.5 * (lon0 + lon1), 0.5 * (lat0 + lat1)
+            px, py = x + lc * c - tc * s, y + lc * s + tc * c  # the part's centre
+            gap = math.hypot(max(bx0 - px, px - bx1, 0.0), max(by0 - py, py - by1, 0.0))
+            if gap - 0.5 * math.hypot(lon1 - lon0, lat1 - lat0) >= max(best, 0.0):
+                continue  # clear by more than the best: a penetration is never skipped
+            if isinstance(box, Box):
+                value = _rect_box_clearance(rect, x, y, c, s, box)
+            else:
+                value = min(signed_clearance_one(rect, x, y, yaw, piece)
+                            for piece in box.pieces)
             if value < best:
                 best, name = value, box.name
-            continue
-        bx, by = 0.5 * (box.xmin + box.xmax), 0.5 * (box.ymin + box.ymax)
-        hx, hy = 0.5 * (box.xmax - box.xmin), 0.5 * (box.ymax - box.ymin)
-        dx, dy = bx - cx, by - cy
-        # Separating-axis overlaps on x, y and the car's longitudinal and lateral axes: the
-        # length of the intersection of the projections [-r_car, r_car] and
-        # [d - r_box, d + r_box], d the projected centre offset.
-        overlap = math.inf
-        for r_car, r_box, d in ((ex, hx, dx), (ey, hy, dy),
-                                (half_lon, abs(c) * hx + abs(s) * hy, dx * c + dy * s),
-                                (half, abs(s) * hx + abs(c) * hy, -dx * s + dy * c)):
-            overlap = min(overlap, min(r_car, d + r_box) - max(-r_car, d - r_box))
-        if overlap > 0.0:
-            value = -overlap
-        else:
-            value = math.inf
-            for px, py in corners:  # car vertices to the box
-                gx = max(box.xmin - px, px - box.xmax, 0.0)
-                gy = max(box.ymin - py, py - box.ymax, 0.0)
-                value = min(value, math.hypot(gx, gy))
-            for qx in (box.xmin, box.xmax):  # box vertices to the car, in the car frame
-                for qy in (box.ymin, box.ymax):
-                    rx, ry = qx - cx, qy - cy
-                    gx = max(abs(rx * c + ry * s) - half_lon, 0.0)
-                    gy = max(abs(-rx * s + ry * c) - half, 0.0)
-                    value = min(value, math.hypot(gx, gy))
-        if value < best:
-            best, name = value, box.name
     return best, name
+
+
+def _rect_box_clearance(rect: tuple[float, float, float, float], x: float, y: float,
+                        c: float, s: float, box: Box) -> float:
+    """Signed clearance of the car-frame rectangle ``rect`` at the rear-axle pose (x, y) with
+    heading cosine ``c`` and sine ``s`` to an axis-aligned box, m: the smallest distance from
+    a vertex of one to the other (each a point-to-box distance, the car's in the car frame);
+    on overlap minus the smallest separating-axis overlap over the axes x, y and the car's
+    two axes, as in :func:`clearance`."""
+    lon0, lon1, lat0, lat1 = rect
+    centre_lon, half_lon = 0.5 * (lon0 + lon1), 0.5 * (lon1 - lon0)
+    centre_lat, half = 0.5 * (lat0 + lat1), 0.5 * (lat1 - lat0)
+    cx = x + centre_lon * c - centre_lat * s  # the rectangle's centre
+    cy = y + centre_lon * s + centre_lat * c
+    ex = abs(c) * half_lon + abs(s) * half  # its half-extents along x and y
+    ey = abs(s) * half_lon + abs(c) * half
+    bx, by = 0.5 * (box.xmin + box.xmax), 0.5 * (box.ymin + box.ymax)
+    hx, hy = 0.5 * (box.xmax - box.xmin), 0.5 * (box.ymax - box.ymin)
+    dx, dy = bx - cx, by - cy
+    # Separating-axis overlaps on x, y and the car's longitudinal and lateral axes: the
+    # length of the intersection of the projections [-r_car, r_car] and [d - r_box, d + r_box],
+    # d the projected centre offset.
+    overlap = math.inf
+    for r_car, r_box, d in ((ex, hx, dx), (ey, hy, dy),
+                            (half_lon, abs(c) * hx + abs(s) * hy, dx * c + dy * s),
+                            (half, abs(s) * hx + abs(c) * hy, -dx * s + dy * c)):
+        overlap = min(overlap, min(r_car, d + r_box) - max(-r_car, d - r_box))
+    if overlap > 0.0:
+        return -overlap
+    value = math.inf
+    for lon, lat in ((lon1, lat1), (lon0, lat1), (lon0, lat0), (lon1, lat0)):
+        px, py = x + lon * c - lat * s, y + lon * s + lat * c  # rectangle vertices to the box
+        gx = max(box.xmin - px, px - box.xmax, 0.0)
+        gy = max(box.ymin - py, py - box.ymax, 0.0)
+        value = min(value, math.hypot(gx, gy))
+    for qx in (box.xmin, box.xmax):  # box vertices to the rectangle, in its frame
+        for qy in (box.ymin, box.ymax):
+            rx, ry = qx - cx, qy - cy
+            gx = max(abs(rx * c + ry * s) - half_lon, 0.0)
+            gy = max(abs(-rx * s + ry * c) - half, 0.0)
+            value = min(value, math.hypot(gx, gy))
+    return value
 
 
 def _least_clearance(vehicle: Vehicle, obstacle, x: np.ndarray, y: np.ndarray,

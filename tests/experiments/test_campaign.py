@@ -307,8 +307,11 @@ def test_junit_lists_every_run_and_the_failed_criteria(reference):
 @pytest.mark.slow
 @pytest.mark.subprocess
 def test_driver_memory_is_flat_over_300_runs(tmp_path):
+    # the driver's memory is the subject, not the runs': 300 alike runs of the ideal kit
+    # (one plan, cached in each worker: 0.02 s a run, where sampled real-car runs plan anew
+    # at 0.26 s), each record about 4 kB, twice the growth allowed per run below
     spec = spec_from_dict({"scenario": "apollo-kit", "controllers": ["pp"], "seed": 3,
-                           "sampler": {"n": 300}, "errors": "apollo-kit-real"})
+                           "sampler": {"n": 300}})
     marks = []
 
     def mark(rec, n=[0]):  # noqa: B006 - a counter across calls
