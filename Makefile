@@ -18,14 +18,15 @@ run: $(STAMP)
 	mkdir -p results
 	$(BIN)/parksuite validate --out results
 
+# two pytest-xdist workers, each test file on one of them (its module fixtures run once)
 test: $(STAMP)
 	$(BIN)/ruff check .
-	MUJOCO_GL=$${MUJOCO_GL:-egl} $(BIN)/python -m pytest
+	MUJOCO_GL=$${MUJOCO_GL:-egl} $(BIN)/python -m pytest -n 2 --dist loadfile
 
 # the quick lane to run while working (well under a minute): everything not marked slow
 test-fast: $(STAMP)
 	$(BIN)/ruff check .
-	MUJOCO_GL=$${MUJOCO_GL:-egl} $(BIN)/python -m pytest -q -m "not slow"
+	MUJOCO_GL=$${MUJOCO_GL:-egl} $(BIN)/python -m pytest -q -m "not slow" -n 2 --dist loadfile
 
 # mutation testing of the numerical core (tests/mutate.py; about 30 min on 2 cores; not part of
 # `make test`): the score per module, the survivors, less those argued in
