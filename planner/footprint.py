@@ -12,6 +12,7 @@ dense boundary sampling for distance), used to test the fast ones.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -238,6 +239,11 @@ def _least_clearance(vehicle: Vehicle, obstacle, x: np.ndarray, y: np.ndarray,
     return best
 
 
+@functools.lru_cache(maxsize=16)
+def _cover(vehicle: Vehicle) -> CarCover:
+    return CarCover(vehicle, 0.0)
+
+
 def _clearance_minima(vehicle: Vehicle, obstacles: Sequence, x: np.ndarray, y: np.ndarray,
                       yaw: np.ndarray) -> Clearance:
     """:func:`clearance` without ``per_pose_m``: each obstacle's minimum by
@@ -246,7 +252,7 @@ def _clearance_minima(vehicle: Vehicle, obstacles: Sequence, x: np.ndarray, y: n
     box, less the disc's radius; the first collision from the overlap test, confirmed by the
     clearance's sign."""
     x, y, yaw = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw))
-    cover = CarCover(vehicle, 0.0)
+    cover = _cover(vehicle)
     cx = x[:, None] + cover.lon[None, :] * np.cos(yaw)[:, None]
     cy = y[:, None] + cover.lon[None, :] * np.sin(yaw)[:, None]
     per_obstacle: dict[str, float] = {}

@@ -14,6 +14,7 @@ agrees with it (``min_clearance_m < margin`` where the car grown by ``margin`` o
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -101,6 +102,13 @@ def prepare(vehicle: Vehicle, obstacles: Sequence,
                     CarCover(vehicle, margin_m))
 
 
+@functools.lru_cache(maxsize=64)
+def _prepared(vehicle: Vehicle, obstacles: tuple) -> Prepared:
+    """:func:`prepare` of a scenario's obstacles, once per process: the smoother and the
+    plan checks ask with the same ones many times (the key is every obstacle and the car)."""
+    return prepare(vehicle, obstacles)
+
+
 def overlaps(vehicle: Vehicle, obstacles, x: np.ndarray, y: np.ndarray, yaw: np.ndarray,
              margin: float = 0.0) -> np.ndarray:
     """Whether the car grown by ``margin`` (m, on every side) overlaps any obstacle at each
@@ -109,7 +117,8 @@ def overlaps(vehicle: Vehicle, obstacles, x: np.ndarray, y: np.ndarray, yaw: np.
     the whole outline touches)."""
     if isinstance(obstacles, np.ndarray):
         return _overlaps_boxes(vehicle, obstacles, x, y, yaw, margin)
-    prep = obstacles if isinstance(obstacles, Prepared) else prepare(vehicle, obstacles)
+    prep = obstacles if isinstance(obstacles, Prepared) else _prepared(vehicle,
+                                                                      tuple(obstacles))
     x, y, yaw = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw))
     if prep.field is not None and prep.cover.margin_m >= margin:  # type: ignore[union-attr]
         unsure = np.flatnonzero(~prep.cover.clear(prep.field, x, y, yaw))  # type: ignore
