@@ -16,6 +16,7 @@ from planner import scan_start_range
 from sim.errors import load_profile
 
 CAMPAIGN_RUNS = 200  # parameter samples per scenario in the campaign stage (each controller)
+QUICK_RUNS = 16  # --quick: a smoke test of the stage (its rates are not read at this size)
 
 
 def real_model(name: str, seed: int) -> dict:
@@ -38,7 +39,7 @@ def real_model(name: str, seed: int) -> dict:
 def stage_campaign(ctx: StageContext) -> dict:
     """Monte Carlo campaigns in MuJoCo, MPC against PP on the same samples, the Apollo kit
     and the paper car under :func:`real_model`."""
-    n = 40 if ctx.quick else CAMPAIGN_RUNS
+    n = QUICK_RUNS if ctx.quick else CAMPAIGN_RUNS
     out: dict = {}
     executor = LocalExecutor()
     try:
@@ -60,8 +61,8 @@ def stage_start_map(ctx: StageContext) -> dict:
     beside the 1-D scan at the nominal y."""
 
     dx, dy = default_axes(ctx.paper)
-    xs = Axis(dx.low, dx.high, 16 if ctx.quick else 25)
-    ys = Axis(dy.low, dy.high, 7 if ctx.quick else 11)
+    xs = Axis(dx.low, dx.high, 12 if ctx.quick else 25)
+    ys = Axis(dy.low, dy.high, 5 if ctx.quick else 11)
     executor = LocalExecutor()
     try:
         result = start_map("paper", xs, ys, executor=executor, seed=ctx.seed)

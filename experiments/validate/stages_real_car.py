@@ -19,7 +19,7 @@ from sim.errors import ErrorProfile, load_profile
 
 REAL_CAR_SEEDS = 30  # runs per row under apollo-kit-real (every row the same seeds)
 SENSITIVITY_SEEDS = 8  # runs per multiple in the sensitivity ladder (kinematic loop)
-QUICK_SEEDS = 6  # --quick: runs per row
+QUICK_SEEDS = 4  # --quick: runs per row
 QUICK_GROUPS = ("GNSS white noise", "actuation latency", "steering offset")  # --quick ladder
 MULTIPLES = (1.0, 4.0, 16.0, 64.0)  # of each group's documented or assumed magnitudes
 # the profile's error sources in groups, each group's magnitudes (section.key)

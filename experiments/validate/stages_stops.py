@@ -24,7 +24,7 @@ def stage_stops(ctx: StageContext) -> dict:
 
     sc = ctx.paper
     xs = np.linspace(-sc.slot.neighbour_length / 2, sc.slot.length + 10.0,
-                     6 if ctx.quick else STOP_XS).tolist()
+                     4 if ctx.quick else STOP_XS).tolist()
     gaps = [0.5, 1.0, 1.5]
     jobs = [StopJob(x, sc.slot.depth + g + sc.vehicle.width / 2, g, ctx.seed)
             for g in gaps for x in xs]
