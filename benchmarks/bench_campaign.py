@@ -13,11 +13,15 @@ campaign, whatever its size).
 
 from __future__ import annotations
 
+import argparse
+import json
 import os
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")  # loopback: read at import
 
@@ -32,6 +36,25 @@ from experiments.executors import LocalExecutor, RayExecutor  # noqa: E402
 
 ROUNDS = 5
 RUNS = {"kinematic": 120, "mujoco": 80}
+BASELINE_REV = "6263de2"  # main before the speed work (issue 26), timed beside this tree
+ROOT = Path(__file__).resolve().parent.parent
+
+# one process's bare loop over a spec's runs: runs per second after a warm-up run
+_BARE_SCRIPT = r"""
+import json, sys, time
+from sim import gl
+gl.configure()
+from experiments.campaign.driver import tasks_of
+from experiments.campaign.runner import run_task
+from experiments.campaign.spec import spec_from_dict
+spec = spec_from_dict(json.loads(sys.argv[1]))
+tasks = tasks_of(spec)
+run_task(spec, tasks[0])
+t0 = time.perf_counter()
+for task in tasks[1:]:
+    run_task(spec, task)
+print(json.dumps((len(tasks) - 1) / (time.perf_counter() - t0)))
+"""
 
 
 def _spec(sim: str, n: int):
@@ -76,7 +99,53 @@ def _campaign(spec, executor) -> tuple[float, float]:
     return spec.runs / (last[0] - t0), spec.runs / (t1 - t0)
 
 
+def _bare_in(tree: Path, spec_dict: dict) -> float:
+    """Runs per second of the bare loop in a fresh process on the code of ``tree``."""
+    run = subprocess.run([sys.executable, "-c", _BARE_SCRIPT, json.dumps(spec_dict)],
+                         cwd=tree, env={**os.environ, "PYTHONPATH": str(tree)}, check=True,
+                         capture_output=True, text=True)
+    return json.loads(run.stdout.strip().splitlines()[-1])
+
+
+def against_baseline(rev: str, rounds: int) -> None:
+    """The bare loop (MuJoCo, 40 runs) on this tree and on ``rev`` checked out into a
+    temporary worktree, each in its own fresh process, alternating round by round."""
+    spec = {"name": "bench-mujoco", "scenario": "apollo-kit", "controllers": ["mpc"],
+            "sim": "mujoco", "errors": "apollo-kit-real", "sampler": {"n": 40}}
+    with tempfile.TemporaryDirectory() as tmp:
+        tree = Path(tmp) / "baseline"
+        try:
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree),
+                            rev], check=True, capture_output=True)
+        except (subprocess.CalledProcessError, FileNotFoundError) as exc:
+            sys.stderr.write(f"bench_campaign: no baseline ({exc})\n")
+            return
+        try:
+            new, old = [], []
+            for _ in range(rounds):
+                new.append(_bare_in(ROOT, spec))
+                old.append(_bare_in(tree, spec))
+        finally:
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force",
+                            str(tree)], capture_output=True)
+    n, o = statistics.median(new), statistics.median(old)
+    ratios = [a / b for a, b in zip(new, old, strict=True)]
+    print(f"against {rev} (bare loop, MuJoCo, 40 runs, fresh processes, {rounds} alternating "
+          f"rounds): {n:.2f} against {o:.2f} runs/s, {statistics.median(ratios):.2f}x "
+          f"(per round {min(ratios):.2f}-{max(ratios):.2f}x; target >= 1.5x)")
+
+
 def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--baseline", default=BASELINE_REV,
+                    help="revision to time beside this tree (or none)")
+    ap.add_argument("--only-baseline", action="store_true",
+                    help="the comparison against the baseline alone")
+    args = ap.parse_args()
+    if args.baseline != "none":
+        against_baseline(args.baseline, ROUNDS)
+    if args.only_baseline:
+        return
     have_ray = True
     try:
         import ray  # noqa: F401
