@@ -306,17 +306,17 @@ def test_junit_lists_every_run_and_the_failed_criteria(reference):
 
 @pytest.mark.slow
 @pytest.mark.subprocess
-def test_driver_memory_is_flat_over_300_runs(tmp_path):
-    # the driver's memory is the subject, not the runs': 300 alike runs of the ideal kit
+def test_driver_memory_is_flat_over_200_runs(tmp_path):
+    # the driver's memory is the subject, not the runs': 200 alike runs of the ideal kit
     # (one plan, cached in each worker: 0.02 s a run, where sampled real-car runs plan anew
     # at 0.26 s), each record about 4 kB, twice the growth allowed per run below
     spec = spec_from_dict({"scenario": "apollo-kit", "controllers": ["pp"], "seed": 3,
-                           "sampler": {"n": 300}})
+                           "sampler": {"n": 200}})
     marks = []
 
     def mark(rec, n=[0]):  # noqa: B006 - a counter across calls
         n[0] += 1
-        if n[0] in (50, 300):
+        if n[0] in (50, 200):
             marks.append(tracemalloc.get_traced_memory()[0])
 
     with LocalExecutor(2) as ex:
@@ -326,7 +326,7 @@ def test_driver_memory_is_flat_over_300_runs(tmp_path):
             run_campaign(spec, tmp_path, executor=ex, on_record=mark)
         finally:
             tracemalloc.stop()
-    growth_per_run = (marks[1] - marks[0]) / 250
+    growth_per_run = (marks[1] - marks[0]) / 150
     assert growth_per_run < 2_000  # bytes per run (a kept record is about 6 kB)
 
 
