@@ -18,20 +18,3 @@ def park_all(sim: str) -> dict:
         for ctrl in ("mpc", "pp"):
             out[name, ctrl] = (sc, track(sc, ctrl, sim=sim, plan_result=pr))
     return out
-
-
-# the longest files first: with two pytest-xdist workers and a file per worker (`make test`),
-# the file that holds the quick validation (about 2 min) starts at once instead of last, and
-# the other worker takes the rest; the order of tests within a file is unchanged
-LONGEST_FIRST = ("tests/experiments/test_validate.py", "tests/experiments/test_ray.py",
-                 "tests/experiments/test_campaign.py")
-
-
-def pytest_collection_modifyitems(config, items):
-    rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
-
-    def key(item) -> int:
-        path = item.nodeid.split("::", 1)[0]
-        return rank.get(path, len(LONGEST_FIRST))
-
-    items.sort(key=key)  # stable: the collection order within each rank
