@@ -140,7 +140,7 @@ def stage_real_car(ctx: StageContext) -> dict:
 
 def _sensitivity_jobs(ctx: StageContext, prof: ErrorProfile, job) -> dict:
     """Per group, a ladder of multiples (kinematic loop, MPC, the same seeds throughout)."""
-    seeds = range(ctx.seed, ctx.seed + (4 if ctx.quick else SENSITIVITY_SEEDS))
+    seeds = range(ctx.seed, ctx.seed + (2 if ctx.quick else SENSITIVITY_SEEDS))
     multiples = (MULTIPLES[0], MULTIPLES[-1]) if ctx.quick else MULTIPLES
     out: dict = {}
     for label, keys in GROUPS.items():
