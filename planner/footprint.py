@@ -22,6 +22,7 @@ import numpy as np
 from models import Box, Vehicle
 from planner.car_parts import outline, parts_touching
 from planner.convex import (
+    piece_axes,
     rect_corners,
     segment_distance,
     signed_clearance,
@@ -244,6 +245,18 @@ def _cover(vehicle: Vehicle) -> CarCover:
     return CarCover(vehicle, 0.0)
 
 
+def _half_plane_gap(obstacle, px: np.ndarray, py: np.ndarray) -> np.ndarray:
+    """A lower bound on the distance (m) from points to a polygon obstacle: for each convex
+    piece the largest signed distance to one of its edges' lines (the piece lies inside every
+    edge's half-plane), the smallest over the pieces; 0 inside."""
+    out = np.full(px.shape, np.inf)
+    for piece in obstacle.pieces:
+        nrm, _, hi = piece_axes(np.asarray(piece, dtype=float))
+        d = px[..., None] * nrm[:, 0] + py[..., None] * nrm[:, 1] - hi  # (..., edges)
+        out = np.minimum(out, np.maximum(d.max(axis=-1), 0.0))
+    return out
+
+
 def _clearance_minima(vehicle: Vehicle, obstacles: Sequence, x: np.ndarray, y: np.ndarray,
                       yaw: np.ndarray) -> Clearance:
     """:func:`clearance` without ``per_pose_m``: each obstacle's minimum by
@@ -260,8 +273,15 @@ def _clearance_minima(vehicle: Vehicle, obstacles: Sequence, x: np.ndarray, y: n
         x0, x1, y0, y1 = (o.xmin, o.xmax, o.ymin, o.ymax) if isinstance(o, Box) else o.bounds
         gap = np.hypot(np.maximum(np.maximum(x0 - cx, cx - x1), 0.0),
                        np.maximum(np.maximum(y0 - cy, cy - y1), 0.0))
-        per_obstacle[o.name] = _least_clearance(vehicle, o, x, y, yaw,
-                                                gap.min(axis=1) - cover.radius_m)
+        lower = gap.min(axis=1) - cover.radius_m
+        if not isinstance(o, Box):
+            # a turned polygon's box is loose: its pieces' half-planes bound the poses the
+            # search may reach (those within 1 m of the nearest by the box), the rest keep
+            # the box's bound (any valid bound gives the same exact minimum)
+            near = np.flatnonzero(lower < lower.min() + 1.0)
+            lower[near] = np.maximum(gap[near], _half_plane_gap(o, cx[near], cy[near])).min(
+                axis=1) - cover.radius_m
+        per_obstacle[o.name] = _least_clearance(vehicle, o, x, y, yaw, lower)
     name = min(per_obstacle, key=per_obstacle.__getitem__)  # the first at the minimum
     first = None
     for i in np.flatnonzero(overlaps(vehicle, obstacles, x, y, yaw, 0.0)).tolist():
