@@ -44,11 +44,11 @@ from planner.search import SearchConfig, SearchResult, SearchStop, search
 
 MIN_MARGIN_M = 0.010  # the margin's floor, whatever the car's size, m
 # the lattice of the search through open space to the way out (paper car; scaled): 0.5 m
-# cells, 5 deg, 0.8 m steps, the heuristic weighted 1.5 and shots only in sight of the target
-# (measured on TPCAP case 19, 70 m through a car park: 2941 expansions, 2.6 s, where the fine
-# lattice of SearchConfig found nothing in 60 s)
+# cells, 5 deg, 0.8 m steps, five steering levels, the heuristic weighted 3 and shots only in
+# sight of the target (measured on TPCAP case 19, 70 m through a car park: 1.5 s, where seven
+# levels took 2.5 s and the fine lattice of SearchConfig found nothing in 60 s)
 COARSE = SearchConfig(xy_resolution_m=0.5, yaw_resolution_rad=math.radians(5.0), step_m=0.8,
-                      heuristic_weight=3.0, shot_every=4, shot_detour=1.1)
+                      steer_levels=5, heuristic_weight=3.0, shot_every=4, shot_detour=1.1)
 
 
 @dataclass(frozen=True)
