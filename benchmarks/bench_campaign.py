@@ -25,6 +25,8 @@ from pathlib import Path
 
 os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")  # loopback: read at import
 
+from baseline_tree import ROOT, checkout  # noqa: E402
+
 from sim import gl  # noqa: E402
 
 gl.configure()
@@ -37,7 +39,6 @@ from experiments.executors import LocalExecutor, RayExecutor  # noqa: E402
 ROUNDS = 5
 RUNS = {"kinematic": 120, "mujoco": 80}
 BASELINE_REV = "6263de2"  # main before the speed work (issue 26), timed beside this tree
-ROOT = Path(__file__).resolve().parent.parent
 
 # one process's bare loop over a spec's runs: runs per second after a warm-up run
 _BARE_SCRIPT = r"""
@@ -112,22 +113,13 @@ def against_baseline(rev: str, rounds: int) -> None:
     temporary worktree, each in its own fresh process, alternating round by round."""
     spec = {"name": "bench-mujoco", "scenario": "apollo-kit", "controllers": ["mpc"],
             "sim": "mujoco", "errors": "apollo-kit-real", "sampler": {"n": 40}}
-    with tempfile.TemporaryDirectory() as tmp:
-        tree = Path(tmp) / "baseline"
-        try:
-            subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree),
-                            rev], check=True, capture_output=True)
-        except (subprocess.CalledProcessError, FileNotFoundError) as exc:
-            sys.stderr.write(f"bench_campaign: no baseline ({exc})\n")
+    with checkout(rev, "bench_campaign") as tree:
+        if tree is None:
             return
-        try:
-            new, old = [], []
-            for _ in range(rounds):
-                new.append(_bare_in(ROOT, spec))
-                old.append(_bare_in(tree, spec))
-        finally:
-            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force",
-                            str(tree)], capture_output=True)
+        new, old = [], []
+        for _ in range(rounds):
+            new.append(_bare_in(ROOT, spec))
+            old.append(_bare_in(tree, spec))
     n, o = statistics.median(new), statistics.median(old)
     ratios = [a / b for a, b in zip(new, old, strict=True)]
     print(f"against {rev} (bare loop, MuJoCo, 40 runs, fresh processes, {rounds} alternating "

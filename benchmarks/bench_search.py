@@ -23,9 +23,10 @@ import json
 import statistics
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
+
+from baseline_tree import checkout
 
 from experiments.matrix import cell_scenario
 from models import get_scenario
@@ -33,7 +34,6 @@ from models.tpcap import read_case, slot_type
 from planner.planners import cached_search, plan_search
 
 BASELINE_REV = "42b2dc5"  # main before the tight-slot work (issue 24)
-ROOT = Path(__file__).resolve().parent.parent
 
 # run inside the baseline's checkout: the old planner on each case, its time and outcome
 _BASELINE_SCRIPT = r"""
@@ -87,22 +87,13 @@ def scenario_of(spec: dict):
 
 def baseline_times(rev: str, specs: list[dict]) -> list[dict] | None:
     """The baseline revision's planner on ``specs``, run from a temporary checkout."""
-    with tempfile.TemporaryDirectory() as tmp:
-        tree = Path(tmp) / "baseline"
-        try:
-            subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree),
-                            rev], check=True, capture_output=True)
-        except (subprocess.CalledProcessError, FileNotFoundError) as exc:
-            sys.stderr.write(f"bench_search: no baseline ({exc}); timing the new planner only\n")
+    with checkout(rev, "bench_search") as tree:
+        if tree is None:
             return None
-        try:
-            run = subprocess.run([sys.executable, "-c", _BASELINE_SCRIPT, json.dumps(specs)],
-                                 cwd=tree, env={"PYTHONPATH": str(tree), "PATH": "/usr/bin"},
-                                 check=True, capture_output=True, text=True)
-            return json.loads(run.stdout.strip().splitlines()[-1])
-        finally:
-            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force",
-                            str(tree)], capture_output=True)
+        run = subprocess.run([sys.executable, "-c", _BASELINE_SCRIPT, json.dumps(specs)],
+                             cwd=tree, env={"PYTHONPATH": str(tree), "PATH": "/usr/bin"},
+                             check=True, capture_output=True, text=True)
+        return json.loads(run.stdout.strip().splitlines()[-1])
 
 
 def main() -> None:
