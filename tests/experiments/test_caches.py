@@ -10,7 +10,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from control.mpc import MPCConfig, _structure
+from control.mpc_qp import MPCConfig
+from control.mpc_qp import structure as _structure
 from experiments.campaign.runner import cached_plan
 from models import get_scenario
 from planner.planners import cached_search
