@@ -1,269 +1,31 @@
-"""MJCF builder: ``car.xml`` and ``scene.xml`` from a :class:`Scenario` (Menagerie style).
+"""MJCF builder: ``car.xml`` (:mod:`models.mjcf_car`) and ``scene.xml`` from a :class:`Scenario`
+(Menagerie style).
 
-The car's body frame ``chassis`` has its origin at the rear-axle centre, at wheel-centre height;
-x forward, y left, z up. Units: m, kg, s, rad (MuJoCo's defaults).
-
-- Chassis: three collision boxes that together are the outline of paper Eq. (2) (length
-  l_f + l + l_r, width W), each from its ground clearance in the vehicle table to
-  ``BODY_HEIGHT``: ``rear_collision`` (rear bumper to rear axle), ``body_collision`` (between
-  the axles) and ``front_collision`` (front axle to front bumper), so that a kerb lower than a
-  bumper passes under it and still meets the tyres (the 2.5-D rule of
-  :mod:`planner.car_parts`); the mass sits at 55 % of the
-  wheelbase and ``COM_HEIGHT`` above the ground, with the inertia of a solid box of the body's
-  size; the visual body is a trimesh mesh (lower body and cabin).
-- Wheels: ellipsoids with semi-axes (r, w / 2, r) and condim 3 (they track the bicycle model
-  within 0.1 % of turn radius; cylinders scrub and run about 5x slower); solid-cylinder inertia.
-- Front wheels hang from steering knuckles (hinges about z, joints ``steer_left`` and
-  ``steer_right``); their servos integrate a commanded steer rate (``dyntype="integrator"``,
-  ``ctrlrange`` = the per-wheel rate limit: the inner wheel's largest rate at the steering
-  limit, :func:`steer_rate_headroom` times the bicycle rate, plus 5 %), so the wheel angle
-  follows a ramp, never a step.
-- Rear-wheel drive through a fixed tendon (an open differential: each rear wheel gets half of
-  the ``drive`` torque); viscous brakes on all four wheels (torque = -ctrl k_b omega).
+The car (its frame, chassis, wheels, steering and drive) is :mod:`models.mjcf_car`'s; this
+module places it in the scene: the ground, the slot's kerb and walls, the parked cars and any
+polygon obstacles (:mod:`models.mjcf_obstacles`), lights, cameras and the start keyframe, and
+writes the model folder (:func:`write_model`). Units: m, kg, s, rad (MuJoCo's defaults).
 """
 
 from __future__ import annotations
 
-import math
 import os
 import tempfile
-from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
-from models.ackermann import ackermann, steer_rate_headroom
-from models.deferred import Deferred
+from models.mjcf_car import (  # noqa: F401 - the car's builder, re-exported
+    BODY_HEIGHT,
+    FRICTION,
+    N_HINGES,
+    CarGeometry,
+    body_meshes,
+    car_xml,
+    key_qpos,
+)
 from models.mjcf_obstacles import polygon_obstacles
 from models.mjcf_text import numbers as _f
 from models.mjcf_text import xml_text
-from models.scenario import Box, Scenario, Vehicle
-
-GROUND_CLEARANCE = 0.12  # m, paper-car scale; scaled by wheel radius for other cars
-BODY_HEIGHT = 1.45  # m
-COM_HEIGHT = 0.55  # m
-WHEEL_MASS_SHARE = 0.012  # of the kerb mass, per wheel (18 kg for 1,500 kg)
-KNUCKLE_MASS_SHARE = 0.002  # of the kerb mass, per knuckle
-DRIVE_ACCEL = 3.0  # m/s^2 at full drive; sets the drive gear
-BRAKE_DECEL = 6.0  # m/s^2 at full brake already at BRAKE_SPEED; sets the brake gain
-BRAKE_SPEED = 0.1  # m/s (a viscous brake weakens as the car slows: make it bite early)
-STEER_BANDWIDTH = 200.0  # rad/s, natural frequency of the critically damped steering servo
-STEER_RATE_MARGIN = 0.05  # per-wheel servo rate limit above the inner wheel's largest need
-FRICTION = 1.0  # tyre-road sliding friction coefficient
-
-trimesh = Deferred("trimesh")  # only the car's meshes need it
-
-
-
-@dataclass(frozen=True)
-class CarGeometry:
-    """Derived sizes of the car model (m, kg)."""
-
-    vehicle: Vehicle
-
-    @property
-    def scale(self) -> float:
-        return self.vehicle.wheel_radius / 0.31
-
-    @property
-    def body_bottom(self) -> float:
-        return GROUND_CLEARANCE * self.scale - self.vehicle.wheel_radius
-
-    @property
-    def body_top(self) -> float:
-        return BODY_HEIGHT * self.scale - self.vehicle.wheel_radius
-
-    @property
-    def wheel_mass(self) -> float:
-        return WHEEL_MASS_SHARE * self.vehicle.mass
-
-    @property
-    def knuckle_mass(self) -> float:
-        return KNUCKLE_MASS_SHARE * self.vehicle.mass
-
-    @property
-    def chassis_mass(self) -> float:
-        return self.vehicle.mass - 4 * self.wheel_mass - 2 * self.knuckle_mass
-
-
-def _box_inertia(m: float, lx: float, ly: float, lz: float) -> tuple[float, float, float]:
-    return (m * (ly**2 + lz**2) / 12, m * (lx**2 + lz**2) / 12, m * (lx**2 + ly**2) / 12)
-
-
-def _pose_attrs(pose: tuple[float, float, float], z: float) -> str:
-    x, y, yaw = pose
-    return (f'pos="{_f(x, y, z)}" quat="{_f(math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))}"')
-
-
-def _key_qpos(pose: tuple[float, float, float], z: float) -> str:
-    """A keyframe's qpos: the free joint at ``pose`` (rear axle, wheel-centre height), the
-    steering and wheel hinges at 0 (``N_HINGES`` of them)."""
-    x, y, yaw = pose
-    return _f(x, y, z, math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2), *([0.0] * N_HINGES))
-
-
-N_HINGES = 6  # two steering joints, four wheel spins: qpos of the car beyond its free joint
-
-
-def car_xml(vehicle: Vehicle, mesh_file: str = "assets/body.obj",
-            cabin_file: str = "assets/cabin.obj",
-            pose: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> str:
-    """The car as an MJCF fragment (``<mujoco model="car">`` with its own defaults), its rear
-    axle at ``pose`` (x m, y m, yaw rad): where it spawns when the scene is opened."""
-    v, g = vehicle, CarGeometry(vehicle)
-    r, w, wb = v.wheel_radius, v.wheel_width, v.wheelbase
-    half_t = v.track_width / 2
-    length = v.length
-    sections = "\n".join(
-        f'      <geom name="{n}" class="body_collision" '
-        f'pos="{_f((a + b) / 2, 0.0, (c - r + g.body_top) / 2)}" '
-        f'size="{_f((b - a) / 2, v.width / 2, (g.body_top - c + r) / 2)}"/>'
-        for n, a, b, c in (("rear_collision", -v.rear_overhang, 0.0,
-                            v.rear_overhang_clearance_m),
-                           ("body_collision", 0.0, wb, v.body_clearance_m),
-                           ("front_collision", wb, wb + v.front_overhang,
-                            v.front_overhang_clearance_m)))
-    mc = g.chassis_mass
-    ixx, iyy, izz = _box_inertia(mc, length, v.width, BODY_HEIGHT * g.scale)
-    mw = g.wheel_mass
-    iw_axle = 0.5 * mw * r * r
-    iw_other = mw * (3 * r * r + w * w) / 12
-    knuckle_i = g.knuckle_mass * (0.1 * g.scale) ** 2  # kg m^2, a 0.1 m radius of gyration
-    armature = 0.5 * knuckle_i
-    steer_inertia = knuckle_i + armature + iw_other  # about the kingpin, kg m^2
-    # critically damped at STEER_BANDWIDTH: a ramp lags by kv / kp = 2 / bandwidth seconds
-    kp = steer_inertia * STEER_BANDWIDTH**2
-    kv = 2.0 * steer_inertia * STEER_BANDWIDTH
-    rate = (1.0 + STEER_RATE_MARGIN) * steer_rate_headroom(v) * v.max_steer_rate
-    steer_range = ackermann(v.max_steer, wb, v.track_width)[0] + 0.05
-    drive_gear = v.mass * DRIVE_ACCEL * r  # N m total at ctrl = 1
-    brake_gain = v.mass * BRAKE_DECEL * r * r / (4 * BRAKE_SPEED)  # N m s / rad per wheel
-    com_x = 0.55 * wb
-    com_z = COM_HEIGHT * g.scale - r
-
-    def wheel(name: str, pos: tuple[float, float, float]) -> str:
-        return (f'<body name="wheel_{name}" pos="{_f(*pos)}">\n'
-                f'  <inertial pos="0 0 0" mass="{mw:.6g}" '
-                f'diaginertia="{_f(iw_other, iw_axle, iw_other)}"/>\n'
-                f'  <joint name="wheel_{name}" class="wheel"/>\n'
-                f'  <geom name="tyre_{name}" class="tyre"/>\n'
-                f'  <geom name="rim_{name}" class="rim"/>\n'
-                f'</body>')
-
-    def knuckle(side: str, y: float, wname: str) -> str:
-        inner = wheel(wname, (0.0, 0.0, 0.0)).replace("\n", "\n  ")
-        return (f'<body name="knuckle_{side}" pos="{_f(wb, y, 0.0)}">\n'
-                f'  <inertial pos="0 0 0" mass="{g.knuckle_mass:.6g}" '
-                f'diaginertia="{_f(knuckle_i, knuckle_i, knuckle_i)}"/>\n'
-                f'  <joint name="steer_{side}" class="steer"/>\n'
-                f'  {inner}\n'
-                f'</body>')
-
-    def indent(text: str, n: int) -> str:
-        return "\n".join(" " * n + line for line in text.splitlines())
-
-    bodies = "\n".join([
-        indent(wheel("rl", (0.0, half_t, 0.0)), 6),
-        indent(wheel("rr", (0.0, -half_t, 0.0)), 6),
-        indent(knuckle("left", half_t, "fl"), 6),
-        indent(knuckle("right", -half_t, "fr"), 6),
-    ])
-    excludes = "\n".join(
-        f'    <exclude name="exclude_chassis_{b}" body1="chassis" body2="{b}"/>'
-        for b in ("wheel_rl", "wheel_rr", "knuckle_left", "knuckle_right", "wheel_fl",
-                  "wheel_fr"))
-    brakes = "\n".join(
-        f'    <general name="brake_{n}" class="brake" joint="wheel_{n}"/>'
-        for n in ("fl", "fr", "rl", "rr"))
-    return f'''<mujoco model="car">
-  <!-- Generated by models.mjcf from the scenario's Vehicle; see models/README.md. -->
-  <compiler angle="radian" meshdir="."/>
-
-  <asset>
-    <mesh name="body" file="{mesh_file}"/>
-    <mesh name="cabin" file="{cabin_file}"/>
-    <material name="paint" rgba="0.75 0.1 0.1 1" specular="0.6" shininess="0.6"/>
-    <material name="glass" rgba="0.15 0.2 0.25 0.9" specular="0.9" shininess="0.9"/>
-    <material name="rubber" rgba="0.08 0.08 0.08 1"/>
-    <material name="alloy" rgba="0.7 0.7 0.72 1" specular="0.8"/>
-  </asset>
-
-  <default>
-    <default class="car">
-      <geom contype="0" conaffinity="0"/>
-      <default class="body_collision">
-        <geom type="box" contype="2" conaffinity="0" group="3" rgba="0.8 0.2 0.2 0.3"/>
-      </default>
-      <default class="visual">
-        <geom type="mesh" contype="0" conaffinity="0" group="2"/>
-      </default>
-      <default class="wheel">
-        <joint type="hinge" axis="0 1 0" damping="0.5" armature="0.05"/>
-      </default>
-      <default class="tyre">
-        <geom type="ellipsoid" size="{_f(r, w / 2, r)}" contype="1" conaffinity="3" condim="3"
-          friction="{FRICTION} 0.005 0.0001" material="rubber" mass="0"/>
-      </default>
-      <default class="rim">
-        <geom type="cylinder" size="{_f(0.6 * r, w / 2 + 0.002)}" euler="1.5708 0 0"
-          contype="0" conaffinity="0" group="2" material="alloy" mass="0"/>
-      </default>
-      <default class="steer">
-        <joint type="hinge" axis="0 0 1" range="{_f(-steer_range, steer_range)}" limited="true"
-          armature="{armature:.6g}"/>
-      </default>
-      <default class="steer_servo">
-        <general dyntype="integrator" gaintype="fixed" gainprm="{kp:.6g}" biastype="affine"
-          biasprm="{_f(0.0, -kp, -kv)}" ctrlrange="{_f(-rate, rate)}" actlimited="true"
-          actrange="{_f(-steer_range, steer_range)}"/>
-      </default>
-      <default class="brake">
-        <general gaintype="affine" gainprm="{_f(0.0, 0.0, -brake_gain)}" ctrlrange="0 1"/>
-      </default>
-    </default>
-  </default>
-
-  <worldbody>
-    <body name="chassis" childclass="car" {_pose_attrs(pose, r)}>
-      <freejoint name="root"/>
-      <inertial pos="{_f(com_x, 0.0, com_z)}" mass="{mc:.6g}"
-        diaginertia="{_f(ixx, iyy, izz)}"/>
-      <site name="rear_axle" pos="0 0 0" size="0.05" rgba="1 1 0 1"/>
-{sections}
-      <geom name="body_visual" class="visual" mesh="body" material="paint"/>
-      <geom name="cabin_visual" class="visual" mesh="cabin" material="glass"/>
-      <camera name="chase" mode="targetbody" target="chassis"
-        pos="{_f(wb + 6.0 * g.scale, 3.5 * g.scale, 3.5 * g.scale)}"/>
-{bodies}
-    </body>
-  </worldbody>
-
-  <contact>
-{excludes}
-  </contact>
-
-  <tendon>
-    <fixed name="rear_differential">
-      <joint joint="wheel_rl" coef="0.5"/>
-      <joint joint="wheel_rr" coef="0.5"/>
-    </fixed>
-  </tendon>
-
-  <actuator>
-    <general name="steer_left" class="steer_servo" joint="steer_left"/>
-    <general name="steer_right" class="steer_servo" joint="steer_right"/>
-    <motor name="drive" tendon="rear_differential" gear="{drive_gear:.6g}" ctrlrange="-1 1"/>
-{brakes}
-  </actuator>
-
-  <sensor>
-    <framepos name="rear_axle_pos" objtype="site" objname="rear_axle"/>
-    <velocimeter name="rear_axle_vel" site="rear_axle"/>
-    <jointpos name="steer_left_pos" joint="steer_left"/>
-    <jointpos name="steer_right_pos" joint="steer_right"/>
-  </sensor>
-</mujoco>
-'''
+from models.scenario import Box, Scenario
 
 
 def _obstacle(box: Box, height: float, material: str) -> str:
@@ -396,8 +158,8 @@ def _keys(scenario: Scenario) -> str:
     r = scenario.vehicle.wheel_radius
     return f'''
   <keyframe>
-    <key name="start" qpos="{_key_qpos(start_pose(scenario), r)}"/>
-    <key name="goal" qpos="{_key_qpos(goal_pose(scenario), r)}"/>
+    <key name="start" qpos="{key_qpos(start_pose(scenario), r)}"/>
+    <key name="goal" qpos="{key_qpos(goal_pose(scenario), r)}"/>
   </keyframe>
 </mujoco>
 '''
@@ -425,34 +187,6 @@ def _scene_layout_xml(scenario: Scenario, car_file: str) -> str:
     <camera name="top" pos="{_f(cx, cy, 1.3 * view)}" xyaxes="1 0 0 0 1 0"/>
   </worldbody>
 ''' + _keys(scenario))
-
-
-# --------------------------------------------------------------------------- meshes
-
-def body_meshes(vehicle: Vehicle):
-    """(lower body, cabin) as trimesh meshes in the chassis frame."""
-    v, g = vehicle, CarGeometry(vehicle)
-    front, rear = v.wheelbase + v.front_overhang, -v.rear_overhang
-    hw = v.width / 2
-    z0, z1 = g.body_bottom + 0.02 * g.scale, g.body_bottom + 0.62 * g.scale
-    chamfer = 0.12 * g.scale
-    pts = []
-    for x in (rear, front):
-        inset = chamfer if x == front else 0.5 * chamfer
-        xi = x - inset if x == front else x + inset
-        for y in (-hw, hw):
-            pts += [(x, y * 0.96, z0 + chamfer), (xi, y, z0), (x, y * 0.96, z1 - chamfer),
-                    (xi, y * 0.98, z1)]
-    lower = trimesh.convex.convex_hull(np.array(pts))
-    c0, c1 = rear + 0.30 * v.length, rear + 0.72 * v.length
-    top = g.body_top
-    cab = []
-    for y in (-hw * 0.9, hw * 0.9):
-        cab += [(c0, y, z1), (c1, y, z1)]
-    for y in (-hw * 0.78, hw * 0.78):
-        cab += [(c0 + 0.12 * v.length, y, top), (c1 - 0.18 * v.length, y, top)]
-    cabin = trimesh.convex.convex_hull(np.array(cab))
-    return lower, cabin
 
 
 def write_model(scenario: Scenario, folder: str | Path) -> Path:

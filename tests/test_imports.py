@@ -35,7 +35,7 @@ DEFERRED = {
     ("experiments.campaign.rare_events", "openturns"): "0.3 s; only cross-entropy needs it",
     ("experiments.campaign.falsify", "cma"): "0.2 s; only falsification needs it",
     ("experiments.campaign.rare_sweep", "scipy.stats"): "0.5 s at every command's start",
-    ("models.mjcf", "trimesh"): "0.1 s; only the car's meshes need it",
+    ("models.mjcf_car", "trimesh"): "0.1 s; only the car's meshes need it",
     ("models.mjcf_obstacles", "trimesh"): "as above: only the obstacles' meshes",
     ("models.scene", "shapely"): "0.1 s; only a scene with polygons needs it",
 }
@@ -169,7 +169,7 @@ def test_every_module_is_at_most_400_lines(module):
 
 # functions over 80 lines, and why each reads better whole
 LONG_FUNCTIONS = {
-    "models.mjcf.car_xml": "one MJCF template: the car's bodies, joints and actuators in order",
+    "models.mjcf_car.car_xml": "one MJCF template: the car's bodies, joints and actuators in order",
     "models.mjcf.scene_xml": "one MJCF template: the scene's world, lights and obstacles",
     "planner.search.search": "the Hybrid A* loop: open list, expansion and the analytic shot "
     "share the loop's state",
