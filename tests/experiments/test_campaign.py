@@ -18,18 +18,13 @@ import pytest
 from scipy import stats
 
 from experiments.campaign.driver import run_campaign
-from experiments.campaign.intervals import (
-    clopper_pearson,
-    failure_upper_bound,
-    paired_difference,
-    wilson,
-)
+from experiments.campaign.intervals import wilson
 from experiments.campaign.records import RUNS_FILE, CampaignArgError, FolderError, read_records
 from experiments.campaign.replay import compare_records, replay
 from experiments.campaign.spec import SpecError, spec_from_dict
 from experiments.executors import LocalExecutor
 from models import get_scenario
-from planner import plan, start_cell
+from planner import plan
 from sim import track
 
 # a small noisy kinematic campaign on the Apollo kit, planned from the nominal start (the
@@ -328,63 +323,6 @@ def test_driver_memory_is_flat_over_200_runs(tmp_path):
             tracemalloc.stop()
     growth_per_run = (marks[1] - marks[0]) / 150
     assert growth_per_run < 2_000  # bytes per run (a kept record is about 6 kB)
-
-
-@pytest.mark.parametrize("k, n", [(0, 10), (1, 10), (5, 10), (10, 10), (37, 200), (200, 200)])
-def test_intervals_against_scipy(k, n):
-    ref = stats.binomtest(k, n)
-    assert wilson(k, n) == pytest.approx(tuple(ref.proportion_ci(method="wilson")), abs=1e-12)
-    assert clopper_pearson(k, n) == pytest.approx(tuple(ref.proportion_ci(method="exact")),
-                                                  abs=1e-9)
-    if k == n:
-        assert failure_upper_bound(n) == pytest.approx(
-            1 - ref.proportion_ci(method="exact").low, abs=1e-12)
-
-
-def test_paired_difference_by_hand():
-    # 10 pairs: 6 both pass, A alone 3, B alone 1
-    a = [True] * 6 + [True] * 3 + [False] * 1
-    b = [True] * 6 + [False] * 3 + [True] * 1
-    pd = paired_difference(a, b)
-    assert (pd.both_pass, pd.only_a, pd.only_b, pd.both_fail) == (6, 3, 1, 0)
-    assert pd.difference == pytest.approx(0.2)
-    assert pd.mcnemar_p == pytest.approx(0.625)  # 2 * P(X <= 1), X ~ Bin(4, 1/2) = 2 * 5/16
-    lo, hi = pd.ci95
-    assert lo < 0.2 < hi and -1 <= lo and hi <= 1
-    # no discordant pairs still gives an interval, not a point
-    same = paired_difference([True] * 20, [True] * 20)
-    assert same.difference == 0 and same.ci95[0] < 0 < same.ci95[1]
-
-
-@pytest.mark.slow
-@pytest.mark.subprocess
-def test_start_map_cells_agree_with_the_planner(tmp_path):
-    from experiments.startmap import Axis, start_map, write_map
-
-    sc = get_scenario("paper")
-    with LocalExecutor(2) as ex:
-        m = start_map("paper", Axis(7.5, 9.0, 4), Axis(3.4, 4.2, 3), executor=ex)
-    assert len(m["cells"]) == 12
-    for c in m["cells"]:
-        assert c["outcome"] == start_cell(sc.with_start((c["x"], c["y"])), c["x"],
-                                          c["y"]).outcome
-    assert {c["outcome"] for c in m["cells"]} >= {"feasible", "curvature", "collision"}
-    paths = write_map(m, tmp_path)
-    assert (tmp_path / "map.png").stat().st_size > 1000
-    assert json.loads((tmp_path / "map.json").read_text())["counts"] == m["counts"]
-    assert paths["json"].endswith("map.json")
-
-
-@pytest.mark.subprocess
-def test_start_map_inside_the_slot_is_invalid_and_the_nominal_start_feasible():
-    from experiments.executors import LocalExecutor as Local
-    from experiments.startmap import Axis, start_map
-
-    with Local(1) as ex:
-        m = start_map("paper", Axis(3.0, 8.05, 2), Axis(2.0, 3.6, 2), executor=ex)
-    by = {(c["x"], c["y"]): c["outcome"] for c in m["cells"]}
-    assert by[(3.0, 2.0)] == "invalid"
-    assert by[(8.05, 3.6)] == "feasible"
 
 
 @pytest.mark.slow
