@@ -12,7 +12,6 @@ import fcntl
 import functools
 import hashlib
 import itertools
-import json
 import math
 import os
 import time
@@ -33,6 +32,7 @@ from experiments.campaign.records import (
     FolderError,
     RunRecord,
     Task,
+    read_json,
     read_records,
     refuse_links,
     rewrite_records,
@@ -139,18 +139,12 @@ def prepare_folder(spec: CampaignSpec, out: Path, *, force: bool = False
     spec_path, runs_path, inputs_path = out / SPEC_FILE, out / RUNS_FILE, out / INPUTS_FILE
     why = None
     if spec_path.exists():
-        try:
-            old = json.loads(spec_path.read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError, UnicodeDecodeError):
-            old = None
+        old = read_json(spec_path)
         if old != stored:
             why = f"holds a different campaign (its {_spec_diff(old or {}, stored) or 'spec'} " \
                   "differs)"
         elif inputs_path.exists():
-            try:
-                before = json.loads(inputs_path.read_text(encoding="utf-8"))
-            except (OSError, json.JSONDecodeError, UnicodeDecodeError):
-                before = {}
+            before = read_json(inputs_path, {})
             changed = [f for f in prints if before.get(f) != prints[f]]
             if changed:
                 why = f"holds runs made with another version of {changed[0]} (it changed since)"

@@ -20,7 +20,6 @@ estimate comes out the same as an uninterrupted run's.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from experiments.campaign.driver import folder_lock
@@ -30,6 +29,7 @@ from experiments.campaign.records import (
     SPEC_FILE,
     Appender,
     FolderError,
+    read_json,
     refuse_links,
     rewrite_records,
     scan_records,
@@ -51,11 +51,7 @@ def prepare(out: Path, spec: CampaignSpec, settings: dict, *, force: bool = Fals
     for path, want, what in ((spec_path, spec.to_dict(), "campaign spec"),
                              (set_path, settings, "estimator settings")):
         if path.exists():
-            try:
-                old = json.loads(path.read_text(encoding="utf-8"))
-            except (OSError, json.JSONDecodeError, UnicodeDecodeError):
-                old = None
-            if old != want:
+            if read_json(path) != want:
                 why = why or f"holds an estimate with another {what}"
         elif runs_path.exists() and runs_path.stat().st_size:
             why = why or f"holds runs but no {path.name}"

@@ -178,3 +178,12 @@ class Appender:
     def close(self) -> None:
         os.fsync(self.fd)
         os.close(self.fd)
+
+
+def read_json(path: Path, default: Any = None) -> Any:
+    """The JSON in ``path``, or ``default`` where it cannot be read or parsed (a folder's
+    stored spec or settings, compared with what a run would write)."""
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError):
+        return default
