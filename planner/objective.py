@@ -17,6 +17,7 @@ from planner.curves import Hybrid, Quintic, Sigmoid, curvature
 W2 = 2.0  # Eq. (16) weight of the end curvatures
 W3 = 13.0  # Eq. (16) weight of the maximum curvature
 N_GRID = 2001  # x samples on which J1 is evaluated
+N_BANDS = 8  # bands of w1 in [0, 1] over which J1 prunes the grid (a power of 2: exact w1 * N)
 
 
 @dataclass(frozen=True)
@@ -32,7 +33,8 @@ class J1Objective:
     """J1(w1) = w2 (|k_start| + |k_goal|) + w3 k_max on a fixed x grid.
 
     f and g do not depend on w1, so their first and second derivatives are computed once;
-    each evaluation is two axpy's and one curvature pass over the grid.
+    each evaluation is two axpy's and one curvature pass over the grid points that can hold
+    the maximum for that w1 (:meth:`_band`).
     """
 
     def __init__(self, f: Quintic, g: Sigmoid, x_start: float, x_goal: float,
@@ -43,26 +45,61 @@ class J1Objective:
         _, self.g1, self.g2 = g.derivs(self.x)
         self.d1 = self.f1 - self.g1
         self.d2 = self.f2 - self.g2
-        self._buf = tuple(np.empty(n) for _ in range(3))
+        self._full = (self.g1, self.d1, self.g2, self.d2, *(np.empty(n) for _ in range(3)))
+        self._bands: dict[int, tuple[np.ndarray, ...]] = {}
 
     def kappa(self, w1: float) -> np.ndarray:
         return curvature(self.g1 + w1 * self.d1, self.g2 + w1 * self.d2)
 
     def __call__(self, w1: float) -> float:
-        # kappa(w1) in place in buffers kept on the objective (the annealing calls it some
-        # 2,500 times a plan): the same operations as curvature(), so the same numbers
-        a, t, k = self._buf
-        np.multiply(self.d1, w1, out=a)
-        a += self.g1  # h' = g' + w1 (f' - g')
+        # the annealing calls it some 2,500 times a plan: on the grid points that can hold the
+        # maximum for a w1 in this band (``_band``), which gives the full grid's J1 to the bit
+        if 0.0 <= w1 <= 1.0:
+            j = min(int(w1 * N_BANDS), N_BANDS - 1)
+            band = self._bands.get(j)
+            if band is None:
+                band = self._bands[j] = self._band(j)
+        else:
+            band = self._full
+        g1, d1, g2, d2, a, t, k = band
+        # the same operations as curvature(), element by element, so the same numbers
+        np.multiply(d1, w1, out=a)
+        a += g1  # h' = g' + w1 (f' - g')
         np.multiply(a, a, out=t)
         t += 1.0
         np.sqrt(t, out=a)
         t *= a  # (1 + h'^2)^(3/2)
-        np.multiply(self.d2, w1, out=k)
-        k += self.g2
+        np.multiply(d2, w1, out=k)
+        k += g2
         k /= t
         np.abs(k, out=k)
         return W2 * (k[0] + k[-1]) + W3 * k.max()
+
+    def _band(self, j: int) -> tuple[np.ndarray, ...]:
+        """The grid points whose |kappa| can be the largest for some w1 in band ``j``
+        ([j, j + 1] / N_BANDS), with the two ends (J1 reads them), and buffers for them.
+
+        Over the band, h'' = g'' + w1 (f'' - g'') and h' are linear in w1, so each point's
+        |kappa| = |h''| / (1 + h'^2)^(3/2) lies between a lower bound (the smaller |h''| at
+        the band's ends, or 0 where h'' changes sign, over the larger denominator) and an upper
+        one (the larger |h''| over the smaller denominator). The largest lower bound is at
+        most max |kappa| for every w1 of the band, so a point whose upper bound is below it
+        (less a relative 1e-6 for rounding) never holds the maximum."""
+        a, b = j / N_BANDS, (j + 1) / N_BANDS
+        na, nb = self.g2 + a * self.d2, self.g2 + b * self.d2
+        ha, hb = self.g1 + a * self.d1, self.g1 + b * self.d1
+        num_lo = np.where(na * nb <= 0.0, 0.0, np.minimum(np.abs(na), np.abs(nb)))
+        num_hi = np.maximum(np.abs(na), np.abs(nb))
+        h_lo = np.where(ha * hb <= 0.0, 0.0, np.minimum(np.abs(ha), np.abs(hb)))
+        h_hi = np.maximum(np.abs(ha), np.abs(hb))
+        lower = num_lo / (1.0 + h_hi * h_hi) ** 1.5
+        upper = num_hi / (1.0 + h_lo * h_lo) ** 1.5
+        keep = upper >= lower.max() * (1.0 - 1e-6)
+        keep[0] = keep[-1] = True
+        idx = np.flatnonzero(keep)
+        m = idx.size
+        return (self.g1[idx], self.d1[idx], self.g2[idx], self.d2[idx],
+                *(np.empty(m) for _ in range(3)))
 
     def exact(self, w1: float) -> float:
         """J1 with k_max refined off the grid by a bounded scalar maximisation."""

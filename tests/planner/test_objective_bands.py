@@ -1,0 +1,36 @@
+"""J1 on the pruned grid (``J1Objective._band``) against J1 on the whole grid, written out from
+Eq. (16) here: the same number to the bit, for any w1, on curves of every scenario family."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from models import get_scenario
+from planner.curves import Quintic, Sigmoid, curvature
+from planner.objective import N_BANDS, J1Objective
+
+W2, W3 = 2.0, 13.0  # Eq. (16)'s weights, from the paper
+
+
+def _full_j1(obj: J1Objective, w1: float) -> float:
+    k = np.abs(curvature(obj.g1 + w1 * obj.d1, obj.g2 + w1 * obj.d2))
+    return W2 * (k[0] + k[-1]) + W3 * k.max()
+
+
+@pytest.mark.parametrize("name, shift", [("paper", 0.0), ("paper", 1.5), ("apollo-kit", 0.0),
+                                         ("apollo-kit", 0.6), ("paper", -0.4)])
+def test_pruned_j1_is_the_full_grids_to_the_bit(name, shift):
+    sc = get_scenario(name)
+    start = (sc.start[0] + shift, sc.start[1])
+    obj = J1Objective(Quintic.fit(start, sc.goal), Sigmoid.fit(start, sc.goal), start[0],
+                      sc.goal[0])
+    rng = np.random.default_rng(7)
+    edges = np.arange(N_BANDS + 1) / N_BANDS  # band edges, and points just either side
+    ws = np.concatenate([rng.random(3000), edges, np.clip(edges + 1e-12, 0, 1),
+                         np.clip(edges - 1e-12, 0, 1), [-0.2, 1.3]])
+    got = np.array([obj(w) for w in ws])
+    want = np.array([_full_j1(obj, w) for w in ws])
+    assert np.array_equal(got, want), f"{np.sum(got != want)} of {ws.size} differ"
+    # and it prunes: fewer points than the grid in every band the scan visited
+    assert all(b[0].size < obj.x.size for b in obj._bands.values())
