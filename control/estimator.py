@@ -66,6 +66,17 @@ class EstimatorNoise:
                               self.wander_tau_s)
 
 
+def _inv3(m: list[list[float]]) -> list[list[float]]:
+    """The inverse of a 3 x 3 matrix (nested lists) by its cofactors: for the filter's small,
+    well-conditioned innovation and pose covariances, without a LAPACK call's overhead."""
+    (a, b, c), (d, e, f), (g, h, i) = m
+    co = ((e * i - f * h, c * h - b * i, b * f - c * e),
+          (f * g - d * i, a * i - c * g, c * d - a * f),
+          (d * h - e * g, b * g - a * h, a * e - b * d))
+    det = a * co[0][0] + b * co[1][0] + c * co[2][0]
+    return [[v / det for v in row] for row in co]
+
+
 def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
@@ -97,6 +108,9 @@ class BicycleEKF:
         q[3] = q[4] = n.bias_walk_m_per_sqrt_s**2 * dt
         q[5] = q[6] = (1.0 - self._phi**2) * n.wander_sigma_m**2
         self._Q = np.diag(q)
+        self._I = np.eye(N_STATE)
+        self._F = np.eye(N_STATE)  # the prediction's Jacobian, refilled at each step
+        self._F[5, 5] = self._F[6, 6] = self._phi
         x0 = np.zeros(N_STATE)
         x0[:3] = initial
         # the first fix holds the pose up to its white noise and the wander (the bias starts
@@ -129,31 +143,37 @@ class BicycleEKF:
         xn[2] += d * k
         xn[5] *= self._phi
         xn[6] *= self._phi
-        # input Jacobian columns: d (x, y, yaw) / d d and / d k
-        g1 = np.array([c - 0.5 * d * k * s, s + 0.5 * d * k * c, k])
-        g2 = np.array([-0.5 * d * d * s, 0.5 * d * d * c, d])
-        F = np.eye(N_STATE)
+        # input Jacobian columns: d (x, y, yaw) / d d (g1) and / d k (g2)
+        g1 = (c - 0.5 * d * k * s, s + 0.5 * d * k * c, k)
+        g2 = (-0.5 * d * d * s, 0.5 * d * d * c, d)
+        F = self._F  # the identity but for these entries (and phi at the wander's)
         F[0, 2], F[1, 2] = -d * s, d * c
-        F[5, 5] = F[6, 6] = self._phi
-        F[:3, BD] = g2 * dk_dd
+        F[0, BD], F[1, BD], F[2, BD] = g2[0] * dk_dd, g2[1] * dk_dd, g2[2] * dk_dd
         sd = math.hypot(n.speed_sigma_m_s, n.speed_scale_sigma * abs(v)) * dt  # sigma of d, m
         sk = n.steer_sigma_rad * dk_dd  # sigma of k, 1/m
-        Pn = F @ P @ F.T + self._Q
-        Pn[:3, :3] += (sd * sd) * np.outer(g1, g1) + (sk * sk) * np.outer(g2, g2)
+        Pn = F @ P @ F.T
+        Pn += self._Q
+        a, b = sd * sd, sk * sk  # the inputs' noise through their Jacobian columns
+        Pn[:3, :3] += [[a * g1[i] * g1[j] + b * g2[i] * g2[j] for j in range(3)]
+                       for i in range(3)]
         return xn, Pn
 
     def _update(self, x: np.ndarray, P: np.ndarray, z: tuple[float, float, float]
                 ) -> tuple[np.ndarray, np.ndarray]:
         HP = H @ P
-        S = HP @ H.T + self._R
-        K = np.linalg.solve(S, HP).T
+        S = HP @ H.T
+        S += self._R
+        K = (_inv3(S.tolist()) @ HP).T  # S is 3 x 3, symmetric positive definite
         y = np.array([z[0] - x[0] - x[3] - x[5], z[1] - x[1] - x[4] - x[6],
                       _wrap(z[2] - x[2])])
         xn = x + K @ y
         # Joseph form: stays symmetric positive semi-definite
-        A = np.eye(N_STATE) - K @ H
-        Pn = A @ P @ A.T + K @ self._R @ K.T
-        return xn, 0.5 * (Pn + Pn.T)
+        A = self._I - K @ H
+        Pn = A @ P @ A.T
+        Pn += K @ self._R @ K.T
+        Pn += Pn.T
+        Pn *= 0.5
+        return xn, Pn
 
     def step(self, v: float, delta: float, fixes: list[tuple[int, float, float, float]]
              ) -> None:
@@ -202,8 +222,10 @@ class BicycleEKF:
     def nees(self, x: float, y: float, yaw: float) -> float:
         """The normalised estimation error squared of the pose (x, y, yaw) against the true
         one: chi-square with 3 degrees of freedom for a consistent filter."""
-        e = np.array([x - self._x[0], y - self._x[1], _wrap(yaw - self._x[2])])
-        return float(e @ np.linalg.solve(self._P[:3, :3], e))
+        x0, y0, yaw0 = self._x[:3].tolist()
+        e = (x - x0, y - y0, _wrap(yaw - yaw0))
+        inv = _inv3(self._P[:3, :3].tolist())
+        return float(sum(e[i] * inv[i][j] * e[j] for i in range(3) for j in range(3)))
 
     @property
     def x(self) -> np.ndarray:
