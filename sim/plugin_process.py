@@ -19,7 +19,10 @@ import contextlib
 import ctypes
 import multiprocessing
 import os
+import pickle
+import select
 import signal
+import struct
 import sys
 import traceback
 from collections.abc import Callable
@@ -29,6 +32,7 @@ from control.base import Command, Observation
 
 HANG_S = 30.0  # a step (or build, reset, advance) that takes longer without a budget, s
 PR_SET_PDEATHSIG = 1  # Linux prctl option: a signal for the child when its parent dies
+_LEN = struct.Struct("<I")  # a message's length, ahead of its pickle
 
 
 class RemoteFault(Exception):
@@ -48,13 +52,65 @@ def die_with_parent() -> None:
         ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
 
 
-def _serve(conn, build: Callable[[], Any]) -> None:
+class _Channel:
+    """One end of a pair of pipes carrying length-framed pickles, one message at a time each
+    way (the calls are strictly request and reply). Lighter than ``multiprocessing``'s
+    Connection, whose framing and waiting cost more than the round trip itself (60 against
+    17 us here): a message goes out in one ``write`` and mostly comes in with one ``read``."""
+
+    def __init__(self, read_fd: int, write_fd: int) -> None:
+        self.read_fd, self.write_fd = read_fd, write_fd
+        self._poller = select.poll()
+        self._poller.register(read_fd, select.POLLIN)
+
+    def send(self, obj: Any) -> None:
+        data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+        view = memoryview(_LEN.pack(len(data)) + data)
+        while view:
+            view = view[os.write(self.write_fd, view):]
+
+    def wait(self, budget_s: float) -> bool:
+        """Whether a message (or the peer's end) is there within ``budget_s`` s."""
+        return bool(self._poller.poll(max(budget_s, 0.0) * 1e3))
+
+    def recv(self) -> Any:
+        """The next message; EOFError when the peer has closed its end."""
+        buf = os.read(self.read_fd, 65536)
+        if len(buf) < _LEN.size:
+            buf += self._exactly(_LEN.size - len(buf))
+        (n,) = _LEN.unpack_from(buf)
+        body = buf[_LEN.size:]
+        if len(body) < n:
+            body += self._exactly(n - len(body))
+        return pickle.loads(body)
+
+    def _exactly(self, n: int) -> bytes:
+        parts = []
+        while n > 0:
+            chunk = os.read(self.read_fd, n)
+            if not chunk:
+                raise EOFError("the other end closed the pipe")
+            parts.append(chunk)
+            n -= len(chunk)
+        return b"".join(parts)
+
+    def close(self) -> None:
+        for fd in (self.read_fd, self.write_fd):
+            with contextlib.suppress(OSError):
+                os.close(fd)
+
+
+def _serve(fds: tuple[int, int, int, int], build: Callable[[], Any]) -> None:
     """The child: build the tracker, then answer the parent's calls until it closes."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is for the parent, which ends us
     die_with_parent()
     with contextlib.suppress(OSError):
         os.dup2(2, 1)  # the plugin's prints (and its libraries') go to stderr
     sys.stdout = sys.stderr
+    req_r, req_w, rep_r, rep_w = fds
+    os.close(req_w)
+    os.close(rep_r)
+    conn = _Channel(req_r, rep_w)
     tracker = None
     while True:
         try:
@@ -95,17 +151,23 @@ class PluginProcess:
     def __init__(self, build: Callable[[], Any], budget_s: float | None = None) -> None:
         self.budget_s = HANG_S if budget_s is None else budget_s
         ctx = multiprocessing.get_context("fork")
-        self._conn, child = ctx.Pipe()
-        self._proc = ctx.Process(target=_serve, args=(child, build), daemon=True)
-        self._proc.start()
-        child.close()
+        req_r, req_w = os.pipe()
+        rep_r, rep_w = os.pipe()
+        self._proc = ctx.Process(target=_serve, args=((req_r, req_w, rep_r, rep_w), build),
+                                 daemon=True)
+        try:
+            self._proc.start()
+        finally:
+            os.close(req_r)
+            os.close(rep_w)
+        self._conn = _Channel(rep_r, req_w)
         self._call("build", None, HANG_S if budget_s is None else max(budget_s, HANG_S))
 
     def _call(self, call: str, arg: Any, budget_s: float | None = None) -> Any:
         budget = self.budget_s if budget_s is None else budget_s
         try:
             self._conn.send((call, arg))
-            ready = self._conn.poll(budget)
+            ready = self._conn.wait(budget)
             reply = self._conn.recv() if ready else None
         except (EOFError, OSError, BrokenPipeError):
             reply, ready = None, True
