@@ -7,6 +7,7 @@ Algorithm", section 3, Eq. (16): J1 = w2 (|k_start| + |k_goal|) + w3 k_max.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,12 +30,46 @@ class CurveStats:
     kappa_max: float
 
 
+def _j1_points(rows: np.ndarray, w1: float, w2: float, w3: float) -> float:
+    """J1 over the grid points whose (g', f' - g', g'', f'' - g'') are the columns of ``rows``
+    (the first and last the curve's ends): the operations of :func:`planner.curves.curvature`
+    on h = w1 f + (1 - w1) g, point by point, in the same order, so the same numbers."""
+    n = rows.shape[1]
+    k_max, k_first, k_last = 0.0, 0.0, 0.0
+    for i in range(n):
+        h1 = rows[1, i] * w1
+        h1 += rows[0, i]  # h' = g' + w1 (f' - g')
+        t = h1 * h1
+        t += 1.0
+        t *= np.sqrt(t)  # (1 + h'^2)^(3/2)
+        h2 = rows[3, i] * w1
+        h2 += rows[2, i]
+        k = abs(h2 / t)
+        if i == 0:
+            k_first = k
+        if i == n - 1:
+            k_last = k
+        if k > k_max:
+            k_max = k
+    return w2 * (k_first + k_last) + w3 * k_max
+
+
+@functools.cache
+def _kernel():
+    """:func:`_j1_points` compiled by numba (on first use, and cached on disk): the annealing's
+    2,500 evaluations a plan cost 2 us each instead of numpy's 9 us of call overhead on a few
+    hundred points (scipy and numpy have no fused kernel for it)."""
+    import numba  # here, where a plan is made: importing numba costs ~0.4 s
+
+    return numba.njit(cache=True, nogil=True)(_j1_points)
+
+
 class J1Objective:
     """J1(w1) = w2 (|k_start| + |k_goal|) + w3 k_max on a fixed x grid.
 
     f and g do not depend on w1, so their first and second derivatives are computed once;
-    each evaluation is two axpy's and one curvature pass over the grid points that can hold
-    the maximum for that w1 (:meth:`_band`).
+    each evaluation is one compiled curvature pass over the grid points that can hold the
+    maximum for that w1 (:meth:`_band`).
     """
 
     def __init__(self, f: Quintic, g: Sigmoid, x_start: float, x_goal: float,
@@ -45,15 +80,16 @@ class J1Objective:
         _, self.g1, self.g2 = g.derivs(self.x)
         self.d1 = self.f1 - self.g1
         self.d2 = self.f2 - self.g2
-        self._full = (self.g1, self.d1, self.g2, self.d2, *(np.empty(n) for _ in range(3)))
-        self._bands: dict[int, tuple[np.ndarray, ...]] = {}
+        self._full = np.stack([self.g1, self.d1, self.g2, self.d2])
+        self._bands: dict[int, np.ndarray] = {}
 
     def kappa(self, w1: float) -> np.ndarray:
         return curvature(self.g1 + w1 * self.d1, self.g2 + w1 * self.d2)
 
     def __call__(self, w1: float) -> float:
-        # the annealing calls it some 2,500 times a plan: on the grid points that can hold the
-        # maximum for a w1 in this band (``_band``), which gives the full grid's J1 to the bit
+        # the annealing calls it some 2,500 times a plan: compiled (``_j1_points``), on the
+        # grid points that can hold the maximum for a w1 in this band (``_band``), which
+        # gives the full grid's J1 to the bit
         if 0.0 <= w1 <= 1.0:
             j = min(int(w1 * N_BANDS), N_BANDS - 1)
             band = self._bands.get(j)
@@ -61,23 +97,12 @@ class J1Objective:
                 band = self._bands[j] = self._band(j)
         else:
             band = self._full
-        g1, d1, g2, d2, a, t, k = band
-        # the same operations as curvature(), element by element, so the same numbers
-        np.multiply(d1, w1, out=a)
-        a += g1  # h' = g' + w1 (f' - g')
-        np.multiply(a, a, out=t)
-        t += 1.0
-        np.sqrt(t, out=a)
-        t *= a  # (1 + h'^2)^(3/2)
-        np.multiply(d2, w1, out=k)
-        k += g2
-        k /= t
-        np.abs(k, out=k)
-        return W2 * (k[0] + k[-1]) + W3 * k.max()
+        return _kernel()(band, w1, W2, W3)
 
-    def _band(self, j: int) -> tuple[np.ndarray, ...]:
+    def _band(self, j: int) -> np.ndarray:
         """The grid points whose |kappa| can be the largest for some w1 in band ``j``
-        ([j, j + 1] / N_BANDS), with the two ends (J1 reads them), and buffers for them.
+        ([j, j + 1] / N_BANDS), with the two ends (J1 reads them): their g', f' - g', g'' and
+        f'' - g'' as the rows of one array.
 
         Over the band, h'' = g'' + w1 (f'' - g'') and h' are linear in w1, so each point's
         |kappa| = |h''| / (1 + h'^2)^(3/2) lies between a lower bound (the smaller |h''| at
@@ -96,10 +121,7 @@ class J1Objective:
         upper = num_hi / (1.0 + h_lo * h_lo) ** 1.5
         keep = upper >= lower.max() * (1.0 - 1e-6)
         keep[0] = keep[-1] = True
-        idx = np.flatnonzero(keep)
-        m = idx.size
-        return (self.g1[idx], self.d1[idx], self.g2[idx], self.d2[idx],
-                *(np.empty(m) for _ in range(3)))
+        return np.ascontiguousarray(self._full[:, keep])
 
     def exact(self, w1: float) -> float:
         """J1 with k_max refined off the grid by a bounded scalar maximisation."""
