@@ -25,6 +25,7 @@ which white noise does not describe (the filter is then overconfident).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -34,10 +35,6 @@ from control.base import Observation
 
 N_STATE = 8
 BD = 7  # index of the steering offset
-H = np.zeros((3, N_STATE))  # the fix's measurement matrix
-H[0, 0] = H[0, 3] = H[0, 5] = 1.0
-H[1, 1] = H[1, 4] = H[1, 6] = 1.0
-H[2, 2] = 1.0
 
 
 @dataclass(frozen=True)
@@ -67,8 +64,8 @@ class EstimatorNoise:
 
 
 def _inv3(m: list[list[float]]) -> list[list[float]]:
-    """The inverse of a 3 x 3 matrix (nested lists) by its cofactors: for the filter's small,
-    well-conditioned innovation and pose covariances, without a LAPACK call's overhead."""
+    """The inverse of a 3 x 3 matrix (nested lists) by its cofactors: for the pose
+    covariance, well conditioned, without a LAPACK call's overhead."""
     (a, b, c), (d, e, f), (g, h, i) = m
     co = ((e * i - f * h, c * h - b * i, b * f - c * e),
           (f * g - d * i, a * i - c * g, c * d - a * f),
@@ -79,6 +76,15 @@ def _inv3(m: list[list[float]]) -> list[list[float]]:
 
 def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@functools.cache
+def _kernels():
+    """The filter's predict and update, compiled by numba (:mod:`control.ekf_kernels`,
+    imported on first use: importing numba costs ~0.2 s)."""
+    from control import ekf_kernels
+
+    return ekf_kernels.predict_arc, ekf_kernels.update_fix
 
 
 class BicycleEKF:
@@ -108,9 +114,6 @@ class BicycleEKF:
         q[3] = q[4] = n.bias_walk_m_per_sqrt_s**2 * dt
         q[5] = q[6] = (1.0 - self._phi**2) * n.wander_sigma_m**2
         self._Q = np.diag(q)
-        self._I = np.eye(N_STATE)
-        self._F = np.eye(N_STATE)  # the prediction's Jacobian, refilled at each step
-        self._F[5, 5] = self._F[6, 6] = self._phi
         x0 = np.zeros(N_STATE)
         x0[:3] = initial
         # the first fix holds the pose up to its white noise and the wander (the bias starts
@@ -130,50 +133,13 @@ class BicycleEKF:
 
     def _predict(self, x: np.ndarray, P: np.ndarray, v: float, delta_meas: float
                  ) -> tuple[np.ndarray, np.ndarray]:
-        n, dt, wb = self.noise, self.dt, self.l
-        delta = delta_meas + x[BD]
-        k = math.tan(delta) / wb
-        dk_dd = 1.0 / (wb * math.cos(delta) ** 2)
-        d = v * dt
-        yaw_mid = x[2] + 0.5 * d * k
-        c, s = math.cos(yaw_mid), math.sin(yaw_mid)
-        xn = x.copy()
-        xn[0] += d * c
-        xn[1] += d * s
-        xn[2] += d * k
-        xn[5] *= self._phi
-        xn[6] *= self._phi
-        # input Jacobian columns: d (x, y, yaw) / d d (g1) and / d k (g2)
-        g1 = (c - 0.5 * d * k * s, s + 0.5 * d * k * c, k)
-        g2 = (-0.5 * d * d * s, 0.5 * d * d * c, d)
-        F = self._F  # the identity but for these entries (and phi at the wander's)
-        F[0, 2], F[1, 2] = -d * s, d * c
-        F[0, BD], F[1, BD], F[2, BD] = g2[0] * dk_dd, g2[1] * dk_dd, g2[2] * dk_dd
-        sd = math.hypot(n.speed_sigma_m_s, n.speed_scale_sigma * abs(v)) * dt  # sigma of d, m
-        sk = n.steer_sigma_rad * dk_dd  # sigma of k, 1/m
-        Pn = F @ P @ F.T
-        Pn += self._Q
-        a, b = sd * sd, sk * sk  # the inputs' noise through their Jacobian columns
-        Pn[:3, :3] += [[a * g1[i] * g1[j] + b * g2[i] * g2[j] for j in range(3)]
-                       for i in range(3)]
-        return xn, Pn
+        n = self.noise
+        return _kernels()[0](x, P, v, delta_meas, self.l, self.dt, self._phi, self._Q,
+                             n.speed_sigma_m_s, n.speed_scale_sigma, n.steer_sigma_rad)
 
     def _update(self, x: np.ndarray, P: np.ndarray, z: tuple[float, float, float]
                 ) -> tuple[np.ndarray, np.ndarray]:
-        HP = H @ P
-        S = HP @ H.T
-        S += self._R
-        K = (_inv3(S.tolist()) @ HP).T  # S is 3 x 3, symmetric positive definite
-        y = np.array([z[0] - x[0] - x[3] - x[5], z[1] - x[1] - x[4] - x[6],
-                      _wrap(z[2] - x[2])])
-        xn = x + K @ y
-        # Joseph form: stays symmetric positive semi-definite
-        A = self._I - K @ H
-        Pn = A @ P @ A.T
-        Pn += K @ self._R @ K.T
-        Pn += Pn.T
-        Pn *= 0.5
-        return xn, Pn
+        return _kernels()[1](x, P, float(z[0]), float(z[1]), float(z[2]), self._R)
 
     def step(self, v: float, delta: float, fixes: list[tuple[int, float, float, float]]
              ) -> None:
