@@ -25,13 +25,15 @@ which white noise does not describe (the filter is then overconfident).
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from control.base import Observation
+from models.deferred import Deferred
+
+ekf_kernels = Deferred("control.ekf_kernels")  # numba: 0.2 s; only a filter needs it
 
 N_STATE = 8
 BD = 7  # index of the steering offset
@@ -78,12 +80,9 @@ def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-@functools.cache
 def _kernels():
     """The filter's predict and update, compiled by numba (:mod:`control.ekf_kernels`,
     imported on first use: importing numba costs ~0.2 s)."""
-    from control import ekf_kernels
-
     return ekf_kernels.predict_arc, ekf_kernels.update_fix
 
 

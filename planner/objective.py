@@ -13,7 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize
 
+from models.deferred import Deferred
 from planner.curves import Hybrid, Quintic, Sigmoid, curvature
+
+numba = Deferred("numba")  # 0.2 s at every command's start otherwise; only a plan needs it
 
 W2 = 2.0  # Eq. (16) weight of the end curvatures
 W3 = 13.0  # Eq. (16) weight of the maximum curvature
@@ -59,8 +62,6 @@ def _kernel():
     """:func:`_j1_points` compiled by numba (on first use, and cached on disk): the annealing's
     2,500 evaluations a plan cost 2 us each instead of numpy's 9 us of call overhead on a few
     hundred points (scipy and numpy have no fused kernel for it)."""
-    import numba  # here, where a plan is made: importing numba costs ~0.4 s
-
     return numba.njit(cache=True, nogil=True)(_j1_points)
 
 

@@ -38,6 +38,8 @@ DEFERRED = {
     ("models.mjcf_car", "trimesh"): "0.1 s; only the car's meshes need it",
     ("models.mjcf_obstacles", "trimesh"): "as above: only the obstacles' meshes",
     ("models.scene", "shapely"): "0.1 s; only a scene with polygons needs it",
+    ("planner.objective", "numba"): "0.2 s at every command's start; only a plan needs it",
+    ("control.estimator", "control.ekf_kernels"): "numba, as above; only a filter needs it",
 }
 
 
