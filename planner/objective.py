@@ -8,6 +8,7 @@ Algorithm", section 3, Eq. (16): J1 = w2 (|k_start| + |k_goal|) + w3 k_max.
 from __future__ import annotations
 
 import functools
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,12 +58,47 @@ def _j1_points(rows: np.ndarray, w1: float, w2: float, w3: float) -> float:
     return w2 * (k_first + k_last) + w3 * k_max
 
 
+def _j1_numpy(rows: np.ndarray, w1: float, w2: float, w3: float) -> float:
+    """:func:`_j1_points` through numpy: the same operations, element by element."""
+    g1, d1, g2, d2 = rows
+    h1 = d1 * w1
+    h1 += g1
+    t = h1 * h1
+    t += 1.0
+    t *= np.sqrt(t)
+    k = d2 * w1
+    k += g2
+    k /= t
+    np.abs(k, out=k)
+    return w2 * (k[0] + k[-1]) + w3 * k.max()
+
+
 @functools.cache
 def _kernel():
     """:func:`_j1_points` compiled by numba (on first use, and cached on disk): the annealing's
     2,500 evaluations a plan cost 2 us each instead of numpy's 9 us of call overhead on a few
     hundred points (scipy and numpy have no fused kernel for it)."""
     return numba.njit(cache=True, nogil=True)(_j1_points)
+
+
+class _Evaluators:
+    """Which J1 pass a new objective uses: numpy's for the first ``numpy_first`` objectives of
+    a process (importing numba costs ~0.4 s, more than a few plans save), then the compiled
+    kernel; at once where numba is loaded already (a filter loaded it). Both give the same
+    numbers to the bit (``tests/planner/test_objective_bands.py``), so the choice is speed
+    alone."""
+
+    def __init__(self, numpy_first: int = 8) -> None:
+        self.numpy_first, self.made = numpy_first, 0
+
+    def next(self):
+        self.made += 1
+        if self.made <= self.numpy_first and "numba" not in sys.modules:
+            return _j1_numpy
+        return _kernel()
+
+
+_EVALUATORS = _Evaluators()
 
 
 class J1Objective:
@@ -83,14 +119,15 @@ class J1Objective:
         self.d2 = self.f2 - self.g2
         self._full = np.stack([self.g1, self.d1, self.g2, self.d2])
         self._bands: dict[int, np.ndarray] = {}
+        self._eval = _EVALUATORS.next()
 
     def kappa(self, w1: float) -> np.ndarray:
         return curvature(self.g1 + w1 * self.d1, self.g2 + w1 * self.d2)
 
     def __call__(self, w1: float) -> float:
-        # the annealing calls it some 2,500 times a plan: compiled (``_j1_points``), on the
-        # grid points that can hold the maximum for a w1 in this band (``_band``), which
-        # gives the full grid's J1 to the bit
+        # the annealing calls it some 2,500 times a plan: compiled (``_j1_points``, after a
+        # process's first few objectives: ``_Evaluators``), on the grid points that can hold
+        # the maximum for a w1 in this band (``_band``): the full grid's J1 to the bit
         if 0.0 <= w1 <= 1.0:
             j = min(int(w1 * N_BANDS), N_BANDS - 1)
             band = self._bands.get(j)
@@ -98,7 +135,7 @@ class J1Objective:
                 band = self._bands[j] = self._band(j)
         else:
             band = self._full
-        return _kernel()(band, w1, W2, W3)
+        return self._eval(band, w1, W2, W3)
 
     def _band(self, j: int) -> np.ndarray:
         """The grid points whose |kappa| can be the largest for some w1 in band ``j``

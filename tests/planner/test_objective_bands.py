@@ -8,6 +8,7 @@ import pytest
 
 from models import get_scenario
 from planner.curves import Quintic, Sigmoid, curvature
+from planner import objective
 from planner.objective import N_BANDS, J1Objective
 
 W2, W3 = 2.0, 13.0  # Eq. (16)'s weights, from the paper
@@ -18,9 +19,14 @@ def _full_j1(obj: J1Objective, w1: float) -> float:
     return W2 * (k[0] + k[-1]) + W3 * k.max()
 
 
+@pytest.mark.parametrize("compiled", [False, True])
 @pytest.mark.parametrize("name, shift", [("paper", 0.0), ("paper", 1.5), ("apollo-kit", 0.0),
                                          ("apollo-kit", 0.6), ("paper", -0.4)])
-def test_pruned_j1_is_the_full_grids_to_the_bit(name, shift):
+def test_pruned_j1_is_the_full_grids_to_the_bit(name, shift, compiled, monkeypatch):
+    # numpy's pass for a process's first objectives, numba's after: each must be the full
+    # grid's to the bit, so that which one ran never shows in a result
+    monkeypatch.setattr(objective, "_EVALUATORS",
+                        objective._Evaluators(numpy_first=0 if compiled else 10**9))
     sc = get_scenario(name)
     start = (sc.start[0] + shift, sc.start[1])
     obj = J1Objective(Quintic.fit(start, sc.goal), Sigmoid.fit(start, sc.goal), start[0],
