@@ -86,6 +86,15 @@ def _kernels():
     return ekf_kernels.predict_arc, ekf_kernels.update_fix
 
 
+def load_kernels() -> None:
+    """Load (or compile) the filter's kernels now, with a first call of each: a process about
+    to fork workers that filter calls it once, and every worker inherits them."""
+    x, eye = np.zeros(N_STATE), np.eye(N_STATE)
+    predict, update = _kernels()
+    predict(x, eye, 0.0, 0.0, 1.0, 0.05, 1.0, eye, 0.0, 0.0, 0.0)
+    update(x, eye, 0.0, 0.0, 0.0, np.eye(3))
+
+
 class BicycleEKF:
     """The filter. ``initial`` is the first fix (x, y, yaw), taken at rest at step 0.
 

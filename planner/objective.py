@@ -101,6 +101,12 @@ class _Evaluators:
 _EVALUATORS = _Evaluators()
 
 
+def load_kernel() -> None:
+    """Import numba and load (or compile) the J1 kernel now: a process about to fork workers
+    that plan calls it once, and every worker inherits the kernel instead of loading it."""
+    _kernel()
+
+
 class J1Objective:
     """J1(w1) = w2 (|k_start| + |k_goal|) + w3 k_max on a fixed x grid.
 

@@ -15,6 +15,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
+from control.estimator import load_kernels as load_filter_kernels
 from experiments.executors import LocalExecutor
 from experiments.io import write_atomic, write_json
 from experiments.report.html import render_html
@@ -23,6 +24,7 @@ from experiments.report.render import render_report
 from experiments.validate.context import StageContext
 from experiments.validate.jobs import lost_piece
 from experiments.validate.registry import AFTER, BY_NAME, LANES, STAGE_NAMES, select_stages
+from planner.objective import load_kernel as load_j1_kernel
 
 
 @dataclass(frozen=True)
@@ -145,6 +147,11 @@ class Validation:
         self.on_stages_done(len(done))
         if errors:
             raise RuntimeError("; ".join(errors))
+        if any(n in self.selected for n in AFTER):
+            # the stages after the lanes fork their pools from this process: loaded here once,
+            # numba's kernels are every worker's without its own import (~0.4 s a worker)
+            load_j1_kernel()
+            load_filter_kernels()
         for name in (n for n in AFTER if n in self.selected):
             self.log(f"stage {name} ...")
             (_, _, secs), = run_stages(self.ctx, (name,))

@@ -21,7 +21,7 @@ from experiments.executors import LocalExecutor
 from experiments.validate.context import StageContext
 from experiments.validate.stages_campaign import real_model
 
-LEVEL_SIZE = 50  # runs per subset level (quick: 20)
+LEVEL_SIZE = 50  # runs per subset level (quick: 10, a smoke test: one seed per level)
 MAX_LEVELS = 2  # levels past the first (quick: 1)
 FALSIFY_RUNS = 24  # CMA-ES runs, 6 per generation (quick: 12)
 CASES = (("apollo-kit", "mpc"), ("paper", "pp"))
@@ -40,7 +40,7 @@ def _run(out: Path, spec, controller: str, executor, **kw) -> dict:
 
 def stage_rare(ctx: StageContext) -> dict:
     """Subset simulation for each case of ``CASES``, falsification of the first."""
-    level = 20 if ctx.quick else LEVEL_SIZE
+    level = 10 if ctx.quick else LEVEL_SIZE
     levels = 1 if ctx.quick else MAX_LEVELS
     falsify_runs = 12 if ctx.quick else FALSIFY_RUNS
     out: dict = {"level_size": level, "max_levels": levels, "estimates": {}}

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from models import get_scenario
-from planner.curves import Quintic, Sigmoid, curvature
 from planner import objective
+from planner.curves import Quintic, Sigmoid, curvature
 from planner.objective import N_BANDS, J1Objective
 
 W2, W3 = 2.0, 13.0  # Eq. (16)'s weights, from the paper
