@@ -25,6 +25,7 @@ which white noise does not describe (the filter is then overconfident).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -80,6 +81,7 @@ def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
+@functools.cache
 def _kernels():
     """The filter's predict and update, compiled by numba (:mod:`control.ekf_kernels`,
     imported on first use: importing numba costs ~0.2 s)."""

@@ -59,17 +59,9 @@ def _j1_points(rows: np.ndarray, w1: float, w2: float, w3: float) -> float:
 
 
 def _j1_numpy(rows: np.ndarray, w1: float, w2: float, w3: float) -> float:
-    """:func:`_j1_points` through numpy: the same operations, element by element."""
+    """:func:`_j1_points` through numpy's :func:`~planner.curves.curvature`."""
     g1, d1, g2, d2 = rows
-    h1 = d1 * w1
-    h1 += g1
-    t = h1 * h1
-    t += 1.0
-    t *= np.sqrt(t)
-    k = d2 * w1
-    k += g2
-    k /= t
-    np.abs(k, out=k)
+    k = np.abs(curvature(d1 * w1 + g1, d2 * w1 + g2))
     return w2 * (k[0] + k[-1]) + w3 * k.max()
 
 

@@ -157,8 +157,12 @@ class PluginProcess:
                                  daemon=True)
         try:
             self._proc.start()
+        except BaseException:
+            for fd in (req_w, rep_r):
+                os.close(fd)
+            raise
         finally:
-            os.close(req_r)
+            os.close(req_r)  # the child's ends
             os.close(rep_w)
         self._conn = _Channel(rep_r, req_w)
         self._call("build", None, HANG_S if budget_s is None else max(budget_s, HANG_S))
