@@ -9,6 +9,7 @@ both polygons' edge normals (a penetration depth), as :mod:`planner.footprint` r
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -108,25 +109,65 @@ def rect_overlap(rect: np.ndarray, x: np.ndarray, y: np.ndarray, yaw: np.ndarray
     return ~sep
 
 
-def segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Distance from points p (..., 2) to segments a-b (..., 2), broadcast."""
-    ab = b - a
-    t = np.clip(np.sum((p - a) * ab, axis=-1) / np.maximum(np.sum(ab * ab, axis=-1), 1e-300),
-                0.0, 1.0)
-    d = p - (a + t[..., None] * ab)
-    return np.sqrt(np.sum(d * d, axis=-1))
+_NEXT = np.array([1, 2, 3, 0])  # each rectangle corner's successor (counter-clockwise)
 
 
-def signed_clearance(corners: np.ndarray, poly: np.ndarray) -> np.ndarray:
-    """Signed clearance (m) of each rectangle (n, 4, 2) to the convex polygon (m, 2)."""
+@functools.lru_cache(maxsize=1024)
+def _piece_data(poly: tuple[tuple[float, float], ...]) -> tuple[np.ndarray, ...]:
+    """:func:`_piece_arrays` of an obstacle's piece, once per piece (pieces are constant)."""
+    return _piece_arrays(np.array(poly, dtype=float))
+
+
+def _piece_arrays(poly: np.ndarray) -> tuple[np.ndarray, ...]:
+    """A convex polygon's vertices (x, y), edges (x, y), squared edge lengths, unit edge
+    normals (x, y) and its projections' (min, max) on them: what :func:`signed_clearance`
+    needs of it."""
+    px, py = poly[:, 0], poly[:, 1]
+    ex, ey = np.roll(px, -1) - px, np.roll(py, -1) - py
+    norm = np.sqrt(ey * ey + ex * ex)
+    nx, ny = ey / norm, -ex / norm
+    proj = px[:, None] * nx[None, :] + py[:, None] * ny[None, :]  # (vertices, normals)
+    return (px, py, ex, ey, np.maximum(ex * ex + ey * ey, 1e-300), nx, ny, proj.min(0),
+            proj.max(0))
+
+
+def signed_clearance(corners: np.ndarray,
+                     poly: np.ndarray | tuple[tuple[float, float], ...]) -> np.ndarray:
+    """Signed clearance (m) of each rectangle (n, 4, 2) to the convex polygon (m, 2): an
+    obstacle's piece as its tuple of vertices (its data computed once) or an array.
+
+    Overlap: the separating-axis test on the rectangle's two edge normals and the polygon's;
+    distance: the smallest vertex-to-edge distance both ways (each vertex against each edge,
+    the projection clamped to the segment). In plain broadcast arithmetic over (pose, vertex,
+    edge): at a few poses a call costs its numpy operations, so there are few.
+    """
+    px, py, ex, ey, ee, nx, ny, plo, phi = (_piece_data(poly) if isinstance(poly, tuple)
+                                            else _piece_arrays(np.asarray(poly, dtype=float)))
     n = corners.shape[0]
-    ov = _min_overlap(corners, poly)
-    ca, cb = corners, np.roll(corners, -1, axis=1)
-    pa, pb = poly, np.roll(poly, -1, axis=0)
-    d1 = segment_distance(poly[None, :, None, :], ca[:, None, :, :], cb[:, None, :, :])
-    d2 = segment_distance(corners[:, :, None, :], pa[None, None], pb[None, None])
-    dist = np.minimum(d1.reshape(n, -1).min(axis=1), d2.reshape(n, -1).min(axis=1))
-    return np.where(ov > 0.0, -ov, dist)
+    cx, cy = corners[..., 0], corners[..., 1]  # (n, 4)
+    fx, fy = cx[:, _NEXT] - cx, cy[:, _NEXT] - cy  # the rectangle's edges
+    ov = np.full(n, np.inf)
+    for k in (0, 1):  # the rectangle's two axes
+        ax, ay = fy[:, k:k + 1], -fx[:, k:k + 1]
+        norm = np.sqrt(ax * ax + ay * ay)
+        ax, ay = ax / norm, ay / norm
+        pc, pp = cx * ax + cy * ay, px * ax + py * ay  # (n, 4), (n, m)
+        ov = np.minimum(ov, np.minimum(pc.max(1), pp.max(1)) - np.maximum(pc.min(1), pp.min(1)))
+    pc = cx[:, :, None] * nx + cy[:, :, None] * ny  # (n, 4, m): on the polygon's axes
+    ov = np.minimum(ov, (np.minimum(pc.max(1), phi) - np.maximum(pc.min(1), plo)).min(1))
+    # the polygon's vertices to the rectangle's edges, (n, m, 4)
+    ax, ay, bx, by = cx[:, None, :], cy[:, None, :], fx[:, None, :], fy[:, None, :]
+    qx, qy = px[None, :, None], py[None, :, None]
+    t = np.clip(((qx - ax) * bx + (qy - ay) * by) / np.maximum(bx * bx + by * by, 1e-300),
+                0.0, 1.0)
+    dx, dy = qx - (ax + t * bx), qy - (ay + t * by)
+    d1 = (dx * dx + dy * dy).reshape(n, -1).min(1)
+    # the rectangle's vertices to the polygon's edges, (n, 4, m)
+    qx, qy = cx[:, :, None], cy[:, :, None]
+    t = np.clip(((qx - px) * ex + (qy - py) * ey) / ee, 0.0, 1.0)
+    dx, dy = qx - (px + t * ex), qy - (py + t * ey)
+    d2 = (dx * dx + dy * dy).reshape(n, -1).min(1)
+    return np.where(ov > 0.0, -ov, np.sqrt(np.minimum(d1, d2)))
 
 
 def overlap(corners: np.ndarray, poly: np.ndarray) -> np.ndarray:

@@ -24,7 +24,6 @@ from planner.car_parts import outline, parts_touching
 from planner.convex import (
     piece_axes,
     rect_corners,
-    segment_distance,
     signed_clearance,
     signed_clearance_one,
 )
@@ -79,48 +78,21 @@ class Clearance:
         return self.first_collision is None
 
 
-def _box_corners(box: Box) -> np.ndarray:
-    return np.array([[box.xmin, box.ymin], [box.xmax, box.ymin],
-                     [box.xmax, box.ymax], [box.xmin, box.ymax]])
-
-
-def _clearance_one_box(corners: np.ndarray, box: Box) -> np.ndarray:
-    """Signed clearance of each car outline (n, 4, 2) to one box."""
-    bc = _box_corners(box)
-    # Separating-axis overlap: axes x, y and the car's two edge normals.
-    e1 = corners[:, 1] - corners[:, 0]
-    e2 = corners[:, 2] - corners[:, 1]
-    n = corners.shape[0]
-    axes = np.stack([np.broadcast_to([1.0, 0.0], (n, 2)), np.broadcast_to([0.0, 1.0], (n, 2)),
-                     e1 / np.linalg.norm(e1, axis=1, keepdims=True),
-                     e2 / np.linalg.norm(e2, axis=1, keepdims=True)], axis=1)  # (n, 4, 2)
-    pc = np.einsum("nkd,nvd->nkv", axes, corners)  # (n, axes, verts)
-    pb = np.einsum("nkd,vd->nkv", axes, bc)
-    overlap = (np.minimum(pc.max(-1), pb.max(-1)) - np.maximum(pc.min(-1), pb.min(-1)))
-    min_overlap = overlap.min(axis=1)  # > 0 on every axis <=> interiors intersect
-    # Exact distance for disjoint convex polygons: min over vertex-edge pairs both ways.
-    car_a, car_b = corners, np.roll(corners, -1, axis=1)
-    box_a, box_b = bc, np.roll(bc, -1, axis=0)
-    d1 = segment_distance(bc[None, :, None, :], car_a[:, None, :, :], car_b[:, None, :, :])
-    d2 = segment_distance(corners[:, :, None, :], box_a[None, None], box_b[None, None])
-    dist = np.minimum(d1.reshape(n, -1).min(axis=1), d2.reshape(n, -1).min(axis=1))
-    return np.where(min_overlap > 0.0, -min_overlap, dist)
-
-
 def obstacle_clearance(vehicle: Vehicle, obstacle, x: np.ndarray, y: np.ndarray,
                        yaw: np.ndarray, corners: np.ndarray | None = None) -> np.ndarray:
     """Signed clearance (m) of each rear-axle pose to one obstacle, over the parts it can
     touch and each of its convex pieces."""
     if is_whole_box(vehicle, obstacle):
-        return _clearance_one_box(car_corners(vehicle, x, y, yaw) if corners is None
-                                  else corners, obstacle)
+        return signed_clearance(car_corners(vehicle, x, y, yaw) if corners is None
+                                else corners, obstacle.polygon)
     x, y, yaw = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw))
-    out = np.full(x.shape, np.inf)
-    for rect in parts_touching(vehicle, obstacle.height_m):
-        rc = rect_corners(rect, x, y, yaw)
-        for piece in obstacle.pieces:
-            out = np.minimum(out, signed_clearance(rc, np.asarray(piece, dtype=float)))
-    return out
+    parts = parts_touching(vehicle, obstacle.height_m)
+    # every part at every pose in one array (part-major), one call per convex piece
+    rc = np.concatenate([rect_corners(rect, x, y, yaw) for rect in parts])
+    out = np.full(rc.shape[0], np.inf)
+    for piece in obstacle.pieces:
+        out = np.minimum(out, signed_clearance(rc, piece))
+    return out.reshape(len(parts), x.size).min(axis=0)
 
 
 def clearance(vehicle: Vehicle, obstacles: Sequence, x: np.ndarray, y: np.ndarray,
