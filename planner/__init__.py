@@ -8,11 +8,11 @@ from planner.footprint import (
     car_corners,
     clearance,
     clearance_bruteforce,
-    pose_clearance,
 )
 from planner.objective import CurveStats
 from planner.path import Path, sample_path
 from planner.plan import PlanResult, plan
+from planner.pose_check import PoseCheck, pose_clearance
 from planner.start_range import (
     StartCell,
     StartOutcome,
@@ -29,6 +29,7 @@ __all__ = [
     "Path",
     "PlanResult",
     "PlannerError",
+    "PoseCheck",
     "Quintic",
     "Sigmoid",
     "StartCell",

@@ -4,8 +4,8 @@ part's ground clearance does not touch that part).
 
 :func:`clearance` is the fast, vectorised check used by the planner: separating-axis test for
 overlap, and the exact convex-polygon distance (minimum over vertex-edge pairs) otherwise.
-:func:`pose_clearance` is the same check for one pose in scalar arithmetic, for closed loops
-that ask once per step (numpy's per-call cost dominates at one pose).
+:func:`planner.pose_check.pose_clearance` is the same check for one pose in scalar arithmetic
+(re-exported here).
 :func:`clearance_bruteforce` is an independent slow reference (polygon clipping for overlap and
 dense boundary sampling for distance), used to test the fast ones.
 """
@@ -20,15 +20,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from models import Box, Vehicle
-from planner.car_parts import outline, parts_touching
+from planner.car_parts import parts_touching
 from planner.convex import (
     piece_axes,
     rect_corners,
     signed_clearance,
-    signed_clearance_one,
 )
 from planner.distance_field import CarCover
 from planner.overlap import is_whole_box, overlaps
+from planner.pose_check import pose_clearance  # noqa: F401 - re-exported
 
 
 def car_corners(vehicle: Vehicle, x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> np.ndarray:
@@ -113,84 +113,6 @@ def clearance(vehicle: Vehicle, obstacles: Sequence, x: np.ndarray, y: np.ndarra
     return Clearance(float(per_box[i_box, i_pose]), per_pose, obstacles[i_box].name,
                      int(hits[0]) if hits.size else None,
                      {o.name: float(per_box[k].min()) for k, o in enumerate(obstacles)})
-
-
-def pose_clearance(vehicle: Vehicle, obstacles: Sequence[Box], x: float, y: float,
-                   yaw: float) -> tuple[float, str]:
-    """:func:`clearance` of one rear-axle pose: (clearance m, nearest obstacle's name).
-
-    Each car part an obstacle can touch (the whole outline, or under the 2.5-D rule the
-    sections and tyres its height reaches) is a rectangle; against an axis-aligned box each
-    is a box in its own frame (:func:`_rect_box_clearance`), against a polygon's convex piece
-    the general test (:func:`planner.convex.signed_clearance_one`). A part whose bounding
-    circle is farther from the obstacle's box than the best clearance so far is skipped (its
-    clearance is at least that far): the same minimum, sooner (the kinematic plant asks at
-    every 2 ms substep near the obstacles).
-    """
-    c, s = math.cos(yaw), math.sin(yaw)
-    best, name = math.inf, ""
-    for box in obstacles:
-        rects = (outline(vehicle),) if is_whole_box(vehicle, box) else parts_touching(
-            vehicle, box.height_m)
-        bx0, bx1, by0, by1 = (box.xmin, box.xmax, box.ymin, box.ymax) if isinstance(
-            box, Box) else box.bounds
-        for rect in rects:
-            lon0, lon1, lat0, lat1 = rect
-            lc, tc = 0.5 * (lon0 + lon1), 0.5 * (lat0 + lat1)
-            px, py = x + lc * c - tc * s, y + lc * s + tc * c  # the part's centre
-            gap = math.hypot(max(bx0 - px, px - bx1, 0.0), max(by0 - py, py - by1, 0.0))
-            if gap - 0.5 * math.hypot(lon1 - lon0, lat1 - lat0) >= max(best, 0.0):
-                continue  # clear by more than the best: a penetration is never skipped
-            if isinstance(box, Box):
-                value = _rect_box_clearance(rect, x, y, c, s, box)
-            else:
-                value = min(signed_clearance_one(rect, x, y, yaw, piece)
-                            for piece in box.pieces)
-            if value < best:
-                best, name = value, box.name
-    return best, name
-
-
-def _rect_box_clearance(rect: tuple[float, float, float, float], x: float, y: float,
-                        c: float, s: float, box: Box) -> float:
-    """Signed clearance of the car-frame rectangle ``rect`` at the rear-axle pose (x, y) with
-    heading cosine ``c`` and sine ``s`` to an axis-aligned box, m: the smallest distance from
-    a vertex of one to the other (each a point-to-box distance, the car's in the car frame);
-    on overlap minus the smallest separating-axis overlap over the axes x, y and the car's
-    two axes, as in :func:`clearance`."""
-    lon0, lon1, lat0, lat1 = rect
-    centre_lon, half_lon = 0.5 * (lon0 + lon1), 0.5 * (lon1 - lon0)
-    centre_lat, half = 0.5 * (lat0 + lat1), 0.5 * (lat1 - lat0)
-    cx = x + centre_lon * c - centre_lat * s  # the rectangle's centre
-    cy = y + centre_lon * s + centre_lat * c
-    ex = abs(c) * half_lon + abs(s) * half  # its half-extents along x and y
-    ey = abs(s) * half_lon + abs(c) * half
-    bx, by = 0.5 * (box.xmin + box.xmax), 0.5 * (box.ymin + box.ymax)
-    hx, hy = 0.5 * (box.xmax - box.xmin), 0.5 * (box.ymax - box.ymin)
-    dx, dy = bx - cx, by - cy
-    # Separating-axis overlaps on x, y and the car's longitudinal and lateral axes: the
-    # length of the intersection of the projections [-r_car, r_car] and [d - r_box, d + r_box],
-    # d the projected centre offset.
-    overlap = math.inf
-    for r_car, r_box, d in ((ex, hx, dx), (ey, hy, dy),
-                            (half_lon, abs(c) * hx + abs(s) * hy, dx * c + dy * s),
-                            (half, abs(s) * hx + abs(c) * hy, -dx * s + dy * c)):
-        overlap = min(overlap, min(r_car, d + r_box) - max(-r_car, d - r_box))
-    if overlap > 0.0:
-        return -overlap
-    value = math.inf
-    for lon, lat in ((lon1, lat1), (lon0, lat1), (lon0, lat0), (lon1, lat0)):
-        px, py = x + lon * c - lat * s, y + lon * s + lat * c  # rectangle vertices to the box
-        gx = max(box.xmin - px, px - box.xmax, 0.0)
-        gy = max(box.ymin - py, py - box.ymax, 0.0)
-        value = min(value, math.hypot(gx, gy))
-    for qx in (box.xmin, box.xmax):  # box vertices to the rectangle, in its frame
-        for qy in (box.ymin, box.ymax):
-            rx, ry = qx - cx, qy - cy
-            gx = max(abs(rx * c + ry * s) - half_lon, 0.0)
-            gy = max(abs(-rx * s + ry * c) - half, 0.0)
-            value = min(value, math.hypot(gx, gy))
-    return value
 
 
 def _least_clearance(vehicle: Vehicle, obstacle, x: np.ndarray, y: np.ndarray,

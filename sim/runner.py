@@ -14,7 +14,7 @@ from control.latency import LatencyCompensated
 from control.plugin import DEFAULT_LD_M, option_names, resolve_controller
 from control.segments import SegmentedReference, SegmentSequencer
 from models import Scenario
-from planner import PlannerError, PlanResult, clearance, pose_clearance
+from planner import PlannerError, PlanResult, PoseCheck, clearance
 from planner.planners import plan_with
 from planner.plugin_loader import PluginRef
 from sim.actuators import Actuators, draw_per_seed
@@ -42,7 +42,7 @@ class KinematicLoopPlant:
                  **plant_kw) -> None:
         self.scenario = scenario
         self.plant = KinematicPlant(scenario.vehicle, start, **plant_kw)
-        self._obstacles = scenario.obstacles()
+        self._pose_check = PoseCheck(scenario.vehicle, scenario.obstacles())
         self.step_s = self.plant.dt
         self._accel = max(self.plant.drive_accel, self.plant.brake_decel)
         self._clear = math.inf  # clearance at the last control instant, m
@@ -54,7 +54,7 @@ class KinematicLoopPlant:
 
     def _check(self, st) -> tuple[float, str]:
         """The outline's clearance at the plant state ``st``, noted in the swept minimum."""
-        clr, name = pose_clearance(self.scenario.vehicle, self._obstacles, st.x, st.y, st.yaw)
+        clr, name = self._pose_check(st.x, st.y, st.yaw)
         if clr < self._swept:
             self._swept = clr
         if clr < 0.0:
