@@ -16,7 +16,7 @@ import pytest
 
 from models import Box, get_scenario
 from models.ackermann import ackermann, steer_rate_headroom
-from planner import plan
+from planner import PoseCheck, plan
 from sim import track
 from sim.errors import ErrorProfile, load_profile, profile_from_dict
 from sim.runner import KinematicLoopPlant
@@ -198,7 +198,8 @@ def test_swept_check_sees_a_contact_between_control_instants():
     dphi = -1.0 * 0.075 / r_turn  # its angle 75 ms into the run (half-way between instants)
     post_r = rho - 0.001
     px, py = post_r * math.cos(phi0 + dphi), r_turn + post_r * math.sin(phi0 + dphi)
-    plant._obstacles = (Box("post", px - 0.002, px + 0.002, py - 0.002, py + 0.002),)
+    plant._pose_check = PoseCheck(car, (Box("post", px - 0.002, px + 0.002, py - 0.002,
+                                                py + 0.002),))
     at_instants = []
     for _ in range(4):
         at_instants.append(plant.clearance()[0])
