@@ -130,3 +130,23 @@ def update_fix(x: np.ndarray, P: np.ndarray, z0: float, z1: float, z2: float,
             Pn[r, col] = mean
             Pn[col, r] = mean
     return xn, Pn
+
+
+@jit
+def pose_nees(x: np.ndarray, P: np.ndarray, px: float, py: float, pyaw: float) -> float:
+    """The normalised estimation error squared e' P_pose^-1 e of the pose (px, py, pyaw)
+    against the estimate's (x, y, yaw), the heading error wrapped; the 3 x 3 inverse by its
+    cofactors (the pose covariance is well conditioned)."""
+    e = (px - x[0], py - x[1], (pyaw - x[2] + math.pi) % (2.0 * math.pi) - math.pi)
+    a, b, c = P[0, 0], P[0, 1], P[0, 2]
+    d, f, g = P[1, 0], P[1, 1], P[1, 2]
+    h, k, m = P[2, 0], P[2, 1], P[2, 2]
+    co = np.array([[f * m - g * k, c * k - b * m, b * g - c * f],
+                   [g * h - d * m, a * m - c * h, c * d - a * g],
+                   [d * k - f * h, b * h - a * k, a * f - b * d]])
+    det = a * co[0, 0] + b * co[1, 0] + c * co[2, 0]
+    acc = 0.0
+    for i in range(3):
+        for j in range(3):
+            acc += e[i] * (co[i, j] / det) * e[j]
+    return acc

@@ -66,35 +66,21 @@ class EstimatorNoise:
                               self.wander_tau_s)
 
 
-def _inv3(m: list[list[float]]) -> list[list[float]]:
-    """The inverse of a 3 x 3 matrix (nested lists) by its cofactors: for the pose
-    covariance, well conditioned, without a LAPACK call's overhead."""
-    (a, b, c), (d, e, f), (g, h, i) = m
-    co = ((e * i - f * h, c * h - b * i, b * f - c * e),
-          (f * g - d * i, a * i - c * g, c * d - a * f),
-          (d * h - e * g, b * g - a * h, a * e - b * d))
-    det = a * co[0][0] + b * co[1][0] + c * co[2][0]
-    return [[v / det for v in row] for row in co]
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
 @functools.cache
 def _kernels():
-    """The filter's predict and update, compiled by numba (:mod:`control.ekf_kernels`,
-    imported on first use: importing numba costs ~0.2 s)."""
-    return ekf_kernels.predict_arc, ekf_kernels.update_fix
+    """The filter's predict, update and pose NEES, compiled by numba
+    (:mod:`control.ekf_kernels`, imported on first use: importing numba costs ~0.2 s)."""
+    return ekf_kernels.predict_arc, ekf_kernels.update_fix, ekf_kernels.pose_nees
 
 
 def load_kernels() -> None:
     """Load (or compile) the filter's kernels now, with a first call of each: a process about
     to fork workers that filter calls it once, and every worker inherits them."""
     x, eye = np.zeros(N_STATE), np.eye(N_STATE)
-    predict, update = _kernels()
+    predict, update, nees = _kernels()
     predict(x, eye, 0.0, 0.0, 1.0, 0.05, 1.0, eye, 0.0, 0.0, 0.0)
     update(x, eye, 0.0, 0.0, 0.0, np.eye(3))
+    nees(x, eye, 0.0, 0.0, 0.0)
 
 
 class BicycleEKF:
@@ -198,10 +184,7 @@ class BicycleEKF:
     def nees(self, x: float, y: float, yaw: float) -> float:
         """The normalised estimation error squared of the pose (x, y, yaw) against the true
         one: chi-square with 3 degrees of freedom for a consistent filter."""
-        x0, y0, yaw0 = self._x[:3].tolist()
-        e = (x - x0, y - y0, _wrap(yaw - yaw0))
-        inv = _inv3(self._P[:3, :3].tolist())
-        return float(sum(e[i] * inv[i][j] * e[j] for i in range(3) for j in range(3)))
+        return _kernels()[2](self._x, self._P, float(x), float(y), float(yaw))
 
     @property
     def x(self) -> np.ndarray:

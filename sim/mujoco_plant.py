@@ -176,10 +176,14 @@ class MujocoPlant:
         # Distance pairs: the body's three sections against every obstacle, all four tyres
         # against every obstacle lower than the body's top (a tyre may meet a kerb the bumpers
         # pass over).
-        pairs = [(b, o) for b in self._body_geoms for o in self._obstacles] + [
-            (t, o) for t in self._tyres for o in self._obstacles
-            if not mujoco.mj_id2name(self.m, mujoco.mjtObj.mjOBJ_GEOM, o).endswith("_cabin")]
-        self._pairs = [(g, o, bounds[o]) for g, o in pairs]
+        # Distance queries, grouped by obstacle geom: the body's three sections against every
+        # obstacle geom, all four tyres against every one lower than the body's top (a tyre may
+        # meet a kerb the bumpers pass over).
+        self._by_obstacle = []
+        for o in self._obstacles:
+            cabin = mujoco.mj_id2name(self.m, mujoco.mjtObj.mjOBJ_GEOM, o).endswith("_cabin")
+            geoms = tuple(self._body_geoms) + (() if cabin else tuple(self._tyres))
+            self._by_obstacle.append((bounds[o], o, geoms))
 
     def _place(self, start: tuple[float, float, float], seed: int) -> None:
         m, d = self.m, self.d
@@ -290,13 +294,13 @@ class MujocoPlant:
         return True
 
     def clearance(self) -> tuple[float, str]:
-        """Smallest distance from the car body or a front tyre to an obstacle, m (MuJoCo's
+        """Smallest distance from the car body or a tyre to an obstacle, m (MuJoCo's
         mj_geomDistance, cut off at ``CLEARANCE_CUTOFF_M``); negative on penetration.
 
-        A pair is queried only when the gap between the car's ground-plane bounding box and the
-        obstacle's (obstacles are axis-aligned boxes that do not move), a lower bound on their
-        distance, is below the smallest distance found so far, which is also the query's
-        cut-off.
+        The gap between the car's ground-plane bounding box and each obstacle geom's (they do
+        not move), a lower bound on their distance, orders the obstacles: each one's pairs
+        are queried, nearest first, until the next gap is at least the smallest distance found
+        so far, which is also the queries' cut-off.
         """
         m, d, ft = self.m, self.d, self._fromto
         pos, mat = self._chassis_pos, self._chassis_mat
@@ -307,15 +311,21 @@ class MujocoPlant:
         ex = abs(c) * half_x + abs(s_) * half_y
         ey = abs(s_) * half_x + abs(c) * half_y
         x0, x1, y0, y1 = cx - ex, cx + ex, cy - ey, cy + ey
-        best, which = CLEARANCE_CUTOFF_M, -1
-        for g, o, (bx0, bx1, by0, by1) in self._pairs:
+        gaps = []
+        for k, ((bx0, bx1, by0, by1), _, _) in enumerate(self._by_obstacle):
             gx = bx0 - x1 if bx0 > x1 else (x0 - bx1 if x0 > bx1 else 0.0)
             gy = by0 - y1 if by0 > y1 else (y0 - by1 if y0 > by1 else 0.0)
-            if gx * gx + gy * gy >= best * best:
-                continue
-            dist = mujoco.mj_geomDistance(m, d, g, o, best, ft)
-            if dist < best:
-                best, which = dist, o
+            gaps.append((gx * gx + gy * gy, k))
+        gaps.sort()
+        best, which = CLEARANCE_CUTOFF_M, -1
+        for gap2, k in gaps:
+            if gap2 >= best * best:
+                break
+            _, o, geoms = self._by_obstacle[k]
+            for g in geoms:
+                dist = mujoco.mj_geomDistance(m, d, g, o, best, ft)
+                if dist < best:
+                    best, which = dist, o
         self._clear = best
         if best < self._swept:
             self._swept = best

@@ -10,7 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from control.estimator import BicycleEKF, EstimatorNoise, _inv3
+from control import ekf_kernels
+from control.estimator import BicycleEKF, EstimatorNoise
 
 NOISE = EstimatorNoise(position_sigma_m=0.03, heading_sigma_rad=0.02,
                        bias_walk_m_per_sqrt_s=0.002, speed_sigma_m_s=0.02,
@@ -36,12 +37,21 @@ def _arc(state: np.ndarray, v: float, delta_meas: float, phi: float) -> np.ndarr
                      yaw + d * k, bx, by, phi * wx, phi * wy, bd])
 
 
-def test_cofactor_inverse_is_numpys():
+def test_pose_nees_is_the_error_through_a_lapack_solve():
+    """The compiled NEES (cofactor inverse, wrapped heading error) against numpy's solve on
+    random covariances, a heading error across +-pi among them."""
     rng = np.random.default_rng(3)
-    for _ in range(50):
-        m = rng.standard_normal((3, 3)) + 2 * np.eye(3)
-        assert np.asarray(_inv3(m.tolist())) == pytest.approx(np.linalg.inv(m), rel=1e-9,
-                                                               abs=1e-12)
+    for i in range(50):
+        a = rng.standard_normal((8, 8))
+        P = a @ a.T + 0.1 * np.eye(8)
+        x = rng.standard_normal(8)
+        pose = x[:3] + rng.standard_normal(3)
+        if i % 5 == 0:
+            pose[2] = x[2] + 2 * math.pi + 0.3  # wraps to 0.3
+        e = pose - x[:3]
+        e[2] = (e[2] + math.pi) % (2 * math.pi) - math.pi
+        want = float(e @ np.linalg.solve(P[:3, :3], e))
+        assert ekf_kernels.pose_nees(x, P, *pose) == pytest.approx(want, rel=1e-9)
 
 
 @pytest.mark.parametrize("v, delta", [(1.2, 0.3), (-0.8, -0.45), (0.0, 0.1)])

@@ -246,8 +246,8 @@ def test_a_contact_between_control_instants_is_latched():
     post = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "car_ahead_cabin")
     m.geom_pos[post], m.geom_size[post] = (px, py, 0.5), (0.002, 0.002, 0.5)
     plant = MujocoPlant(sc, pr, start, model=m)
-    plant._pairs = [(g, o, (px - 0.002, px + 0.002, py - 0.002, py + 0.002) if o == post
-                     else box) for g, o, box in plant._pairs]
+    plant._by_obstacle = [((px - 0.002, px + 0.002, py - 0.002, py + 0.002) if o == post
+                           else box, o, geoms) for box, o, geoms in plant._by_obstacle]
     at_instants = []
     drive(plant, lambda k: at_instants.append(
         post in plant.d.contact.geom.ravel().tolist()))
