@@ -21,12 +21,12 @@ run: $(STAMP)
 # two pytest-xdist workers, each test file on one of them (its module fixtures run once)
 test: $(STAMP)
 	$(BIN)/ruff check .
-	MUJOCO_GL=$${MUJOCO_GL:-egl} $(BIN)/python -m pytest -n 2 --dist loadfile
+	MUJOCO_GL=$${MUJOCO_GL:-egl} $(BIN)/python -m pytest -n 2 --dist loadfile --no-loadscope-reorder
 
 # the quick lane to run while working (well under a minute): everything not marked slow
 test-fast: $(STAMP)
 	$(BIN)/ruff check .
-	MUJOCO_GL=$${MUJOCO_GL:-egl} $(BIN)/python -m pytest -q -m "not slow" -n 2 --dist loadfile
+	MUJOCO_GL=$${MUJOCO_GL:-egl} $(BIN)/python -m pytest -q -m "not slow" -n 2 --dist loadfile --no-loadscope-reorder
 
 # mutation testing of the numerical core (tests/mutate.py; about 30 min on 2 cores; not part of
 # `make test`): the score per module, the survivors, less those argued in

@@ -1,8 +1,21 @@
-"""Test configuration: choose the off-screen GL backend before anything imports mujoco."""
+"""Test configuration: choose the off-screen GL backend before anything imports mujoco, and
+start the longest test files first."""
 
 from sim import gl
 
 gl.configure()
+
+# The files that take longest (most of it in module fixtures: a quick validation, a Ray
+# cluster), first in the collection: `make test` hands whole files to two xdist workers in
+# collection order (--no-loadscope-reorder), so each worker starts on one of them and the
+# many short files fill in behind, instead of one long file starting last while the other
+# worker idles.
+LONGEST_FIRST = ("tests/experiments/test_validate.py", "tests/experiments/test_ray.py")
+
+
+def pytest_collection_modifyitems(session, config, items) -> None:
+    rank = {path: i for i, path in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.nodeid.partition("::")[0], len(rank)))
 
 
 def park_all(sim: str) -> dict:
