@@ -27,6 +27,13 @@ from models.mjcf_text import numbers as _f
 from models.mjcf_text import xml_text
 from models.scenario import Box, Scenario
 
+# The ground plane's render grid, m (its third size: rendering only, no effect on contact).
+# MuJoCo draws a plane as a grid of quads of this spacing, which pays off only under spot
+# lights; under the scenes' directional sun and headlight a 2 m grid renders the same frames
+# to the pixel as a 0.1 m one (top camera; one grey level at a few pixels of the chase view)
+# in 0.3-0.5 of the time on Mesa llvmpipe.
+GROUND_GRID_M = 2.0
+
 
 def _obstacle(box: Box, height: float, material: str) -> str:
     cx, cy = (box.xmin + box.xmax) / 2, (box.ymin + box.ymax) / 2
@@ -93,7 +100,7 @@ def scene_xml(scenario: Scenario, car_file: str = "car.xml") -> str:
   <worldbody>
     <light name="sun" pos="{_f(s.length / 2, m * s.depth, 20.0)}" dir="0.2 0.3 -1"
       directional="true" castshadow="false" diffuse="0.6 0.6 0.6"/>
-    <geom name="ground" type="plane" size="{_f(extent, extent, 0.1)}" material="asphalt"
+    <geom name="ground" type="plane" size="{_f(extent, extent, GROUND_GRID_M)}" material="asphalt"
       contype="1" conaffinity="1" condim="3" friction="{FRICTION} 0.005 0.0001"/>
 {_obstacle(boxes["kerb"], s.kerb_height, "kerb") if "kerb" in boxes else ""}
 {_obstacle(boxes["car_behind"], parked_h, "parked")}
@@ -123,7 +130,8 @@ def _head(label: str, car_file: str, centre: tuple[float, float], extent: float,
 
   <visual>
     <!-- Off-screen rendering runs on the CPU (Mesa llvmpipe): no shadows, reflections or
-         multisampling, which cost 2-5x the frame rate there. -->
+         multisampling, which cost 2-5x the frame rate there; the ground's render grid is
+         coarse (GROUND_GRID_M). -->
     <headlight diffuse="0.7 0.7 0.7" ambient="0.45 0.45 0.45" specular="0 0 0"/>
     <global offwidth="1280" offheight="960"/>
     <quality shadowsize="0" offsamples="0"/>
@@ -180,8 +188,9 @@ def _scene_layout_xml(scenario: Scenario, car_file: str) -> str:
   <worldbody>
     <light name="sun" pos="{_f(cx, cy, 20.0)}" dir="0.2 0.3 -1"
       directional="true" castshadow="false" diffuse="0.6 0.6 0.6"/>
-    <geom name="ground" type="plane" pos="{_f(cx, cy, 0.0)}" size="{_f(extent, extent, 0.1)}"
-      material="asphalt" contype="1" conaffinity="1" condim="3"
+    <geom name="ground" type="plane" pos="{_f(cx, cy, 0.0)}"
+      size="{_f(extent, extent, GROUND_GRID_M)}" material="asphalt" contype="1" conaffinity="1"
+      condim="3"
       friction="{FRICTION} 0.005 0.0001"/>
 {chr(10).join(polys)}
     <camera name="top" pos="{_f(cx, cy, 1.3 * view)}" xyaxes="1 0 0 0 1 0"/>

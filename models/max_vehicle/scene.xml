@@ -12,7 +12,8 @@
 
   <visual>
     <!-- Off-screen rendering runs on the CPU (Mesa llvmpipe): no shadows, reflections or
-         multisampling, which cost 2-5x the frame rate there. -->
+         multisampling, which cost 2-5x the frame rate there; the ground's render grid is
+         coarse (GROUND_GRID_M). -->
     <headlight diffuse="0.7 0.7 0.7" ambient="0.45 0.45 0.45" specular="0 0 0"/>
     <global offwidth="1280" offheight="960"/>
     <quality shadowsize="0" offsamples="0"/>
@@ -44,7 +45,7 @@
   <worldbody>
     <light name="sun" pos="3.5 2.5 20" dir="0.2 0.3 -1"
       directional="true" castshadow="false" diffuse="0.6 0.6 0.6"/>
-    <geom name="ground" type="plane" size="21.6 21.6 0.1" material="asphalt"
+    <geom name="ground" type="plane" size="21.6 21.6 2" material="asphalt"
       contype="1" conaffinity="1" condim="3" friction="1.0 0.005 0.0001"/>
     <geom name="kerb" class="obstacle" pos="3.5 -0.075 0.075" size="8.8 0.075 0.075" material="kerb"/>
     <geom name="car_behind" class="obstacle" pos="-2.15 1.68 0.5" size="2.15 0.82 0.5" material="parked"/>
