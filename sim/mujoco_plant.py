@@ -32,10 +32,10 @@ from models.mjcf_obstacles import geom_names  # noqa: E402
 from planner import PlanResult  # noqa: E402
 from sim.errors import Road, VehicleErrors  # noqa: E402
 from sim.loop import Status  # noqa: E402
+from sim.settle import SETTLE_S, settled_data  # noqa: E402
 from sim.sweep import sweep_bound  # noqa: E402
 from sim.video import Video  # noqa: E402
 
-SETTLE_S = 0.5  # s of settling on the tyres before the run starts
 CLEARANCE_CUTOFF_M = 1.0  # distance queries report at most this, m
 
 
@@ -108,8 +108,8 @@ class MujocoPlant:
                                     | mujoco.mjtDisableBit.mjDSBL_ISLAND)
         m = self.m
         name = lambda kind, n: mujoco.mj_name2id(m, kind, n)  # noqa: E731
-        self._apply_errors(vehicle_errors or VehicleErrors(), road or Road())
-        self.d = mujoco.MjData(self.m)
+        vehicle_errors, road = vehicle_errors or VehicleErrors(), road or Road()
+        self._apply_errors(vehicle_errors, road)
         self._site = name(mujoco.mjtObj.mjOBJ_SITE, "rear_axle")
         self._chassis = name(mujoco.mjtObj.mjOBJ_BODY, "chassis")
         act = {n: name(mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in (
@@ -128,6 +128,11 @@ class MujocoPlant:
         self._front_dof = tuple(int(m.jnt_dofadr[name(mujoco.mjtObj.mjOBJ_JOINT, f"wheel_{n}")])
                                 for n in ("fl", "fr"))
         self._collision_geoms(scenario, name)
+        # the settled start, from this process's cache where the model is the scenario's
+        key = None if model is not None else (scenario, vehicle_errors, road, timestep,
+                                              tuple(float(c) for c in start), seed)
+        self.d = settled_data(self.m, key, lambda d: self._place(d, start, seed))
+        self._t0 = self.d.time
         v = self.vehicle
         reach = v.wheel_radius  # a steered front tyre can stick out up to about r
         front, rear, half = v.wheelbase + v.front_overhang, v.rear_overhang, v.width / 2 + reach
@@ -148,10 +153,8 @@ class MujocoPlant:
         self._swept = math.inf
         self._vel = np.zeros(6)  # site velocity (angular, linear) in the site frame
         self._steer_cmd = 0.0  # rate-limited bicycle command, rad
-        self._t0 = 0.0
         self.collision: tuple[str, str, float] | None = None
         self.qpos_log: list[np.ndarray] = []
-        self._place(start, seed)
         self._video = None
         if video:
             self._video = Video(self, video, camera, plan_result, progress, fps=video_fps)
@@ -185,8 +188,10 @@ class MujocoPlant:
             geoms = tuple(self._body_geoms) + (() if cabin else tuple(self._tyres))
             self._by_obstacle.append((bounds[o], o, geoms))
 
-    def _place(self, start: tuple[float, float, float], seed: int) -> None:
-        m, d = self.m, self.d
+    def _place(self, d: mujoco.MjData, start: tuple[float, float, float], seed: int) -> None:
+        """Reset ``d``, put the car at ``start`` (x, y, yaw) at its wheel radius with the rear
+        wheels' tiny spin from ``seed``, brakes on, and let it settle for ``SETTLE_S``."""
+        m = self.m
         mujoco.mj_resetData(m, d)
         x, y, yaw = start
         d.qpos[:3] = (x, y, self.vehicle.wheel_radius)
@@ -198,7 +203,6 @@ class MujocoPlant:
         n_settle = round(SETTLE_S / m.opt.timestep)
         mujoco.mj_step(m, d, nstep=max(n_settle, 1))
         mujoco.mj_kinematics(m, d)
-        self._t0 = d.time
 
     # ------------------------------------------------------------------ plant API
     def _apply_errors(self, errs: VehicleErrors, road: Road) -> None:
