@@ -19,7 +19,30 @@ import mujoco  # noqa: E402
 from planner import PlanResult  # noqa: E402
 
 FRAME_SIZE = (640, 480)  # px, width x height
-FPS = 20  # frames per second of simulated time (rendering on the CPU costs ~40 ms a frame)
+FPS = 20  # frames per second of simulated time (rendering on the CPU costs ~10-20 ms a frame)
+# The planned path and the driven trace are drawn as chains of capsules, and on the CPU
+# renderer each drawn geom costs ~0.15 ms a frame whatever its size: a plan is drawn through
+# points no more than PLAN_TURN_RAD of heading and PLAN_STEP_M of travel apart (the chord then
+# lies within about PLAN_STEP_M * PLAN_TURN_RAD / 8 = 7.5 mm of the path), the trace in at
+# most TRACE_SEGMENTS pieces.
+PLAN_TURN_RAD = 0.06  # rad
+PLAN_STEP_M = 1.0  # m
+TRACE_SEGMENTS = 50
+
+
+def drawn_points(yaw: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Indices of the path samples (heading ``yaw`` rad, travel ``s`` m) a drawing goes
+    through: the first, then each one at least ``PLAN_TURN_RAD`` of heading or ``PLAN_STEP_M``
+    of travel past the last kept, and the last."""
+    keep = [0]
+    yaw_l, s_l = yaw.tolist(), s.tolist()
+    for i in range(1, len(yaw_l) - 1):
+        turn = abs((yaw_l[i] - yaw_l[keep[-1]] + np.pi) % (2 * np.pi) - np.pi)
+        if turn >= PLAN_TURN_RAD or s_l[i] - s_l[keep[-1]] >= PLAN_STEP_M:
+            keep.append(i)
+    if len(yaw_l) > 1:
+        keep.append(len(yaw_l) - 1)
+    return np.array(keep)
 
 
 class Video:
@@ -42,9 +65,8 @@ class Video:
         pts = []
         for seg in plan_result.path_segments:  # every segment of the manoeuvre
             p = seg.path
-            stride = max(1, len(p) // 60)
-            pts.append(np.stack([p.x[::stride], p.y[::stride],
-                                 np.full(p.x[::stride].size, z)], axis=1))
+            keep = drawn_points(p.yaw, p.s)
+            pts.append(np.stack([p.x[keep], p.y[keep], np.full(keep.size, z)], axis=1))
         self.plan_pts = np.concatenate(pts)
         self.trace: list[np.ndarray] = []
         self.next_frame = plant.d.time
@@ -90,7 +112,7 @@ class Video:
         w = 0.02 * self.plant.vehicle.wheel_radius / 0.31
         for a, b in zip(self.plan_pts[:-1], self.plan_pts[1:], strict=True):
             self._line(scn, a, b, (0.1, 0.4, 1.0, 1.0), w)
-        tr = self.trace[:: max(1, len(self.trace) // 80)] + [self.trace[-1]]
+        tr = self.trace[:: max(1, len(self.trace) // TRACE_SEGMENTS)] + [self.trace[-1]]
         for a, b in zip(tr[:-1], tr[1:], strict=True):
             if np.linalg.norm(b - a) > 1e-6:
                 self._line(scn, a, b, (1.0, 0.55, 0.0, 1.0), 1.5 * w)
