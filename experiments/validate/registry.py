@@ -42,12 +42,12 @@ STAGES: tuple[Stage, ...] = (
     Stage("tracking", "stages_paper:stage_tracking", 0),
     Stage("steer_rate", "stages_paper:stage_steer_rate", 0),
     Stage("start_errors", "stages_paper:stage_start_errors", 0),
+    Stage("third_tracker", "stages_paper:stage_third_tracker", 0),  # lane 0: the lanes even
     Stage("iso_video", "stages_matrix:stage_iso_video", 0),
     Stage("max_vehicle", "stages_physics:stage_max_vehicle", 1),
     Stage("mujoco", "stages_physics:stage_mujoco", 1),
     Stage("apollo_kit", "stages_physics:stage_apollo_kit", 1),
     Stage("friction", "stages_physics:stage_friction", 1),
-    Stage("third_tracker", "stages_paper:stage_third_tracker", 1),  # lane 1: the lanes even
     Stage("behind_video", "stages_stops:stage_behind_video", 1),
     Stage("verdicts", "stages_physics:stage_verdicts", None,
           needs=("tracking", "mujoco", "apollo_kit", "max_vehicle")),
