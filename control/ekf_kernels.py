@@ -75,6 +75,19 @@ def predict_arc(x: np.ndarray, P: np.ndarray, v: float, delta_meas: float, wb: f
 
 
 @jit
+def inv3(M: np.ndarray) -> np.ndarray:
+    """The inverse of a 3 x 3 matrix by its cofactors (for the filter's well-conditioned
+    innovation and pose covariances: no LAPACK call)."""
+    a, b, c = M[0, 0], M[0, 1], M[0, 2]
+    d, e, f = M[1, 0], M[1, 1], M[1, 2]
+    g, h, i = M[2, 0], M[2, 1], M[2, 2]
+    co = np.array([[e * i - f * h, c * h - b * i, b * f - c * e],
+                   [f * g - d * i, a * i - c * g, c * d - a * f],
+                   [d * h - e * g, b * g - a * h, a * e - b * d]])
+    return co / (a * co[0, 0] + b * co[1, 0] + c * co[2, 0])
+
+
+@jit
 def update_fix(x: np.ndarray, P: np.ndarray, z0: float, z1: float, z2: float,
                 R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The update with the fix z = (z0, z1, z2) (measurement matrix ``H``: x + bx + wx,
@@ -91,13 +104,7 @@ def update_fix(x: np.ndarray, P: np.ndarray, z0: float, z1: float, z2: float,
         S[i, 0] = HP[i, 0] + HP[i, 3] + HP[i, 5] + R[i, 0]
         S[i, 1] = HP[i, 1] + HP[i, 4] + HP[i, 6] + R[i, 1]
         S[i, 2] = HP[i, 2] + R[i, 2]
-    a, b, c = S[0, 0], S[0, 1], S[0, 2]
-    d, e, f = S[1, 0], S[1, 1], S[1, 2]
-    g, h, i_ = S[2, 0], S[2, 1], S[2, 2]
-    co = np.array([[e * i_ - f * h, c * h - b * i_, b * f - c * e],
-                   [f * g - d * i_, a * i_ - c * g, c * d - a * f],
-                   [d * h - e * g, b * g - a * h, a * e - b * d]])
-    Si = co / (a * co[0, 0] + b * co[1, 0] + c * co[2, 0])
+    Si = inv3(S)
     K = np.zeros((n, 3))  # P H' S^-1 = (S^-1 H P)'
     for r in range(n):
         for col in range(3):
@@ -135,18 +142,11 @@ def update_fix(x: np.ndarray, P: np.ndarray, z0: float, z1: float, z2: float,
 @jit
 def pose_nees(x: np.ndarray, P: np.ndarray, px: float, py: float, pyaw: float) -> float:
     """The normalised estimation error squared e' P_pose^-1 e of the pose (px, py, pyaw)
-    against the estimate's (x, y, yaw), the heading error wrapped; the 3 x 3 inverse by its
-    cofactors (the pose covariance is well conditioned)."""
+    against the estimate's (x, y, yaw), the heading error wrapped."""
     e = (px - x[0], py - x[1], (pyaw - x[2] + math.pi) % (2.0 * math.pi) - math.pi)
-    a, b, c = P[0, 0], P[0, 1], P[0, 2]
-    d, f, g = P[1, 0], P[1, 1], P[1, 2]
-    h, k, m = P[2, 0], P[2, 1], P[2, 2]
-    co = np.array([[f * m - g * k, c * k - b * m, b * g - c * f],
-                   [g * h - d * m, a * m - c * h, c * d - a * g],
-                   [d * k - f * h, b * h - a * k, a * f - b * d]])
-    det = a * co[0, 0] + b * co[1, 0] + c * co[2, 0]
+    inv = inv3(P[:3, :3])
     acc = 0.0
     for i in range(3):
         for j in range(3):
-            acc += e[i] * (co[i, j] / det) * e[j]
+            acc += e[i] * inv[i, j] * e[j]
     return acc
