@@ -16,7 +16,7 @@ from planner import scan_start_range
 from sim.errors import load_profile
 
 CAMPAIGN_RUNS = 200  # parameter samples per scenario in the campaign stage (each controller)
-QUICK_RUNS = 10  # --quick: a smoke test of the stage (its rates are not read at this size)
+QUICK_RUNS = 6  # --quick: a smoke test of the stage (its rates are not read at this size)
 
 
 def real_model(name: str, seed: int) -> dict:
