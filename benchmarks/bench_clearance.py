@@ -82,17 +82,30 @@ def _poses(folder: Path) -> dict[str, str]:
     return out
 
 
-def _time(tree: Path, poses: dict[str, str], repeats: int) -> dict:
+def _time(tree: Path, poses: dict[str, str], repeats: int) -> dict | None:
+    """The timings in ``tree``; None (and the error's last line on stderr) where its code
+    cannot run them (a revision without these checks)."""
     r = subprocess.run([sys.executable, "-c", _TIMING_SCRIPT, json.dumps(poses), str(repeats)],
                        cwd=tree, env={**os.environ, "PYTHONPATH": str(tree)},
-                       capture_output=True, text=True, check=True)
+                       capture_output=True, text=True, check=False)
+    if r.returncode:
+        last = (r.stderr.strip().splitlines() or ["no output"])[-1]
+        sys.stderr.write(f"bench_clearance: the checks failed in {tree}: {last}\n")
+        return None
     return json.loads(r.stdout)
+
+
+def _positive(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--baseline", default=BASELINE_REV)
-    ap.add_argument("--repeats", type=int, default=30)
+    ap.add_argument("--repeats", type=_positive, default=30, help="passes per check (>= 1)")
     args = ap.parse_args()
     root = Path(__file__).resolve().parent.parent
     with tempfile.TemporaryDirectory() as tmp:
@@ -100,6 +113,8 @@ def main() -> None:
         with checkout(args.baseline, "bench_clearance") as tree:
             old = _time(tree, poses, args.repeats) if tree is not None else None
         new = _time(root, poses, args.repeats)
+    if new is None:
+        sys.exit(1)
     print(f"footprint clearance, medians of {args.repeats} passes; baseline {args.baseline}")
     for name in CARS:
         for key, label in LABELS.items():
