@@ -176,9 +176,6 @@ class MujocoPlant:
                             for n in ("rear", "body", "front")]
         self._tyres = [name(mujoco.mjtObj.mjOBJ_GEOM, f"tyre_{n}") for n in
                        ("fl", "fr", "rl", "rr")]
-        # Distance pairs: the body's three sections against every obstacle, all four tyres
-        # against every obstacle lower than the body's top (a tyre may meet a kerb the bumpers
-        # pass over).
         # Distance queries, grouped by obstacle geom: the body's three sections against every
         # obstacle geom, all four tyres against every one lower than the body's top (a tyre may
         # meet a kerb the bumpers pass over).
