@@ -17,6 +17,11 @@ Leaving a slot and entering it are the same path for a car that can reverse, so 
 manoeuvre is the result driven backwards (:func:`planner.arcs.reverse_arcs`). The lane side is
 the start's side of the goal (in the goal's frame, which a scene is recentred and turned to).
 
+Steering at standstill (:mod:`planner.steer_sweep`): a word is taken only where every place the
+manoeuvre steers standing still (its start, its cusps, its curvature steps) turns the front
+tyres clear of every obstacle by the margin; TPCAP case 5's first word turned a tyre into the
+wall beside the slot's mouth.
+
 Margins: every pose keeps ``margin_m`` from every obstacle under the 2.5-D rule: 0.02 m for the
 paper car, scaled by L / 4.30 m, but at least ``MIN_MARGIN_M``. The rule (README, "Tight
 slots"): at least twice the largest lateral tracking error that MPC makes in MuJoCo on the
@@ -41,6 +46,7 @@ from planner.overlap import overlaps
 from planner.reeds_shepp import words
 from planner.reversed_trials import MIN_GAIN_RAD, Mover
 from planner.search import SearchConfig, SearchResult, SearchStop, search
+from planner.steer_sweep import arc_stops, steer_checked, stops_blocked
 
 MIN_MARGIN_M = 0.010  # the margin's floor, whatever the car's size, m
 # the lattice of the search through open space to the way out (paper car; scaled): 0.5 m
@@ -103,6 +109,7 @@ def exit_first(scenario: Scenario, start: Pose, goal: Pose,
               for turn in (side, -side)}
     mover = movers[side]
     radius = 1.0 / mover.kappa
+    obstacles = scenario.obstacles()
     search_cfg = SearchConfig().for_vehicle(v.length)  # what the result reports
 
     def done(stop: SearchStop, why: str | None, arcs: tuple[Arc, ...] = (),
@@ -120,12 +127,15 @@ def exit_first(scenario: Scenario, start: Pose, goal: Pose,
             pose = chain_end(pose, [a])
         return True
 
-    def connect(pose: Pose, prev_direction: int) -> list[Arc] | None:
+    def connect(pose: Pose, moves: list[Arc]) -> list[Arc] | None:
+        prev_direction = moves[-1].direction if moves else 0
         for word in words(pose, start, radius):  # shortest first
             # the trial move before the word is as long as the space allowed: no minimum
             if any(r < cfg.min_segment_m for r in cusp_runs(word, prev_direction, math.inf)):
                 continue
-            if clear(word, pose):
+            # and the parking manoeuvre's steering at standstill keeps the margin
+            if clear(word, pose) and stops_blocked(v, obstacles, arc_stops(
+                    v, start, reverse_arcs(merge([*moves, *word]))), cfg.margin_m) is None:
                 return word
         return None
 
@@ -141,7 +151,7 @@ def exit_first(scenario: Scenario, start: Pose, goal: Pose,
         mover = movers[turn]
         pose, moves, last_yaw = goal, [], goal[2]
         while len(moves) <= cfg.max_moves:
-            way = connect(pose, moves[-1].direction if moves else 0)
+            way = connect(pose, moves)
             if way is not None:
                 return done(SearchStop.FOUND, None, tuple(reverse_arcs(merge([*moves, *way]))))
             if exit_pose is None:
@@ -162,8 +172,9 @@ def exit_first(scenario: Scenario, start: Pose, goal: Pose,
     if not res.found:
         return done(res.stop, f"exit first: no Reeds-Shepp word to the start from any trial "
                     f"pose; the search to the way out: {res.reason}", (), res.expansions)
-    return done(SearchStop.FOUND, None, tuple(merge([*res.arcs, *reverse_arcs(exit_pose[1])])),
-                res.expansions)
+    arcs = tuple(merge([*res.arcs, *reverse_arcs(exit_pose[1])]))
+    return steer_checked(scenario, start, done(SearchStop.FOUND, None, arcs, res.expansions),
+                         cfg.margin_m)
 
 
 def _way_out(pose: Pose, moves: list[Arc], mover: Mover,

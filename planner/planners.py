@@ -36,6 +36,7 @@ from planner.reversed_trials import reversed_trials
 from planner.search import SearchConfig, SearchResult, SearchStop, search
 from planner.segments import Segment, SegmentedPlan
 from planner.smooth import smooth
+from planner.steer_sweep import segment_stops, steer_checked, stops_clearance
 
 PLANNERS = ("paper", "search", "search-raw", "auto", "trials")
 
@@ -54,11 +55,15 @@ class SearchPlan(SegmentedPlan):
     smoothing: tuple[str, ...]  # per segment: "quintic", "raw: <why>", or "raw" (search-raw)
     clearance: Clearance | None
     kappa_limit: float  # the car's limit, 1/m
+    # the front tyres' smallest clearance while the car steers at standstill before each
+    # segment (a lower bound, m; planner.steer_sweep) and the obstacle: None without segments
+    steer_clearance: tuple[float, str] | None = None
 
     @property
     def feasible(self) -> bool:
         return (self.search.found and self.clearance is not None
-                and self.clearance.collision_free and self.kappa_max <= self.kappa_limit)
+                and self.clearance.collision_free and self.kappa_max <= self.kappa_limit
+                and (self.steer_clearance is None or self.steer_clearance[0] > 0.0))
 
     @property
     def reason(self) -> str | None:
@@ -68,6 +73,9 @@ class SearchPlan(SegmentedPlan):
             return f"obstacle: the path overlaps {self.clearance.nearest_obstacle}"  # type: ignore[union-attr]
         if self.kappa_max > self.kappa_limit:
             return f"curvature: max |kappa| {self.kappa_max:.4f} 1/m exceeds {self.kappa_limit:.4f}"
+        if self.steer_clearance is not None and self.steer_clearance[0] <= 0.0:
+            return (f"steering at standstill: a front tyre turns into "
+                    f"{self.steer_clearance[1]}")
         return None
 
     def to_dict(self) -> dict:
@@ -91,6 +99,9 @@ class SearchPlan(SegmentedPlan):
             "min_clearance_m": self.clearance.min_clearance_m if self.clearance else None,
             "nearest_obstacle": self.clearance.nearest_obstacle if self.clearance else None,
             "clearance_per_obstacle_m": self.clearance.per_obstacle_m if self.clearance
+            else None,
+            "steer_clearance_m": self.steer_clearance[0] if self.steer_clearance else None,
+            "steer_nearest_obstacle": self.steer_clearance[1] if self.steer_clearance
             else None,
             "path_length_m": self.path_length, "gear_changes": self.gear_changes,
             "segments": [s.to_dict() for s in self.segments],
@@ -126,7 +137,7 @@ def cached_search(scenario: Scenario, start: tuple, goal: tuple, cfg: SearchConf
             return dataclasses.replace(best, time_s=time.perf_counter() - t0)
     if best is not None:  # a manoeuvre exists: the search only looks for fewer moves, briefly
         cfg = dataclasses.replace(cfg, max_time_s=min(cfg.max_time_s, FALLBACK_SEARCH_S))
-    res = search(scenario, start, goal, cfg)
+    res = steer_checked(scenario, start, search(scenario, start, goal, cfg), exit_cfg.margin_m)
     if fewer(res) or best is None:
         best = res
     return dataclasses.replace(best, time_s=time.perf_counter() - t0)
@@ -150,7 +161,7 @@ def plan_of(scenario: Scenario, name: str, res: SearchResult, smoothed: bool,
     start = (*scenario.start, scenario.start_yaw)
     segs: tuple[Segment, ...] = ()
     used: tuple[str, ...] = ()
-    clr = None
+    clr, steer = None, None
     if res.found:
         runs = split_by_direction(res.arcs)
         if smoothed:
@@ -165,8 +176,10 @@ def plan_of(scenario: Scenario, name: str, res: SearchResult, smoothed: bool,
         xs, ys, yaws = (np.concatenate([getattr(s.path, k) for s in segs])
                         for k in ("x", "y", "yaw"))
         clr = clearance(scenario.vehicle, scenario.obstacles(), xs, ys, yaws, per_pose=False)
+        steer = stops_clearance(scenario.vehicle, scenario.obstacles(),
+                                segment_stops(scenario.vehicle, segs))[:2]
     return SearchPlan(scenario, name, scenario.start, scenario.start_yaw, scenario.goal, res,
-                      segs, used, clr, scenario.vehicle.kappa_limit)
+                      segs, used, clr, scenario.vehicle.kappa_limit, steer)
 
 
 TRIALS_STEER_FRACTION = 0.9  # of the steer limit: headroom for the trackers at full lock

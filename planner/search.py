@@ -54,6 +54,7 @@ class SearchStop(enum.Enum):
     EXHAUSTED = "exhausted"  # no reachable cell is left to expand
     GOAL_BLOCKED = "goal_blocked"  # the car at the goal overlaps an obstacle
     START_BLOCKED = "start_blocked"  # the car at the start overlaps an obstacle
+    STEER_BLOCKED = "steer_blocked"  # steering at standstill turns a tyre into an obstacle
 
 
 @dataclass(frozen=True)

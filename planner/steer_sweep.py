@@ -1,0 +1,203 @@
+"""Steering at standstill: whether the front tyres clear every obstacle while the wheels turn
+on the spot.
+
+Where a manoeuvre's curvature steps (at a cusp, or where a segment could not be smoothed), the
+trackers stop and turn the wheels to the next segment's curvature before they move
+(:mod:`sim.cusps`), as production park assists do. A steered tyre sticks out of the car's
+outline: at the paper car's lock (0.69 rad on the inner wheel) its corner is
+r sin(a) + (w / 2) cos(a) = 0.28 m from the wheel centre sideways, against w / 2 = 0.10 m
+straight, and a tyre's outer edge is the outline's side. So a car parked within 0.17 m of a
+wall beside its front axle touches it when it steers there (TPCAP case 5 did, in MuJoCo, with
+0.026 m of body clearance and 2.7 mm of tracking error). The footprint checks of the planners
+(:mod:`planner.car_parts`) hold the tyres straight; this module checks the sweep.
+
+Each front tyre is the ground-plane outline of MuJoCo's ellipsoid tyre at its widest (semi-axes
+the wheel radius r and half the tyre width b) covered by an octagon: the rectangle
+|x| <= r, |y| <= b with its corners cut by the ellipse's tangents at 45 deg in its own scaled
+frame, |x| / r + |y| / b <= sqrt(2). The octagon lies at most 0.018 m outside the ellipse
+sideways at the paper car's lock, where the rectangle's corner lies 0.064 m outside. It turns
+about its wheel centre by the wheel's Ackermann angle (:func:`models.ackermann.ackermann`).
+The sweep from one bicycle angle to another is sampled every ``SWEEP_STEP_RAD`` and each sample
+grown by the most a tyre point moves between samples, 2 rho sin(step / 4) for the octagon's
+farthest vertex rho and the wheels' largest angle step: so every point of the real sweep is
+within that of some sample. Tyres touch
+every obstacle, whatever its height (their ground clearance is 0). The test is shapely's
+(``STRtree.query`` with ``dwithin``), on the obstacles' whole polygons.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from models import Scenario, Vehicle
+from models.ackermann import ackermann
+from models.scene import shapely
+from planner.arcs import Arc, Pose, chain_end
+from planner.search import SearchResult, SearchStop
+
+SWEEP_STEP_RAD = 0.02  # spacing of the sampled bicycle angles, rad
+_CUT = math.sqrt(2.0) - 1.0  # where the octagon's cut meets the rectangle's side, a share
+
+
+def tyre_octagon(vehicle: Vehicle) -> np.ndarray:
+    """The tyre's octagon (8, 2) in its own frame (x along the wheel), m, counter-clockwise."""
+    r, b = vehicle.wheel_radius, vehicle.wheel_width / 2.0
+    return np.array([(r, -_CUT * b), (r, _CUT * b), (_CUT * r, b), (-_CUT * r, b),
+                     (-r, _CUT * b), (-r, -_CUT * b), (-_CUT * r, -b), (_CUT * r, -b)])
+
+
+@functools.lru_cache(maxsize=64)
+def _tree(obstacles: tuple):
+    """The obstacles' polygons in shapely's tree, with their names."""
+    polys = [shapely.Polygon(o.polygon) for o in obstacles]
+    return shapely.STRtree(polys), tuple(o.name for o in obstacles)
+
+
+def tyre_frames(vehicle: Vehicle, pose: Pose, delta0: float, delta1: float
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The front tyres' frames (centre x, y in m; heading in rad) over the sweep of the
+    bicycle angle from ``delta0`` to ``delta1`` (rad) at rear-axle ``pose``: both tyres at
+    every sample, both ends included."""
+    n = max(2, int(math.ceil(abs(delta1 - delta0) / SWEEP_STEP_RAD)) + 1)
+    x0, y0, yaw = pose
+    c, s = math.cos(yaw), math.sin(yaw)
+    half, wb = vehicle.track_width / 2.0, vehicle.wheelbase
+    xs, ys, yaws = [], [], []
+    for delta in np.linspace(delta0, delta1, n).tolist():
+        for side, angle in zip((1.0, -1.0), ackermann(delta, wb, vehicle.track_width),
+                               strict=True):
+            lat = side * half
+            xs.append(x0 + wb * c - lat * s)
+            ys.append(y0 + wb * s + lat * c)
+            yaws.append(yaw + angle)
+    return np.array(xs), np.array(ys), np.array(yaws)
+
+
+def sweep_clearance(vehicle: Vehicle, obstacles: Sequence, pose: Pose, delta0: float,
+                    delta1: float, cutoff_m: float = 1.0) -> tuple[float, str]:
+    """A lower bound on the front tyres' distance to the obstacles (m, at most ``cutoff_m``;
+    0 or less where they touch) while the wheels turn from ``delta0`` to ``delta1`` (rad) at
+    rear-axle ``pose``, and the nearest obstacle's name (``"none"`` beyond the cut-off): the
+    sampled octagons' smallest distance less the sampling's error."""
+    obstacles = tuple(obstacles)
+    if not obstacles:
+        return cutoff_m, "none"
+    tree, names = _tree(obstacles)
+    octagon = tyre_octagon(vehicle)
+    x, y, yaw = tyre_frames(vehicle, pose, delta0, delta1)
+    # the most a tyre point moves between two samples (the wheels' own angle steps; the
+    # inner wheel turns up to 1.3-1.6x the bicycle angle), m
+    step = max(float(np.abs(np.diff(yaw[0::2])).max()), float(np.abs(np.diff(yaw[1::2])).max()))
+    error = 2.0 * float(np.hypot(octagon[:, 0], octagon[:, 1]).max()) * math.sin(step / 4.0)
+    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    ox, oy = octagon[None, :, 0], octagon[None, :, 1]
+    tyres = shapely.polygons(np.stack([x[:, None] + ox * c - oy * s,
+                                       y[:, None] + ox * s + oy * c], axis=-1))
+    frame, ob = tree.query(tyres, predicate="dwithin", distance=cutoff_m + error)
+    if not frame.size:
+        return cutoff_m, "none"
+    dist = shapely.distance(tyres[frame], tree.geometries[ob]) - error
+    k = int(np.argmin(dist))
+    return min(float(dist[k]), cutoff_m), names[int(ob[k])]
+
+
+def sweep_blocked(vehicle: Vehicle, obstacles: Sequence, pose: Pose, delta0: float,
+                  delta1: float, margin: float = 0.0) -> str | None:
+    """The obstacle a front tyre comes within ``margin`` (m) of while the wheels turn from
+    ``delta0`` to ``delta1`` (rad) at ``pose`` (:func:`sweep_clearance`); None where the
+    sweep keeps it."""
+    clr, name = sweep_clearance(vehicle, obstacles, pose, delta0, delta1,
+                                cutoff_m=max(margin, 0.0) + 0.01)
+    return name if clr < margin else None
+
+
+def steer_angle(vehicle: Vehicle, kappa: float) -> float:
+    """The bicycle angle of curvature ``kappa`` (1/m), rad."""
+    return math.atan(vehicle.wheelbase * kappa)
+
+
+Stop = tuple[Pose, float, float]  # where the car steers at standstill: pose, from, to (rad)
+
+
+def arc_stops(vehicle: Vehicle, start: Pose, arcs: Sequence[Arc],
+              steer0: float = 0.0) -> list[Stop]:
+    """Where a manoeuvre of arcs from ``start`` steers at standstill: at the start from
+    ``steer0`` (rad) to the first arc's angle, and wherever the curvature steps between two
+    arcs (a cusp, or a step the smoother may or may not remove: checked either way)."""
+    out: list[Stop] = []
+    pose, delta = start, steer0
+    for a in arcs:
+        target = steer_angle(vehicle, a.kappa)
+        if target != delta:
+            out.append((pose, delta, target))
+        pose, delta = chain_end(pose, [a]), target
+    return out
+
+
+def segment_stops(vehicle: Vehicle, segments: Sequence, steer0: float = 0.0) -> list[Stop]:
+    """Where a plan's driving segments (:class:`planner.segments.Segment`) steer at
+    standstill as the trackers drive them (:mod:`sim.cusps`): at each segment's first pose,
+    from the angle of the previous segment's last curvature (``steer0`` before the first) to
+    that of its own first."""
+    out: list[Stop] = []
+    delta = steer0
+    for seg in segments:
+        p = seg.path
+        if not p.kappa.size:
+            continue
+        target = steer_angle(vehicle, float(p.kappa[0]))
+        if target != delta:
+            out.append(((float(p.x[0]), float(p.y[0]), float(p.yaw[0])), delta, target))
+        delta = steer_angle(vehicle, float(p.kappa[-1]))
+    return out
+
+
+def stops_blocked(vehicle: Vehicle, obstacles: Sequence, stops: Sequence[Stop],
+                  margin: float) -> tuple[Pose, str] | None:
+    """The first stop whose sweep comes within ``margin`` (m) of an obstacle, and the
+    obstacle; None where every sweep keeps it."""
+    for pose, d0, d1 in stops:
+        hit = sweep_blocked(vehicle, obstacles, pose, d0, d1, margin)
+        if hit is not None:
+            return pose, hit
+    return None
+
+
+def stops_clearance(vehicle: Vehicle, obstacles: Sequence, stops: Sequence[Stop],
+                    cutoff_m: float = 1.0) -> tuple[float, str, Pose | None]:
+    """The smallest :func:`sweep_clearance` over ``stops`` (m, at most ``cutoff_m``), its
+    obstacle and its stop's pose (None without stops)."""
+    best: tuple[float, str, Pose | None] = (cutoff_m, "none", None)
+    for pose, d0, d1 in stops:
+        clr, name = sweep_clearance(vehicle, obstacles, pose, d0, d1, best[0])
+        if clr < best[0]:
+            best = (clr, name, pose)
+    return best
+
+
+def steer_checked(scenario: Scenario, start: Pose, res: SearchResult,
+                  margin_m: float) -> SearchResult:
+    """``res``, or where its manoeuvre's steering at standstill turns a front tyre within
+    ``margin_m`` (m) of an obstacle (:mod:`planner.steer_sweep`), a result without arcs that
+    says where."""
+    if not res.found:
+        return res
+    v = scenario.vehicle
+    blocked = stops_blocked(v, scenario.obstacles(), arc_stops(v, start, res.arcs), margin_m)
+    if blocked is None:
+        return res
+    (x, y, _), name = blocked
+    return dataclasses.replace(
+        res, stop=SearchStop.STEER_BLOCKED, arcs=(), cost=math.inf,
+        reason=f"steering at standstill at ({x:.2f}, {y:.2f}) turns a front tyre within "
+               f"{margin_m:.3f} m of {name}")
+
+
+__all__ = ["SWEEP_STEP_RAD", "Stop", "arc_stops", "segment_stops", "steer_angle",
+           "steer_checked", "stops_blocked", "stops_clearance", "sweep_blocked", "sweep_clearance",
+           "tyre_frames", "tyre_octagon"]
