@@ -118,6 +118,12 @@ class RunResult:
         return out
 
 
+def wrap_angle(a: float) -> float:
+    """``a`` (rad) wrapped into [-pi, pi): a heading error, whatever turn either heading
+    counts (a path's heading runs on past pi where it turns that far; the pose's is atan2's)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
 def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, *,
                     goal: tuple[float, float], dt: float = 0.05, timeout: float | None = None,
                     pid: PID | None = None, limits: LoopLimits | None = None,
@@ -181,7 +187,8 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
             _, s_seen, lat_m = belief_ref.nearest(seen.x, seen.y)
             yaw_m = belief_ref.point_at(s_seen)[2]
             measured.append((seen.x, seen.y, seen.yaw, seen.v, seen.steer, lat_m,
-                             seen.yaw - yaw_m, s_seen, *sensing.sigma, sensing.last_nees))
+                             wrap_angle(seen.yaw - yaw_m), s_seen, *sensing.sigma,
+                             sensing.last_nees))
         at_cusp = False
         if segmented and not belief_ref.is_last:
             at_cusp = s_seen >= belief_ref.segment_end - limits.end_tolerance_m
@@ -219,8 +226,8 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
             if v_cmd * direction < 0.0:
                 v_cmd = 0.0
         row = [obs.t, obs.x, obs.y, obs.yaw, obs.v, v_cmd, obs.steer, cmd.steer, delta_r,
-               lat, obs.yaw - yaw_r, obs.steer - delta_r, s, clr, cmd.solve_ms, not cmd.failed,
-               cmd.solver_code, 0.0]  # the last: the PID's output, set below when it runs
+               lat, wrap_angle(obs.yaw - yaw_r), obs.steer - delta_r, s, clr, cmd.solve_ms,
+               not cmd.failed, cmd.solver_code, 0.0]  # the last: the PID's output, set below when it runs
         rows.append(row)
         extras.append(plant.extra())
         if clr < 0.0:

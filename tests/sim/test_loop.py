@@ -154,6 +154,20 @@ def test_a_tracker_still_driving_past_the_end_is_not_stopped_by_the_loop():
     assert res.series["x"][-1] < 4.0 - 0.5  # well past the end
 
 
+def test_the_yaw_error_is_wrapped_whatever_turn_the_path_heading_counts():
+    """A path's heading runs on past pi where a plan turns that far (TPCAP case 5's reached
+    6.14 rad); the pose's is atan2's. The same straight with its heading given as 2 pi: the
+    yaw error is that of heading 0 (it was -2 pi)."""
+    base = _run(_ref(_line(5.0, 2.0)))
+    turned = _line(5.0, 2.0)
+    turned = Path(x=turned.x, y=turned.y, yaw=turned.yaw + 2 * math.pi, kappa=turned.kappa,
+                  s=turned.s)
+    res = _run(_ref(turned))
+    assert res.status is Status.OK
+    assert res.series["yaw_err"] == pytest.approx(base.series["yaw_err"], abs=1e-9)
+    assert res.metrics["max_yaw_error_rad"] < 1e-6
+
+
 def test_steering_errors_are_against_the_arcs_reference_steer():
     kappa = 0.1  # 1/m
     s = np.linspace(0.0, 2.0, 201)
