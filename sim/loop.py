@@ -225,9 +225,10 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
             direction = (belief_ref.active if segmented else belief_ref).direction
             if v_cmd * direction < 0.0:
                 v_cmd = 0.0
+        # the last: the PID's output, set below when it runs
         row = [obs.t, obs.x, obs.y, obs.yaw, obs.v, v_cmd, obs.steer, cmd.steer, delta_r,
                lat, wrap_angle(obs.yaw - yaw_r), obs.steer - delta_r, s, clr, cmd.solve_ms,
-               not cmd.failed, cmd.solver_code, 0.0]  # the last: the PID's output, set below when it runs
+               not cmd.failed, cmd.solver_code, 0.0]
         rows.append(row)
         extras.append(plant.extra())
         if clr < 0.0:
