@@ -31,10 +31,14 @@ from sim.video import FPS, FRAME_SIZE  # noqa: E402
 ROUNDS = 15
 
 
-def _rtf(sc, pr, controller: str, sim: str) -> float:
+def _rtf(sc, pr, controller: str, sim: str, steps_s: list | None = None) -> float:
+    """The run's real-time factor; ``steps_s`` gets the wall time its controller's steps
+    took in all (the MPC's own per-step timing, s)."""
     t0 = time.perf_counter()
     res = track(sc, controller, sim=sim, plan_result=pr)
     wall = time.perf_counter() - t0
+    if steps_s is not None:
+        steps_s.append(float(res.series["solve_ms"].sum()) / 1e3)
     return res.metrics["duration_s"] / wall if sim == "kinematic" else res.metrics[
         "real_time_factor"]
 
@@ -75,14 +79,20 @@ def main() -> None:
     pr = plan(sc)
     duration = track(sc, "mpc", sim="mujoco", plan_result=pr).metrics["duration_s"]  # warm-up
     rounds = {"kin": [], "mpc": [], "pp": [], "phys": []}
+    mpc_steps_s: list[float] = []
     for _ in range(ROUNDS):
         rounds["kin"].append(_rtf(sc, pr, "mpc", "kinematic"))
-        rounds["mpc"].append(_rtf(sc, pr, "mpc", "mujoco"))
+        rounds["mpc"].append(_rtf(sc, pr, "mpc", "mujoco", mpc_steps_s))
         rounds["pp"].append(_rtf(sc, pr, "pp", "mujoco"))
         rounds["phys"].append(_physics_rtf(sc, pr, duration))
     med = {k: statistics.median(v) for k, v in rounds.items()}
     ratio = lambda a, b: statistics.median(  # noqa: E731
         x / y for x, y in zip(rounds[a], rounds[b], strict=True))
+    # the most the MPC loop could reach with everything but physics and the MPC's own steps
+    # free: physics' wall time over that plus the run's MPC steps (same round)
+    cap = statistics.median(
+        (duration / phys) / (duration / phys + steps)
+        for phys, steps in zip(rounds["phys"], mpc_steps_s, strict=True))
     fps_render, fps_total = _render_fps(sc, pr)
     print(f"closed loop on paper, medians of {ROUNDS} interleaved rounds (real-time factor = "
           "simulated s per wall s)")
@@ -94,6 +104,8 @@ def main() -> None:
     print(f"  physics alone ({duration:.2f} s at 2 ms steps): {med['phys']:8.1f} x real time; "
           f"MuJoCo + MPC runs at {ratio('mpc', 'phys'):.2f} of it, pure pursuit at "
           f"{ratio('pp', 'phys'):.2f}")
+    print(f"  physics + the run's own MPC steps, the rest of the loop free: {cap:.2f} of physics "
+          f"alone (the most any loop with this MPC step could reach)")
     print(f"rendering 640x480, top camera: {fps_render:.1f} frames/s render only, "
           f"{fps_total:.1f} frames/s with H.264 encoding   (target >= 20)")
 
