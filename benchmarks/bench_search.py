@@ -96,12 +96,22 @@ def baseline_times(rev: str, specs: list[dict]) -> list[dict] | None:
         return json.loads(run.stdout.strip().splitlines()[-1])
 
 
+def _positive(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--tpcap", type=Path, default=None, help="folder of TPCAP Case*.csv")
     ap.add_argument("--baseline", default=BASELINE_REV, help="revision to compare (or none)")
-    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--repeats", type=_positive, default=3, help="runs per case (>= 1)")
     args = ap.parse_args()
+    if args.tpcap is not None and not any(args.tpcap.glob("Case*.csv")):
+        ap.error(f"--tpcap {args.tpcap}: no Case*.csv there; fetch them from "
+                 "https://github.com/libai1943/TPCAP_benchmarks")
     todo = cases(args.tpcap)
     base = None if args.baseline == "none" else baseline_times(args.baseline,
                                                                 [s for _, s in todo])
