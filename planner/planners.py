@@ -36,7 +36,12 @@ from planner.reversed_trials import reversed_trials
 from planner.search import SearchConfig, SearchResult, SearchStop, search
 from planner.segments import Segment, SegmentedPlan
 from planner.smooth import smooth
-from planner.steer_sweep import segment_stops, steer_checked, stops_clearance
+from planner.steer_sweep import (
+    path_tyre_clearance,
+    segment_stops,
+    steer_checked,
+    stops_clearance,
+)
 
 PLANNERS = ("paper", "search", "search-raw", "auto", "trials")
 
@@ -55,8 +60,9 @@ class SearchPlan(SegmentedPlan):
     smoothing: tuple[str, ...]  # per segment: "quintic", "raw: <why>", or "raw" (search-raw)
     clearance: Clearance | None
     kappa_limit: float  # the car's limit, 1/m
-    # the front tyres' smallest clearance while the car steers at standstill before each
-    # segment (a lower bound, m; planner.steer_sweep) and the obstacle: None without segments
+    # the front tyres' smallest clearance turned as the plan steers them, m, and the obstacle
+    # (planner.steer_sweep): at every sampled pose at its curvature's angle, and over each
+    # sweep at standstill before a segment (a lower bound there); None without segments
     steer_clearance: tuple[float, str] | None = None
 
     @property
@@ -74,7 +80,7 @@ class SearchPlan(SegmentedPlan):
         if self.kappa_max > self.kappa_limit:
             return f"curvature: max |kappa| {self.kappa_max:.4f} 1/m exceeds {self.kappa_limit:.4f}"
         if self.steer_clearance is not None and self.steer_clearance[0] <= 0.0:
-            return (f"steering at standstill: a front tyre turns into "
+            return (f"steering: a front tyre, turned as the plan steers it, touches "
                     f"{self.steer_clearance[1]}")
         return None
 
@@ -176,8 +182,10 @@ def plan_of(scenario: Scenario, name: str, res: SearchResult, smoothed: bool,
         xs, ys, yaws = (np.concatenate([getattr(s.path, k) for s in segs])
                         for k in ("x", "y", "yaw"))
         clr = clearance(scenario.vehicle, scenario.obstacles(), xs, ys, yaws, per_pose=False)
-        steer = stops_clearance(scenario.vehicle, scenario.obstacles(),
-                                segment_stops(scenario.vehicle, segs))[:2]
+        steer = min([stops_clearance(scenario.vehicle, scenario.obstacles(),
+                                     segment_stops(scenario.vehicle, segs))[:2],
+                     *(path_tyre_clearance(scenario.vehicle, scenario.obstacles(), s.path)
+                       for s in segs)], key=lambda c: c[0])
     return SearchPlan(scenario, name, scenario.start, scenario.start_yaw, scenario.goal, res,
                       segs, used, clr, scenario.vehicle.kappa_limit, steer)
 

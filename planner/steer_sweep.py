@@ -35,7 +35,6 @@ from collections.abc import Sequence
 import numpy as np
 
 from models import Scenario, Vehicle
-from models.ackermann import ackermann
 from models.scene import shapely
 from planner.arcs import Arc, Pose, chain_end
 from planner.search import SearchResult, SearchStop
@@ -58,24 +57,56 @@ def _tree(obstacles: tuple):
     return shapely.STRtree(polys), tuple(o.name for o in obstacles)
 
 
+def _wheel_angles(vehicle: Vehicle, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`models.ackermann.ackermann` over an array of bicycle angles (rad)."""
+    t = np.tan(delta)
+    k = vehicle.track_width / (2.0 * vehicle.wheelbase)
+    return np.arctan(t / (1.0 - k * t)), np.arctan(t / (1.0 + k * t))
+
+
+def front_tyres(vehicle: Vehicle, x: np.ndarray, y: np.ndarray, yaw: np.ndarray,
+                delta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The front tyres' frames (centre x, y in m; heading in rad) of the car at rear-axle
+    poses ``x, y, yaw`` with bicycle angles ``delta`` (rad): the left tyre's then the right's
+    at each pose, interleaved."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    half, wb = vehicle.track_width / 2.0, vehicle.wheelbase
+    left, right = _wheel_angles(vehicle, delta)
+    out = []
+    for lat, angle in ((half, left), (-half, right)):
+        out.append((x + wb * c - lat * s, y + wb * s + lat * c, yaw + angle))
+    return tuple(np.stack([a, b], axis=1).ravel() for a, b in zip(*out, strict=True))
+
+
 def tyre_frames(vehicle: Vehicle, pose: Pose, delta0: float, delta1: float
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The front tyres' frames (centre x, y in m; heading in rad) over the sweep of the
-    bicycle angle from ``delta0`` to ``delta1`` (rad) at rear-axle ``pose``: both tyres at
-    every sample, both ends included."""
+    """:func:`front_tyres` over the sweep of the bicycle angle from ``delta0`` to
+    ``delta1`` (rad) at rear-axle ``pose``, sampled every ``SWEEP_STEP_RAD``, both ends
+    included."""
     n = max(2, int(math.ceil(abs(delta1 - delta0) / SWEEP_STEP_RAD)) + 1)
-    x0, y0, yaw = pose
-    c, s = math.cos(yaw), math.sin(yaw)
-    half, wb = vehicle.track_width / 2.0, vehicle.wheelbase
-    xs, ys, yaws = [], [], []
-    for delta in np.linspace(delta0, delta1, n).tolist():
-        for side, angle in zip((1.0, -1.0), ackermann(delta, wb, vehicle.track_width),
-                               strict=True):
-            lat = side * half
-            xs.append(x0 + wb * c - lat * s)
-            ys.append(y0 + wb * s + lat * c)
-            yaws.append(yaw + angle)
-    return np.array(xs), np.array(ys), np.array(yaws)
+    ones = np.ones(n)
+    return front_tyres(vehicle, pose[0] * ones, pose[1] * ones, pose[2] * ones,
+                       np.linspace(delta0, delta1, n))
+
+
+def _tyres_clearance(vehicle: Vehicle, obstacles: tuple, x: np.ndarray, y: np.ndarray,
+                     yaw: np.ndarray, error_m: float, cutoff_m: float) -> tuple[float, str]:
+    """The tyres' octagons in frames ``x, y, yaw``: their smallest distance to the obstacles
+    less ``error_m`` (at most ``cutoff_m``), and the nearest one's name."""
+    if not obstacles:
+        return cutoff_m, "none"
+    tree, names = _tree(obstacles)
+    octagon = tyre_octagon(vehicle)
+    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    ox, oy = octagon[None, :, 0], octagon[None, :, 1]
+    tyres = shapely.polygons(np.stack([x[:, None] + ox * c - oy * s,
+                                       y[:, None] + ox * s + oy * c], axis=-1))
+    frame, ob = tree.query(tyres, predicate="dwithin", distance=cutoff_m + error_m)
+    if not frame.size:
+        return cutoff_m, "none"
+    dist = shapely.distance(tyres[frame], tree.geometries[ob]) - error_m
+    k = int(np.argmin(dist))
+    return min(float(dist[k]), cutoff_m), names[int(ob[k])]
 
 
 def sweep_clearance(vehicle: Vehicle, obstacles: Sequence, pose: Pose, delta0: float,
@@ -84,26 +115,24 @@ def sweep_clearance(vehicle: Vehicle, obstacles: Sequence, pose: Pose, delta0: f
     0 or less where they touch) while the wheels turn from ``delta0`` to ``delta1`` (rad) at
     rear-axle ``pose``, and the nearest obstacle's name (``"none"`` beyond the cut-off): the
     sampled octagons' smallest distance less the sampling's error."""
-    obstacles = tuple(obstacles)
-    if not obstacles:
-        return cutoff_m, "none"
-    tree, names = _tree(obstacles)
-    octagon = tyre_octagon(vehicle)
     x, y, yaw = tyre_frames(vehicle, pose, delta0, delta1)
     # the most a tyre point moves between two samples (the wheels' own angle steps; the
     # inner wheel turns up to 1.3-1.6x the bicycle angle), m
     step = max(float(np.abs(np.diff(yaw[0::2])).max()), float(np.abs(np.diff(yaw[1::2])).max()))
+    octagon = tyre_octagon(vehicle)
     error = 2.0 * float(np.hypot(octagon[:, 0], octagon[:, 1]).max()) * math.sin(step / 4.0)
-    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
-    ox, oy = octagon[None, :, 0], octagon[None, :, 1]
-    tyres = shapely.polygons(np.stack([x[:, None] + ox * c - oy * s,
-                                       y[:, None] + ox * s + oy * c], axis=-1))
-    frame, ob = tree.query(tyres, predicate="dwithin", distance=cutoff_m + error)
-    if not frame.size:
-        return cutoff_m, "none"
-    dist = shapely.distance(tyres[frame], tree.geometries[ob]) - error
-    k = int(np.argmin(dist))
-    return min(float(dist[k]), cutoff_m), names[int(ob[k])]
+    return _tyres_clearance(vehicle, tuple(obstacles), x, y, yaw, error, cutoff_m)
+
+
+def path_tyre_clearance(vehicle: Vehicle, obstacles: Sequence, path,
+                        cutoff_m: float = 1.0) -> tuple[float, str]:
+    """The front tyres' smallest distance to the obstacles (m, at most ``cutoff_m``) at every
+    sampled pose of ``path`` (a :class:`planner.path.Path`), turned to its curvature's
+    angle, and the nearest obstacle: the moving counterpart of :func:`sweep_clearance`,
+    exact at the samples as the plan's own clearance is."""
+    x, y, yaw = front_tyres(vehicle, path.x, path.y, path.yaw,
+                            np.arctan(vehicle.wheelbase * path.kappa))
+    return _tyres_clearance(vehicle, tuple(obstacles), x, y, yaw, 0.0, cutoff_m)
 
 
 def sweep_blocked(vehicle: Vehicle, obstacles: Sequence, pose: Pose, delta0: float,
@@ -199,5 +228,5 @@ def steer_checked(scenario: Scenario, start: Pose, res: SearchResult,
 
 
 __all__ = ["SWEEP_STEP_RAD", "Stop", "arc_stops", "segment_stops", "steer_angle",
-           "steer_checked", "stops_blocked", "stops_clearance", "sweep_blocked", "sweep_clearance",
-           "tyre_frames", "tyre_octagon"]
+           "front_tyres", "path_tyre_clearance", "steer_checked", "stops_blocked",
+           "stops_clearance", "sweep_blocked", "sweep_clearance", "tyre_frames", "tyre_octagon"]

@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
 import pytest
 
 from models import Obstacle, ObstacleKind, get_scenario
@@ -204,3 +205,44 @@ def test_in_mujoco_a_tyre_turned_at_standstill_meets_the_wall_the_sweep_predicts
         assert plant.collision[:2] == ("tyre_fl", "wall")
     else:
         assert abs(obs.steer - CAR.max_steer) < 0.02  # it did reach lock
+
+
+def test_a_path_held_at_lock_beside_a_wall_reaches_as_far_as_the_sweep_to_lock():
+    """The moving check: every sampled pose's tyres turned to its curvature's angle. At a
+    standing pose held at lock it is the sweep's end; beside a wall 0.25 m off, the ellipse's
+    bound as above; with the wheels straight, the gap itself."""
+    from planner.path import Path
+    from planner.steer_sweep import path_tyre_clearance
+
+    wall = _wall_left(0.25)
+    k_lock = math.tan(CAR.max_steer) / CAR.wheelbase
+
+    def held(kappa: float) -> Path:
+        full = lambda v: np.full(5, float(v))  # noqa: E731
+        return Path(x=full(POSE[0]), y=full(POSE[1]), yaw=full(POSE[2]), kappa=full(kappa),
+                    s=full(0.0))
+
+    a_left = ackermann(CAR.max_steer, CAR.wheelbase, CAR.track_width)[0]
+    expected = 0.25 - (_ellipse_reach(a_left) - CAR.wheel_width / 2)
+    got, name = path_tyre_clearance(CAR, [wall], held(k_lock))
+    assert name == "wall" and expected - CONSERVATISM_M <= got <= expected + 1e-9
+    assert path_tyre_clearance(CAR, [wall], held(0.0))[0] == pytest.approx(0.25, abs=1e-9)
+
+
+def test_a_plan_that_turns_a_tyre_into_a_wall_is_infeasible_and_says_so():
+    """A raw plan of one short arc at lock from a pose 0.08 m beside a wall: the outline keeps
+    its distance, the tyre turned to lock (0.10 m out, the ellipse) does not."""
+    from planner.planners import plan_of
+    from planner.search import SearchConfig
+
+    k_lock = math.tan(CAR.max_steer) / CAR.wheelbase
+    res = SearchResult(SearchStop.FOUND, (Arc(1, k_lock, 0.01),), 1, 0.0)
+    wall = _wall_left(0.08)
+    sc = dataclasses.replace(PAPER, extra_obstacles=(wall,), start_xy=POSE[:2],
+                             start_yaw=POSE[2])
+    plan = plan_of(sc, "search-raw", res, False, SearchConfig(), 0.005)
+    assert plan.clearance.min_clearance_m > 0.07  # the body is clear
+    assert plan.steer_clearance[0] < 0.0 and plan.steer_clearance[1] == "wall"
+    assert not plan.feasible and "wall" in plan.reason and "tyre" in plan.reason
+    far = dataclasses.replace(sc, extra_obstacles=(_wall_left(0.30),))
+    assert plan_of(far, "search-raw", res, False, SearchConfig(), 0.005).feasible
