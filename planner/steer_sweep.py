@@ -1,15 +1,16 @@
-"""Steering at standstill: whether the front tyres clear every obstacle while the wheels turn
-on the spot.
+"""The front tyres turned: whether they clear every obstacle while the wheels turn on the spot
+(steering at standstill), and at each pose of a path at that pose's steering angle.
 
 Where a manoeuvre's curvature steps (at a cusp, or where a segment could not be smoothed), the
 trackers stop and turn the wheels to the next segment's curvature before they move
-(:mod:`sim.cusps`), as production park assists do. A steered tyre sticks out of the car's
-outline: at the paper car's lock (0.69 rad on the inner wheel) its corner is
-r sin(a) + (w / 2) cos(a) = 0.28 m from the wheel centre sideways, against w / 2 = 0.10 m
-straight, and a tyre's outer edge is the outline's side. So a car parked within 0.17 m of a
-wall beside its front axle touches it when it steers there (TPCAP case 5 did, in MuJoCo, with
-0.026 m of body clearance and 2.7 mm of tracking error). The footprint checks of the planners
-(:mod:`planner.car_parts`) hold the tyres straight; this module checks the sweep.
+(:mod:`sim.cusps`), as production park assists do. A turned tyre sticks out of the car's
+outline: at the paper car's lock (0.64 rad on the inner wheel) MuJoCo's ellipsoid tyre reaches
+sqrt((r sin a)^2 + (b cos a)^2) = 0.20 m sideways from its centre, against b = 0.10 m straight,
+and a tyre's outer edge is the outline's side. So a car standing within 0.10 m of a wall
+beside its front axle touches it when it steers to lock there (MuJoCo: at 0.100 m, not at
+0.105 m; tested), and TPCAP case 5 did, with 0.026 m of body clearance and 2.7 mm of tracking
+error. The footprint checks of the planners (:mod:`planner.car_parts`) hold the tyres
+straight; this module checks them turned.
 
 Each front tyre is the ground-plane outline of MuJoCo's ellipsoid tyre at its widest (semi-axes
 the wheel radius r and half the tyre width b) covered by an octagon: the rectangle
@@ -20,9 +21,9 @@ about its wheel centre by the wheel's Ackermann angle (:func:`models.ackermann.a
 The sweep from one bicycle angle to another is sampled every ``SWEEP_STEP_RAD`` and each sample
 grown by the most a tyre point moves between samples, 2 rho sin(step / 4) for the octagon's
 farthest vertex rho and the wheels' largest angle step: so every point of the real sweep is
-within that of some sample. Tyres touch
-every obstacle, whatever its height (their ground clearance is 0). The test is shapely's
-(``STRtree.query`` with ``dwithin``), on the obstacles' whole polygons.
+within that of some sample. Tyres touch every obstacle, whatever its height (their ground
+clearance is 0). The test is shapely's (``STRtree.query`` with ``dwithin``, then its distance),
+on the obstacles' whole polygons.
 """
 
 from __future__ import annotations
