@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 from baseline_tree import checkout
+from cli_args import positive_int
 
 from models import get_scenario
 from planner import plan
@@ -95,17 +96,10 @@ def _time(tree: Path, poses: dict[str, str], repeats: int) -> dict | None:
     return json.loads(r.stdout)
 
 
-def _positive(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
-    return value
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--baseline", default=BASELINE_REV)
-    ap.add_argument("--repeats", type=_positive, default=30, help="passes per check (>= 1)")
+    ap.add_argument("--repeats", type=positive_int, default=30, help="passes per check (>= 1)")
     args = ap.parse_args()
     root = Path(__file__).resolve().parent.parent
     with tempfile.TemporaryDirectory() as tmp:

@@ -27,6 +27,7 @@ import time
 from pathlib import Path
 
 from baseline_tree import checkout
+from cli_args import positive_int
 
 from experiments.matrix import cell_scenario
 from models import get_scenario
@@ -96,18 +97,11 @@ def baseline_times(rev: str, specs: list[dict]) -> list[dict] | None:
         return json.loads(run.stdout.strip().splitlines()[-1])
 
 
-def _positive(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
-    return value
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--tpcap", type=Path, default=None, help="folder of TPCAP Case*.csv")
     ap.add_argument("--baseline", default=BASELINE_REV, help="revision to compare (or none)")
-    ap.add_argument("--repeats", type=_positive, default=3, help="runs per case (>= 1)")
+    ap.add_argument("--repeats", type=positive_int, default=3, help="runs per case (>= 1)")
     args = ap.parse_args()
     if args.tpcap is not None and not any(args.tpcap.glob("Case*.csv")):
         ap.error(f"--tpcap {args.tpcap}: no Case*.csv there; fetch them from "

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from models.scenario import Vehicle
 
 
@@ -19,6 +21,15 @@ def ackermann(delta: float, wheelbase: float, track: float) -> tuple[float, floa
     t = math.tan(delta)
     k = track / (2.0 * wheelbase)
     return math.atan(t / (1.0 - k * t)), math.atan(t / (1.0 + k * t))
+
+
+def ackermann_many(delta: np.ndarray, wheelbase: float, track: float
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`ackermann` over an array of bicycle angles (rad): the left and the right wheels'
+    angles, arrays of ``delta``'s shape (the same formula in numpy, for many poses at once)."""
+    t = np.tan(delta)
+    k = track / (2.0 * wheelbase)
+    return np.arctan(t / (1.0 - k * t)), np.arctan(t / (1.0 + k * t))
 
 
 def bicycle_from_wheels(left: float, right: float, wheelbase: float, track: float) -> float:

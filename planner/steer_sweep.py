@@ -36,6 +36,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from models import Scenario, Vehicle
+from models.ackermann import ackermann_many
 from models.scene import shapely
 from planner.arcs import Arc, Pose, chain_end
 from planner.search import SearchResult, SearchStop
@@ -58,13 +59,6 @@ def _tree(obstacles: tuple):
     return shapely.STRtree(polys), tuple(o.name for o in obstacles)
 
 
-def _wheel_angles(vehicle: Vehicle, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`models.ackermann.ackermann` over an array of bicycle angles (rad)."""
-    t = np.tan(delta)
-    k = vehicle.track_width / (2.0 * vehicle.wheelbase)
-    return np.arctan(t / (1.0 - k * t)), np.arctan(t / (1.0 + k * t))
-
-
 def front_tyres(vehicle: Vehicle, x: np.ndarray, y: np.ndarray, yaw: np.ndarray,
                 delta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The front tyres' frames (centre x, y in m; heading in rad) of the car at rear-axle
@@ -72,7 +66,7 @@ def front_tyres(vehicle: Vehicle, x: np.ndarray, y: np.ndarray, yaw: np.ndarray,
     at each pose, interleaved."""
     c, s = np.cos(yaw), np.sin(yaw)
     half, wb = vehicle.track_width / 2.0, vehicle.wheelbase
-    left, right = _wheel_angles(vehicle, delta)
+    left, right = ackermann_many(delta, wb, vehicle.track_width)
     out = []
     for lat, angle in ((half, left), (-half, right)):
         out.append((x + wb * c - lat * s, y + wb * s + lat * c, yaw + angle))

@@ -9,7 +9,7 @@ from conftest import park_all
 
 from control import PID, split_longitudinal
 from models import builtin_names, get_scenario
-from models.ackermann import ackermann, bicycle_from_wheels
+from models.ackermann import ackermann, ackermann_many, bicycle_from_wheels
 from models.mjcf import model_dir, write_model
 from planner import plan
 from sim import Status, track
@@ -133,6 +133,13 @@ def test_ackermann_roundtrip(delta):
     assert bicycle_from_wheels(left, right, 2.6, 1.435) == pytest.approx(delta, abs=1e-12)
     if delta > 0:
         assert left > delta > right  # the inner (left) wheel turns more
+
+
+def test_the_array_form_of_ackermann_is_the_scalar_one():
+    deltas = np.linspace(-0.6, 0.6, 25)
+    left, right = ackermann_many(deltas, 2.6, 1.435)
+    for d, lw, rw in zip(deltas.tolist(), left.tolist(), right.tolist(), strict=True):
+        assert (lw, rw) == pytest.approx(ackermann(d, 2.6, 1.435), abs=1e-15)
 
 
 @pytest.mark.mujoco
