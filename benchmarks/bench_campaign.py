@@ -27,14 +27,14 @@ os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")  # loopback: rea
 
 from baseline_tree import ROOT, checkout  # noqa: E402
 
-from sim import gl  # noqa: E402
+from parksuite.sim.physics import gl  # noqa: E402
 
 gl.configure()
 
-from experiments.campaign.driver import run_campaign, tasks_of  # noqa: E402
-from experiments.campaign.runner import run_task  # noqa: E402
-from experiments.campaign.spec import spec_from_dict  # noqa: E402
-from experiments.executors import LocalExecutor, RayExecutor  # noqa: E402
+from parksuite.experiments.campaign.driver import run_campaign, tasks_of  # noqa: E402
+from parksuite.experiments.campaign.runner import run_task  # noqa: E402
+from parksuite.experiments.campaign.spec import spec_from_dict  # noqa: E402
+from parksuite.experiments.executors import LocalExecutor, RayExecutor  # noqa: E402
 
 ROUNDS = 5
 RUNS = {"kinematic": 120, "mujoco": 80}
@@ -43,11 +43,11 @@ BASELINE_REV = "6263de2"  # main before the speed work (issue 26), timed beside 
 # one process's bare loop over a spec's runs: runs per second after a warm-up run
 _BARE_SCRIPT = r"""
 import json, sys, time
-from sim import gl
+from parksuite.sim.physics import gl
 gl.configure()
-from experiments.campaign.driver import tasks_of
-from experiments.campaign.runner import run_task
-from experiments.campaign.spec import spec_from_dict
+from parksuite.experiments.campaign.driver import tasks_of
+from parksuite.experiments.campaign.runner import run_task
+from parksuite.experiments.campaign.spec import spec_from_dict
 spec = spec_from_dict(json.loads(sys.argv[1]))
 tasks = tasks_of(spec)
 run_task(spec, tasks[0])

@@ -30,9 +30,9 @@ import numpy as np
 from baseline_tree import checkout
 from cli_args import positive_int
 
-from models import get_scenario
-from planner import plan
-from sim import track
+from parksuite.models import get_scenario
+from parksuite.planner import plan
+from parksuite.sim import track
 
 BASELINE_REV = "0b60c69"  # main before the clearance checks were trimmed (issue 26)
 CARS = ("paper", "apollo-kit")
@@ -41,8 +41,8 @@ CARS = ("paper", "apollo-kit")
 _TIMING_SCRIPT = r"""
 import json, statistics, sys, time
 import numpy as np
-from models import get_scenario
-from planner import clearance, pose_clearance
+from parksuite.models import get_scenario
+from parksuite.planner import clearance, pose_clearance
 out = {}
 repeats = int(sys.argv[2])
 for name, path in json.loads(sys.argv[1]).items():

@@ -17,16 +17,16 @@ import dataclasses
 import statistics
 import time
 
-from sim import gl
+from parksuite.sim.physics import gl
 
 gl.configure()
 
-from models import get_scenario  # noqa: E402
-from planner import plan  # noqa: E402
-from sim import track  # noqa: E402
-from sim.actuators import Actuators  # noqa: E402
-from sim.errors import ErrorProfile, StartErrors, load_profile  # noqa: E402
-from sim.sensors import Sensing  # noqa: E402
+from parksuite.models import get_scenario  # noqa: E402
+from parksuite.planner import plan  # noqa: E402
+from parksuite.sim import track  # noqa: E402
+from parksuite.sim.errors.actuators import Actuators  # noqa: E402
+from parksuite.sim.errors.profiles import ErrorProfile, StartErrors, load_profile  # noqa: E402
+from parksuite.sim.errors.sensors import Sensing  # noqa: E402
 
 ROUNDS = 11
 

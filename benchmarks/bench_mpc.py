@@ -16,10 +16,10 @@ import time
 import cvxpy as cp
 import numpy as np
 
-from control import MPCConfig, Observation
-from models import get_scenario
-from planner import plan
-from sim import make_controller, track
+from parksuite.control import MPCConfig, Observation
+from parksuite.models import get_scenario
+from parksuite.planner import plan
+from parksuite.sim import make_controller, track
 
 
 def _observations() -> tuple[list[Observation], object]:

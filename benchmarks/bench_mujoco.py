@@ -15,18 +15,18 @@ import statistics
 import tempfile
 import time
 
-from sim import gl
+from parksuite.sim.physics import gl
 
 gl.configure()
 
 import imageio.v2 as imageio  # noqa: E402
 import mujoco  # noqa: E402
 
-from models import get_scenario  # noqa: E402
-from planner import plan  # noqa: E402
-from sim import track  # noqa: E402
-from sim.mujoco_plant import MujocoPlant  # noqa: E402
-from sim.video import FPS, FRAME_SIZE  # noqa: E402
+from parksuite.models import get_scenario  # noqa: E402
+from parksuite.planner import plan  # noqa: E402
+from parksuite.sim import track  # noqa: E402
+from parksuite.sim.physics.mujoco_plant import MujocoPlant  # noqa: E402
+from parksuite.sim.physics.video import FPS, FRAME_SIZE  # noqa: E402
 
 ROUNDS = 15
 

@@ -11,10 +11,10 @@ import time
 
 import numpy as np
 
-from models import get_scenario
-from planner import anneal
-from planner.curves import Hybrid, fit_curves
-from planner.objective import N_GRID, W2, W3, J1Objective
+from parksuite.models import get_scenario
+from parksuite.planner import anneal
+from parksuite.planner.paper.curves import Hybrid, fit_curves
+from parksuite.planner.paper.objective import N_GRID, W2, W3, J1Objective
 
 
 def _median_time(fn, repeats: int) -> float:

@@ -1,14 +1,14 @@
 """Benchmark: what the plugin interface costs a run.
 
 - One control step of pure pursuit and of MPC called directly against the same step through
-  :class:`sim.plugin_guard.GuardedController` (the fault isolation every run now has), on the
-  observations of the paper's kinematic closed loop: medians and the ratio.
-- The same step of pure pursuit in a plugin's own process (:mod:`sim.plugin_process`, the
+  :class:`parksuite.sim.plugin_guard.GuardedController` (the fault isolation every run now has), on
+  the observations of the paper's kinematic closed loop: medians and the ratio.
+- The same step of pure pursuit in a plugin's own process (:mod:`parksuite.sim.plugin_process`, the
   isolation every plugin run has; the built-ins stay in the loop's process) against the direct
   call, and the cost of starting and ending that process once per run.
 - One kinematic run of the paper scenario with the built-in pure pursuit against the same
-  class given as a plugin by module path (``control.plugin:PP``), and the Stanley example by
-  file path: medians of whole ``track()`` calls (plan given).
+  class given as a plugin by module path (``parksuite.control.plugin:PP``), and the Stanley example
+  by file path: medians of whole ``track()`` calls (plan given).
 """
 
 from __future__ import annotations
@@ -16,12 +16,12 @@ from __future__ import annotations
 import statistics
 import time
 
-from control import Observation
-from models import get_scenario
-from planner import plan
-from sim import make_controller, track
-from sim.plugin_guard import GuardedController
-from sim.plugin_process import PluginProcess
+from parksuite.control import Observation
+from parksuite.models import get_scenario
+from parksuite.planner import plan
+from parksuite.sim import make_controller, track
+from parksuite.sim.plugin_guard import GuardedController
+from parksuite.sim.plugin_process import PluginProcess
 
 ROUNDS = 7
 STANLEY = "examples/stanley.py:Stanley"
@@ -68,7 +68,7 @@ def main() -> None:
     print(f"pp step in its own process: {i:.1f} us against {b:.1f} us direct, median of "
           f"{ROUNDS} x {len(obs)} steps ({i / b:.2f}x, {i - b:+.1f} us a step); process start "
           f"and end {statistics.median(start) * 1e3:.1f} ms a run")
-    runs: dict[str, list[float]] = {"pp": [], "control.plugin:PP": [], STANLEY: []}
+    runs: dict[str, list[float]] = {"pp": [], "parksuite.control.plugin:PP": [], STANLEY: []}
     for _ in range(ROUNDS):
         for spec, times in runs.items():
             t0 = time.perf_counter()

@@ -25,10 +25,10 @@ import time
 import numpy as np
 from scipy import stats
 
-from experiments.campaign.rare_events import cross_entropy, subset_simulation
-from experiments.campaign.rare_sweep import estimate
-from experiments.campaign.spec import spec_from_dict
-from experiments.executors import LocalExecutor
+from parksuite.experiments.campaign.rare_events import cross_entropy, subset_simulation
+from parksuite.experiments.campaign.rare_sweep import estimate
+from parksuite.experiments.campaign.spec import spec_from_dict
+from parksuite.experiments.executors import LocalExecutor
 
 REPS = 50
 BETA = 3.719

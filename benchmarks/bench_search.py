@@ -5,8 +5,8 @@ temporary folder and timed in a subprocess of this run).
 Cases: the paper car in the ISO 16787 slot (L + 0.25 L, depth W + 0.2 m) and in L + 0.8 m,
 both with the kerb, at the matrix's three start gaps; the Apollo kit at L + 0.399 m (the
 construction's smallest in 8 gear changes); and every TPCAP case file in ``--tpcap DIR``
-whose slot reads as parallel (``models.tpcap.slot_type``). For each: the median and worst of
-``--repeats`` runs (the planner's cache cleared), the gear changes and the method; then the
+whose slot reads as parallel (``parksuite.models.tpcap.slot_type``). For each: the median and worst
+of ``--repeats`` runs (the planner's cache cleared), the gear changes and the method; then the
 baseline's time on the same case and the ratio. Target (issue): median <= 1 s and worst <= 3 s.
 
     python benchmarks/bench_search.py [--tpcap DIR] [--baseline REV] [--repeats N]
@@ -29,20 +29,20 @@ from pathlib import Path
 from baseline_tree import checkout
 from cli_args import positive_int
 
-from experiments.matrix import cell_scenario
-from models import get_scenario
-from models.tpcap import read_case, slot_type
-from planner.planners import cached_search, plan_search
+from parksuite.experiments.matrix import cell_scenario
+from parksuite.models import get_scenario
+from parksuite.models.tpcap import read_case, slot_type
+from parksuite.planner.planners import cached_search, plan_search
 
 BASELINE_REV = "42b2dc5"  # main before the tight-slot work (issue 24)
 
 # run inside the baseline's checkout: the old planner on each case, its time and outcome
 _BASELINE_SCRIPT = r"""
 import json, sys, time
-from experiments.matrix import cell_scenario
-from models import get_scenario
-from models.tpcap import read_case
-from planner.planners import cached_search, plan_search
+from parksuite.experiments.matrix import cell_scenario
+from parksuite.models import get_scenario
+from parksuite.models.tpcap import read_case
+from parksuite.planner.planners import cached_search, plan_search
 out = []
 for spec in json.loads(sys.argv[1]):
     if spec["kind"] == "cell":

@@ -1,10 +1,10 @@
 """Path-tracking control (paper section 4): linear MPC on OSQP, pure pursuit, PID speed loop."""
 
-from control.base import Command, Observation
-from control.mpc import MPCConfig, MPCController, prediction_matrices
-from control.pid import PID, split_longitudinal
-from control.pure_pursuit import PurePursuit
-from control.reference import Reference, SpeedProfile
+from parksuite.control.base import Command, Observation
+from parksuite.control.mpc import MPCConfig, MPCController, prediction_matrices
+from parksuite.control.pid import PID, split_longitudinal
+from parksuite.control.pure_pursuit import PurePursuit
+from parksuite.control.reference import Reference, SpeedProfile
 
 __all__ = [
     "PID",

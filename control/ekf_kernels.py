@@ -1,7 +1,8 @@
-"""The extended Kalman filter's predict and update (:class:`control.estimator.BicycleEKF`),
-compiled by numba: on the filter's 8 x 8 matrices numpy's call overhead is most of the cost
-(a period's predict and update took ~40 us through numpy, ~3 us here). Plain loops; the
-algebra is tested against the textbook in ``tests/control/test_estimator_algebra.py``.
+"""The extended Kalman filter's predict and update
+(:class:`parksuite.control.estimator.BicycleEKF`), compiled by numba: on the filter's 8 x 8 matrices
+numpy's call overhead is most of the cost (a period's predict and update took ~40 us through numpy,
+~3 us here). Plain loops; the algebra is tested against the textbook in
+``tests/control/test_estimator_algebra.py``.
 """
 
 from __future__ import annotations
@@ -11,7 +12,8 @@ import math
 import numba
 import numpy as np
 
-# the state is [x, y, yaw, bx, by, wx, wy, bd] (control.estimator): the steering offset last
+# the state is [x, y, yaw, bx, by, wx, wy, bd] (parksuite.control.estimator): the steering offset
+# last
 jit = numba.njit(cache=True, nogil=True)
 
 

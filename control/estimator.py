@@ -4,9 +4,9 @@ estimates the steering sensor's zero offset.
 
 State ``[x, y, yaw, bx, by, wx, wy, bd]``: the rear-axle pose (m, m, rad); the localisation's
 slowly drifting position bias (m, a random walk per axis); its time-correlated wander (m, a
-first-order Gauss-Markov process per axis, :mod:`sim.gauss_markov`'s model); and the steering
-offset ``bd`` (rad: the wheels stand at the measured angle plus ``bd``; constant, with a prior
-of the car's alignment tolerance). Each control period the filter predicts with the odometry
+first-order Gauss-Markov process per axis, :mod:`parksuite.sim.errors.gauss_markov`'s model); and
+the steering offset ``bd`` (rad: the wheels stand at the measured angle plus ``bd``; constant, with
+a prior of the car's alignment tolerance). Each control period the filter predicts with the odometry
 speed ``v`` and the steer ``delta = delta_meas + bd`` over an arc of the bicycle model:
 
     x' = x + d cos(yaw + d k / 2),  y' = y + d sin(yaw + d k / 2),  yaw' = yaw + d k,
@@ -31,10 +31,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from control.base import Observation
-from models.deferred import Deferred
+from parksuite.control.base import Observation
+from parksuite.models.deferred import Deferred
 
-ekf_kernels = Deferred("control.ekf_kernels")  # numba: 0.2 s; only a filter needs it
+ekf_kernels = Deferred("parksuite.control.ekf_kernels")  # numba: 0.2 s; only a filter needs it
 
 N_STATE = 8
 BD = 7  # index of the steering offset
@@ -69,7 +69,7 @@ class EstimatorNoise:
 @functools.cache
 def _kernels():
     """The filter's predict, update and pose NEES, compiled by numba
-    (:mod:`control.ekf_kernels`, imported on first use: importing numba costs ~0.2 s)."""
+    (:mod:`parksuite.control.ekf_kernels`, imported on first use: importing numba costs ~0.2 s)."""
     return ekf_kernels.predict_arc, ekf_kernels.update_fix, ekf_kernels.pose_nees
 
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from collections import deque
 
-from control.base import Command, Observation
+from parksuite.control.base import Command, Observation
 
 
 def bicycle_roll(obs: Observation, v: float, delta: float, duration: float,
@@ -58,7 +58,7 @@ class LatencyCompensated:
         self.tracker.reset()
 
     def advance(self) -> None:
-        """The next segment (a :class:`control.segments.SegmentSequencer` inside)."""
+        """The next segment (a :class:`parksuite.control.segments.SegmentSequencer` inside)."""
         self.tracker.advance()
 
     def predict(self, obs: Observation) -> Observation:

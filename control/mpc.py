@@ -45,8 +45,8 @@ import numpy as np
 import osqp
 import scipy.sparse as sp
 
-from control.base import Command, Observation
-from control.mpc_qp import (  # noqa: F401 - the QP's parts, re-exported for their callers
+from parksuite.control.base import Command, Observation
+from parksuite.control.mpc_qp import (  # noqa: F401 - the QP's parts, re-exported for their callers
     OSQP_INF,
     MPCConfig,
     condensed_cost,
@@ -58,9 +58,9 @@ from control.mpc_qp import (  # noqa: F401 - the QP's parts, re-exported for the
     qp_maps,
     structure,
 )
-from control.osqp_ext import OSQP_TESTED, ext_solver  # noqa: F401 - OSQP_TESTED re-exported
-from control.reference import Reference
-from control.solve_stats import SolveStats
+from parksuite.control.osqp_ext import OSQP_TESTED, ext_solver  # noqa: F401 - OSQP_TESTED re-exported
+from parksuite.control.reference import Reference
+from parksuite.control.solve_stats import SolveStats
 
 _SOLVED = "solved"
 

@@ -1,8 +1,8 @@
-"""The condensed QP of the linear MPC (:mod:`control.mpc`, paper Eqs. 21-36): its settings,
-the linearisation about the reference, the horizon sums, the condensed cost, the prediction
-matrices, and the constant maps from a step's few numbers to OSQP's data, built once per
+"""The condensed QP of the linear MPC (:mod:`parksuite.control.mpc`, paper Eqs. 21-36): its
+settings, the linearisation about the reference, the horizon sums, the condensed cost, the
+prediction matrices, and the constant maps from a step's few numbers to OSQP's data, built once per
 process for each (settings, limits) (:func:`structure`). The module docstring of
-:mod:`control.mpc` gives the derivation and the chosen weights.
+:mod:`parksuite.control.mpc` gives the derivation and the chosen weights.
 """
 
 from __future__ import annotations

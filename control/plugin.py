@@ -5,30 +5,31 @@ A controller plugin is a class. The run builds one instance per driving segment 
 
     tracker = Plugin(reference, vehicle, dt=0.05, **options)
 
-- ``reference`` (:class:`control.Reference`): the segment's path and speed profile. Its
+- ``reference`` (:class:`parksuite.control.Reference`): the segment's path and speed profile. Its
   ``path`` holds arc-length samples in the order of travel (``x``, ``y`` m; ``yaw`` rad, the
   car's heading, which faces +x when reversing into the paper's slot; ``kappa`` 1/m, with
   d(yaw)/dt = v kappa; ``s`` m from the segment's start). ``direction`` is +1 forward, -1
   reverse. ``nearest(x, y)`` gives ``(index, s, lateral error m, positive left of the
   heading)``; ``point_at(s)`` gives ``(x, y, yaw, delta_ref)``; ``speed_command(s, dt)`` the
   profile's signed speed, m/s.
-- ``vehicle`` (:class:`models.Vehicle`): ``wheelbase`` m, ``max_steer`` rad,
+- ``vehicle`` (:class:`parksuite.models.Vehicle`): ``wheelbase`` m, ``max_steer`` rad,
   ``max_steer_rate`` rad/s, ``max_accel`` m/s^2, the outline and the rest, all SI.
 - ``dt``: the control period, s (0.05: the run calls ``step`` at 20 Hz).
 - ``options``: the keyword arguments the user gave for this plugin (none by default).
 
-Each control instant the loop calls ``step(obs)`` with an :class:`control.Observation` (``t``
-s, the rear-axle centre ``x``, ``y`` m, ``yaw`` rad, the signed speed ``v`` m/s, negative
+Each control instant the loop calls ``step(obs)`` with an :class:`parksuite.control.Observation`
+(``t`` s, the rear-axle centre ``x``, ``y`` m, ``yaw`` rad, the signed speed ``v`` m/s, negative
 reversing, and the bicycle front-wheel angle ``steer`` rad; what the car believes, so with
 noise and latency where the run's error profile has them) and drives what it returns: a
-:class:`control.Command` with ``steer`` (the bicycle front-wheel angle, rad, positive left;
-the plant clips it to the car's limit and rate) and ``speed`` (the signed target speed for
+:class:`parksuite.control.Command` with ``steer`` (the bicycle front-wheel angle, rad, positive
+left; the plant clips it to the car's limit and rate) and ``speed`` (the signed target speed for
 the PID speed loop, m/s: the segment's ``direction`` times a magnitude). ``reset()`` is called
 once before the run. The instance may keep any state between steps; the next segment gets a
 new instance, and nothing is shared between runs.
 
 A plugin that raises, returns anything but a ``Command``, returns a non-finite value or takes
-longer than the run's per-step budget ends its run with a status (:mod:`sim.plugin_guard`).
+longer than the run's per-step budget ends its run with a status
+(:mod:`parksuite.sim.plugin_guard`).
 
 Plugins are given as ``NAME`` (a built-in below or an entry point of the group
 ``parksuite.controllers``), ``FILE.py:ATTR`` or ``module:ATTR``.
@@ -39,13 +40,13 @@ from __future__ import annotations
 import inspect
 import math
 
-from control.base import Command, Observation
-from control.mpc import MPCConfig, MPCController
-from control.pure_pursuit import PurePursuit
-from control.reference import Reference
-from models import Vehicle
-from planner import plugin_loader
-from planner.plugin_loader import PluginRef, PluginSpecError, load_plugin
+from parksuite.control.base import Command, Observation
+from parksuite.control.mpc import MPCConfig, MPCController
+from parksuite.control.pure_pursuit import PurePursuit
+from parksuite.control.reference import Reference
+from parksuite.models import Vehicle
+from parksuite.planner import plugin_loader
+from parksuite.planner.plugin_loader import PluginRef, PluginSpecError, load_plugin
 
 ENTRY_POINT_GROUP = "parksuite.controllers"
 DEFAULT_NP = 46  # the paper's tuned MPC horizon Np, steps
@@ -53,10 +54,10 @@ DEFAULT_LD_M = -0.5  # the paper's pure-pursuit preview distance, m (negative: r
 
 
 class MPC(MPCController):
-    """The paper's linear MPC (:mod:`control.mpc`) as a plugin.
+    """The paper's linear MPC (:mod:`parksuite.control.mpc`) as a plugin.
 
     Options: ``np_`` (horizon, steps; default 46, with Nc = round(0.2 Np)) or ``config`` (a
-    whole :class:`control.MPCConfig`, whose ``dt`` must be the loop's)."""
+    whole :class:`parksuite.control.MPCConfig`, whose ``dt`` must be the loop's)."""
 
     def __init__(self, reference: Reference, vehicle: Vehicle, *, dt: float,
                  np_: int | None = None, config: MPCConfig | None = None) -> None:
@@ -76,7 +77,7 @@ class MPC(MPCController):
 
 
 class PP(PurePursuit):
-    """The paper's pure pursuit (:mod:`control.pure_pursuit`) as a plugin.
+    """The paper's pure pursuit (:mod:`parksuite.control.pure_pursuit`) as a plugin.
 
     Option: ``ld`` (preview distance, m; default -0.5; its sign follows each segment's
     direction, so one value serves a plan with gear changes)."""

@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import math
 
-from control.base import Command, Observation
-from control.reference import Reference
+from parksuite.control.base import Command, Observation
+from parksuite.control.reference import Reference
 
 
 class PurePursuit:

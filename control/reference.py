@@ -15,7 +15,7 @@ from functools import cached_property
 
 import numpy as np
 
-from planner import Path
+from parksuite.planner import Path
 
 
 @dataclass(frozen=True)

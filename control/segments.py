@@ -2,8 +2,8 @@
 the cusps.
 
 Each segment's :class:`Reference` has its own speed profile, signed by the segment's direction,
-which stops at the segment's end. The closed loop (``sim.loop``) drives the active segment;
-when the car is at its end (within the loop's end tolerance) and stopped, it calls
+which stops at the segment's end. The closed loop (``parksuite.sim.loop``) drives the active
+segment; when the car is at its end (within the loop's end tolerance) and stopped, it calls
 :meth:`SegmentedReference.advance` and :meth:`SegmentSequencer.advance`: the direction and the
 reference switch and the car sets off on the next segment. Arc length ``s`` counts from the
 start of the whole manoeuvre (the segments' lengths before the active one, plus the distance
@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import copy
 
-from control.base import Command, Observation
-from control.reference import Reference
+from parksuite.control.base import Command, Observation
+from parksuite.control.reference import Reference
 
 
 class SegmentedReference:

@@ -37,8 +37,8 @@ import math
 
 import numpy as np
 
-from control import Command, Observation, Reference
-from models import Vehicle
+from parksuite.control import Command, Observation, Reference
+from parksuite.models import Vehicle
 
 DECAY_WB = 0.6  # the error's decay distance L0, in wheelbases (dimensionless)
 K_STANLEY = 2.5  # Stanley's cross-track gain k, 1/s

@@ -31,7 +31,7 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from concurrent.futures.process import BrokenProcessPool
 from typing import Protocol
 
-from sim.plugin_process import die_with_parent
+from parksuite.sim.plugin_process import die_with_parent
 
 MAX_ATTEMPTS = 3  # tries of a batch whose worker died, before it is split / given up
 WINDOW_PER_WORKER = 2  # batches in flight per worker

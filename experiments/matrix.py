@@ -36,15 +36,15 @@ from typing import NotRequired, TypedDict
 
 import numpy as np
 
-from experiments.campaign.records import RecordStatus
-from experiments.io import write_json
-from experiments.plots import plot_matrix
-from models import Scenario, load_scenario
-from models.criteria import MAX_GEAR_CHANGES, length_scale
-from planner.exit_first import ExitConfig
-from planner.planners import plan_with
-from planner.reversed_trials import reversed_trials
-from sim import VerdictLabel, track
+from parksuite.experiments.campaign.records import RecordStatus
+from parksuite.experiments.io import write_json
+from parksuite.experiments.plots import plot_matrix
+from parksuite.models import Scenario, load_scenario
+from parksuite.models.criteria import MAX_GEAR_CHANGES, length_scale
+from parksuite.planner.planners import plan_with
+from parksuite.planner.search.exit_first import ExitConfig
+from parksuite.planner.search.reversed_trials import reversed_trials
+from parksuite.sim import VerdictLabel, track
 
 D_PAPER_M: tuple[float | str, ...] = (2.7, 1.5, "iso", 1.2, 1.0, 0.8, 0.7, 0.6, 0.5, 0.4)
 GAPS_PAPER_M = (0.5, 1.0, 1.5)

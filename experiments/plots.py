@@ -1,7 +1,7 @@
 """Figures in the style of the paper's: scene, path, curvature, tracking errors.
 
-matplotlib is imported on the first figure (:class:`models.deferred.Deferred`), with the Agg
-backend (off-screen): every ``parksuite`` command would otherwise pay for it at start."""
+matplotlib is imported on the first figure (:class:`parksuite.models.deferred.Deferred`), with the
+Agg backend (off-screen): every ``parksuite`` command would otherwise pay for it at start."""
 
 from __future__ import annotations
 
@@ -10,11 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments.io import save_figure
-from models import Scenario
-from models.deferred import Deferred
-from planner import PlanResult, StartOutcome, car_corners
-from sim import VerdictLabel
+from parksuite.experiments.io import save_figure
+from parksuite.models import Scenario
+from parksuite.models.deferred import Deferred
+from parksuite.planner import PlanResult, StartOutcome, car_corners
+from parksuite.sim import VerdictLabel
 
 
 def _agg() -> None:
@@ -65,7 +65,7 @@ def draw_outlines(ax, scenario: Scenario, x, y, yaw, every: int, color: str) -> 
 
 def plot_plan(result: PlanResult, path: str | Path) -> Path:
     """Path and outline (Figs. 3/10/11) and curvature of f, g and h (Figs. 4/6/9); for a
-    search plan (:class:`planner.planners.SearchPlan`) the curvature along the path."""
+    search plan (:class:`parksuite.planner.planners.SearchPlan`) the curvature along the path."""
     sc = result.scenario
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 8))
     draw_scene(ax1, sc)

@@ -21,13 +21,13 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments import plots
-from experiments.campaign.records import RecordStatus
-from experiments.executors import Executor, LocalExecutor
-from experiments.io import write_json
-from models import Scenario, ScenarioError, load_scenario
-from planner import PlannerError, StartOutcome, plan, start_cell
-from sim import VerdictLabel, track
+from parksuite.experiments import plots
+from parksuite.experiments.campaign.records import RecordStatus
+from parksuite.experiments.executors import Executor, LocalExecutor
+from parksuite.experiments.io import write_json
+from parksuite.models import Scenario, ScenarioError, load_scenario
+from parksuite.planner import PlannerError, StartOutcome, plan, start_cell
+from parksuite.sim import VerdictLabel, track
 
 OUTCOMES = tuple(StartOutcome)
 MAX_MAP_CELLS = 1_000_000  # cells a map may have (each a plan: 0.01-1 s)
@@ -47,8 +47,8 @@ class Axis:
 
 
 def default_axes(sc: Scenario) -> tuple[Axis, Axis]:
-    """The region of :func:`planner.scan_start_range` in x, and the first two car widths of
-    the lane beside the slot in y."""
+    """The region of :func:`parksuite.planner.scan_start_range` in x, and the first two car widths
+    of the lane beside the slot in y."""
     x_goal, length = sc.goal[0], sc.slot.length
     w, depth = sc.vehicle.width, sc.slot.depth
     return (Axis(x_goal + 0.5 * length, x_goal + 2.0 * length, 31),

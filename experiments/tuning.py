@@ -13,10 +13,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from models import Scenario
-from planner import AnnealResult, PlanResult, anneal, plan
-from sim import Status, track
-from sim.errors import ErrorProfile
+from parksuite.models import Scenario
+from parksuite.planner import AnnealResult, PlanResult, anneal, plan
+from parksuite.sim import Status, track
+from parksuite.sim.errors.profiles import ErrorProfile
 
 NP_BOUNDS = (25, 55)
 LD_BOUNDS = (-3.0, -0.05)  # m; at -0.05 m the paper car's loop is already unstable

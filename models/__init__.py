@@ -3,10 +3,10 @@
 Everything physical is in SI units: metres, radians, seconds, kilograms.
 """
 
-from models.builtin_scenarios import builtin_names, get_scenario
-from models.scenario import Box, Margins, Scenario, ScenarioError, Slot, Vehicle
-from models.scenario_file import load_scenario, scenario_from_dict, with_overrides
-from models.scene import Obstacle, ObstacleKind
+from parksuite.models.builtin_scenarios import builtin_names, get_scenario
+from parksuite.models.scenario import Box, Margins, Scenario, ScenarioError, Slot, Vehicle
+from parksuite.models.scenario_file import load_scenario, scenario_from_dict, with_overrides
+from parksuite.models.scene import Obstacle, ObstacleKind
 
 __all__ = [
     "Box",

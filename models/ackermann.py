@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from models.scenario import Vehicle
+from parksuite.models.scenario import Vehicle
 
 
 def ackermann(delta: float, wheelbase: float, track: float) -> tuple[float, float]:

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import dataclasses
 
-from models.criteria import CriteriaConfig
-from models.scenario import Margins, Scenario, ScenarioError, Slot, Vehicle
+from parksuite.models.criteria import CriteriaConfig
+from parksuite.models.scenario import Margins, Scenario, ScenarioError, Slot, Vehicle
 
 
 # The paper's goal (paper Fig. 2 margins) leaves the kerb-side tyres far from the kerb, so

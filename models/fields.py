@@ -1,5 +1,6 @@
 """Value checks shared by every input file (scenarios, error profiles, campaign specs): each
-raises :class:`models.ScenarioError` (or the subclass given) naming the field and the fix."""
+raises :class:`parksuite.models.ScenarioError` (or the subclass given) naming the field and the
+fix."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import re
 from collections.abc import Iterable
 from typing import Any
 
-from models.scenario import ScenarioError
+from parksuite.models.scenario import ScenarioError
 
 
 def number(key: str, value: Any, *, finite: bool = False, positive: bool = False,

@@ -1,11 +1,12 @@
-"""Regenerate the committed MJCF of the built-in scenarios: ``python -m models.generate``."""
+"""Regenerate the committed MJCF of the built-in scenarios: ``python -m
+parksuite.models.generate``."""
 
 from __future__ import annotations
 
 import sys
 
-from models.builtin_scenarios import builtin_names, get_scenario
-from models.mjcf import model_dir, write_model
+from parksuite.models.builtin_scenarios import builtin_names, get_scenario
+from parksuite.models.mjcf import model_dir, write_model
 
 
 def main() -> int:

@@ -3,10 +3,10 @@ obstacle's height as an inline mesh asset and one collision geom, its material b
 
 from __future__ import annotations
 
-from models.deferred import Deferred
-from models.mjcf_text import xml_text
-from models.scenario import Box, Scenario
-from models.scene import shapely
+from parksuite.models.deferred import Deferred
+from parksuite.models.mjcf_text import xml_text
+from parksuite.models.scenario import Box, Scenario
+from parksuite.models.scene import shapely
 
 trimesh = Deferred("trimesh")  # 0.1 s; only the meshes need it
 

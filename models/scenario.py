@@ -22,8 +22,8 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
-from models.criteria import KERB_GAP_M, CriteriaConfig
-from models.scene import Obstacle, ObstacleKind
+from parksuite.models.criteria import KERB_GAP_M, CriteriaConfig
+from parksuite.models.scene import Obstacle, ObstacleKind
 
 MAX_COORD_M = 200.0  # start and goal within this distance of the slot's corner, m
 NEIGHBOUR_HEIGHT_M = 1.0  # parked neighbours' body height at the paper car's scale, m
@@ -66,8 +66,8 @@ class Vehicle:
     front_overhang_clearance_m, rear_overhang_clearance_m, body_clearance_m : float
         Ground clearance of the front overhang (front axle to bumper), the rear overhang and
         the body between the axles, m; the tyres have none. An obstacle at least as tall as a
-        part's clearance collides with it (:mod:`planner.car_parts`). The paper car's are
-        assumed, a saloon's within the usual ranges (bumper lower edges 0.20-0.35 m, sills
+        part's clearance collides with it (:mod:`parksuite.planner.geometry.car_parts`). The paper
+        car's are assumed, a saloon's within the usual ranges (bumper lower edges 0.20-0.35 m, sills
         0.13-0.20 m): bumpers 0.20 / 0.25 m, sills 0.14 m; a kerb of 0.15 m passes under both
         bumpers, never under a tyre.
     """
@@ -139,7 +139,7 @@ class Margins:
 @dataclass(frozen=True)
 class Box:
     """Axis-aligned obstacle rectangle in the ground plane, m, of height ``height_m`` (m;
-    infinite: as tall as anything) and a kind (:class:`models.scene.ObstacleKind`)."""
+    infinite: as tall as anything) and a kind (:class:`parksuite.models.scene.ObstacleKind`)."""
 
     name: str
     xmin: float

@@ -7,13 +7,19 @@ import dataclasses
 from pathlib import Path
 from typing import Any
 
-from models.builtin_scenarios import BUILTINS, get_scenario
-from models.criteria import CriteriaError, criteria_from_dict
-from models.fields import NAME_RE, flag, name, number, point
-from models.scenario import Margins, Scenario, ScenarioError, Slot, Vehicle, validate
-from models.scene import DEFAULT_HEIGHT_M, Obstacle, ObstacleKind, PolygonError, check_polygon
-from models.toml_file import read_toml
-from models.tpcap import read_case
+from parksuite.models.builtin_scenarios import BUILTINS, get_scenario
+from parksuite.models.criteria import CriteriaError, criteria_from_dict
+from parksuite.models.fields import NAME_RE, flag, name, number, point
+from parksuite.models.scenario import Margins, Scenario, ScenarioError, Slot, Vehicle, validate
+from parksuite.models.scene import (
+    DEFAULT_HEIGHT_M,
+    Obstacle,
+    ObstacleKind,
+    PolygonError,
+    check_polygon,
+)
+from parksuite.models.toml_file import read_toml
+from parksuite.models.tpcap import read_case
 
 _TOP_KEYS = {"base", "name", "start", "start_yaw", "goal", "goal_yaw", "speed", "vehicle",
              "slot", "margins", "criteria", "side", "layout", "obstacles"}
@@ -165,7 +171,7 @@ def scenario_toml(sc: Scenario) -> str:
 
 def load_scenario(spec: str) -> Scenario:
     """A built-in name, a path to a TOML scenario file, or ``tpcap:CASE.csv`` (a TPCAP case
-    file, :mod:`models.tpcap`)."""
+    file, :mod:`parksuite.models.tpcap`)."""
     if spec in BUILTINS:
         return validate(get_scenario(spec))
     if spec.startswith("tpcap:"):

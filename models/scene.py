@@ -9,9 +9,9 @@ at most four times the minimum number of pieces), so that each piece is one sepa
 test and one MuJoCo collision geom.
 
 The height decides which parts of a car it can touch (the 2.5-D rule of
-:mod:`planner.footprint`): an obstacle collides with a part of the car whose ground clearance
-is at or below the obstacle's height; a kerb lower than a bumper's clearance lets the bumper
-pass over it, never a tyre.
+:mod:`parksuite.planner.geometry.footprint`): an obstacle collides with a part of the car whose
+ground clearance is at or below the obstacle's height; a kerb lower than a bumper's clearance lets
+the bumper pass over it, never a tyre.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from enum import StrEnum
 from functools import cached_property
 
-from models.deferred import Deferred
+from parksuite.models.deferred import Deferred
 
 shapely = Deferred("shapely")  # 0.1 s; only a scene with polygons needs it
 

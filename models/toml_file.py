@@ -7,7 +7,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from models.scenario import ScenarioError
+from parksuite.models.scenario import ScenarioError
 
 
 def read_toml(spec: str, key: str, *, what: str = "FILE.toml",

@@ -8,7 +8,7 @@ rad), V[7] the number of obstacles N, V[8..7+N] each obstacle's vertex count, th
 obstacle's vertices as x, y pairs (m), in order. Nothing is dropped or merged: each obstacle
 becomes one polygon (kind ``obstacle``, as tall as any part of the car: the competition's
 obstacles bar the whole footprint), and the scene is re-centred on its goal
-(:meth:`models.scenario.Scenario.recentred`) with the file's frame kept as ``origin``.
+(:meth:`parksuite.models.scenario.Scenario.recentred`) with the file's frame kept as ``origin``.
 
 The vehicle is the competition's: wheelbase 2.8 m, front and rear overhangs 0.96 / 0.929 m,
 width 1.942 m. The case files and the format page state no steering limit or rate; this project
@@ -23,8 +23,8 @@ import math
 import re
 from pathlib import Path
 
-from models.scenario import Scenario, ScenarioError, Vehicle, validate
-from models.scene import (
+from parksuite.models.scenario import Scenario, ScenarioError, Vehicle, validate
+from parksuite.models.scene import (
     DEFAULT_HEIGHT_M,
     Obstacle,
     ObstacleKind,

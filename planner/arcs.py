@@ -3,7 +3,7 @@
 A piece is driven in one direction (+1 forward, -1 reverse) over ``length`` m with curvature
 ``kappa`` = tan(delta) / l (1/m): the yaw changes by ``kappa`` per metre of *signed* travel, so
 the same steering turns the car the same way whichever the direction (the convention of
-:mod:`planner.path`). Poses are (x m, y m, yaw rad) of the rear-axle centre.
+:mod:`parksuite.planner.path`). Poses are (x m, y m, yaw rad) of the rear-axle centre.
 
 Integration is exact: over a signed distance sigma the yaw turns by dtheta = kappa sigma and the
 car moves along the chord 2 sin(dtheta / 2) / kappa = sigma sinc(dtheta / 2) at the mean heading
@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.path import Path
+from parksuite.planner.path import Path
 
 Pose = tuple[float, float, float]
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.curves import Hybrid, curvature
+from parksuite.planner.paper.curves import Hybrid, curvature
 
 
 @dataclass(frozen=True)

@@ -1,9 +1,10 @@
 """The planners a run can use, by name, and the result of the search planner.
 
-- ``paper``: the paper's hybrid curve (:func:`planner.plan.plan`), with its approach from a stop
-  outside the feasible window;
-- ``search``: Hybrid A* with Reeds-Shepp shots (:mod:`planner.search`), each segment smoothed
-  to a quintic where that stays clear and within the curvature limit (:mod:`planner.smooth`);
+- ``paper``: the paper's hybrid curve (:func:`parksuite.planner.paper.plan.plan`), with its approach
+  from a stop outside the feasible window;
+- ``search``: Hybrid A* with Reeds-Shepp shots (:mod:`parksuite.planner.search.search`), each
+  segment smoothed to a quintic where that stays clear and within the curvature limit
+  (:mod:`parksuite.planner.search.smooth`);
 - ``search-raw``: the same search, its arcs and straights as found;
 - ``auto``: the paper's path where it is feasible, else ``search``.
 
@@ -21,27 +22,27 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models import Scenario
-from models.criteria import MAX_GEAR_CHANGES
-from planner import reeds_shepp
-from planner.arcs import chain_end, merge, sample_arcs, split_by_direction
-from planner.curves import PlannerError
-from planner.exit_first import ExitConfig, exit_first, parking_gear_changes
-from planner.footprint import Clearance, clearance
-from planner.overlap import overlaps, prepare
-from planner.path import Path
-from planner.plan import PlanResult, plan
-from planner.plugin import PluginPlan, plan_plugin, resolve_planner
-from planner.reversed_trials import reversed_trials
-from planner.search import SearchConfig, SearchResult, SearchStop, search
-from planner.segments import Segment, SegmentedPlan
-from planner.smooth import smooth
-from planner.steer_sweep import (
+from parksuite.models import Scenario
+from parksuite.models.criteria import MAX_GEAR_CHANGES
+from parksuite.planner.arcs import chain_end, merge, sample_arcs, split_by_direction
+from parksuite.planner.geometry.footprint import Clearance, clearance
+from parksuite.planner.geometry.overlap import overlaps, prepare
+from parksuite.planner.geometry.steer_sweep import (
     path_tyre_clearance,
     segment_stops,
     steer_checked,
     stops_clearance,
 )
+from parksuite.planner.paper.curves import PlannerError
+from parksuite.planner.paper.plan import PlanResult, plan
+from parksuite.planner.path import Path
+from parksuite.planner.plugin import PluginPlan, plan_plugin, resolve_planner
+from parksuite.planner.search import reeds_shepp
+from parksuite.planner.search.exit_first import ExitConfig, exit_first, parking_gear_changes
+from parksuite.planner.search.reversed_trials import reversed_trials
+from parksuite.planner.search.search import SearchConfig, SearchResult, SearchStop, search
+from parksuite.planner.search.smooth import smooth
+from parksuite.planner.segments import Segment, SegmentedPlan
 
 PLANNERS = ("paper", "search", "search-raw", "auto", "trials")
 
@@ -61,8 +62,8 @@ class SearchPlan(SegmentedPlan):
     clearance: Clearance | None
     kappa_limit: float  # the car's limit, 1/m
     # the front tyres' smallest clearance turned as the plan steers them, m, and the obstacle
-    # (planner.steer_sweep): at every sampled pose at its curvature's angle, and over each
-    # sweep at standstill before a segment (a lower bound there); None without segments
+    # (parksuite.planner.geometry.steer_sweep): at every sampled pose at its curvature's angle, and
+    # over each sweep at standstill before a segment (a lower bound there); None without segments
     steer_clearance: tuple[float, str] | None = None
 
     @property
@@ -121,9 +122,9 @@ FALLBACK_SEARCH_S = 1.5  # the search's budget where exit-first found too many m
 def cached_search(scenario: Scenario, start: tuple, goal: tuple, cfg: SearchConfig) -> SearchResult:
     """The search planner's manoeuvre, cached (``search`` and ``search-raw`` of one scenario
     share it; the key is every input): the exit-first construction
-    (:func:`planner.exit_first.exit_first`) as a first try, at 0.9 of full lock and then at
-    full lock; where it finds nothing or needs more than GB/T's gear changes, Hybrid A*
-    (:func:`planner.search.search`) too, and the result with fewer gear changes."""
+    (:func:`parksuite.planner.search.exit_first.exit_first`) as a first try, at 0.9 of full lock and
+    then at full lock; where it finds nothing or needs more than GB/T's gear changes, Hybrid A*
+    (:func:`parksuite.planner.search.search.search`) too, and the result with fewer gear changes."""
     t0 = time.perf_counter()
     exit_cfg = ExitConfig().for_vehicle(scenario.vehicle.length)
     best: SearchResult | None = None
@@ -194,10 +195,10 @@ TRIALS_STEER_FRACTION = 0.9  # of the steer limit: headroom for the trackers at 
 
 
 def plan_trials(scenario: Scenario, *, smoothed: bool = False, ds: float = 0.01) -> SearchPlan:
-    """The reversed-trials planner (:mod:`planner.reversed_trials`) for a parallel slot: the
-    way out of the slot from the goal at ``TRIALS_STEER_FRACTION`` of the steer limit, driven
-    backwards, reached from the start by the shortest collision-free Reeds-Shepp path to where
-    the way out ends."""
+    """The reversed-trials planner (:mod:`parksuite.planner.search.reversed_trials`) for a parallel
+    slot: the way out of the slot from the goal at ``TRIALS_STEER_FRACTION`` of the steer limit,
+    driven backwards, reached from the start by the shortest collision-free Reeds-Shepp path to
+    where the way out ends."""
     cfg = SearchConfig().for_scenario(scenario)
     t0 = time.perf_counter()
     v = scenario.vehicle
@@ -242,7 +243,7 @@ def mirrored(result: PlanResult | SearchPlan | PluginPlan, scenario: Scenario):
 
 
 class PaperPlanner:
-    """The paper's hybrid curve (:func:`planner.plan.plan`) as a planner plugin."""
+    """The paper's hybrid curve (:func:`parksuite.planner.paper.plan.plan`) as a planner plugin."""
 
     def __init__(self, *, ds: float = 0.01, approach: bool = True) -> None:
         self.ds, self.approach = ds, approach
@@ -297,9 +298,10 @@ BUILTIN_PLANNERS: dict[str, type] = {"paper": PaperPlanner, "search": SearchPlan
 def plan_with(scenario: Scenario, planner: str = "paper", *, seed: int = 0,
               ds: float = 0.01, approach: bool = True):
     """Plan ``scenario`` with the named planner: a built-in (:data:`PLANNERS`) or a planner
-    plugin (:mod:`planner.plugin`: ``NAME``, ``FILE.py:ATTR`` or ``module:ATTR``). A slot on
-    the left is planned in the canonical frame and mirrored (:func:`mirrored`). A spec that
-    names no planner raises :class:`planner.plugin_loader.PluginSpecError` (a ValueError)."""
+    plugin (:mod:`parksuite.planner.plugin`: ``NAME``, ``FILE.py:ATTR`` or ``module:ATTR``). A slot
+    on the left is planned in the canonical frame and mirrored (:func:`mirrored`). A spec that
+    names no planner raises :class:`parksuite.planner.plugin_loader.PluginSpecError` (a
+    ValueError)."""
     if scenario.side == "left":
         return mirrored(plan_with(scenario.canonical, planner, seed=seed, ds=ds,
                                   approach=approach), scenario)

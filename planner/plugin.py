@@ -5,25 +5,25 @@ manoeuvre as driving segments::
 
     segments = Plugin().plan(scenario, seed=0)
 
-- ``scenario`` (:class:`models.Scenario`): the slot, the car (``scenario.vehicle``), the
+- ``scenario`` (:class:`parksuite.models.Scenario`): the slot, the car (``scenario.vehicle``), the
   obstacles (``scenario.obstacles()``, boxes in m), the start ``scenario.start`` (x, y m, the
   rear-axle centre) with heading ``scenario.start_yaw`` rad, and the goal ``scenario.goal``
   (heading 0). The slot is always on the right of the road here: a slot on the left is
   mirrored for the plugin and its segments mirrored back.
 - ``seed``: for a planner that draws random numbers; the same seed must give the same plan.
 
-It returns a sequence of :class:`planner.segments.Segment`: ``direction`` (+1 forward, -1
-reverse) and a :class:`planner.path.Path` of samples in the order of travel, uniform in arc
-length (``s`` m from the segment's start; ``x``, ``y`` m; ``yaw`` rad, the car's heading;
+It returns a sequence of :class:`parksuite.planner.segments.Segment`: ``direction`` (+1 forward, -1
+reverse) and a :class:`parksuite.planner.path.Path` of samples in the order of travel, uniform in
+arc length (``s`` m from the segment's start; ``x``, ``y`` m; ``yaw`` rad, the car's heading;
 ``kappa`` 1/m with d(yaw)/d(distance) = direction * kappa, so the reference steer is
-atan(wheelbase * kappa)). :func:`planner.arcs.sample_arcs` samples arcs and straights this way.
-Consecutive segments meet at cusps, where the car stops and changes gear.
+atan(wheelbase * kappa)). :func:`parksuite.planner.arcs.sample_arcs` samples arcs and straights this
+way. Consecutive segments meet at cusps, where the car stops and changes gear.
 
 parksuite checks the result as it checks its own planners: it must start at the scenario's
 start and end at its goal (to 1 cm, and 0.01 rad at both), clear every obstacle, and stay
 within the car's curvature limit; a plan that does not is infeasible and says why. A plugin
-that raises or returns something else is a :class:`planner.curves.PlannerError` naming the
-plugin, which a run records as ``no_plan``.
+that raises or returns something else is a :class:`parksuite.planner.paper.curves.PlannerError`
+naming the plugin, which a run records as ``no_plan``.
 
 Plugins are given as ``NAME`` (a built-in planner or an entry point of the group
 ``parksuite.planners``), ``FILE.py:ATTR`` or ``module:ATTR``.
@@ -38,13 +38,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models import Scenario
-from planner import plugin_loader
-from planner.curves import PlannerError
-from planner.footprint import Clearance, clearance
-from planner.path import Path
-from planner.plugin_loader import PluginRef, load_plugin
-from planner.segments import Segment, SegmentedPlan
+from parksuite.models import Scenario
+from parksuite.planner import plugin_loader
+from parksuite.planner.geometry.footprint import Clearance, clearance
+from parksuite.planner.paper.curves import PlannerError
+from parksuite.planner.path import Path
+from parksuite.planner.plugin_loader import PluginRef, load_plugin
+from parksuite.planner.segments import Segment, SegmentedPlan
 
 ENTRY_POINT_GROUP = "parksuite.planners"
 END_TOLERANCE_M = 0.01  # a plugin's path must start and end this close to the poses, m
@@ -167,8 +167,8 @@ def plan_plugin(ref: PluginRef, scenario: Scenario, *, seed: int = 0) -> PluginP
             isinstance(s, Segment) and s.direction in (1, -1) and _is_path(s.path)
             for s in segs):
         raise PlannerError(f"planner {ref.name} returned {type(segs).__name__}: expected a "
-                           "non-empty list of planner.segments.Segment with direction +1 or -1 "
-                           "and finite Path samples")
+                           "non-empty list of parksuite.planner.segments.Segment with "
+                           "direction +1 or -1 and finite Path samples")
     segs = tuple(segs)
     first, last = segs[0].path, segs[-1].path
     err = None

@@ -1,10 +1,11 @@
 """Finding a plugin class from what the user typed: a built-in name, ``FILE.py:ATTR``,
 ``module:ATTR`` or the name of an installed entry point.
 
-Planner plugins (:mod:`planner.plugin`) and controller plugins (:mod:`control.plugin`) are both
-found here; each kind checks its own protocol. A spec resolves to the same class in every
-process: a file is loaded under a module name derived from its absolute path, so a spec made
-absolute (:func:`absolute_spec`) means the same thing to a campaign's workers.
+Planner plugins (:mod:`parksuite.planner.plugin`) and controller plugins
+(:mod:`parksuite.control.plugin`) are both found here; each kind checks its own protocol. A spec
+resolves to the same class in every process: a file is loaded under a module name derived from its
+absolute path, so a spec made absolute (:func:`absolute_spec`) means the same thing to a campaign's
+workers.
 """
 
 from __future__ import annotations

@@ -2,8 +2,8 @@
 and changes gear.
 
 A :class:`Segment` is a direction (+1 forward, -1 reverse) and its arc-length samples
-(:class:`planner.path.Path`, in the order of travel, ``s`` from 0 at the segment's start). The
-car faces +x along every segment with yaw = atan(y'(x)); the curvature is that of y(x), so the
+(:class:`parksuite.planner.path.Path`, in the order of travel, ``s`` from 0 at the segment's start).
+The car faces +x along every segment with yaw = atan(y'(x)); the curvature is that of y(x), so the
 reference steer is atan(l kappa) in either direction, and a segment that ends with the next
 one's heading and curvature hands over without steering at standstill.
 """
@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models.criteria import gear_changes
-from planner.path import Path
+from parksuite.models.criteria import gear_changes
+from parksuite.planner.path import Path
 
 JSON_STEP_M = 0.05  # spacing of the samples in plan --json, m (the paths are sampled at 0.01 m)
 

@@ -1,9 +1,12 @@
-"""Closed-loop simulation: the paper's kinematic loop and MuJoCo physics."""
+"""What stands between the car's software and the world: the closed loop (``loop``, its
+cusps and the run's assembly in ``runner``), the plants (``kinematic``; MuJoCo in
+``physics``), the error sources (``errors``), the verdict against the standards
+(``verdict``) and the isolation of plugins (``plugin_guard``, ``plugin_process``)."""
 
-from sim.kinematic import KinematicPlant
-from sim.loop import RunResult, Status, run_closed_loop
-from sim.runner import make_controller, track
-from sim.verdict import VerdictLabel
+from parksuite.sim.kinematic import KinematicPlant
+from parksuite.sim.loop import RunResult, Status, run_closed_loop
+from parksuite.sim.runner import make_controller, track
+from parksuite.sim.verdict import VerdictLabel
 
 __all__ = ["KinematicPlant", "RunResult", "Status", "VerdictLabel", "make_controller",
            "run_closed_loop", "track"]

@@ -22,8 +22,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from models import Vehicle
-from models.criteria import length_scale
+from parksuite.models import Vehicle
+from parksuite.models.criteria import length_scale
 
 
 @dataclass(frozen=True)

@@ -12,11 +12,11 @@ from typing import Protocol
 
 import numpy as np
 
-from control import PID, Command, Observation, Reference, split_longitudinal
-from models import Vehicle
-from models.criteria import gear_changes, length_scale
-from sim.plugin_guard import PluginFault
-from sim.verdict import Verdict
+from parksuite.control import PID, Command, Observation, Reference, split_longitudinal
+from parksuite.models import Vehicle
+from parksuite.models.criteria import gear_changes, length_scale
+from parksuite.sim.plugin_guard import PluginFault
+from parksuite.sim.verdict import Verdict
 
 E_HAT = 0.35  # Eq. (37) lateral error threshold, m
 W4, W5 = 10.0, 1.0  # Eq. (40) weights
@@ -71,7 +71,7 @@ class Status(enum.Enum):
     SOLVER_FAILED = "solver_failed"
     DIVERGED = "diverged"
     PLUGIN_ERROR = "plugin_error"  # the controller raised, returned the wrong type or overran
-    STALLED = "stalled"  # stood still with length left on its segment (sim.cusps)
+    STALLED = "stalled"  # stood still with length left on its segment (parksuite.sim.cusps)
 
 
 class Plant(Protocol):
@@ -131,13 +131,13 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
     """Drive ``plant`` with ``controller`` until the goal, a fault or ``timeout`` (s).
 
     ``reference`` measures the tracking errors (it is not the controller's own instance).
-    ``sensing`` (a :class:`sim.sensors.Sensing`) turns the true state into what the car
-    believes; the controller, the PID and the car's own end decision (at the end and stopped)
+    ``sensing`` (a :class:`parksuite.sim.errors.sensors.Sensing`) turns the true state into what the
+    car believes; the controller, the PID and the car's own end decision (at the end and stopped)
     use that belief, the metrics and the simulator's fault checks the true state. ``actuators``
-    (a :class:`sim.actuators.Actuators`) carries the commands to the plant. Without either the
-    controller sees the truth and drives the plant directly. ``segment_guard`` (a
-    :class:`sim.cusps.SegmentGuard`) sets the steering at standstill before each segment of a
-    manoeuvre, floors its speed and ends a stalled run.
+    (a :class:`parksuite.sim.errors.actuators.Actuators`) carries the commands to the plant. Without
+    either the controller sees the truth and drives the plant directly. ``segment_guard`` (a
+    :class:`parksuite.sim.cusps.SegmentGuard`) sets the steering at standstill before each segment
+    of a manoeuvre, floors its speed and ends a stalled run.
     """
     pid = pid or PID()
     pid.reset()

@@ -1,8 +1,8 @@
 """Fault isolation for trackers: a controller that fails ends its run, not the program.
 
 Every run's tracker, built-in or plugin, is called through :class:`GuardedController`. A
-tracker that raises, returns anything but a :class:`control.Command`, or takes longer than the
-per-step wall-time budget (off by default: ``step_budget_s=None``) raises :class:`PluginFault`
+tracker that raises, returns anything but a :class:`parksuite.control.Command`, or takes longer than
+the per-step wall-time budget (off by default: ``step_budget_s=None``) raises :class:`PluginFault`
 with status ``plugin_error``; one that returns a NaN or infinite steer or speed, status
 ``diverged``. The loop ends the run with that status and a one-line reason naming the plugin
 and the step; the traceback goes to the run's record (``info["traceback"]``).
@@ -14,8 +14,8 @@ import math
 import time
 import traceback
 
-from control.base import Command, Observation
-from sim.plugin_process import RemoteFault
+from parksuite.control.base import Command, Observation
+from parksuite.sim.plugin_process import RemoteFault
 
 PLUGIN_ERROR = "plugin_error"
 DIVERGED = "diverged"
@@ -66,7 +66,7 @@ class GuardedController:
             if exc.kind == "wrong_type":
                 return PluginFault(PLUGIN_ERROR, f"controller {self.name} returned "
                                    f"{exc.remote_type} at {when}; step() must return a "
-                                   "control.Command(steer, speed)")
+                                   "parksuite.control.Command(steer, speed)")
             if exc.kind == "timeout":
                 return PluginFault(PLUGIN_ERROR, f"controller {self.name} did not return from "
                                    f"{what} at {when} within its wall budget; stopped")
@@ -110,7 +110,7 @@ class GuardedController:
         if not isinstance(cmd, Command):
             raise PluginFault(PLUGIN_ERROR, f"controller {self.name} returned "
                               f"{type(cmd).__name__} at {when}; step() must return a "
-                              "control.Command(steer, speed)")
+                              "parksuite.control.Command(steer, speed)")
         try:
             finite = math.isfinite(cmd.steer) and math.isfinite(cmd.speed)
         except TypeError:

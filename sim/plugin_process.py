@@ -6,8 +6,9 @@ them changes nothing in the parent or in any other run), its stdout goes to stde
 never reaches ``--json``), ``sys.exit``, ``os._exit``, a crash in native code, a
 ``KeyboardInterrupt`` or any ``BaseException`` it raises ends only its child, and a step that
 does not return within its wall budget is stopped by killing the child. The parent sees each of
-these as an exception of :class:`RemoteFault`, which :class:`sim.plugin_guard.GuardedController`
-turns into the run's ``plugin_error`` naming the plugin and the step.
+these as an exception of :class:`RemoteFault`, which
+:class:`parksuite.sim.plugin_guard.GuardedController` turns into the run's ``plugin_error`` naming
+the plugin and the step.
 
 The built-in trackers never take this path (it costs a fork per run and a pipe round trip per
 step; ``benchmarks/bench_plugins.py`` measures it).
@@ -28,7 +29,7 @@ import traceback
 from collections.abc import Callable
 from typing import Any
 
-from control.base import Command, Observation
+from parksuite.control.base import Command, Observation
 
 HANG_S = 30.0  # a step (or build, reset, advance) that takes longer without a budget, s
 PR_SET_PDEATHSIG = 1  # Linux prctl option: a signal for the child when its parent dies
@@ -39,7 +40,7 @@ class RemoteFault(Exception):
     """What a plugin did in its process: ``kind`` is ``raised`` (``remote_type`` names the
     exception), ``exited`` (the process ended: ``sys.exit``, ``os._exit``, a crash),
     ``timeout`` (no answer within the budget) or ``wrong_type`` (``step`` returned something
-    that is not a :class:`control.Command`; ``remote_type`` names its type)."""
+    that is not a :class:`parksuite.control.Command`; ``remote_type`` names its type)."""
 
     def __init__(self, kind: str, message: str, remote_type: str = "", tb: str = "") -> None:
         super().__init__(message)

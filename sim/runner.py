@@ -9,24 +9,24 @@ import time
 
 import numpy as np
 
-from control import MPCConfig, Observation, Reference
-from control.latency import LatencyCompensated
-from control.plugin import DEFAULT_LD_M, option_names, resolve_controller
-from control.segments import SegmentedReference, SegmentSequencer
-from models import Scenario
-from planner import PlannerError, PlanResult, PoseCheck, clearance
-from planner.planners import plan_with
-from planner.plugin_loader import PluginRef
-from sim.actuators import Actuators, draw_per_seed
-from sim.cusps import CuspPolicy, SegmentGuard
-from sim.errors import ErrorProfile
-from sim.kinematic import KinematicPlant
-from sim.loop import LoopLimits, RunResult, Status, run_closed_loop
-from sim.plugin_guard import GuardedController
-from sim.plugin_process import PluginProcess, RemoteFault
-from sim.sensors import Sensing
-from sim.sweep import sweep_bound
-from sim.verdict import RunFacts, Verdict, judge
+from parksuite.control import MPCConfig, Observation, Reference
+from parksuite.control.latency import LatencyCompensated
+from parksuite.control.plugin import DEFAULT_LD_M, option_names, resolve_controller
+from parksuite.control.segments import SegmentedReference, SegmentSequencer
+from parksuite.models import Scenario
+from parksuite.planner import PlannerError, PlanResult, PoseCheck, clearance
+from parksuite.planner.planners import plan_with
+from parksuite.planner.plugin_loader import PluginRef
+from parksuite.sim.cusps import CuspPolicy, SegmentGuard
+from parksuite.sim.errors.actuators import Actuators, draw_per_seed
+from parksuite.sim.errors.profiles import ErrorProfile
+from parksuite.sim.errors.sensors import Sensing
+from parksuite.sim.kinematic import KinematicPlant
+from parksuite.sim.loop import LoopLimits, RunResult, Status, run_closed_loop
+from parksuite.sim.plugin_guard import GuardedController
+from parksuite.sim.plugin_process import PluginProcess, RemoteFault
+from parksuite.sim.sweep import sweep_bound
+from parksuite.sim.verdict import RunFacts, Verdict, judge
 
 
 class KinematicLoopPlant:
@@ -128,8 +128,8 @@ def make_controller(kind: str | type, scenario: Scenario, plan_result: PlanResul
                     np_: int | None = None, ld: float | None = None,
                     mpc_config: MPCConfig | None = None, options: dict | None = None):
     """The controller ``kind`` (a built-in name, a plugin spec or a class,
-    :mod:`control.plugin`) for the planned path: one instance per segment, sequenced, for a
-    plan of several."""
+    :mod:`parksuite.control.plugin`) for the planned path: one instance per segment, sequenced, for
+    a plan of several."""
     ref = kind if isinstance(kind, PluginRef) else resolve_controller(kind)
     opts = options_for(ref, options, np_=np_, ld=ld, mpc_config=mpc_config)
     reference = make_reference(scenario, plan_result)
@@ -170,7 +170,7 @@ def track(scenario: Scenario, controller: str | type = "mpc", *, sim: str = "kin
         random start error (a campaign's sampled start pose).
     controller : str or class
         ``mpc``, ``pp``, a controller plugin (``NAME``, ``FILE.py:ATTR``, ``module:ATTR``;
-        :mod:`control.plugin`) or a plugin class.
+        :mod:`parksuite.control.plugin`) or a plugin class.
     np_, ld, mpc_config
         The MPC's horizon (steps) or whole configuration, pure pursuit's preview (m): given to
         any controller that takes an option of that name (``np_``, ``config``, ``ld``).
@@ -181,7 +181,7 @@ def track(scenario: Scenario, controller: str | type = "mpc", *, sim: str = "kin
         the run with status ``plugin_error``.
     planner : str
         ``paper``, ``search``, ``search-raw``, ``auto`` or a planner plugin
-        (:mod:`planner.plugin`), when no ``plan_result`` is given.
+        (:mod:`parksuite.planner.plugin`), when no ``plan_result`` is given.
     """
     errors = errors or ErrorProfile()
     plan_result = plan_result or plan_with(scenario, planner, seed=seed)
@@ -212,7 +212,7 @@ def track(scenario: Scenario, controller: str | type = "mpc", *, sim: str = "kin
     build_error = None
     if ref.source == "built-in":  # the built-ins' option checks are input errors
         ctrl = make_controller(ref, scenario, plan_result, options=opts)
-    else:  # a plugin runs in a process of its own (sim.plugin_process)
+    else:  # a plugin runs in a process of its own (parksuite.sim.plugin_process)
         try:
             ctrl = PluginProcess(lambda: make_controller(ref, scenario, plan_result,
                                                          options=opts), step_budget_s)
@@ -229,7 +229,7 @@ def track(scenario: Scenario, controller: str | type = "mpc", *, sim: str = "kin
         not_applied = errors.mujoco_only_keys()
         plant = KinematicLoopPlant(scenario, start, steer_ramp=steer_ramp, **options)
     elif sim == "mujoco":
-        from sim.mujoco_plant import MujocoPlant
+        from parksuite.sim.physics.mujoco_plant import MujocoPlant
 
         if errors.mujoco_only_keys():
             options.update(vehicle_errors=errors.vehicle, road=errors.road)

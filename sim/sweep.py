@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from models import Vehicle
+from parksuite.models import Vehicle
 
 SWEEP_PAD_M = 0.01  # added to the bound, m
 

@@ -1,5 +1,5 @@
-"""A run's verdict: every pass criterion of :mod:`models.criteria` computed from the run, judged
-against its limit, and the run's robustness margin.
+"""A run's verdict: every pass criterion of :mod:`parksuite.models.criteria` computed from the run,
+judged against its limit, and the run's robustness margin.
 
 Each criterion is a :class:`Criterion` (``name``, ``actual``, ``limit``, ``unit``, ``pass``,
 ``required``). The verdict is ``pass`` when every *required* criterion passes; criteria that
@@ -25,8 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models import ObstacleKind, Scenario
-from models.criteria import (
+from parksuite.models import ObstacleKind, Scenario
+from parksuite.models.criteria import (
     KERB_GAP_M,
     MAX_GEAR_CHANGES,
     MAX_SPEED_M_S,
@@ -34,8 +34,8 @@ from models.criteria import (
     YAW_LIMIT_RAD,
     gear_changes,
 )
-from models.scene import shapely
-from planner import car_corners
+from parksuite.models.scene import shapely
+from parksuite.planner import car_corners
 
 
 @dataclass(frozen=True)
@@ -183,7 +183,7 @@ def _kerb_gaps(scenario: Scenario, x: float, y: float, yaw: float):
 
 
 def judge(scenario: Scenario, facts: RunFacts) -> Verdict:
-    """Every criterion of :data:`models.criteria.CRITERIA` for one run.
+    """Every criterion of :data:`parksuite.models.criteria.CRITERIA` for one run.
 
     Where the slot has a kerb (``slot.kerb``) the kerb-gap criteria measure to it; without one
     they measure to the neighbours' side line, ``y = depth - neighbour_width``.

@@ -1,7 +1,7 @@
 """Test configuration: choose the off-screen GL backend before anything imports mujoco, and
 start the longest test files first."""
 
-from sim import gl
+from parksuite.sim.physics import gl
 
 gl.configure()
 
@@ -20,9 +20,9 @@ def pytest_collection_modifyitems(session, config, items) -> None:
 
 def park_all(sim: str) -> dict:
     """Both controllers on ``paper`` and ``apollo-kit`` in ``sim``: {(name, ctrl): (sc, run)}."""
-    from models import get_scenario
-    from planner import plan
-    from sim import track
+    from parksuite.models import get_scenario
+    from parksuite.planner import plan
+    from parksuite.sim import track
 
     out = {}
     for name in ("paper", "apollo-kit"):

@@ -92,7 +92,7 @@ def load_phases(path: Path = PHASES_FILE) -> tuple[dict, list[dict]]:
 
 
 def module_of(name: str) -> str:
-    """``planner.curves.xǁSigmoidǁfit__mutmut_3`` -> ``planner/curves.py``."""
+    """``planner.paper.curves.xǁSigmoidǁfit__mutmut_3`` -> ``planner/paper/curves.py``."""
     dotted = name.split(".x", 1)[0] if ".x" in name else name.rsplit(".", 1)[0]
     return dotted.replace(".", "/") + ".py"
 

@@ -1,7 +1,8 @@
 """The import graph: layers models, planner, control, sim, experiments in that order (each
 imports only those before it), no cycle anywhere, imports at the top of the module except the
 few kept lazy on purpose (each listed below with its reason), and no module importing another
-module's underscore names."""
+module's underscore names. Modules are named here as inside the package ``parksuite``
+(``sim.runner`` is ``parksuite.sim.runner``); an import of a bare ``sim`` is an error."""
 
 from __future__ import annotations
 
@@ -16,14 +17,14 @@ ROOT = Path(__file__).resolve().parent.parent
 LAYERS = ("models", "planner", "control", "sim", "experiments")
 # (module, imported module): imports kept inside a function, and why
 LAZY = {
-    ("sim.runner", "sim.mujoco_plant"): "MuJoCo reads MUJOCO_GL at import; a kinematic run and "
-    "the CLI's one-line RenderError need it not imported before gl.configure()",
+    ("sim.runner", "sim.physics.mujoco_plant"): "MuJoCo reads MUJOCO_GL at import; a kinematic "
+    "run and the CLI's one-line RenderError need it not imported before gl.configure()",
     ("experiments.executors", "ray"): "Ray is the optional `cluster` extra",
     ("experiments.cli.view", "mujoco.viewer"): "the viewer needs a display; only `view` opens it",
 }
 
 
-# (module, deferred module): imported on first use (models.deferred), and why
+# (module, deferred module): imported on first use (parksuite.models.deferred), and why
 DEFERRED = {
     ("experiments.plots", "matplotlib.pyplot"): "0.7 s with its kin at every command's start",
     ("experiments.plots", "matplotlib.patches"): "as pyplot",
@@ -38,9 +39,17 @@ DEFERRED = {
     ("models.mjcf_car", "trimesh"): "0.1 s; only the car's meshes need it",
     ("models.mjcf_obstacles", "trimesh"): "as above: only the obstacles' meshes",
     ("models.scene", "shapely"): "0.1 s; only a scene with polygons needs it",
-    ("planner.objective", "numba"): "0.2 s at every command's start; only a plan needs it",
+    ("planner.paper.objective", "numba"): "0.2 s at every command's start; only a plan needs it",
     ("control.estimator", "control.ekf_kernels"): "numba, as above; only a filter needs it",
 }
+
+
+PREFIX = "parksuite."
+
+
+def _local(module: str) -> str:
+    """``module`` as named here: ``parksuite.sim.loop`` is ``sim.loop``; others unchanged."""
+    return module[len(PREFIX):] if module.startswith(PREFIX) else module
 
 
 def _modules() -> dict[str, Path]:
@@ -64,9 +73,9 @@ def _imports(name: str, path: Path) -> list[tuple[str, list[str], bool]]:
     out = []
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
-            out += [(a.name, [], id(node) in top) for a in node.names]
+            out += [(_local(a.name), [], id(node) in top) for a in node.names]
         elif isinstance(node, ast.ImportFrom):
-            base = node.module or ""
+            base = _local(node.module or "")
             if node.level:  # relative
                 pkg = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
                 base = ".".join(pkg[:len(pkg) - node.level + 1] + ([base] if base else []))
@@ -83,6 +92,19 @@ def _imports(name: str, path: Path) -> list[tuple[str, list[str], bool]]:
 def _layer(module: str) -> int | None:
     head = module.split(".")[0]
     return LAYERS.index(head) if head in LAYERS else None
+
+
+def test_the_suite_is_imported_only_as_parksuite():
+    """``from sim import track`` would find the folder from the repository root and load a
+    second copy of every module beside ``parksuite.sim``'s."""
+    bad = []
+    for name, path in MODULES.items():
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            mods = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                    [node.module or ""] if isinstance(node, ast.ImportFrom) and not node.level
+                    else [])
+            bad += [f"{name} imports {m}" for m in mods if m.split(".")[0] in LAYERS]
+    assert not bad, bad
 
 
 def test_each_layer_imports_only_the_layers_before_it():
@@ -157,10 +179,7 @@ def test_the_cycle_finder_finds_a_cycle():
 
 
 # modules over 400 lines, and why each reads better whole
-LONG = {
-    "control.mpc": "one controller: the QP's matrices, their updates and the solve share state",
-    "models.mjcf": "one MJCF document: the car, the scene and their defaults cross-reference",
-}
+LONG: dict[str, str] = {}
 
 
 @pytest.mark.parametrize("module", sorted(MODULES))
@@ -169,31 +188,49 @@ def test_every_module_is_at_most_400_lines(module):
     assert lines <= 400 or module in LONG, f"{module}: {lines} lines"
 
 
+def test_long_modules_listed_are_long():
+    """An entry of LONG for a module that is now short (or gone) is stale."""
+    stale = [m for m in LONG if m not in MODULES
+             or MODULES[m].read_text(encoding="utf-8").count("\n") <= 400]
+    assert not stale, f"stale entries in LONG: {stale}"
+
+
 # functions over 80 lines, and why each reads better whole
 LONG_FUNCTIONS = {
     "models.mjcf_car.car_xml": "one MJCF template: the car's bodies, joints and actuators in order",
-    "models.mjcf.scene_xml": "one MJCF template: the scene's world, lights and obstacles",
-    "planner.search.search": "the Hybrid A* loop: open list, expansion and the analytic shot "
-    "share the loop's state",
+    "planner.search.search.search": "the Hybrid A* loop: open list, expansion and the analytic "
+    "shot share the loop's state",
     "sim.loop.run_closed_loop": "the 20 Hz loop: sensing, control, actuation and the end "
     "conditions share one step's state (the speed issue reworks it)",
     "sim.runner.track": "one entry point: plan, plant, controller and errors wired in order",
 }
 
 
-def test_no_function_over_80_lines():
-    long = []
+def _function_lengths() -> dict[str, int]:
+    """Lines of every function and method, keyed ``module.name`` (the longest of a name)."""
+    out: dict[str, int] = {}
     for name, path in MODULES.items():
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
-                n = node.end_lineno - node.lineno + 1
                 key = f"{name}.{node.name}"
-                if n > 80 and key not in LONG_FUNCTIONS:
-                    long.append(f"{key}: {n} lines")
+                out[key] = max(out.get(key, 0), node.end_lineno - node.lineno + 1)
+    return out
+
+
+def test_no_function_over_80_lines():
+    long = [f"{k}: {n} lines" for k, n in _function_lengths().items()
+            if n > 80 and k not in LONG_FUNCTIONS]
     assert not long, long
 
 
+def test_long_functions_listed_are_long():
+    """An entry of LONG_FUNCTIONS for a function that is now short (or gone) is stale."""
+    lengths = _function_lengths()
+    stale = [k for k in LONG_FUNCTIONS if lengths.get(k, 0) <= 80]
+    assert not stale, f"stale entries in LONG_FUNCTIONS: {stale}"
+
+
 def test_deferred_modules_are_the_listed_ones():
-    found = {(name, m.group(1)) for name, path in MODULES.items()
+    found = {(name, _local(m.group(1))) for name, path in MODULES.items()
              for m in re.finditer(r'Deferred\("([\w.]+)"', path.read_text(encoding="utf-8"))}
     assert found == set(DEFERRED)

@@ -19,8 +19,8 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-from experiments.campaign.outputs import write_outputs
-from experiments.campaign.records import (
+from parksuite.experiments.campaign.outputs import write_outputs
+from parksuite.experiments.campaign.records import (
     INPUTS_FILE,
     JUNIT_FILE,
     LOCK_FILE,
@@ -39,12 +39,12 @@ from experiments.campaign.records import (
     scan_records,
     truncate_torn,
 )
-from experiments.campaign.runner import lost_batch, run_batch
-from experiments.campaign.spec import CampaignSpec
-from experiments.campaign.summary import summarise
-from experiments.executors import Executor, LocalExecutor
-from experiments.io import write_json
-from sim import VerdictLabel
+from parksuite.experiments.campaign.runner import lost_batch, run_batch
+from parksuite.experiments.campaign.spec import CampaignSpec
+from parksuite.experiments.campaign.summary import summarise
+from parksuite.experiments.executors import Executor, LocalExecutor
+from parksuite.experiments.io import write_json
+from parksuite.sim import VerdictLabel
 
 MUJOCO_BATCH_CAP = 2  # runs per batch at most: a MuJoCo run is ~0.1-1 s
 KINEMATIC_BATCH_CAP = 16  # a kinematic run is ~0.05 s
@@ -85,7 +85,7 @@ def batch_size(n_tasks: int, workers: int, sim: str, per_sample: int = 1) -> int
     worker gets several batches (load balance, and little lost when a worker dies); a whole
     number of samples (``per_sample`` runs each, one per controller) where it can, so that a
     sample's runs share one worker and its plan from the car's first fix
-    (:func:`sim.runner.replan_from` caches it)."""
+    (:func:`parksuite.sim.runner.replan_from` caches it)."""
     cap = MUJOCO_BATCH_CAP if sim == "mujoco" else KINEMATIC_BATCH_CAP
     size = max(1, min(cap, math.ceil(n_tasks / (4 * max(workers, 1)))))
     return per_sample * math.ceil(size / per_sample) if per_sample > 1 else size

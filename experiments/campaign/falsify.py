@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models.deferred import Deferred
+from parksuite.models.deferred import Deferred
 
 cma = Deferred("cma")
 

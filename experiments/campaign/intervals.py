@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from models.deferred import Deferred
+from parksuite.models.deferred import Deferred
 
 stats = Deferred("scipy.stats")  # 0.5 s at every command's start otherwise
 

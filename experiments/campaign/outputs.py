@@ -7,12 +7,12 @@ import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from experiments import plots
-from experiments.campaign.records import JUNIT_FILE, SUMMARY_FILE
-from experiments.campaign.replay import replay
-from experiments.campaign.spec import CampaignSpec
-from experiments.io import write_atomic, write_json
-from sim import VerdictLabel
+from parksuite.experiments import plots
+from parksuite.experiments.campaign.records import JUNIT_FILE, SUMMARY_FILE
+from parksuite.experiments.campaign.replay import replay
+from parksuite.experiments.campaign.spec import CampaignSpec
+from parksuite.experiments.io import write_atomic, write_json
+from parksuite.sim import VerdictLabel
 
 
 def junit_xml(spec: CampaignSpec, records: list[dict]) -> str:

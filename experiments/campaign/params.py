@@ -7,8 +7,8 @@ import dataclasses
 import functools
 import json
 
-from models import Margins, Scenario, Slot, Vehicle, load_scenario, with_overrides
-from sim.errors import SECTIONS, ErrorProfile, load_profile, profile_from_dict
+from parksuite.models import Margins, Scenario, Slot, Vehicle, load_scenario, with_overrides
+from parksuite.sim.errors.profiles import SECTIONS, ErrorProfile, load_profile, profile_from_dict
 
 START_KEYS = ("x_m", "y_m", "yaw_rad")  # the start-pose offset: m, m, rad
 
@@ -34,7 +34,7 @@ def param_names() -> dict[str, str]:
 def apply_params(scenario: Scenario, profile: ErrorProfile, params: dict[str, float]
                  ) -> tuple[Scenario, ErrorProfile, tuple[float, float, float]]:
     """The scenario, error profile and start offset (m, m, rad) of a run's parameters;
-    out-of-range values raise :class:`models.ScenarioError` naming the parameter."""
+    out-of-range values raise :class:`parksuite.models.ScenarioError` naming the parameter."""
     scen: dict[str, dict] = {}
     errs: dict[str, dict] = {}
     offset = dict.fromkeys(START_KEYS, 0.0)

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models.deferred import Deferred
+from parksuite.models.deferred import Deferred
 
 ot = Deferred("openturns")  # 0.3 s; only cross-entropy needs it
 

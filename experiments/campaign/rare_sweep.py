@@ -1,7 +1,8 @@
 """A campaign spec's failure probability: its sampled parameters taken as a probability model
 (each parameter's distribution, mapped from standard normal space by z -> Phi(z) -> the
-parameter's inverse CDF), its runs' graded margin (:attr:`sim.verdict.Verdict.tracking_margin`)
-as the limit state, and an estimator of :mod:`experiments.campaign.rare_events` on top.
+parameter's inverse CDF), its runs' graded margin
+(:attr:`parksuite.sim.verdict.Verdict.tracking_margin`) as the limit state, and an estimator of
+:mod:`parksuite.experiments.campaign.rare_events` on top.
 
 Each batch of points (a subset level's chain step, a cross-entropy iteration, a Monte Carlo
 chunk) runs on the campaign executors as campaign tasks: a run's seed comes from its point's
@@ -18,18 +19,18 @@ from collections.abc import Callable
 
 import numpy as np
 
-from experiments.campaign.driver import batch_size
-from experiments.campaign.falsify import Falsification, falsify
-from experiments.campaign.rare_events import (
+from parksuite.experiments.campaign.driver import batch_size
+from parksuite.experiments.campaign.falsify import Falsification, falsify
+from parksuite.experiments.campaign.rare_events import (
     Estimate,
     cross_entropy,
     subset_simulation,
     zero_bound,
 )
-from experiments.campaign.records import Task
-from experiments.campaign.runner import lost_batch, run_batch
-from experiments.campaign.spec import CampaignSpec
-from models.deferred import Deferred
+from parksuite.experiments.campaign.records import Task
+from parksuite.experiments.campaign.runner import lost_batch, run_batch
+from parksuite.experiments.campaign.spec import CampaignSpec
+from parksuite.models.deferred import Deferred
 
 stats = Deferred("scipy.stats")  # 0.5 s at every command's start otherwise
 

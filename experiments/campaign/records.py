@@ -11,8 +11,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypedDict
 
-from experiments.io import write_atomic
-from sim import Status
+from parksuite.experiments.io import write_atomic
+from parksuite.sim import Status
 
 RUNS_FILE, SPEC_FILE, SUMMARY_FILE, JUNIT_FILE = ("runs.jsonl", "spec.json", "summary.json",
                                                   "junit.xml")
@@ -48,8 +48,8 @@ def refuse_links(out: Path, names: tuple[str, ...]) -> None:
 
 
 class RecordStatus(enum.StrEnum):
-    """How a campaign run ended: a closed-loop :class:`sim.Status`, or one of the runner's own
-    (no plan, an exception, a worker lost on every retry). Records hold the value."""
+    """How a campaign run ended: a closed-loop :class:`parksuite.sim.Status`, or one of the runner's
+    own (no plan, an exception, a worker lost on every retry). Records hold the value."""
 
     OK = Status.OK.value
     COLLISION = Status.COLLISION.value
@@ -77,7 +77,7 @@ class RunRecord(Task, total=False):
 
     status: str  # a RecordStatus value
     reason: str | None
-    verdict: str  # a sim.VerdictLabel value
+    verdict: str  # a parksuite.sim.VerdictLabel value
     margin: float | None
     criteria: list[dict[str, Any]]
     metrics: dict[str, float]

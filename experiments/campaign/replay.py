@@ -6,7 +6,7 @@ import json
 import time
 from pathlib import Path
 
-from experiments.campaign.records import (
+from parksuite.experiments.campaign.records import (
     RUNS_FILE,
     SPEC_FILE,
     CampaignArgError,
@@ -14,8 +14,8 @@ from experiments.campaign.records import (
     Task,
     read_records,
 )
-from experiments.campaign.runner import record_of, run_task, spec_from_stored
-from sim import RunResult
+from parksuite.experiments.campaign.runner import record_of, run_task, spec_from_stored
+from parksuite.sim import RunResult
 
 # metrics that time the machine, not the run: excluded when records are compared
 # what a rare-event estimate adds to a run's record (its place in the estimate, not the run)
@@ -42,7 +42,7 @@ def compare_records(a: dict, b: dict) -> list[str]:
 def replay(out: str | Path, index: int, controller: str | None = None,
            video: str | None = None) -> tuple[RunRecord, RunResult, RunRecord]:
     """Re-run run ``index`` of the campaign in ``out``: (its stored record, the new
-    :class:`sim.RunResult`, the new record)."""
+    :class:`parksuite.sim.RunResult`, the new record)."""
     out = Path(out)
     spec_path = out / SPEC_FILE
     if not spec_path.is_file():

@@ -10,14 +10,14 @@ import platform
 import time
 from importlib import metadata
 
-from experiments.campaign.params import apply_params, base_of
-from experiments.campaign.records import RecordStatus, Task
-from experiments.campaign.spec import CampaignSpec, spec_from_stored_dict
-from experiments.io import json_safe
-from models import Scenario
-from planner import PlannerError
-from planner.planners import plan_with
-from sim import VerdictLabel, track
+from parksuite.experiments.campaign.params import apply_params, base_of
+from parksuite.experiments.campaign.records import RecordStatus, Task
+from parksuite.experiments.campaign.spec import CampaignSpec, spec_from_stored_dict
+from parksuite.experiments.io import json_safe
+from parksuite.models import Scenario
+from parksuite.planner import PlannerError
+from parksuite.planner.planners import plan_with
+from parksuite.sim import VerdictLabel, track
 
 
 @functools.lru_cache(maxsize=32)
@@ -47,7 +47,7 @@ def provenance() -> dict[str, str]:
 
 
 def run_task(spec: CampaignSpec, task: Task, *, video: str | None = None):
-    """Run one task ``{index, seed, controller, params}``: the :class:`sim.RunResult`."""
+    """Run one task ``{index, seed, controller, params}``: the :class:`parksuite.sim.RunResult`."""
     sc0, prof0 = base_of(spec.scenario, spec.errors)
     sc, profile, offset = apply_params(sc0, prof0, task["params"])
     pr = cached_plan(sc, spec.seed, spec.planner)

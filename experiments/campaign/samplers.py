@@ -19,14 +19,14 @@ from typing import Protocol
 
 import numpy as np
 
-from models.deferred import Deferred
+from parksuite.models.deferred import Deferred
 
 qmc = Deferred("scipy.stats.qmc")  # scipy.stats: 0.5 s at every command's start otherwise
 PARAM_STREAM = 1  # spawn-key tail of a run's parameter draw (the run's own seed has none)
 
 
 class Dimension(Protocol):
-    """What a sampler needs of a parameter (:class:`experiments.campaign.spec.Param`)."""
+    """What a sampler needs of a parameter (:class:`parksuite.experiments.campaign.spec.Param`)."""
 
     name: str
 

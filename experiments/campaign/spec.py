@@ -27,9 +27,9 @@ A spec is a TOML file (every key optional except where noted; unknown keys rejec
     high = 0.03
 
 Parameter names: ``errors.<section>.<key>`` (any key of an error profile, see
-:mod:`sim.errors`), ``vehicle.<field>``, ``slot.<field>``, ``margins.<field>`` (the scenario's
-records; a changed car or slot re-plans) and ``start.x_m``, ``start.y_m``, ``start.yaw_rad`` (a
-start-pose offset from the plan's start, m, m, rad).
+:mod:`parksuite.sim.errors.profiles`), ``vehicle.<field>``, ``slot.<field>``, ``margins.<field>``
+(the scenario's records; a changed car or slot re-plans) and ``start.x_m``, ``start.y_m``,
+``start.yaw_rad`` (a start-pose offset from the plan's start, m, m, rad).
 
 Distributions: ``uniform`` (low, high), ``normal`` (mean, sigma), ``truncnormal`` (mean, sigma,
 low, high), ``lognormal`` (median, log_sigma: the natural log of the value is normal with mean
@@ -56,14 +56,14 @@ from typing import Any
 
 import numpy as np
 
-from control.plugin import resolve_controller
-from experiments.campaign.params import apply_params, base_profile, param_names
-from experiments.campaign.samplers import SAMPLERS, Sampler, make_sampler
-from models import ScenarioError, fields, load_scenario
-from models.deferred import Deferred
-from planner.planners import BUILTIN_PLANNERS
-from planner.plugin import resolve_planner
-from planner.plugin_loader import PluginSpecError, absolute_spec
+from parksuite.control.plugin import resolve_controller
+from parksuite.experiments.campaign.params import apply_params, base_profile, param_names
+from parksuite.experiments.campaign.samplers import SAMPLERS, Sampler, make_sampler
+from parksuite.models import ScenarioError, fields, load_scenario
+from parksuite.models.deferred import Deferred
+from parksuite.planner.planners import BUILTIN_PLANNERS
+from parksuite.planner.plugin import resolve_planner
+from parksuite.planner.plugin_loader import PluginSpecError, absolute_spec
 
 stats = Deferred("scipy.stats")  # 0.5 s at every command's start otherwise
 
@@ -146,7 +146,7 @@ class CampaignSpec:
     scenario: str = "paper"
     controllers: tuple[str, ...] = ("mpc",)
     sim: str = "kinematic"
-    planner: str = "paper"  # paper, search, search-raw or auto (planner.planners)
+    planner: str = "paper"  # paper, search, search-raw or auto (parksuite.planner.planners)
     errors: str | dict = "ideal"  # a profile name or file, or an inline profile table
     compensate_latency: bool = False
     seed: int = 0
@@ -179,7 +179,8 @@ class CampaignSpec:
         return int(np.random.SeedSequence(self.seed, spawn_key=(index,)).generate_state(1)[0])
 
     def new_sampler(self) -> Sampler:
-        """This spec's sampler (:mod:`experiments.campaign.samplers`): run index -> values."""
+        """This spec's sampler (:mod:`parksuite.experiments.campaign.samplers`): run index ->
+        values."""
         return make_sampler(self.sampler, self.params, self.seed)
 
     def sample(self, index: int) -> dict[str, float]:

@@ -8,14 +8,14 @@ import math
 
 import numpy as np
 
-from experiments.campaign.intervals import (
+from parksuite.experiments.campaign.intervals import (
     clopper_pearson,
     failure_upper_bound,
     paired_difference,
     wilson,
 )
-from experiments.campaign.spec import CampaignSpec
-from sim import VerdictLabel
+from parksuite.experiments.campaign.spec import CampaignSpec
+from parksuite.sim import VerdictLabel
 
 MAIN_METRICS = ("max_lateral_error_m", "measured_max_lateral_error_m", "final_position_error_m",
                 "final_yaw_rad", "min_clearance_swept_m", "duration_s")

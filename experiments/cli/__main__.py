@@ -1,7 +1,7 @@
-"""``python -m experiments.cli``: the ``parksuite`` command."""
+"""``python -m parksuite.experiments.cli``: the ``parksuite`` command."""
 
 import sys
 
-from experiments.cli.main import main
+from parksuite.experiments.cli.main import main
 
 sys.exit(main())

@@ -13,13 +13,13 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
-from control.plugin import resolve_controller
-from experiments.executors import Executor, make_executor
-from models import Scenario, builtin_names, load_scenario
-from planner.planners import BUILTIN_PLANNERS, plan_with
-from planner.plugin import resolve_planner
-from planner.plugin_loader import PluginSpecError, absolute_spec
-from sim.errors import ErrorProfile, is_builtin, load_profile
+from parksuite.control.plugin import resolve_controller
+from parksuite.experiments.executors import Executor, make_executor
+from parksuite.models import Scenario, builtin_names, load_scenario
+from parksuite.planner.planners import BUILTIN_PLANNERS, plan_with
+from parksuite.planner.plugin import resolve_planner
+from parksuite.planner.plugin_loader import PluginSpecError, absolute_spec
+from parksuite.sim.errors.profiles import ErrorProfile, is_builtin, load_profile
 
 EXIT_OK, EXIT_NEGATIVE, EXIT_BAD_INPUT = 0, 1, 2
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")

@@ -6,10 +6,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from experiments.cli.common import EXIT_OK, InputError, add_json
-from experiments.io import to_json
-from models.scenario_file import scenario_toml
-from models.tpcap import read_case, slot_type
+from parksuite.experiments.cli.common import EXIT_OK, InputError, add_json
+from parksuite.experiments.io import to_json
+from parksuite.models.scenario_file import scenario_toml
+from parksuite.models.tpcap import read_case, slot_type
 
 
 def cmd_import(args: argparse.Namespace) -> int:

@@ -15,7 +15,7 @@ import threading
 from collections.abc import Iterator, Sequence
 from typing import TextIO
 
-from experiments.cli import (
+from parksuite.experiments.cli import (
     import_case,
     matrix,
     plan,
@@ -28,12 +28,12 @@ from experiments.cli import (
     validate,
     view,
 )
-from experiments.cli import map as map_cmd
-from experiments.cli.common import EXIT_BAD_INPUT, EXIT_NEGATIVE, InputError, Parser
-from models import ScenarioError
-from planner import PlannerError
-from sim import gl
-from sim.gl import RenderError
+from parksuite.experiments.cli import map as map_cmd
+from parksuite.experiments.cli.common import EXIT_BAD_INPUT, EXIT_NEGATIVE, InputError, Parser
+from parksuite.models import ScenarioError
+from parksuite.planner import PlannerError
+from parksuite.sim.physics import gl
+from parksuite.sim.physics.gl import RenderError
 
 COMMANDS = (plan, track, validate, plugins, view, tune, sweep, replay, map_cmd, matrix,
             import_case, rare)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from experiments.cli.common import (
+from parksuite.experiments.cli.common import (
     EXIT_NEGATIVE,
     EXIT_OK,
     InputError,
@@ -21,11 +21,11 @@ from experiments.cli.common import (
     executor_from,
     out_dir,
 )
-from experiments.cli.text import map_text
-from experiments.io import to_json
-from experiments.progress import Progress
-from experiments.startmap import MAX_MAP_CELLS, Axis, default_axes, start_map, write_map
-from models import load_scenario
+from parksuite.experiments.cli.text import map_text
+from parksuite.experiments.io import to_json
+from parksuite.experiments.progress import Progress
+from parksuite.experiments.startmap import MAX_MAP_CELLS, Axis, default_axes, start_map, write_map
+from parksuite.models import load_scenario
 
 
 def parse_axis(option: str, text: str) -> Axis:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from experiments.cli.common import (
+from parksuite.experiments.cli.common import (
     EXIT_NEGATIVE,
     EXIT_OK,
     add_executor,
@@ -17,9 +17,9 @@ from experiments.cli.common import (
     seed,
     spec_list,
 )
-from experiments.cli.text import matrix_text
-from experiments.io import to_json
-from experiments.matrix import (
+from parksuite.experiments.cli.text import matrix_text
+from parksuite.experiments.io import to_json
+from parksuite.experiments.matrix import (
     GAPS_PAPER_M,
     KERBS,
     MatrixSpec,
@@ -28,9 +28,9 @@ from experiments.matrix import (
     run_matrix,
     write_matrix,
 )
-from experiments.progress import Progress
-from models import load_scenario
-from planner.planners import PLANNERS
+from parksuite.experiments.progress import Progress
+from parksuite.models import load_scenario
+from parksuite.planner.planners import PLANNERS
 
 
 def add_parser(sub) -> None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from experiments.cli.common import (
+from parksuite.experiments.cli.common import (
     EXIT_NEGATIVE,
     EXIT_OK,
     InputError,
@@ -13,11 +13,11 @@ from experiments.cli.common import (
     plan_from,
     scenario_from,
 )
-from experiments.cli.text import plan_summary, search_summary
-from experiments.io import to_json
-from experiments.plots import plot_plan
-from planner import PlannerError, scan_start_range
-from planner.start_range import scan_bounds
+from parksuite.experiments.cli.text import plan_summary, search_summary
+from parksuite.experiments.io import to_json
+from parksuite.experiments.plots import plot_plan
+from parksuite.planner import PlannerError, scan_start_range
+from parksuite.planner.paper.start_range import scan_bounds
 
 
 def cmd_plan(args: argparse.Namespace) -> int:

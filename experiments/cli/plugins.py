@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import argparse
 
-from control.plugin import available_controllers
-from experiments.cli.common import EXIT_OK, add_json
-from experiments.io import to_json
-from planner.planners import PLANNERS
-from planner.plugin import available_planners
+from parksuite.control.plugin import available_controllers
+from parksuite.experiments.cli.common import EXIT_OK, add_json
+from parksuite.experiments.io import to_json
+from parksuite.planner.planners import PLANNERS
+from parksuite.planner.plugin import available_planners
 
 
 def cmd_plugins(args: argparse.Namespace) -> int:

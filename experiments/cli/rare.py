@@ -1,18 +1,18 @@
 """``parksuite rare``: a campaign spec's failure probability by plain Monte Carlo, subset
 simulation or cross-entropy importance sampling, or its worst cases by falsification
-(:mod:`experiments.campaign.rare_sweep`); with ``--out`` a folder that ``replay`` reads and an
-interrupted estimate resumes from (:mod:`experiments.campaign.rare_store`)."""
+(:mod:`parksuite.experiments.campaign.rare_sweep`); with ``--out`` a folder that ``replay`` reads
+and an interrupted estimate resumes from (:mod:`parksuite.experiments.campaign.rare_store`)."""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
-from experiments.campaign import rare_store
-from experiments.campaign.rare_sweep import METHODS, estimate, summary
-from experiments.campaign.records import FolderError
-from experiments.campaign.spec import spec_from_dict
-from experiments.cli.common import (
+from parksuite.experiments.campaign import rare_store
+from parksuite.experiments.campaign.rare_sweep import METHODS, estimate, summary
+from parksuite.experiments.campaign.records import FolderError
+from parksuite.experiments.campaign.spec import spec_from_dict
+from parksuite.experiments.cli.common import (
     EXIT_NEGATIVE,
     EXIT_OK,
     InputError,
@@ -23,8 +23,8 @@ from experiments.cli.common import (
     controller_spec,
     executor_from,
 )
-from experiments.io import to_json
-from models.toml_file import read_toml
+from parksuite.experiments.io import to_json
+from parksuite.models.toml_file import read_toml
 
 
 def cmd_rare(args: argparse.Namespace) -> int:

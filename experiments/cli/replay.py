@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 
-from experiments.campaign.records import CampaignArgError
-from experiments.campaign.replay import compare_records, replay
-from experiments.cli.common import (
+from parksuite.experiments.campaign.records import CampaignArgError
+from parksuite.experiments.campaign.replay import compare_records, replay
+from parksuite.experiments.cli.common import (
     EXIT_NEGATIVE,
     EXIT_OK,
     InputError,
@@ -14,8 +14,8 @@ from experiments.cli.common import (
     controller_spec,
     video_path,
 )
-from experiments.cli.text import track_summary
-from experiments.io import to_json
+from parksuite.experiments.cli.text import track_summary
+from parksuite.experiments.io import to_json
 
 
 def cmd_replay(args: argparse.Namespace) -> int:

@@ -6,10 +6,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from experiments.campaign.driver import run_campaign
-from experiments.campaign.records import FolderError
-from experiments.campaign.spec import spec_from_dict
-from experiments.cli.common import (
+from parksuite.experiments.campaign.driver import run_campaign
+from parksuite.experiments.campaign.records import FolderError
+from parksuite.experiments.campaign.spec import spec_from_dict
+from parksuite.experiments.cli.common import (
     EXIT_NEGATIVE,
     EXIT_OK,
     InputError,
@@ -29,11 +29,11 @@ from experiments.cli.common import (
     scenario_help,
     spec_list,
 )
-from experiments.cli.text import campaign_summary
-from experiments.io import to_json
-from experiments.progress import Progress
-from models.toml_file import read_toml
-from planner.planners import PLANNERS
+from parksuite.experiments.cli.text import campaign_summary
+from parksuite.experiments.io import to_json
+from parksuite.experiments.progress import Progress
+from parksuite.models.toml_file import read_toml
+from parksuite.planner.planners import PLANNERS
 
 
 def _sweep_spec(args: argparse.Namespace):

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import math
 
-from experiments.matrix import MAX_GEAR_CHANGES, combo_key
-from planner import StartOutcome
-from planner.plugin_loader import short
+from parksuite.experiments.matrix import MAX_GEAR_CHANGES, combo_key
+from parksuite.planner import StartOutcome
+from parksuite.planner.plugin_loader import short
 
 
 def plan_summary(d: dict) -> str:

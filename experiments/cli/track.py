@@ -6,8 +6,8 @@ import argparse
 import math
 import sys
 
-from control.plugin import option_names, resolve_controller
-from experiments.cli.common import (
+from parksuite.control.plugin import option_names, resolve_controller
+from parksuite.experiments.cli.common import (
     EXIT_NEGATIVE,
     EXIT_OK,
     InputError,
@@ -23,11 +23,11 @@ from experiments.cli.common import (
     scenario_from,
     video_path,
 )
-from experiments.cli.text import track_summary
-from experiments.io import to_json
-from experiments.plots import plot_tracking
-from sim import VerdictLabel, track
-from sim.runner import options_for
+from parksuite.experiments.cli.text import track_summary
+from parksuite.experiments.io import to_json
+from parksuite.experiments.plots import plot_tracking
+from parksuite.sim import VerdictLabel, track
+from parksuite.sim.runner import options_for
 
 TRACK_KEYS = (
     "controller", "sim", "scenario", "status", "reason", "max_lateral_error_m",

@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 import math
 
-from control.mpc import nc_for
-from experiments.cli.common import (
+from parksuite.control.mpc import nc_for
+from parksuite.experiments.cli.common import (
     EXIT_NEGATIVE,
     EXIT_OK,
     add_errors,
@@ -14,10 +14,10 @@ from experiments.cli.common import (
     errors_from,
     scenario_from,
 )
-from experiments.io import to_json
-from experiments.progress import Progress
-from experiments.tuning import table2, tune_ld, tune_np
-from planner import plan
+from parksuite.experiments.io import to_json
+from parksuite.experiments.progress import Progress
+from parksuite.experiments.tuning import table2, tune_ld, tune_np
+from parksuite.planner import plan
 
 
 def cmd_tune(args: argparse.Namespace) -> int:

@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from experiments.cli.common import EXIT_OK, InputError, add_quiet, add_seed, out_dir
-from experiments.progress import Progress
-from experiments.validate.registry import STAGE_NAMES, select_stages
-from experiments.validate.run import Validation
+from parksuite.experiments.cli.common import EXIT_OK, InputError, add_quiet, add_seed, out_dir
+from parksuite.experiments.progress import Progress
+from parksuite.experiments.validate.registry import STAGE_NAMES, select_stages
+from parksuite.experiments.validate.run import Validation
 
 
 def _selected(args: argparse.Namespace) -> list[str] | None:

@@ -7,9 +7,9 @@ import os
 import sys
 from pathlib import Path
 
-from experiments.cli.common import EXIT_NEGATIVE, EXIT_OK, add_scenario, scenario_from
-from models import builtin_names
-from models.mjcf import model_dir, write_model
+from parksuite.experiments.cli.common import EXIT_NEGATIVE, EXIT_OK, add_scenario, scenario_from
+from parksuite.models import builtin_names
+from parksuite.models.mjcf import model_dir, write_model
 
 
 def cmd_view(args: argparse.Namespace) -> int:

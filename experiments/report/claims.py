@@ -4,10 +4,10 @@ criteria."""
 
 from __future__ import annotations
 
-from experiments.paper import PAPER
-from experiments.report.sections_real_car import real_car_verdict
-from planner.plugin_loader import short
-from sim import VerdictLabel
+from parksuite.experiments.paper import PAPER
+from parksuite.experiments.report.sections_real_car import real_car_verdict
+from parksuite.planner.plugin_loader import short
+from parksuite.sim import VerdictLabel
 
 MATCH_REL = 0.05  # a figure within 5 % of the paper's "matches" (the page states the rule)
 

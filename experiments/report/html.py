@@ -14,7 +14,7 @@ import re
 
 import markdown
 
-from experiments.report.claims import MATCH_REL, claims
+from parksuite.experiments.report.claims import MATCH_REL, claims
 
 CSS = """
 body { font: 15px/1.5 system-ui, sans-serif; margin: 0 auto; max-width: 1100px; padding: 1em 2em;

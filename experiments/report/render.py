@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from experiments.report import (
+from parksuite.experiments.report import (
     sections_campaign,
     sections_matrix,
     sections_paper,
@@ -14,7 +14,7 @@ from experiments.report import (
     sections_rare,
     sections_real_car,
 )
-from experiments.report.markdown import inline_media
+from parksuite.experiments.report.markdown import inline_media
 
 Section = Callable[[dict, dict], list[str]]  # (the stage's result, all results) -> lines
 

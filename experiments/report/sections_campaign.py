@@ -3,9 +3,9 @@ stops grid."""
 
 from __future__ import annotations
 
-from experiments.paper import PAPER
-from experiments.report.markdown import range_text, table
-from planner.plugin_loader import short
+from parksuite.experiments.paper import PAPER
+from parksuite.experiments.report.markdown import range_text, table
+from parksuite.planner.plugin_loader import short
 
 
 def campaign_section(r: dict) -> list[str]:
@@ -85,7 +85,7 @@ def stops_section(r: dict) -> list[str]:
              f"{', '.join(f'{g:g}' for g in r['gaps_m'])} m to the parked row. The paper's "
              f"single curve parks only from x {w[0]:.3f}-{w[1]:.3f} m at y = "
              f"{r['window_y']:.2f} m; with the approach "
-             f"(`planner/approach.py`) {planned} of {n} plan.", ""]
+             f"(`planner/paper/approach.py`) {planned} of {n} plan.", ""]
     rows = [[c, f"{d['passed']}/{d['stops']}", d["max_lateral_error_p50_m"],
              d["max_lateral_error_max_m"], d["cusp_lateral_error_max_m"] if
              d["cusp_lateral_error_max_m"] is not None else "-",

@@ -3,7 +3,7 @@ and what curvature continuity buys (the paper's curve against the search, same c
 
 from __future__ import annotations
 
-from experiments.report.markdown import table
+from parksuite.experiments.report.markdown import table
 
 
 def _cell_text(c: dict) -> str:

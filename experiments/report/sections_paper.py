@@ -3,8 +3,8 @@ the steer-rate sweep, Fig. 5's start errors and the largest car."""
 
 from __future__ import annotations
 
-from experiments.paper import PAPER
-from experiments.report.markdown import fmt, range_text, table
+from parksuite.experiments.paper import PAPER
+from parksuite.experiments.report.markdown import fmt, range_text, table
 
 
 def planner_section(r: dict) -> list[str]:

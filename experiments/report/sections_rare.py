@@ -3,7 +3,7 @@ campaign's rate, the subset levels' thresholds, and the falsification's worst ca
 
 from __future__ import annotations
 
-from experiments.report.markdown import table
+from parksuite.experiments.report.markdown import table
 
 
 def _campaign_rate(campaign: dict | None, name: str, controller: str) -> str:

@@ -4,9 +4,9 @@ have to be to reach it."""
 
 from __future__ import annotations
 
-from experiments.paper import PAPER
-from experiments.report.markdown import fmt, table
-from models.deferred import Deferred
+from parksuite.experiments.paper import PAPER
+from parksuite.experiments.report.markdown import fmt, table
+from parksuite.models.deferred import Deferred
 
 stats = Deferred("scipy.stats")  # 0.5 s at every command's start otherwise
 
@@ -158,7 +158,7 @@ def _sources(profile: dict, provenance: dict) -> list[str]:
     if not rows:
         return []
     n_doc = sum(r[2] == "source" for r in rows)
-    return (["Where each magnitude comes from (`sim/error_sources.py`): "
+    return (["Where each magnitude comes from (`sim/errors/sources.py`): "
              f"{n_doc} of {len(rows)} rest on a document, the other {len(rows) - n_doc} are "
              "assumed (or unsourced), and a claim about the real car rests on those "
              "assumptions as much as on the documents.", ""]

@@ -7,8 +7,8 @@ import functools
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from models import Scenario, get_scenario
-from planner import PlanResult, plan
+from parksuite.models import Scenario, get_scenario
+from parksuite.planner import PlanResult, plan
 
 QUICK_VIDEO_FPS = 5.0  # frames/s of every video of a quick run (a smoke test of the videos)
 VIDEO_FPS_LONG = 10.0  # frames/s of the videos of manoeuvres with cusps (18-25 s of simulated

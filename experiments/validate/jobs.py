@@ -9,12 +9,12 @@ from typing import Any
 
 import numpy as np
 
-from experiments.campaign.runner import cached_plan
-from experiments.executors import LocalExecutor
-from models import get_scenario
-from planner import PlannerError, plan
-from sim import track
-from sim.errors import profile_from_dict
+from parksuite.experiments.campaign.runner import cached_plan
+from parksuite.experiments.executors import LocalExecutor
+from parksuite.models import get_scenario
+from parksuite.planner import PlannerError, plan
+from parksuite.sim import track
+from parksuite.sim.errors.profiles import profile_from_dict
 
 SEED_CHUNK = 6  # seeds per unit of executor work
 

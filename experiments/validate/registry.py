@@ -15,7 +15,7 @@ import importlib
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
-from experiments.validate.context import StageContext
+from parksuite.experiments.validate.context import StageContext
 
 
 @dataclass(frozen=True)
@@ -33,7 +33,7 @@ class Stage:
     def run(self) -> Callable[[StageContext], dict]:
         """The stage's function."""
         module, _, attr = self.impl.partition(":")
-        return getattr(importlib.import_module(f"experiments.validate.{module}"), attr)
+        return getattr(importlib.import_module(f"parksuite.experiments.validate.{module}"), attr)
 
 
 STAGES: tuple[Stage, ...] = (

@@ -2,9 +2,9 @@
 paper reproduced beside the paper's numbers, the vehicle table re-derived, the Apollo-kit
 scenario in MuJoCo, robustness sweeps, and a Markdown and HTML report.
 
-Stages (:mod:`experiments.validate.registry`) run in their lanes, then the rest in order; after
-each, ``results.json`` and the reports are rewritten atomically, so an interrupted run keeps what
-it finished. Figures go to ``figures/`` beside them.
+Stages (:mod:`parksuite.experiments.validate.registry`) run in their lanes, then the rest in order;
+after each, ``results.json`` and the reports are rewritten atomically, so an interrupted run keeps
+what it finished. Figures go to ``figures/`` beside them.
 """
 
 from __future__ import annotations
@@ -15,16 +15,22 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
-from control.estimator import load_kernels as load_filter_kernels
-from experiments.executors import LocalExecutor
-from experiments.io import write_atomic, write_json
-from experiments.report.html import render_html
-from experiments.report.media import webm_copies
-from experiments.report.render import render_report
-from experiments.validate.context import StageContext
-from experiments.validate.jobs import lost_piece
-from experiments.validate.registry import AFTER, BY_NAME, LANES, STAGE_NAMES, select_stages
-from planner.objective import load_kernel as load_j1_kernel
+from parksuite.control.estimator import load_kernels as load_filter_kernels
+from parksuite.experiments.executors import LocalExecutor
+from parksuite.experiments.io import write_atomic, write_json
+from parksuite.experiments.report.html import render_html
+from parksuite.experiments.report.media import webm_copies
+from parksuite.experiments.report.render import render_report
+from parksuite.experiments.validate.context import StageContext
+from parksuite.experiments.validate.jobs import lost_piece
+from parksuite.experiments.validate.registry import (
+    AFTER,
+    BY_NAME,
+    LANES,
+    STAGE_NAMES,
+    select_stages,
+)
+from parksuite.planner.paper.objective import load_kernel as load_j1_kernel
 
 
 @dataclass(frozen=True)

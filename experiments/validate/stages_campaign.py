@@ -4,16 +4,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from experiments import plots
-from experiments.campaign.driver import run_campaign
-from experiments.campaign.spec import spec_from_dict
-from experiments.executors import LocalExecutor
-from experiments.startmap import Axis, default_axes, start_map, write_map
-from experiments.validate.context import StageContext
-from experiments.validate.stages_paper import STANLEY
-from models import get_scenario
-from planner import scan_start_range
-from sim.errors import load_profile
+from parksuite.experiments import plots
+from parksuite.experiments.campaign.driver import run_campaign
+from parksuite.experiments.campaign.spec import spec_from_dict
+from parksuite.experiments.executors import LocalExecutor
+from parksuite.experiments.startmap import Axis, default_axes, start_map, write_map
+from parksuite.experiments.validate.context import StageContext
+from parksuite.experiments.validate.stages_paper import STANLEY
+from parksuite.models import get_scenario
+from parksuite.planner import scan_start_range
+from parksuite.sim.errors.profiles import load_profile
 
 CAMPAIGN_RUNS = 200  # parameter samples per scenario in the campaign stage (each controller)
 QUICK_RUNS = 6  # --quick: a smoke test of the stage (its rates are not read at this size)

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from experiments.executors import LocalExecutor
-from experiments.matrix import iso_cell, run_cell, validation_matrix
-from experiments.validate.context import StageContext
+from parksuite.experiments.executors import LocalExecutor
+from parksuite.experiments.matrix import iso_cell, run_cell, validation_matrix
+from parksuite.experiments.validate.context import StageContext
 
 
 def stage_matrix(ctx: StageContext) -> dict:

@@ -10,17 +10,17 @@ from pathlib import Path
 
 import numpy as np
 
-from control.mpc import nc_for
-from experiments import plots
-from experiments.paper import FIG5_STARTS, PAPER, PAPER_GOAL, PAPER_W1
-from experiments.tuning import table2, tune_ld, tune_np
-from experiments.validate.context import StageContext
-from models import get_scenario
-from planner import Quintic, plan, sample_path, scan_start_range
-from planner.curves import curvature, fit_curves
-from planner.objective import J1Objective
-from planner.start_range import start_check
-from sim import track
+from parksuite.control.mpc import nc_for
+from parksuite.experiments import plots
+from parksuite.experiments.paper import FIG5_STARTS, PAPER, PAPER_GOAL, PAPER_W1
+from parksuite.experiments.tuning import table2, tune_ld, tune_np
+from parksuite.experiments.validate.context import StageContext
+from parksuite.models import get_scenario
+from parksuite.planner import Quintic, plan, sample_path, scan_start_range
+from parksuite.planner.paper.curves import curvature, fit_curves
+from parksuite.planner.paper.objective import J1Objective
+from parksuite.planner.paper.start_range import start_check
+from parksuite.sim import track
 
 W_MAX_SWEEP = [0.5, 0.75, 1.0, 1.5, 2.0]  # rad/s
 

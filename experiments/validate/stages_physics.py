@@ -7,13 +7,13 @@ import dataclasses
 import math
 import time
 
-from experiments import plots
-from experiments.validate.context import StageContext
-from models import Scenario, get_scenario
-from planner import plan, scan_start_range
-from sim import track
-from sim.mujoco_plant import load_model
-from sim.video import FPS
+from parksuite.experiments import plots
+from parksuite.experiments.validate.context import StageContext
+from parksuite.models import Scenario, get_scenario
+from parksuite.planner import plan, scan_start_range
+from parksuite.sim import track
+from parksuite.sim.physics.mujoco_plant import load_model
+from parksuite.sim.physics.video import FPS
 
 FRICTION_SWEEP = [1.0, 0.3, 0.1, 0.05, 0.02]  # tyre-road sliding friction, dimensionless
 

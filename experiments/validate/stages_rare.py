@@ -1,25 +1,26 @@
 """Validation stage: rare failure probabilities beside the plain campaign's rate, and the worst
 case found by falsification, with its video (``rare_video``, run last).
 
-The probability model is the campaign stage's (:mod:`experiments.validate.stages_campaign`):
-``apollo-kit-real`` (for the paper car scaled by length), the actuation latency and the
-localisation noise uniform from zero to twice the profile's, in MuJoCo. Subset simulation
-estimates the Apollo kit's failure probability with MPC and the paper car's with pure pursuit
-(``LEVEL_SIZE`` runs per level, at most ``MAX_LEVELS`` levels past the first); CMA-ES then
-searches the kit's box for its worst case within ``FALSIFY_RUNS`` runs, and that run is
-replayed with a video. The budgets fit ``make run``; the README gives the full-size command.
+The probability model is the campaign stage's
+(:mod:`parksuite.experiments.validate.stages_campaign`): ``apollo-kit-real`` (for the paper car
+scaled by length), the actuation latency and the localisation noise uniform from zero to twice the
+profile's, in MuJoCo. Subset simulation estimates the Apollo kit's failure probability with MPC and
+the paper car's with pure pursuit (``LEVEL_SIZE`` runs per level, at most ``MAX_LEVELS`` levels past
+the first); CMA-ES then searches the kit's box for its worst case within ``FALSIFY_RUNS`` runs, and
+that run is replayed with a video. The budgets fit ``make run``; the README gives the full-size
+command.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from experiments.campaign import rare_store
-from experiments.campaign.replay import replay
-from experiments.campaign.spec import spec_from_dict
-from experiments.executors import LocalExecutor
-from experiments.validate.context import StageContext
-from experiments.validate.stages_campaign import real_model
+from parksuite.experiments.campaign import rare_store
+from parksuite.experiments.campaign.replay import replay
+from parksuite.experiments.campaign.spec import spec_from_dict
+from parksuite.experiments.executors import LocalExecutor
+from parksuite.experiments.validate.context import StageContext
+from parksuite.experiments.validate.stages_campaign import real_model
 
 LEVEL_SIZE = 50  # runs per subset level (quick: 10, a smoke test: one seed per level)
 MAX_LEVELS = 2  # levels past the first (quick: 1)

@@ -1,7 +1,8 @@
 """The real-car stage: the Apollo kit under ``apollo-kit-real`` (MPC and PP in MuJoCo, the
 paper car under it scaled by length), each group of error sources alone on the same seeds, and
 each group's sensitivity: the multiple of its magnitudes at which the median measured error
-reaches the paper's 0.057 m. Seeds spread over every core (:mod:`experiments.validate.jobs`)."""
+reaches the paper's 0.057 m. Seeds spread over every core
+(:mod:`parksuite.experiments.validate.jobs`)."""
 
 from __future__ import annotations
 
@@ -9,13 +10,13 @@ import math
 
 import numpy as np
 
-from experiments import plots
-from experiments.paper import PAPER
-from experiments.validate.context import StageContext
-from experiments.validate.jobs import Job, RealCarJob, resolve, run_jobs
-from models import get_scenario
-from sim import VerdictLabel
-from sim.errors import ErrorProfile, load_profile
+from parksuite.experiments import plots
+from parksuite.experiments.paper import PAPER
+from parksuite.experiments.validate.context import StageContext
+from parksuite.experiments.validate.jobs import Job, RealCarJob, resolve, run_jobs
+from parksuite.models import get_scenario
+from parksuite.sim import VerdictLabel
+from parksuite.sim.errors.profiles import ErrorProfile, load_profile
 
 REAL_CAR_SEEDS = 30  # runs per row under apollo-kit-real (every row the same seeds)
 SENSITIVITY_SEEDS = 8  # runs per multiple in the sensitivity ladder (kinematic loop)

@@ -5,13 +5,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from experiments import plots
-from experiments.executors import LocalExecutor
-from experiments.validate.context import StageContext
-from experiments.validate.jobs import StopJob, lost_piece, stop_cells
-from models import get_scenario
-from planner import scan_start_range
-from sim import VerdictLabel, track
+from parksuite.experiments import plots
+from parksuite.experiments.executors import LocalExecutor
+from parksuite.experiments.validate.context import StageContext
+from parksuite.experiments.validate.jobs import StopJob, lost_piece, stop_cells
+from parksuite.models import get_scenario
+from parksuite.planner import scan_start_range
+from parksuite.sim import VerdictLabel, track
 
 STOP_XS = 12  # stop positions along the lane per lateral gap in the stops stage
 

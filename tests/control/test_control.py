@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from scipy import optimize
 
-from control import PID, MPCConfig, MPCController, Observation, Reference, SpeedProfile
-from control.mpc import linearise, prediction_matrices
-from models import get_scenario
-from planner import Path, plan
+from parksuite.control import PID, MPCConfig, MPCController, Observation, Reference, SpeedProfile
+from parksuite.control.mpc import linearise, prediction_matrices
+from parksuite.models import get_scenario
+from parksuite.planner import Path, plan
 
 SC = get_scenario("paper")
 V = SC.vehicle
@@ -44,7 +44,7 @@ def test_prediction_matrices_equal_bruteforce_rollout(np_, nc):
     psi_pow = np.vstack([c @ np.linalg.matrix_power(at, r) for r in range(1, np_ + 1)])
     assert psi == pytest.approx(psi_pow, abs=1e-10)
     # the structured cost equals the explicit products of Eq. (34)
-    from control.mpc import condensed_cost
+    from parksuite.control.mpc import condensed_cost
 
     q = np.array([10.0, 10.0, 5.0])
     qbar = np.tile(q, np_)
@@ -172,9 +172,9 @@ def _straight_path(length=8.0, y0=0.0, curvature=0.0):
 @pytest.mark.parametrize("controller", ["mpc", "pp"])
 @pytest.mark.parametrize("curvature", [0.0, 0.1])
 def test_converges_from_offset_start(controller, curvature):
-    from control import PurePursuit
-    from sim.loop import run_closed_loop
-    from sim.runner import KinematicLoopPlant
+    from parksuite.control import PurePursuit
+    from parksuite.sim.loop import run_closed_loop
+    from parksuite.sim.runner import KinematicLoopPlant
 
     path = _straight_path(curvature=curvature)
     assert np.hypot(np.diff(path.x), np.diff(path.y)) == pytest.approx(0.01, rel=1e-6)
@@ -193,7 +193,7 @@ def test_converges_from_offset_start(controller, curvature):
     # no obstacles: a scenario whose slot is far away
     import dataclasses
 
-    from models import Slot
+    from parksuite.models import Slot
 
     sc = dataclasses.replace(SC, slot=Slot(length=7.0, depth=2.5))
     plant = KinematicLoopPlant(sc, (path.x[0], path.y[0] + 0.2, 0.0))
@@ -256,11 +256,11 @@ def test_mpc_config_rejects_bad_horizons():
 
 
 def test_pure_pursuit_refuses_a_zero_or_non_finite_preview_and_takes_either_sign():
-    from control.plugin import PP as PPPlugin
-    from control.pure_pursuit import PurePursuit
+    from parksuite.control.plugin import PP as PPPlugin
+    from parksuite.control.pure_pursuit import PurePursuit
 
     sc = get_scenario("paper")
-    from sim.runner import make_reference
+    from parksuite.sim.runner import make_reference
 
     ref = make_reference(sc, plan(sc))
     for bad in (0.0, math.inf, -math.inf, math.nan):
@@ -274,7 +274,7 @@ def test_pure_pursuit_refuses_a_zero_or_non_finite_preview_and_takes_either_sign
 def test_pure_pursuits_preview_beyond_the_end_extends_the_last_tangent():
     """Past the path's end the preview point runs on along the final tangent, here a line at
     0.3 rad: end + over (cos, sin) of the travel direction."""
-    from control.pure_pursuit import PurePursuit
+    from parksuite.control.pure_pursuit import PurePursuit
 
     th = 0.3
     s = np.linspace(0.0, 2.0, 201)

@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from control import ekf_kernels
-from control.estimator import BicycleEKF, EstimatorNoise
+from parksuite.control import ekf_kernels
+from parksuite.control.estimator import BicycleEKF, EstimatorNoise
 
 NOISE = EstimatorNoise(position_sigma_m=0.03, heading_sigma_rad=0.02,
                        bias_walk_m_per_sqrt_s=0.002, speed_sigma_m_s=0.02,

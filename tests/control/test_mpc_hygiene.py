@@ -7,11 +7,11 @@ import dataclasses
 
 import pytest
 
-from control import MPCConfig
-from control.osqp_ext import OSQP_TESTED, ext_solver
-from models import get_scenario
-from planner import plan
-from sim.runner import make_controller, track
+from parksuite.control import MPCConfig
+from parksuite.control.osqp_ext import OSQP_TESTED, ext_solver
+from parksuite.models import get_scenario
+from parksuite.planner import plan
+from parksuite.sim.runner import make_controller, track
 
 
 def test_osqp_private_path_is_there():

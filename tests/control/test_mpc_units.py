@@ -9,10 +9,10 @@ import time
 import numpy as np
 import pytest
 
-from control import MPCConfig, Observation, Reference
-from control.plugin import MPC
-from models import get_scenario
-from planner import Path
+from parksuite.control import MPCConfig, Observation, Reference
+from parksuite.control.plugin import MPC
+from parksuite.models import get_scenario
+from parksuite.planner import Path
 
 CAR = get_scenario("paper").vehicle
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from control.pid import PID, split_longitudinal
+from parksuite.control.pid import PID, split_longitudinal
 
 
 def test_derivative_term_is_the_error_rate_from_the_second_step():

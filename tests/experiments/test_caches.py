@@ -10,14 +10,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from control.mpc_qp import MPCConfig
-from control.mpc_qp import structure as _structure
-from experiments.campaign.runner import cached_plan
-from models import get_scenario
-from planner.planners import cached_search
-from planner.search import SearchConfig
-from sim.mujoco_plant import _compiled
-from sim.runner import _replan
+from parksuite.control.mpc_qp import MPCConfig
+from parksuite.control.mpc_qp import structure as _structure
+from parksuite.experiments.campaign.runner import cached_plan
+from parksuite.models import get_scenario
+from parksuite.planner.planners import cached_search
+from parksuite.planner.search.search import SearchConfig
+from parksuite.sim.physics.mujoco_plant import _compiled
+from parksuite.sim.runner import _replan
 
 KIT = get_scenario("apollo-kit")
 

@@ -17,15 +17,20 @@ import xml.etree.ElementTree as ET
 import pytest
 from scipy import stats
 
-from experiments.campaign.driver import run_campaign
-from experiments.campaign.intervals import wilson
-from experiments.campaign.records import RUNS_FILE, CampaignArgError, FolderError, read_records
-from experiments.campaign.replay import compare_records, replay
-from experiments.campaign.spec import SpecError, spec_from_dict
-from experiments.executors import LocalExecutor
-from models import get_scenario
-from planner import plan
-from sim import track
+from parksuite.experiments.campaign.driver import run_campaign
+from parksuite.experiments.campaign.intervals import wilson
+from parksuite.experiments.campaign.records import (
+    RUNS_FILE,
+    CampaignArgError,
+    FolderError,
+    read_records,
+)
+from parksuite.experiments.campaign.replay import compare_records, replay
+from parksuite.experiments.campaign.spec import SpecError, spec_from_dict
+from parksuite.experiments.executors import LocalExecutor
+from parksuite.models import get_scenario
+from parksuite.planner import plan
+from parksuite.sim import track
 
 # a small noisy kinematic campaign on the Apollo kit, planned from the nominal start (the
 # start-offset profile): some runs fail (a start pushed 0.2 m
@@ -168,7 +173,8 @@ def test_replay_equals_the_record(reference):
 def test_replay_cli_json_is_the_track_json(reference):
     _, out, recs, _ = reference
     r = recs[0]
-    p = subprocess.run([sys.executable, "-m", "experiments.cli", "replay", str(out), "--run",
+    p = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli",
+                        "replay", str(out), "--run",
                         str(r["index"]), "--controller", r["controller"], "--json"],
                        capture_output=True, text=True, check=False)
     assert p.returncode == 0, p.stderr
@@ -257,7 +263,8 @@ def test_spec_errors_name_the_field(data, field):
 def test_cli_spec_errors(tmp_path, text, field):
     f = tmp_path / "bad.toml"
     f.write_text(text)
-    p = subprocess.run([sys.executable, "-m", "experiments.cli", "sweep", "--spec", str(f),
+    p = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli",
+                        "sweep", "--spec", str(f),
                         "--out", str(tmp_path / "c")], capture_output=True, text=True,
                        check=False)
     assert p.returncode == 2
@@ -267,7 +274,7 @@ def test_cli_spec_errors(tmp_path, text, field):
 @pytest.mark.slow
 @pytest.mark.subprocess
 def test_cli_sweep_json_names(tmp_path):
-    p = subprocess.run([sys.executable, "-m", "experiments.cli", "sweep", "--scenario",
+    p = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli", "sweep", "--scenario",
                         "apollo-kit", "--controller", "both", "--n", "3", "--workers", "1",
                         "--out", str(tmp_path), "--json"], capture_output=True, text=True,
                        check=False)
@@ -341,7 +348,7 @@ def test_stop_after_k_failures(tmp_path):
 
 
 def test_a_run_that_raises_is_a_failed_record_not_a_crash():
-    from experiments.campaign.runner import run_batch
+    from parksuite.experiments.campaign.runner import run_batch
 
     spec = spec_from_dict(SMALL)
     good = {"index": 0, "seed": spec.run_seed(0), "controller": "pp", "params": {}}
@@ -358,7 +365,8 @@ def test_a_run_that_raises_is_a_failed_record_not_a_crash():
                                   ["map", "--x", "8:8.1:2", "--y", "3.6", "--out",
                                    "/proc/forbidden"]])
 def test_an_unwritable_out_folder_is_a_one_line_error(argv):
-    p = subprocess.run([sys.executable, "-m", "experiments.cli", *argv], capture_output=True,
+    p = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli",
+                        *argv], capture_output=True,
                        text=True, check=False)
     assert p.returncode == 2 and "Traceback" not in p.stderr
     assert p.stderr.count("\n") == 1 and "--out" in p.stderr

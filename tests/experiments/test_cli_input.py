@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from experiments.cli import main
+from parksuite.experiments.cli import main
 
 UNWRITABLE = "/proc/parksuite-forbidden"  # /proc refuses new entries, even to root
 
@@ -156,7 +156,7 @@ def test_scan_start_json_is_one_object_when_no_start_is_feasible(capsys, tmp_pat
 def test_seed_is_a_non_negative_integer():
     import argparse
 
-    from experiments.cli.common import seed as _seed
+    from parksuite.experiments.cli.common import seed as _seed
 
     assert _seed("0") == 0 and _seed("17") == 17
     for bad in ("-1", "1.5", "x", "", "1e3"):

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from experiments.campaign.falsify import falsify
+from parksuite.experiments.campaign.falsify import falsify
 
 TARGET = np.array([0.2, 0.7, 0.9])
 

@@ -16,14 +16,14 @@ from pathlib import Path
 import mujoco
 import pytest
 
-from experiments.campaign.driver import run_campaign
-from experiments.campaign.records import RUNS_FILE, FolderError, read_records
-from experiments.campaign.replay import compare_records, replay
-from experiments.campaign.spec import spec_from_dict
-from experiments.cli import main
-from experiments.executors import LocalExecutor
-from models import get_scenario
-from models.mjcf import write_model
+from parksuite.experiments.campaign.driver import run_campaign
+from parksuite.experiments.campaign.records import RUNS_FILE, FolderError, read_records
+from parksuite.experiments.campaign.replay import compare_records, replay
+from parksuite.experiments.campaign.spec import spec_from_dict
+from parksuite.experiments.cli import main
+from parksuite.experiments.executors import LocalExecutor
+from parksuite.models import get_scenario
+from parksuite.models.mjcf import write_model
 
 SPEC = {"name": "h", "scenario": "apollo-kit", "controllers": ["mpc"], "sim": "kinematic",
         "seed": 5, "sampler": {"n": 4}}
@@ -149,7 +149,8 @@ def _spec_file(folder: Path) -> str:
                                              ("not-a-host:xx", "expected HOST:PORT")])
 def test_an_unreachable_ray_address_fails_at_once_with_one_line(tmp_path, address, needle):
     t0 = time.monotonic()
-    p = subprocess.run([sys.executable, "-m", "experiments.cli", "sweep", "--executor", "ray",
+    p = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli",
+                        "sweep", "--executor", "ray",
                         "--address", address, "--n", "1", "--out", str(tmp_path / "c")],
                        capture_output=True, text=True, check=False, timeout=60)
     assert time.monotonic() - t0 < 30.0
@@ -272,7 +273,7 @@ def test_replay_video_of_a_kinematic_campaign_is_one_line(campaign, capsys, tmp_
 @pytest.mark.slow
 @pytest.mark.subprocess
 def test_killing_the_driver_takes_its_workers_with_it(tmp_path):
-    p = subprocess.Popen([sys.executable, "-m", "experiments.cli", "sweep", "--n", "400",
+    p = subprocess.Popen([sys.executable, "-m", "parksuite.experiments.cli", "sweep", "--n", "400",
                           "--scenario", "apollo-kit", "--workers", "2", "--out",
                           str(tmp_path / "c"), "--quiet"], stdout=subprocess.DEVNULL,
                          stderr=subprocess.DEVNULL)
@@ -305,7 +306,7 @@ def test_a_video_path_that_cannot_be_written_is_refused_before_planning(tmp_path
 def test_a_full_disk_is_one_line(tmp_path, capsys, monkeypatch):
     import errno
 
-    from experiments.cli import map as map_cmd
+    from parksuite.experiments.cli import map as map_cmd
 
     def full(*args, **kw):
         raise OSError(errno.ENOSPC, "No space left on device", str(tmp_path / "o" / "map.json"))

@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 from scipy import stats
 
-from experiments.campaign.intervals import (
+from parksuite.experiments.campaign.intervals import (
     clopper_pearson,
     failure_upper_bound,
     paired_difference,

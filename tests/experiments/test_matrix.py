@@ -7,8 +7,8 @@ import json
 
 import pytest
 
-from experiments.cli import main
-from experiments.matrix import (
+from parksuite.experiments.cli import main
+from parksuite.experiments.matrix import (
     MatrixSpec,
     cell_scenario,
     cells_of,
@@ -17,7 +17,7 @@ from experiments.matrix import (
     run_matrix,
     smallest_passing,
 )
-from models import load_scenario
+from parksuite.models import load_scenario
 
 
 def test_smallest_passing_rule():
@@ -93,7 +93,7 @@ def test_the_matrix_is_monotone_in_the_slot_length():
 @pytest.mark.subprocess
 def test_matrix_is_the_same_in_process_and_on_workers():
     """Same cells, same numbers: here, and on a two-worker pool (timings aside)."""
-    from experiments.executors import LocalExecutor
+    from parksuite.experiments.executors import LocalExecutor
 
     spec = MatrixSpec(planners=("search", "search-raw"), depths=("iso",), gaps=(1,),
                       sides=("right", "left"), d_labels=("2.7",), kerbs=("without",))

@@ -9,8 +9,8 @@ import sys
 
 import pytest
 
-from experiments.cli import main
-from experiments.progress import Progress
+from parksuite.experiments.cli import main
+from parksuite.experiments.progress import Progress
 
 
 class Tty(io.StringIO):

@@ -12,7 +12,7 @@ import openturns as ot
 import pytest
 from scipy import stats
 
-from experiments.campaign.rare_events import cross_entropy, monte_carlo, subset_simulation
+from parksuite.experiments.campaign.rare_events import cross_entropy, monte_carlo, subset_simulation
 
 REPS = 100
 SUBSET_REPS = 400  # subset simulation is cheap on these: the coverage to +-1.5 %

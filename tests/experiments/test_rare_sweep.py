@@ -10,10 +10,15 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from experiments.campaign.rare_sweep import RareSweep, estimate, monte_carlo_to_cov, summary
-from experiments.campaign.spec import spec_from_dict
-from experiments.cli.main import main
-from experiments.executors import LocalExecutor
+from parksuite.experiments.campaign.rare_sweep import (
+    RareSweep,
+    estimate,
+    monte_carlo_to_cov,
+    summary,
+)
+from parksuite.experiments.campaign.spec import spec_from_dict
+from parksuite.experiments.cli.main import main
+from parksuite.experiments.executors import LocalExecutor
 
 SPEC = {"name": "kit-offset", "scenario": "apollo-kit", "controllers": ["pp"],
         "sim": "kinematic", "errors": "ideal", "seed": 3,
@@ -52,7 +57,7 @@ def test_a_lognormal_maps_through_its_median_and_log_sigma():
     ({"dist": "lognormal", "median": 0.05, "log_sigma": -0.1}, "log_sigma"),
 ])
 def test_a_bad_lognormal_names_its_field(table, field):
-    from experiments.campaign.spec import SpecError
+    from parksuite.experiments.campaign.spec import SpecError
     with pytest.raises(SpecError) as err:
         spec_from_dict({**SPEC, "params": {"errors.actuation.latency_s": table}})
     assert field in str(err.value)

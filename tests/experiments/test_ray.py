@@ -15,11 +15,11 @@ from pathlib import Path
 
 import pytest
 
-from experiments.campaign.driver import run_campaign
-from experiments.campaign.records import RUNS_FILE, read_records
-from experiments.campaign.replay import compare_records
-from experiments.campaign.spec import spec_from_dict
-from experiments.executors import LocalExecutor, RayExecutor
+from parksuite.experiments.campaign.driver import run_campaign
+from parksuite.experiments.campaign.records import RUNS_FILE, read_records
+from parksuite.experiments.campaign.replay import compare_records
+from parksuite.experiments.campaign.spec import spec_from_dict
+from parksuite.experiments.executors import LocalExecutor, RayExecutor
 
 # loopback only: Ray reads this when it is imported
 os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
@@ -93,7 +93,7 @@ def test_ray_gives_the_local_records(cluster, tmp_path):
 @pytest.mark.subprocess
 def test_cli_joins_the_cluster_by_address(cluster, tmp_path):
     address, _, env = cluster
-    p = subprocess.run([sys.executable, "-m", "experiments.cli", "sweep", "--scenario",
+    p = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli", "sweep", "--scenario",
                         "apollo-kit", "--n", "2", "--executor", "ray", "--address", address,
                         "--out", str(tmp_path), "--json"], env=env, capture_output=True,
                        text=True, check=False)
@@ -107,7 +107,7 @@ def test_a_wrong_token_is_a_one_line_error(cluster, tmp_path):
     address, _, env = cluster
     bad = tmp_path / "token"
     bad.write_text(secrets.token_hex(32))
-    p = subprocess.run([sys.executable, "-m", "experiments.cli", "sweep", "--n", "1",
+    p = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli", "sweep", "--n", "1",
                         "--executor", "ray", "--address", address, "--out", str(tmp_path / "c")],
                        env={**env, "RAY_AUTH_TOKEN_PATH": str(bad)}, capture_output=True,
                        text=True, check=False)
@@ -144,7 +144,7 @@ def test_a_rare_event_estimate_on_ray_is_the_local_one(cluster):
     # subset simulation's levels and a falsification's generations as Ray batches: the same
     # estimate and the same records as on the local pool (the runs' seeds come from their
     # indices, the points from the root seed)
-    from experiments.campaign.rare_sweep import estimate
+    from parksuite.experiments.campaign.rare_sweep import estimate
 
     _, ex, _ = cluster
     spec = spec_from_dict({**SPEC, "controllers": ["pp"], "sampler": {"n": 1}})

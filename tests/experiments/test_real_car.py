@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import pytest
 
-from experiments.report.sections_real_car import consistency_band, real_car_verdict
-from experiments.validate.stages_real_car import BREAKDOWN, GROUPS, _crossing
-from sim.errors import load_profile
+from parksuite.experiments.report.sections_real_car import consistency_band, real_car_verdict
+from parksuite.experiments.validate.stages_real_car import BREAKDOWN, GROUPS, _crossing
+from parksuite.sim.errors.profiles import load_profile
 
 
 @pytest.mark.parametrize("groups", [GROUPS, BREAKDOWN], ids=["sensitivity", "breakdown"])

@@ -7,15 +7,15 @@ import json
 
 import pytest
 
-from experiments.executors import LocalExecutor
-from models import get_scenario
-from planner import start_cell
+from parksuite.experiments.executors import LocalExecutor
+from parksuite.models import get_scenario
+from parksuite.planner import start_cell
 
 
 @pytest.mark.slow
 @pytest.mark.subprocess
 def test_start_map_cells_agree_with_the_planner(tmp_path):
-    from experiments.startmap import Axis, start_map, write_map
+    from parksuite.experiments.startmap import Axis, start_map, write_map
 
     sc = get_scenario("paper")
     with LocalExecutor(2) as ex:
@@ -33,8 +33,8 @@ def test_start_map_cells_agree_with_the_planner(tmp_path):
 
 @pytest.mark.subprocess
 def test_start_map_inside_the_slot_is_invalid_and_the_nominal_start_feasible():
-    from experiments.executors import LocalExecutor as Local
-    from experiments.startmap import Axis, start_map
+    from parksuite.experiments.executors import LocalExecutor as Local
+    from parksuite.experiments.startmap import Axis, start_map
 
     with Local(1) as ex:
         m = start_map("paper", Axis(3.0, 8.05, 2), Axis(2.0, 3.6, 2), executor=ex)

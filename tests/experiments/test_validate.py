@@ -4,8 +4,8 @@ import json
 
 import pytest
 
-from experiments.validate.registry import BY_NAME, STAGE_NAMES
-from experiments.validate.run import LaneJob, Validation, run_lane
+from parksuite.experiments.validate.registry import BY_NAME, STAGE_NAMES
+from parksuite.experiments.validate.run import LaneJob, Validation, run_lane
 
 
 @pytest.fixture(scope="module")
@@ -66,8 +66,8 @@ def test_planner_stage_numbers_match_the_closed_form_quintic(quick):
 
     import numpy as np
 
-    from experiments.paper import FIG5_STARTS, PAPER_GOAL
-    from models import get_scenario
+    from parksuite.experiments.paper import FIG5_STARTS, PAPER_GOAL
+    from parksuite.models import get_scenario
 
     res = json.loads((quick / "results.json").read_text())["planner"]
     x = np.linspace(PAPER_GOAL[0], 8.15, 57)
@@ -93,8 +93,8 @@ def test_front_overhang_threshold_is_where_the_start_stops_clearing(quick):
     plans collision-free; 1 mm longer, it does not."""
     import dataclasses
 
-    from models import get_scenario
-    from planner import plan
+    from parksuite.models import get_scenario
+    from parksuite.planner import plan
 
     lo = json.loads((quick / "results.json").read_text())["vehicle"][
         "front_overhang_clearing_8.41_m"]

@@ -9,9 +9,9 @@ import math
 
 import pytest
 
-from models import ObstacleKind, builtin_names, get_scenario
-from planner import plan
-from sim import track
+from parksuite.models import ObstacleKind, builtin_names, get_scenario
+from parksuite.planner import plan
+from parksuite.sim import track
 
 
 @pytest.mark.parametrize("name", builtin_names())

@@ -7,8 +7,8 @@ import sys
 
 import pytest
 
-from models import ScenarioError, builtin_names, get_scenario, load_scenario
-from models.scenario_file import scenario_from_dict
+from parksuite.models import ScenarioError, builtin_names, get_scenario, load_scenario
+from parksuite.models.scenario_file import scenario_from_dict
 
 
 def test_derived_goal_of_paper_matches_paper():
@@ -25,7 +25,7 @@ def test_builtins_are_valid(name):
     v, s = sc.vehicle, sc.slot
     assert v.length <= s.length and v.width <= s.depth
     assert sc.start[1] > s.depth  # in the lane
-    from planner import plan
+    from parksuite.planner import plan
 
     pr = plan(sc)
     assert pr.feasible, pr.reason  # every built-in parks (through an approach where needed)
@@ -99,7 +99,8 @@ def _toml(d):
 def test_cli_bad_input_exit_2(tmp_path, data, field):
     f = tmp_path / "bad.toml"
     f.write_text(_toml(data))
-    r = subprocess.run([sys.executable, "-m", "experiments.cli", "plan", "--scenario", str(f)],
+    r = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli",
+                        "plan", "--scenario", str(f)],
                        capture_output=True, text=True)
     assert r.returncode == 2
     assert r.stdout == ""
@@ -112,7 +113,8 @@ def test_cli_bad_input_exit_2(tmp_path, data, field):
 @pytest.mark.parametrize("argv", [["plan", "--start", "8,x"], ["plan", "--nope"],
                                   ["plan", "--scenario", "missing.toml"], ["plan", "--seed", "a"]])
 def test_cli_bad_arguments_exit_2(argv):
-    r = subprocess.run([sys.executable, "-m", "experiments.cli", *argv], capture_output=True,
+    r = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli",
+                        *argv], capture_output=True,
                        text=True)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
 
@@ -120,7 +122,7 @@ def test_cli_bad_arguments_exit_2(argv):
 @pytest.mark.slow
 @pytest.mark.subprocess
 def test_cli_plan_json_and_exit_codes(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "experiments.cli", "plan", "--json",
+    r = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli", "plan", "--json",
                         "--scan-start", "--plot", str(tmp_path / "p.png")],
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
@@ -132,13 +134,15 @@ def test_cli_plan_json_and_exit_codes(tmp_path):
         assert key in d
     assert set(d["curves"]) == {"quintic", "sigmoid", "hybrid"}
     assert (tmp_path / "p.png").stat().st_size > 10_000
-    r = subprocess.run([sys.executable, "-m", "experiments.cli", "plan", "--json", "--start",
+    r = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli",
+                        "plan", "--json", "--start",
                         "7.6,3.6", "--single"], capture_output=True, text=True)
     assert r.returncode == 1
     d = json.loads(r.stdout)
     assert d["feasible"] is False and d["reason"].startswith("curvature")
     # without --single the planner adds the approach: forward to the window, then the curve
-    r = subprocess.run([sys.executable, "-m", "experiments.cli", "plan", "--json", "--start",
+    r = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli",
+                        "plan", "--json", "--start",
                         "7.6,3.6"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
@@ -149,7 +153,7 @@ def test_cli_plan_json_and_exit_codes(tmp_path):
 @pytest.mark.slow
 @pytest.mark.subprocess
 def test_cli_deterministic_across_processes():
-    outs = [subprocess.run([sys.executable, "-m", "experiments.cli", "plan", "--json",
+    outs = [subprocess.run([sys.executable, "-m", "parksuite.experiments.cli", "plan", "--json",
                             "--seed", "5"], capture_output=True, text=True).stdout
             for _ in range(2)]
     assert outs[0] == outs[1]
@@ -158,11 +162,12 @@ def test_cli_deterministic_across_processes():
 @pytest.mark.slow
 @pytest.mark.subprocess
 def test_cli_no_curve_is_a_negative_result():
-    r = subprocess.run([sys.executable, "-m", "experiments.cli", "plan", "--json", "--start",
+    r = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli",
+                        "plan", "--json", "--start",
                         "1.21,3.6", "--single"], capture_output=True, text=True)
     assert r.returncode == 1, r.stderr
     d = json.loads(r.stdout)
     assert d["feasible"] is False and "residual" in d["reason"]
-    r = subprocess.run([sys.executable, "-m", "experiments.cli", "track", "--start", "1.21,3.6",
-                        "--single"], capture_output=True, text=True)
+    r = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli", "track",
+                        "--start", "1.21,3.6", "--single"], capture_output=True, text=True)
     assert r.returncode == 1 and "Traceback" not in r.stderr and "residual" in r.stderr

@@ -8,8 +8,8 @@ import math
 import pytest
 import shapely
 
-from models import ObstacleKind, ScenarioError, scenario_from_dict
-from models.scene import Obstacle, check_polygon
+from parksuite.models import ObstacleKind, ScenarioError, scenario_from_dict
+from parksuite.models.scene import Obstacle, check_polygon
 
 CONCAVE = [(0.0, 0.0), (4.0, 0.0), (4.0, 3.0), (2.0, 1.0), (0.0, 3.0)]  # a V, m
 L_SHAPE = [(0.0, 0.0), (3.0, 0.0), (3.0, 1.0), (1.0, 1.0), (1.0, 2.5), (0.0, 2.5)]

@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 import shapely
 
-from experiments.cli.main import main
-from models import ScenarioError, load_scenario
-from models.mjcf import write_model
-from models.mjcf_obstacles import geom_names
-from models.tpcap import read_case, slot_type
+from parksuite.experiments.cli.main import main
+from parksuite.models import ScenarioError, load_scenario
+from parksuite.models.mjcf import write_model
+from parksuite.models.mjcf_obstacles import geom_names
+from parksuite.models.tpcap import read_case, slot_type
 
 OFF = 1.0e6  # m: the case lies this far from its origin in x and y
 TH = 0.3  # rad: the slot's heading (the goal's)

@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planner import anneal
-from planner.annealing import StopReason
+from parksuite.planner import anneal
+from parksuite.planner.paper.annealing import StopReason
 
 
 class Recorder:

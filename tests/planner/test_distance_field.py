@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 import shapely
 
-from models import Obstacle, ObstacleKind, get_scenario
-from models.scene import check_polygon
-from planner.distance_field import CarCover, DistanceField
-from planner.overlap import overlaps, prepare
+from parksuite.models import Obstacle, ObstacleKind, get_scenario
+from parksuite.models.scene import check_polygon
+from parksuite.planner.geometry.distance_field import CarCover, DistanceField
+from parksuite.planner.geometry.overlap import overlaps, prepare
 
 CAR = get_scenario("paper").vehicle
 BOUNDS = (-6.0, 6.0, -5.0, 5.0)  # m

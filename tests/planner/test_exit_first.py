@@ -1,4 +1,4 @@
-"""The search planner's first try (planner/exit_first.py) against the reversed-trials
+"""The search planner's first try (planner/search/exit_first.py) against the reversed-trials
 construction on the same slots, and the fast overlap test against the one it replaced.
 
 The search may need up to 2 more gear changes than the construction: the construction turns at
@@ -11,11 +11,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from experiments.matrix import cell_scenario, d_values, trials_count
-from models import get_scenario
-from planner.convex import Pieces, overlap, rect_corners, rect_overlap
-from planner.exit_first import ExitConfig
-from planner.planners import plan_with
+from parksuite.experiments.matrix import cell_scenario, d_values, trials_count
+from parksuite.models import get_scenario
+from parksuite.planner.geometry.convex import Pieces, overlap, rect_corners, rect_overlap
+from parksuite.planner.planners import plan_with
+from parksuite.planner.search.exit_first import ExitConfig
 
 EXTRA_GEARS = 2  # the search's allowance over the construction (module docstring)
 

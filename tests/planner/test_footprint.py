@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from models import Box, Obstacle, get_scenario
-from models.scene import check_polygon
-from planner import (
+from parksuite.models import Box, Obstacle, get_scenario
+from parksuite.models.scene import check_polygon
+from parksuite.planner import (
     car_corners,
     clearance,
     clearance_bruteforce,
@@ -13,7 +13,7 @@ from planner import (
     pose_clearance,
     scan_start_range,
 )
-from planner.overlap import overlaps
+from parksuite.planner.geometry.overlap import overlaps
 
 V = get_scenario("paper").vehicle
 BOX = Box("test", 0.0, 2.0, 0.0, 1.0)
@@ -106,7 +106,7 @@ def test_paper_plan_feasible_and_start_range():
     assert rng.binds_min == "curvature" and rng.binds_max == "obstacle"
     assert rng.min < 8.05 < rng.max
     # the ends really are ends: a step outside fails, a step inside passes
-    from planner.start_range import start_feasibility
+    from parksuite.planner.paper.start_range import start_feasibility
 
     assert start_feasibility(sc, rng.min - 2e-3, 3.6) == "curvature"
     assert start_feasibility(sc, rng.min + 1e-3, 3.6) is None
@@ -179,7 +179,7 @@ def test_the_minima_alone_are_the_full_checks_minima(name):
 def test_branch_and_bound_goes_on_through_overlaps_whatever_their_bound():
     # a penetration depth has no bound: after an overlap the search stops only at a positive
     # bound, so a deeper overlap behind a higher (negative) bound is still found
-    from planner.footprint import _least_clearance, obstacle_clearance
+    from parksuite.planner.geometry.footprint import _least_clearance, obstacle_clearance
     box = Box("b", 0.0, 2.0, 0.0, 1.0, height_m=1.0)
     x, y, yaw = np.array([-3.25, -2.8]), np.array([0.5, 0.5]), np.array([0.0, 0.0])
     exact = obstacle_clearance(V, box, x, y, yaw)
@@ -193,7 +193,7 @@ def test_the_half_plane_bound_never_exceeds_the_distance_and_meets_it_off_the_co
     # shapely's distance everywhere, equal to it where the nearest point is inside an edge
     import shapely
 
-    from planner.footprint import _half_plane_gap
+    from parksuite.planner.geometry.footprint import _half_plane_gap
     rng = np.random.default_rng(9)
     c, s = np.cos(0.6), np.sin(0.6)
     car = [(2.0 + c * u - s * v, 1.0 + s * u + c * v) for u, v in

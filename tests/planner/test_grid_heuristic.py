@@ -1,4 +1,4 @@
-"""The holonomic heuristic's grid (planner/grid_heuristic.py) against distances worked out by
+"""The holonomic heuristic's grid (planner/search/grid_heuristic.py) against distances worked out by
 hand: open ground (the straight line, within the 8-connected grid's 8 % excess), a wall to go
 around (the two legs past its end), a gap narrower than the disc (no value behind it)."""
 
@@ -8,8 +8,8 @@ import math
 
 import pytest
 
-from models.scene import Obstacle, ObstacleKind
-from planner.grid_heuristic import GridHeuristic
+from parksuite.models.scene import Obstacle, ObstacleKind
+from parksuite.planner.search.grid_heuristic import GridHeuristic
 
 RES = 0.1  # m
 

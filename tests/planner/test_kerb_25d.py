@@ -11,11 +11,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from models import Obstacle, ObstacleKind, get_scenario
-from planner import plan
-from planner.footprint import clearance, pose_clearance
-from planner.overlap import overlaps
-from sim.mujoco_plant import MujocoPlant
+from parksuite.models import Obstacle, ObstacleKind, get_scenario
+from parksuite.planner import plan
+from parksuite.planner.geometry.footprint import clearance, pose_clearance
+from parksuite.planner.geometry.overlap import overlaps
+from parksuite.sim.physics.mujoco_plant import MujocoPlant
 
 CAR = get_scenario("paper").vehicle  # bumpers 0.20 / 0.25 m, body 0.14 m, tyres r 0.31 m
 KERB_H = 0.15  # m

@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from models import get_scenario
-from planner import objective
-from planner.curves import Quintic, Sigmoid, curvature
-from planner.objective import N_BANDS, J1Objective
+from parksuite.models import get_scenario
+from parksuite.planner.paper import objective
+from parksuite.planner.paper.curves import Quintic, Sigmoid, curvature
+from parksuite.planner.paper.objective import N_BANDS, J1Objective
 
 W2, W3 = 2.0, 13.0  # Eq. (16)'s weights, from the paper
 

@@ -7,10 +7,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from models import get_scenario
-from planner import Hybrid, Quintic, Sigmoid, plan, sample_path
-from planner.curves import fit_curves
-from planner.objective import J1Objective
+from parksuite.models import get_scenario
+from parksuite.planner import Hybrid, Quintic, Sigmoid, plan, sample_path
+from parksuite.planner.paper.curves import fit_curves
+from parksuite.planner.paper.objective import J1Objective
 
 GOAL = (1.20, 1.48)
 PAPER_STARTS = [(8.05, 3.60), (8.15, 3.60), (8.15, 3.70), (8.25, 3.60), (8.15, 3.50)]
@@ -78,7 +78,7 @@ def test_curvature_formula_against_circle():
             return r, -x / r, -4 / r**3
 
     _, d1, d2 = Circle().derivs(np.linspace(-1.5, 1.5, 7))
-    from planner import curvature
+    from parksuite.planner import curvature
 
     assert curvature(d1, d2) == pytest.approx(-0.5, abs=1e-12)
 
@@ -155,7 +155,7 @@ def test_sigmoid_initial_guess_already_solves_the_end_conditions(start):
     """The geometric guess (centred between the ends, its steepness the root of the sum
     condition) satisfies all four conditions of Eq. (13) itself: position at both ends, zero
     slope at both; the fit's Newton only polishes it."""
-    from planner.curves import Sigmoid
+    from parksuite.planner.paper.curves import Sigmoid
 
     goal = (1.20, 1.48)
     b = Sigmoid.initial_guess(start, goal)

@@ -9,11 +9,11 @@ import math
 import numpy as np
 import pytest
 
-from models import Box, get_scenario
-from planner import PlannerError, anneal, clearance, plan
-from planner.curves import Quintic, Sigmoid, curvature
-from planner.objective import J1Objective
-from planner.overlap import box_array, overlaps
+from parksuite.models import Box, get_scenario
+from parksuite.planner import PlannerError, anneal, clearance, plan
+from parksuite.planner.geometry.overlap import box_array, overlaps
+from parksuite.planner.paper.curves import Quintic, Sigmoid, curvature
+from parksuite.planner.paper.objective import J1Objective
 
 SC = get_scenario("paper")
 
@@ -209,7 +209,7 @@ def test_sigmoid_residual_and_jacobian_against_their_definitions():
 def test_j1_curvature_is_the_hybrids_and_its_maximum_is_refined_off_the_grid():
     f, g = Quintic.fit(SC.start, SC.goal), Sigmoid.fit(SC.start, SC.goal)
     obj = J1Objective(f, g, SC.start[0], SC.goal[0])
-    from planner.curves import Hybrid
+    from parksuite.planner.paper.curves import Hybrid
 
     for w in (0.0, 0.4, 0.887, 1.0):
         h = Hybrid(f, g, w)
@@ -258,7 +258,7 @@ def test_the_fast_overlap_test_agrees_with_the_clearance_on_rotated_poses():
 def test_a_fixed_blend_is_what_the_start_check_uses():
     """From 8.05 m the pure quintic (w1 = 1) breaks the curvature limit (paper Fig. 5); the
     optimal blend and the pure sigmoid do not."""
-    from planner.start_range import start_feasibility
+    from parksuite.planner.paper.start_range import start_feasibility
 
     assert start_feasibility(SC, 8.05, 3.60, w1=1.0) == "curvature"
     assert start_feasibility(SC, 8.05, 3.60) is None

@@ -1,12 +1,12 @@
-"""The prepared single-pose check (planner.pose_check) against the vectorised clearance on
-polygon obstacles, and its naming of ties."""
+"""The prepared single-pose check (parksuite.planner.geometry.pose_check) against the vectorised
+clearance on polygon obstacles, and its naming of ties."""
 
 import numpy as np
 import pytest
 
-from models import Box, get_scenario
-from models.tpcap import read_case
-from planner import PoseCheck, clearance
+from parksuite.models import Box, get_scenario
+from parksuite.models.tpcap import read_case
+from parksuite.planner import PoseCheck, clearance
 
 TPCAP = read_case("tests/data/tpcap_parallel.csv")
 

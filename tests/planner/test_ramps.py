@@ -1,4 +1,4 @@
-"""Curvature ramps (planner/ramps.py) on a hand-made word: the ramped segment keeps both end
+"""Curvature ramps (planner/search/ramps.py) on a hand-made word: the ramped segment keeps both end
 poses of the raw arcs exactly, its curvature is continuous and never beyond the arcs', its
 steering rate at the reference speed is within the car's limit, and it stays within the bound
 of the raw arcs' geometry (the ramp's own O(dk w^2 / 24) plus the bend)."""
@@ -10,9 +10,9 @@ import math
 import numpy as np
 import pytest
 
-from models import get_scenario
-from planner.arcs import Arc, chain_end, sample_arcs
-from planner.ramps import RAMP_FACTOR, ramp_lengths, ramped
+from parksuite.models import get_scenario
+from parksuite.planner.arcs import Arc, chain_end, sample_arcs
+from parksuite.planner.search.ramps import RAMP_FACTOR, ramp_lengths, ramped
 
 CAR = get_scenario("paper").vehicle
 K = 0.9 * CAR.kappa_limit  # 1/m

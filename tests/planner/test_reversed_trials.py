@@ -10,10 +10,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from models import get_scenario
-from planner.arcs import chain_end, sample_arcs
-from planner.footprint import clearance
-from planner.reversed_trials import reversed_trials
+from parksuite.models import get_scenario
+from parksuite.planner.arcs import chain_end, sample_arcs
+from parksuite.planner.geometry.footprint import clearance
+from parksuite.planner.search.reversed_trials import reversed_trials
 
 MARGIN_M = 0.05
 

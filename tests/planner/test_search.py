@@ -16,17 +16,17 @@ import math
 import numpy as np
 import pytest
 
-from experiments.cli import main
-from models import get_scenario
-from models.criteria import KERB_GAP_M
-from models.scenario_file import scenario_from_dict
-from planner.arcs import Arc, merge, reverse_arcs, split_by_direction
-from planner.footprint import clearance, clearance_bruteforce
-from planner.overlap import overlaps
-from planner.planners import plan_search, plan_with
-from planner.reeds_shepp import shortest
-from planner.search import SearchConfig, SearchStop, end_error, search
-from sim.runner import track
+from parksuite.experiments.cli import main
+from parksuite.models import get_scenario
+from parksuite.models.criteria import KERB_GAP_M
+from parksuite.models.scenario_file import scenario_from_dict
+from parksuite.planner.arcs import Arc, merge, reverse_arcs, split_by_direction
+from parksuite.planner.geometry.footprint import clearance, clearance_bruteforce
+from parksuite.planner.geometry.overlap import overlaps
+from parksuite.planner.planners import plan_search, plan_with
+from parksuite.planner.search.reeds_shepp import shortest
+from parksuite.planner.search.search import SearchConfig, SearchStop, end_error, search
+from parksuite.sim.runner import track
 
 ISO_NO_KERB = {"base": "paper", "slot": {"length": 4.30 * 1.25, "depth": 1.84, "kerb": False}}
 
@@ -305,7 +305,7 @@ def test_mirrored_scene_geometry():
     sc = dataclasses.replace(get_scenario("paper"), side="left")
     boxes = {b.name: b for b in sc.obstacles()}
     assert boxes["kerb"].ymin == 0.0 and boxes["car_ahead"].ymax < 0
-    from models.mjcf import scene_xml
+    from parksuite.models.mjcf import scene_xml
 
     xml = scene_xml(sc)
     assert 'name="line_lane" class="marking" pos="3.5 -2.5 ' in xml

@@ -11,11 +11,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from models import get_scenario
-from models.criteria import gear_changes
-from planner import PlannerError, plan
-from planner.footprint import clearance_bruteforce
-from sim import track
+from parksuite.models import get_scenario
+from parksuite.models.criteria import gear_changes
+from parksuite.planner import PlannerError, plan
+from parksuite.planner.geometry.footprint import clearance_bruteforce
+from parksuite.sim import track
 
 PAPER = get_scenario("paper")
 CAR = PAPER.vehicle
@@ -122,7 +122,7 @@ def test_the_car_rests_at_the_cusp_and_parks(plans, sim, ctrl):
 def test_dry_steering_is_measured():
     """The metric sums the steering travel while the car is still: a run that stands and
     steers scores the steering done, one that steers only while rolling scores zero."""
-    from sim.loop import manoeuvre_metrics
+    from parksuite.sim.loop import manoeuvre_metrics
 
     still = {"v": np.zeros(5), "v_cmd": np.zeros(5), "steer": np.array([0, .1, .2, .2, .1])}
     assert manoeuvre_metrics(still, 0.02)["standstill_steer_rad"] == pytest.approx(0.3)
@@ -156,7 +156,7 @@ def test_every_stop_plans_or_says_why(x, gap, yaw):
         return
     for seg in pr.path_segments:
         assert np.abs(seg.path.kappa).max() <= CAR.kappa_limit + 1e-9
-    from planner.footprint import clearance
+    from parksuite.planner.geometry.footprint import clearance
 
     for seg in pr.path_segments:
         p = seg.path

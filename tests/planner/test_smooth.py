@@ -9,9 +9,9 @@ import math
 import numpy as np
 import pytest
 
-from models import get_scenario
-from planner.arcs import Arc, chain_end, sample_arcs
-from planner.smooth import smooth_segment
+from parksuite.models import get_scenario
+from parksuite.planner.arcs import Arc, chain_end, sample_arcs
+from parksuite.planner.search.smooth import smooth_segment
 
 SC = get_scenario("paper")
 FAR = (60.0, 40.0)  # m: far from the slot's obstacles

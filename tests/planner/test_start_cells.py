@@ -8,11 +8,11 @@ import math
 
 import pytest
 
-from models import get_scenario
-from planner import clearance, sample_path
-from planner.curves import Hybrid, fit_curves
-from planner.objective import J1Objective
-from planner.start_range import (
+from parksuite.models import get_scenario
+from parksuite.planner import clearance, sample_path
+from parksuite.planner.paper.curves import Hybrid, fit_curves
+from parksuite.planner.paper.objective import J1Objective
+from parksuite.planner.paper.start_range import (
     scan_bounds,
     start_cell,
     start_check,

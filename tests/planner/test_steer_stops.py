@@ -1,7 +1,8 @@
-"""Where the car steers standing still and what the planners make of it (planner/steer_sweep.py
-in planner/exit_first.py and planner/planners.py): the stops of arcs and of a plan's segments,
-their smallest clearance, a search result refused, exit-first leaving out a word, a plan
-beside a wall made infeasible, and MuJoCo's own contacts against the sweep's prediction."""
+"""Where the car steers standing still and what the planners make of it
+(planner/geometry/steer_sweep.py in planner/search/exit_first.py and planner/planners.py): the stops
+of arcs and of a plan's segments, their smallest clearance, a search result refused, exit-first
+leaving out a word, a plan beside a wall made infeasible, and MuJoCo's own contacts against the
+sweep's prediction."""
 
 from __future__ import annotations
 
@@ -12,17 +13,12 @@ import numpy as np
 import pytest
 from tyre_walls import CAR, PAPER, POSE, wall_left
 
-from experiments.matrix import cell_scenario, d_values
-from models import Obstacle, ObstacleKind
-from planner import plan
-from planner.arcs import Arc, chain_end, sample_arcs
-from planner.exit_first import ExitConfig, exit_first
-from planner.overlap import overlaps
-from planner.path import Path
-from planner.planners import plan_of
-from planner.search import SearchConfig, SearchResult, SearchStop
-from planner.segments import Segment
-from planner.steer_sweep import (
+from parksuite.experiments.matrix import cell_scenario, d_values
+from parksuite.models import Obstacle, ObstacleKind
+from parksuite.planner import plan
+from parksuite.planner.arcs import Arc, chain_end, sample_arcs
+from parksuite.planner.geometry.overlap import overlaps
+from parksuite.planner.geometry.steer_sweep import (
     arc_stops,
     segment_stops,
     steer_checked,
@@ -30,7 +26,12 @@ from planner.steer_sweep import (
     stops_clearance,
     sweep_clearance,
 )
-from sim.mujoco_plant import MujocoPlant
+from parksuite.planner.path import Path
+from parksuite.planner.planners import plan_of
+from parksuite.planner.search.exit_first import ExitConfig, exit_first
+from parksuite.planner.search.search import SearchConfig, SearchResult, SearchStop
+from parksuite.planner.segments import Segment
+from parksuite.sim.physics.mujoco_plant import MujocoPlant
 
 
 def test_the_stops_are_the_start_and_every_curvature_step():

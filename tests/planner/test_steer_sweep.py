@@ -1,5 +1,5 @@
-"""The front tyres turned (planner/steer_sweep.py): the sweep at standstill and the tyres held
-at a steering angle, against walls and posts whose answers follow from the tyre's ellipse and
+"""The front tyres turned (planner/geometry/steer_sweep.py): the sweep at standstill and the tyres
+held at a steering angle, against walls and posts whose answers follow from the tyre's ellipse and
 the module's octagon by hand; the planners' use of it is in test_steer_stops.py.
 
 Hand values: a tyre of radius r and half-width b turned by a wheel angle a reaches
@@ -17,10 +17,9 @@ import numpy as np
 import pytest
 from tyre_walls import CAR, POSE, wall_left
 
-from models import Obstacle, ObstacleKind
-from models.ackermann import ackermann
-from planner.path import Path
-from planner.steer_sweep import (
+from parksuite.models import Obstacle, ObstacleKind
+from parksuite.models.ackermann import ackermann
+from parksuite.planner.geometry.steer_sweep import (
     SWEEP_STEP_RAD,
     path_tyre_clearance,
     stops_blocked,
@@ -28,6 +27,7 @@ from planner.steer_sweep import (
     sweep_clearance,
     tyre_octagon,
 )
+from parksuite.planner.path import Path
 
 CONSERVATISM_M = 0.018 + 0.005  # the octagon's and the sampling's most (module docstring)
 

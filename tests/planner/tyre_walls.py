@@ -3,7 +3,7 @@ a fixed pose and a wall along its left side."""
 
 from __future__ import annotations
 
-from models import Obstacle, ObstacleKind, get_scenario
+from parksuite.models import Obstacle, ObstacleKind, get_scenario
 
 PAPER = get_scenario("paper")
 CAR = PAPER.vehicle

@@ -7,8 +7,8 @@ import os
 import sys
 import time
 
-from control import Command
-from control.plugin import PP
+from parksuite.control import Command
+from parksuite.control.plugin import PP
 
 
 class RaiseAt10(PP):

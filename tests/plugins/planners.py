@@ -5,7 +5,7 @@ import sys
 
 import numpy as np
 
-from planner import plan
+from parksuite.planner import plan
 
 
 class PaperSegments:

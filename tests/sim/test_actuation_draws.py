@@ -9,10 +9,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from models import get_scenario
-from sim import track
-from sim.actuators import draw_per_seed
-from sim.errors import Actuation, ErrorProfile, load_profile
+from parksuite.models import get_scenario
+from parksuite.sim import track
+from parksuite.sim.errors.actuators import draw_per_seed
+from parksuite.sim.errors.profiles import Actuation, ErrorProfile, load_profile
 
 RANGES = Actuation(steer_offset_rad=0.01, steer_deadband_rad=0.002, steer_backlash_rad=0.004,
                    drive_gain_error=-0.05, brake_gain_error=0.05, per_seed=True)

@@ -10,18 +10,18 @@ import math
 import numpy as np
 import pytest
 
-from control import Reference
-from control.plugin import MPC, PP
-from control.segments import SegmentedReference, SegmentSequencer
-from experiments.matrix import cell_scenario
-from models import get_scenario
-from models.criteria import length_scale
-from planner.arcs import Arc, sample_arcs
-from planner.planners import plan_with
-from sim import track
-from sim.cusps import CuspPolicy, SegmentGuard
-from sim.kinematic import KinematicPlant
-from sim.loop import LoopLimits, Status, run_closed_loop
+from parksuite.control import Reference
+from parksuite.control.plugin import MPC, PP
+from parksuite.control.segments import SegmentedReference, SegmentSequencer
+from parksuite.experiments.matrix import cell_scenario
+from parksuite.models import get_scenario
+from parksuite.models.criteria import length_scale
+from parksuite.planner.arcs import Arc, sample_arcs
+from parksuite.planner.planners import plan_with
+from parksuite.sim import track
+from parksuite.sim.cusps import CuspPolicy, SegmentGuard
+from parksuite.sim.kinematic import KinematicPlant
+from parksuite.sim.loop import LoopLimits, Status, run_closed_loop
 
 SC = get_scenario("paper")
 CAR = SC.vehicle
@@ -43,7 +43,7 @@ class Plant:
         return 10.0, False
 
     def observe(self):
-        from control import Observation
+        from parksuite.control import Observation
 
         s = self.p.state
         return Observation(s.t, s.x, s.y, s.yaw, s.v, s.steer)

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import pytest
 
-from models import ScenarioError, get_scenario
-from sim import track
-from sim.error_sources import BUILTIN_SOURCES, Assumed, Source
-from sim.errors import builtin_profiles, load_profile, profile_from_dict
+from parksuite.models import ScenarioError, get_scenario
+from parksuite.sim import track
+from parksuite.sim.errors.profiles import builtin_profiles, load_profile, profile_from_dict
+from parksuite.sim.errors.sources import BUILTIN_SOURCES, Assumed, Source
 
 
 @pytest.mark.parametrize("name", builtin_profiles())

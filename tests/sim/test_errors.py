@@ -14,12 +14,12 @@ import sys
 import numpy as np
 import pytest
 
-from models import Box, get_scenario
-from models.ackermann import ackermann, steer_rate_headroom
-from planner import PoseCheck, plan
-from sim import track
-from sim.errors import ErrorProfile, load_profile, profile_from_dict
-from sim.runner import KinematicLoopPlant
+from parksuite.models import Box, get_scenario
+from parksuite.models.ackermann import ackermann, steer_rate_headroom
+from parksuite.planner import PoseCheck, plan
+from parksuite.sim import track
+from parksuite.sim.errors.profiles import ErrorProfile, load_profile, profile_from_dict
+from parksuite.sim.runner import KinematicLoopPlant
 
 TIMING = ("wall_s", "mpc_step_ms_median", "mpc_step_ms_p99", "real_time_factor")
 
@@ -147,7 +147,7 @@ def test_kinematic_run_of_a_builtin_profile_lists_what_it_left_out(paper):
 @pytest.mark.slow
 @pytest.mark.subprocess
 def test_noisy_runs_are_deterministic_across_processes():
-    args = [sys.executable, "-m", "experiments.cli", "track", "--json", "--scenario",
+    args = [sys.executable, "-m", "parksuite.experiments.cli", "track", "--json", "--scenario",
             "apollo-kit", "--errors", "apollo-kit-real", "--seed", "7"]
     outs = []
     for _ in range(2):
@@ -176,7 +176,8 @@ def test_noisy_runs_are_deterministic_across_processes():
 def test_bad_profile_files_are_one_line_errors(tmp_path, text, field):
     path = tmp_path / "bad.toml"
     path.write_text(text)
-    r = subprocess.run([sys.executable, "-m", "experiments.cli", "track", "--errors", str(path)],
+    r = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli",
+                        "track", "--errors", str(path)],
                        capture_output=True, text=True)
     assert r.returncode == 2
     assert r.stderr.count("\n") == 1 and field in r.stderr and "Traceback" not in r.stderr
@@ -225,7 +226,7 @@ def test_steer_rate_headroom_from_the_geometry():
 def test_a_wide_car_at_full_lock_steers_without_clipping():
     """Track 2.0 m on a 1.6 m wheelbase at 0.75 rad: the inner wheel needs 1.79x the bicycle
     rate, which the old fixed 1.6x servo limit would have clipped."""
-    from sim.mujoco_plant import MujocoPlant
+    from parksuite.sim.physics.mujoco_plant import MujocoPlant
 
     base = get_scenario("paper")
     car = dataclasses.replace(base.vehicle, wheelbase=1.6, width=2.2, track=2.0,

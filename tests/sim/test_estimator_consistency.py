@@ -13,10 +13,11 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from models import get_scenario
-from planner import plan
-from sim import sensors, track
-from sim.errors import Actuation, load_profile
+from parksuite.models import get_scenario
+from parksuite.planner import plan
+from parksuite.sim import track
+from parksuite.sim.errors import sensors
+from parksuite.sim.errors.profiles import Actuation, load_profile
 
 RUNS = 30
 

@@ -1,6 +1,6 @@
-"""The Gauss-Markov GNSS wander (sim/gauss_markov.py) against its own definition: steady-state
-sigma and autocorrelation exp(-lag / tau) from a long series, the exact discretisation at any
-step, and the sensing that adds it to the fixes."""
+"""The Gauss-Markov GNSS wander (sim/errors/gauss_markov.py) against its own definition:
+steady-state sigma and autocorrelation exp(-lag / tau) from a long series, the exact discretisation
+at any step, and the sensing that adds it to the fixes."""
 
 from __future__ import annotations
 
@@ -9,12 +9,12 @@ import math
 import numpy as np
 import pytest
 
-from control import Observation
-from models import ScenarioError, get_scenario
-from sim import track
-from sim.errors import ErrorProfile, Localisation, profile_from_dict
-from sim.gauss_markov import GaussMarkov
-from sim.sensors import Sensing
+from parksuite.control import Observation
+from parksuite.models import ScenarioError, get_scenario
+from parksuite.sim import track
+from parksuite.sim.errors.gauss_markov import GaussMarkov
+from parksuite.sim.errors.profiles import ErrorProfile, Localisation, profile_from_dict
+from parksuite.sim.errors.sensors import Sensing
 
 SIGMA_M, TAU_S, DT_S = 0.02, 2.0, 0.05
 T_S = 20_000.0  # series length: 5,000 correlation times

@@ -8,13 +8,13 @@ import math
 import numpy as np
 import pytest
 
-from control.mpc import linearise
-from models import builtin_names, get_scenario
-from models.ackermann import ackermann, bicycle_from_wheels
-from planner import scan_start_range
-from planner.start_range import start_feasibility
-from sim.loop import LoopLimits
-from sim.runner import track
+from parksuite.control.mpc import linearise
+from parksuite.models import builtin_names, get_scenario
+from parksuite.models.ackermann import ackermann, bicycle_from_wheels
+from parksuite.planner import scan_start_range
+from parksuite.planner.paper.start_range import start_feasibility
+from parksuite.sim.loop import LoopLimits
+from parksuite.sim.runner import track
 
 L, DT = 2.6, 0.05
 
@@ -111,7 +111,7 @@ def test_annealing_cools_and_settles_on_a_known_energy():
     (T = 0.57, width 0.01): an uphill step of 0.01 costs dE = 10, accepted with probability
     exp(-10 / 0.57) ~ 2e-8, so the chain sits at x ~ 0 and every proposal of the last five
     temperature steps lies within a few widths of it."""
-    from planner import anneal
+    from parksuite.planner import anneal
 
     calls: list[float] = []
 

@@ -9,16 +9,16 @@ import math
 import numpy as np
 import pytest
 
-from control import Command, Reference
-from control.plugin import PP
-from control.segments import SegmentedReference, SegmentSequencer
-from models import get_scenario
-from planner import Path
-from sim.actuators import Actuators
-from sim.errors import Actuation, ErrorProfile, Localisation
-from sim.kinematic import KinematicPlant
-from sim.loop import SERIES_KEYS, LoopLimits, Status, run_closed_loop
-from sim.sensors import Sensing
+from parksuite.control import Command, Reference
+from parksuite.control.plugin import PP
+from parksuite.control.segments import SegmentedReference, SegmentSequencer
+from parksuite.models import get_scenario
+from parksuite.planner import Path
+from parksuite.sim.errors.actuators import Actuators
+from parksuite.sim.errors.profiles import Actuation, ErrorProfile, Localisation
+from parksuite.sim.errors.sensors import Sensing
+from parksuite.sim.kinematic import KinematicPlant
+from parksuite.sim.loop import SERIES_KEYS, LoopLimits, Status, run_closed_loop
 
 CAR = get_scenario("paper").vehicle
 DT = 0.05
@@ -49,7 +49,7 @@ class Plant:
         return self.clearance()[0], self.clearance()[0] < 0
 
     def observe(self):
-        from control import Observation
+        from parksuite.control import Observation
 
         s = self.p.state
         return Observation(s.t, s.x, s.y, s.yaw, s.v, s.steer)

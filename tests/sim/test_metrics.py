@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from models import get_scenario
-from sim.loop import (
+from parksuite.models import get_scenario
+from parksuite.sim.loop import (
     LoopLimits,
     compute_metrics,
     manoeuvre_metrics,

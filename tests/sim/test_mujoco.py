@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 from conftest import park_all
 
-from control import PID, split_longitudinal
-from models import builtin_names, get_scenario
-from models.ackermann import ackermann, ackermann_many, bicycle_from_wheels
-from models.mjcf import model_dir, write_model
-from planner import plan
-from sim import Status, track
-from sim.mujoco_plant import MujocoPlant, load_model
+from parksuite.control import PID, split_longitudinal
+from parksuite.models import builtin_names, get_scenario
+from parksuite.models.ackermann import ackermann, ackermann_many, bicycle_from_wheels
+from parksuite.models.mjcf import model_dir, write_model
+from parksuite.planner import plan
+from parksuite.sim import Status, track
+from parksuite.sim.physics.mujoco_plant import MujocoPlant, load_model
 
 NAMED = [
     (mujoco.mjtObj.mjOBJ_BODY, "nbody", 1), (mujoco.mjtObj.mjOBJ_JOINT, "njnt", 0),
@@ -56,7 +56,7 @@ def test_model_compiles_names_everything_and_runs_randomly(name, tmp_path):
 @pytest.mark.parametrize("name", builtin_names())
 def test_committed_models_are_current(name):
     folder = model_dir(name)
-    from models.mjcf import car_xml, scene_xml, start_pose
+    from parksuite.models.mjcf import car_xml, scene_xml, start_pose
 
     sc = get_scenario(name)
     assert (folder / "car.xml").read_text() == car_xml(sc.vehicle, pose=start_pose(sc))
@@ -322,7 +322,7 @@ def test_video_decodes_with_expected_frames(tmp_path):
     frames = iio.imread(out, index=None)
     duration = res.series["t"][-1] + 0.05  # the last control period is simulated too
     assert frames.shape[1:] == (480, 640, 3)
-    from sim.video import FPS
+    from parksuite.sim.physics.video import FPS
 
     assert abs(frames.shape[0] - (math.floor(duration * FPS) + 1)) <= 2
     # not blank: each frame has contrast, and the car moves between first and last
@@ -340,7 +340,8 @@ def test_bad_gl_backend_is_one_line_error(tmp_path):
     import sys
 
     env = {**os.environ, "MUJOCO_GL": "bogus"}
-    r = subprocess.run([sys.executable, "-m", "experiments.cli", "track", "--sim", "mujoco",
+    r = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli",
+                        "track", "--sim", "mujoco",
                         "--video", str(tmp_path / "v.mp4")], capture_output=True, text=True,
                        env=env)
     assert r.returncode == 2

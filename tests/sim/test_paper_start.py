@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import pytest
 
-from models import get_scenario
-from sim import track
-from sim.errors import ErrorProfile, StartErrors
+from parksuite.models import get_scenario
+from parksuite.sim import track
+from parksuite.sim.errors.profiles import ErrorProfile, StartErrors
 
 OFF_M = 0.05  # the stop's offset from the nominal start, sideways, m
 
@@ -33,7 +33,7 @@ def test_a_car_stopped_off_the_start_plans_from_its_own_pose(sim):
 def test_replanning_from_the_first_fix_uses_the_cars_belief():
     """With localisation errors the plan starts at the first fix, not at the true stop: the
     true error at t = 0 is the fix's error, and no larger than a few of its sigmas."""
-    from sim.errors import load_profile
+    from parksuite.sim.errors.profiles import load_profile
 
     sc = get_scenario("apollo-kit")
     prof = load_profile("apollo-kit-real")

@@ -7,7 +7,7 @@ import os
 
 import pytest
 
-from sim.plugin_process import _Channel
+from parksuite.sim.plugin_process import _Channel
 
 
 def _pair() -> tuple[_Channel, _Channel]:

@@ -13,16 +13,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from experiments.campaign.driver import run_campaign
-from experiments.campaign.records import RUNS_FILE, read_records
-from experiments.campaign.spec import spec_from_dict
-from experiments.executors import LocalExecutor
-from models import get_scenario, scenario_from_dict
-from planner import plan
-from planner.planners import plan_with
-from sim import Status, track
-from sim.errors import load_profile
-from sim.loop import MAX_SIM_S
+from parksuite.experiments.campaign.driver import run_campaign
+from parksuite.experiments.campaign.records import RUNS_FILE, read_records
+from parksuite.experiments.campaign.spec import spec_from_dict
+from parksuite.experiments.executors import LocalExecutor
+from parksuite.models import get_scenario, scenario_from_dict
+from parksuite.planner import plan
+from parksuite.planner.planners import plan_with
+from parksuite.sim import Status, track
+from parksuite.sim.errors.profiles import load_profile
+from parksuite.sim.loop import MAX_SIM_S
 
 FAULTS = "tests/plugins/faults.py"
 PLANNERS = "tests/plugins/planners.py"
@@ -94,7 +94,7 @@ def test_a_loop_that_never_returns_is_stopped_by_the_step_budget(paper):
 def test_track_json_parses_and_exits_1_whatever_the_plugin_does(plugin):
     """Items 2 and 11: exit 1 (a negative result) with one JSON object on stdout, never exit 0
     with nothing, whatever the plugin prints or however it ends."""
-    p = subprocess.run([sys.executable, "-m", "experiments.cli", "track", "--json",
+    p = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli", "track", "--json",
                         "--controller", f"{FAULTS}:{plugin}"], capture_output=True, text=True,
                        check=False, timeout=120)
     out = json.loads(p.stdout)
@@ -136,7 +136,7 @@ def test_a_planner_plugins_path_is_checked_between_its_samples():
 
 @pytest.mark.slow
 def test_a_planner_plugin_that_exits_is_no_path_not_the_end(capsys):
-    from experiments.cli import main
+    from parksuite.experiments.cli import main
 
     rc = main(["plan", "--planner", f"{PLANNERS}:Exits", "--json"])
     out = json.loads(capsys.readouterr().out)

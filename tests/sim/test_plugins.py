@@ -9,12 +9,12 @@ import json
 import numpy as np
 import pytest
 
-from control.plugin import PP, resolve_controller
-from experiments.cli import main
-from models import get_scenario
-from planner import PlannerError, plan
-from planner.plugin_loader import PluginSpecError
-from sim import Status, track
+from parksuite.control.plugin import PP, resolve_controller
+from parksuite.experiments.cli import main
+from parksuite.models import get_scenario
+from parksuite.planner import PlannerError, plan
+from parksuite.planner.plugin_loader import PluginSpecError
+from parksuite.sim import Status, track
 
 STANLEY = "examples/stanley.py:Stanley"
 FAULTS = "tests/plugins/faults.py"
@@ -23,7 +23,7 @@ PLANNERS = "tests/plugins/planners.py"
 
 def _fake_entry_points(monkeypatch, group: str, **eps: str) -> None:
     """Installed entry points of ``group`` as a package would register them."""
-    import planner.plugin_loader as loader
+    import parksuite.planner.plugin_loader as loader
 
     fake = {n: importlib.metadata.EntryPoint(name=n, value=v, group=group)
             for n, v in eps.items()}
@@ -48,12 +48,12 @@ def test_file_module_entry_point_and_class_give_the_same_numbers(monkeypatch):
     direct = track(sc, Stanley, plan_result=pr)
     assert direct.status is Status.OK
     _fake_entry_points(monkeypatch, "parksuite.controllers",
-                       stanley="examples.stanley:Stanley", mypp="control.plugin:PP")
+                       stanley="examples.stanley:Stanley", mypp="parksuite.control.plugin:PP")
     for spec in (STANLEY, "examples.stanley:Stanley", "stanley"):
         _same_run(track(sc, spec, plan_result=pr), direct)
     # the built-in pure pursuit goes through the same interface
     pp = track(sc, PP, plan_result=pr)
-    for spec in ("pp", "control.plugin:PP", "mypp"):
+    for spec in ("pp", "parksuite.control.plugin:PP", "mypp"):
         _same_run(track(sc, spec, plan_result=pr), pp)
     assert resolve_controller("stanley").source.startswith("entry point")
 
@@ -90,7 +90,8 @@ def test_stanley_tracks_forward_segments_too():
     ("RaiseAt10", Status.PLUGIN_ERROR, ("RuntimeError", "step 10", "boom at ten")),
     ("ReturnNaN", Status.DIVERGED, ("non-finite", "step 0")),
     ("ReturnInf", Status.DIVERGED, ("non-finite", "step 0")),
-    ("ReturnNone", Status.PLUGIN_ERROR, ("returned NoneType", "step 0", "control.Command")),
+    ("ReturnNone", Status.PLUGIN_ERROR,
+     ("returned NoneType", "step 0", "parksuite.control.Command")),
     ("ReturnTuple", Status.PLUGIN_ERROR, ("returned tuple", "step 0")),
     ("RaiseInInit", Status.PLUGIN_ERROR, ("ValueError", "when built", "cannot build")),
 ])
@@ -130,10 +131,10 @@ def test_a_failing_plugin_in_mujoco_is_a_status_too():
 @pytest.mark.slow
 @pytest.mark.subprocess
 def test_a_campaign_goes_on_past_a_failing_plugin(tmp_path):
-    from experiments.campaign.driver import run_campaign
-    from experiments.campaign.records import RUNS_FILE, read_records
-    from experiments.campaign.spec import spec_from_dict
-    from experiments.executors import LocalExecutor
+    from parksuite.experiments.campaign.driver import run_campaign
+    from parksuite.experiments.campaign.records import RUNS_FILE, read_records
+    from parksuite.experiments.campaign.spec import spec_from_dict
+    from parksuite.experiments.executors import LocalExecutor
 
     spec = spec_from_dict({"name": "faults", "scenario": "apollo-kit", "sim": "kinematic",
                            "controllers": [f"{FAULTS}:RaiseAt10", "pp"], "seed": 3,
@@ -197,7 +198,7 @@ def test_a_planner_plugin_on_the_left_is_mirrored():
     import dataclasses
 
     sc = dataclasses.replace(get_scenario("paper"), side="left")
-    from planner.planners import plan_with
+    from parksuite.planner.planners import plan_with
 
     ours, theirs = plan_with(sc, "paper"), plan_with(sc, f"{PLANNERS}:PaperSegments")
     for a, b in zip(ours.path_segments, theirs.path_segments, strict=True):
@@ -210,14 +211,14 @@ def test_a_planner_plugin_on_the_left_is_mirrored():
     ("ReturnsPath", "expected a non-empty list"),
 ])
 def test_a_failing_planner_plugin_is_a_planner_error(cls, match):
-    from planner.planners import plan_with
+    from parksuite.planner.planners import plan_with
 
     with pytest.raises(PlannerError, match=match):
         plan_with(get_scenario("paper"), f"{PLANNERS}:{cls}")
 
 
 def test_a_planner_plugin_that_misses_the_start_is_infeasible_and_says_so():
-    from planner.planners import plan_with
+    from parksuite.planner.planners import plan_with
 
     res = plan_with(get_scenario("paper"), f"{PLANNERS}:Shifted")
     assert not res.feasible and "starts 0.100 m" in res.reason

@@ -9,11 +9,17 @@ import math
 import numpy as np
 import pytest
 
-from control import Observation
-from models import get_scenario
-from sim.actuators import Actuators, quantise
-from sim.errors import Actuation, ErrorProfile, Localisation, Odometry, load_profile
-from sim.sensors import Sensing
+from parksuite.control import Observation
+from parksuite.models import get_scenario
+from parksuite.sim.errors.actuators import Actuators, quantise
+from parksuite.sim.errors.profiles import (
+    Actuation,
+    ErrorProfile,
+    Localisation,
+    Odometry,
+    load_profile,
+)
+from parksuite.sim.errors.sensors import Sensing
 
 DEG = math.pi / 180.0  # rad per degree
 

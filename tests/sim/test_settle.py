@@ -1,15 +1,15 @@
-"""The settled start (sim.settle): a run from the per-process cache steps exactly as one
-settled in place, and every input of the settling is part of its key."""
+"""The settled start (parksuite.sim.physics.settle): a run from the per-process cache steps exactly
+as one settled in place, and every input of the settling is part of its key."""
 
 import numpy as np
 import pytest
 
-from models import get_scenario
-from planner import plan
-from sim import track
-from sim.errors import Road, VehicleErrors
-from sim.mujoco_plant import MujocoPlant, load_model
-from sim.settle import clear_cache
+from parksuite.models import get_scenario
+from parksuite.planner import plan
+from parksuite.sim import track
+from parksuite.sim.errors.profiles import Road, VehicleErrors
+from parksuite.sim.physics.mujoco_plant import MujocoPlant, load_model
+from parksuite.sim.physics.settle import clear_cache
 
 pytestmark = pytest.mark.mujoco
 SC = get_scenario("apollo-kit")

@@ -14,13 +14,13 @@ from pathlib import Path
 
 import pytest
 
-from experiments.matrix import cell_scenario, d_values, trials_count
-from models import get_scenario
-from models.criteria import MAX_GEAR_CHANGES, length_scale
-from models.tpcap import case_from_numbers, read_case
-from planner.exit_first import ExitConfig
-from planner.planners import plan_with
-from sim import track
+from parksuite.experiments.matrix import cell_scenario, d_values, trials_count
+from parksuite.models import get_scenario
+from parksuite.models.criteria import MAX_GEAR_CHANGES, length_scale
+from parksuite.models.tpcap import case_from_numbers, read_case
+from parksuite.planner.planners import plan_with
+from parksuite.planner.search.exit_first import ExitConfig
+from parksuite.sim import track
 
 DATA = Path(__file__).parent.parent / "data"
 

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from conftest import park_all
 
-from control import MPCConfig
-from models import get_scenario
-from planner import plan
-from sim import Status, track
+from parksuite.control import MPCConfig
+from parksuite.models import get_scenario
+from parksuite.planner import plan
+from parksuite.sim import Status, track
 
 TIMING = ("wall_s", "mpc_step_ms_median", "mpc_step_ms_p99")
 
@@ -117,7 +117,7 @@ def test_same_seed_same_numbers():
 
 @pytest.mark.slow
 def test_tune_np_is_memoised_and_deterministic():
-    from experiments.tuning import tune_np
+    from parksuite.experiments.tuning import tune_np
 
     sc = get_scenario("apollo-kit")
     pr = plan(sc)
@@ -133,16 +133,16 @@ def test_tune_np_is_memoised_and_deterministic():
 @pytest.mark.slow
 @pytest.mark.subprocess
 def test_cli_track_json_and_exit_codes(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "experiments.cli", "track", "--json",
+    r = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli", "track", "--json",
                         "--controller", "pp", "--plot", str(tmp_path / "t.png")],
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
-    from experiments.cli.track import TRACK_KEYS
+    from parksuite.experiments.cli.track import TRACK_KEYS
 
     assert set(TRACK_KEYS) <= set(d)
     assert d["status"] == "ok" and d["controller"] == "pp"
-    r = subprocess.run([sys.executable, "-m", "experiments.cli", "track", "--json",
+    r = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli", "track", "--json",
                         "--start", "8.6,3.6", "--single"], capture_output=True, text=True)
     assert r.returncode == 1
     assert json.loads(r.stdout)["status"] == "collision"
@@ -154,7 +154,7 @@ def test_cli_track_json_and_exit_codes(tmp_path):
 def test_same_numbers_across_processes(sim):
     outs = []
     for _ in range(2):
-        r = subprocess.run([sys.executable, "-m", "experiments.cli", "track", "--json",
+        r = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli", "track", "--json",
                             "--sim", sim, "--scenario", "apollo-kit", "--seed", "2"],
                            capture_output=True, text=True)
         assert r.returncode == 0, r.stderr

@@ -8,10 +8,10 @@ import math
 
 import pytest
 
-from models import ScenarioError, get_scenario
-from models.criteria import CriteriaConfig, gear_changes
-from models.scenario_file import scenario_from_dict
-from sim.verdict import RunFacts, judge
+from parksuite.models import ScenarioError, get_scenario
+from parksuite.models.criteria import CriteriaConfig, gear_changes
+from parksuite.models.scenario_file import scenario_from_dict
+from parksuite.sim.verdict import RunFacts, judge
 
 EPS = 1e-4  # m or rad: how far inside / outside a limit the hand-built poses sit
 
@@ -108,7 +108,7 @@ def test_no_kerb_measures_to_the_side_line(gap, passes):
 
 
 def test_slot_without_kerb_from_toml_has_no_kerb_obstacle():
-    from models.mjcf import scene_xml
+    from parksuite.models.mjcf import scene_xml
 
     sc = scenario_from_dict({"base": "paper", "slot": {"kerb": False}})
     assert sc.slot.kerb is False

@@ -1,9 +1,9 @@
-"""The points a video draws a planned path through (sim.video.drawn_points): few, and the
-drawn chords close to the path."""
+"""The points a video draws a planned path through (parksuite.sim.physics.video.drawn_points): few,
+and the drawn chords close to the path."""
 
 import numpy as np
 
-from sim.video import PLAN_STEP_M, PLAN_TURN_RAD, drawn_points
+from parksuite.sim.physics.video import PLAN_STEP_M, PLAN_TURN_RAD, drawn_points
 
 
 def _chord_error(x, y, keep) -> float:

@@ -7,11 +7,11 @@ from __future__ import annotations
 
 import pytest
 
-from experiments.campaign.driver import run_campaign
-from experiments.campaign.records import RUNS_FILE, read_records
-from experiments.campaign.replay import compare_records, replay
-from experiments.campaign.spec import spec_from_dict
-from experiments.executors import LocalExecutor
+from parksuite.experiments.campaign.driver import run_campaign
+from parksuite.experiments.campaign.records import RUNS_FILE, read_records
+from parksuite.experiments.campaign.replay import compare_records, replay
+from parksuite.experiments.campaign.spec import spec_from_dict
+from parksuite.experiments.executors import LocalExecutor
 
 
 @pytest.mark.mujoco
@@ -34,9 +34,9 @@ def test_a_replay_with_a_video_is_the_record(tmp_path):
 def test_a_video_at_any_frame_rate_leaves_the_run_as_it_is(tmp_path):
     # 8 frames per s of simulated time: frames fall inside control periods (0.05 s), where
     # stepping to the next frame must not run past the period's end
-    from models import get_scenario
-    from planner import plan
-    from sim import track
+    from parksuite.models import get_scenario
+    from parksuite.planner import plan
+    from parksuite.sim import track
 
     sc = get_scenario("apollo-kit")
     pr = plan(sc)

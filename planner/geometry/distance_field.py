@@ -9,7 +9,8 @@ centre lies within half a cell diagonal of an obstacle), ``scipy.ndimage.distanc
 gives each cell's distance to the nearest occupied one, and the car grown by the margin is
 covered by discs on its centre line. A pose whose every disc centre is farther from the
 obstacles than the disc's radius is free; any other pose goes to the exact test
-(:func:`planner.overlap.overlaps`), so the answer is the exact test's, only sooner.
+(:func:`parksuite.planner.geometry.overlap.overlaps`), so the answer is the exact test's, only
+sooner.
 
 Why the bound holds. For a point q in the cell of centre c (|q - c| <= r_c, half the cell's
 diagonal) and its nearest obstacle point o (in a cell of centre c', which is occupied since
@@ -27,9 +28,9 @@ from collections.abc import Sequence
 import numpy as np
 from scipy import ndimage
 
-from models import Vehicle
-from models.scene import shapely
-from planner.car_parts import outline, tyres
+from parksuite.models import Vehicle
+from parksuite.models.scene import shapely
+from parksuite.planner.geometry.car_parts import outline, tyres
 
 
 class DistanceField:

@@ -23,7 +23,7 @@ import numpy as np
 from scipy import ndimage, sparse
 from scipy.sparse import csgraph
 
-from models.scene import shapely
+from parksuite.models.scene import shapely
 
 
 class GridHeuristic:

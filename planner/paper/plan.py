@@ -8,16 +8,16 @@ import dataclasses
 import functools
 from dataclasses import dataclass
 
-from models import Scenario
-from models.criteria import gear_changes
-from planner.annealing import AnnealResult, anneal
-from planner.approach import ApproachInfo, plan_approach
-from planner.curves import Hybrid, PlannerError, Quintic, Sigmoid, fit_curves
-from planner.footprint import Clearance, clearance
-from planner.objective import CurveStats, J1Objective, curve_stats
-from planner.path import Path, sample_path
-from planner.segments import Segment
-from planner.start_range import StartRange, scan_start_range
+from parksuite.models import Scenario
+from parksuite.models.criteria import gear_changes
+from parksuite.planner.geometry.footprint import Clearance, clearance
+from parksuite.planner.paper.annealing import AnnealResult, anneal
+from parksuite.planner.paper.approach import ApproachInfo, plan_approach
+from parksuite.planner.paper.curves import Hybrid, PlannerError, Quintic, Sigmoid, fit_curves
+from parksuite.planner.paper.objective import CurveStats, J1Objective, curve_stats
+from parksuite.planner.paper.start_range import StartRange, scan_start_range
+from parksuite.planner.path import Path, sample_path
+from parksuite.planner.segments import Segment
 
 
 @dataclass(frozen=True)
@@ -35,7 +35,7 @@ class PlanResult:
     kappa_limit: float
     clearance: Clearance
     path: Path
-    # a plan from wherever the car stopped (planner.approach): the whole manoeuvre
+    # a plan from wherever the car stopped (parksuite.planner.paper.approach): the whole manoeuvre
     start_yaw: float = 0.0  # the stop's heading, rad
     segments: tuple[Segment, ...] = ()  # empty: the paper's curve alone, ``path``
     approach: ApproachInfo | None = None
@@ -156,7 +156,8 @@ def plan(scenario: Scenario, *, seed: int = 0, ds: float = 0.01,
     """Plan ``scenario``: the paper's hybrid curve with w1 from simulated annealing (Table 1)
     where the start is a feasible start of it (heading along the lane); from anywhere else
     (with ``approach``) the approach to a start in the feasible window first
-    (:mod:`planner.approach`). Raises :class:`PlannerError` when no curve exists at all."""
+    (:mod:`parksuite.planner.paper.approach`). Raises :class:`PlannerError` when no curve exists at
+    all."""
     if scenario.layout != "slot" or scenario.goal_yaw != 0.0:
         raise PlannerError(
             "the paper's curve parks along the kerb of a slot (goal heading 0 in the slot's "

@@ -9,7 +9,7 @@ the nose out), each as long as the space allows, until one forward move takes it
 parking manoeuvre is that sequence driven backwards.
 
 Here, in the canonical frame (kerb at y = 0, lane at y > depth), with the 2.5-D footprint check
-of :mod:`planner.footprint` grown by ``margin_m``:
+of :mod:`parksuite.planner.geometry.footprint` grown by ``margin_m``:
 
 - each move is a full-lock arc driven in steps of ``step_m`` until the next step would
   collide or the heading pass ``MAX_YAW_RAD`` (without a kerb the tyres may use the verge);
@@ -32,9 +32,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models import Scenario
-from planner.arcs import Arc, Pose, arc_end, arc_poses, chain_end, reverse_arcs
-from planner.overlap import overlaps, prepare
+from parksuite.models import Scenario
+from parksuite.planner.arcs import Arc, Pose, arc_end, arc_poses, chain_end, reverse_arcs
+from parksuite.planner.geometry.overlap import overlaps, prepare
 
 MAX_YAW_RAD = math.radians(80.0)  # a move turns the car at most this far from the lane, rad
 MIN_GAIN_RAD = math.radians(0.05)  # heading a pair of moves must gain, rad

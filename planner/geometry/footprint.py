@@ -1,11 +1,11 @@
 """Car outline along a path (paper Eq. 2) and its clearance to obstacles: boxes and convex
-pieces of polygons, under the 2.5-D rule of :mod:`planner.car_parts` (an obstacle lower than a
-part's ground clearance does not touch that part).
+pieces of polygons, under the 2.5-D rule of :mod:`parksuite.planner.geometry.car_parts` (an obstacle
+lower than a part's ground clearance does not touch that part).
 
 :func:`clearance` is the fast, vectorised check used by the planner: separating-axis test for
 overlap, and the exact convex-polygon distance (minimum over vertex-edge pairs) otherwise.
-:func:`planner.pose_check.pose_clearance` is the same check for one pose in scalar arithmetic
-(re-exported here).
+:func:`parksuite.planner.geometry.pose_check.pose_clearance` is the same check for one pose in
+scalar arithmetic (re-exported here).
 :func:`clearance_bruteforce` is an independent slow reference (polygon clipping for overlap and
 dense boundary sampling for distance), used to test the fast ones.
 """
@@ -19,16 +19,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models import Box, Vehicle
-from planner.car_parts import parts_touching
-from planner.convex import (
+from parksuite.models import Box, Vehicle
+from parksuite.planner.geometry.car_parts import parts_touching
+from parksuite.planner.geometry.convex import (
     piece_axes,
     rect_corners,
     signed_clearance,
 )
-from planner.distance_field import CarCover
-from planner.overlap import is_whole_box, overlaps
-from planner.pose_check import pose_clearance  # noqa: F401 - re-exported
+from parksuite.planner.geometry.distance_field import CarCover
+from parksuite.planner.geometry.overlap import is_whole_box, overlaps
+from parksuite.planner.geometry.pose_check import pose_clearance  # noqa: F401 - re-exported
 
 
 def car_corners(vehicle: Vehicle, x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> np.ndarray:
@@ -155,9 +155,9 @@ def _clearance_minima(vehicle: Vehicle, obstacles: Sequence, x: np.ndarray, y: n
                       yaw: np.ndarray) -> Clearance:
     """:func:`clearance` without ``per_pose_m``: each obstacle's minimum by
     :func:`_least_clearance`, its bound the distance from the nearest disc of the car's cover
-    (:class:`~planner.distance_field.CarCover`, outline and tyres) to the obstacle's bounding
-    box, less the disc's radius; the first collision from the overlap test, confirmed by the
-    clearance's sign."""
+    (:class:`~parksuite.planner.geometry.distance_field.CarCover`, outline and tyres) to the
+    obstacle's bounding box, less the disc's radius; the first collision from the overlap test,
+    confirmed by the clearance's sign."""
     x, y, yaw = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw))
     cover = _cover(vehicle)
     cx = x[:, None] + cover.lon[None, :] * np.cos(yaw)[:, None]

@@ -19,7 +19,7 @@ from collections import deque
 
 import numpy as np
 
-from sim.errors import Actuation
+from parksuite.sim.errors.profiles import Actuation
 
 
 def quantise(value: float, step: float) -> float:

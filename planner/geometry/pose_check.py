@@ -1,12 +1,13 @@
 """The clearance of one rear-axle pose to the obstacles, in scalar arithmetic: the closed loops
 ask at every control instant, and the kinematic plant at every 5 ms substep near the
 obstacles, where numpy's per-call cost would dominate. The same values as the vectorised
-:func:`planner.footprint.clearance` (tested against it and against the brute force).
+:func:`parksuite.planner.geometry.footprint.clearance` (tested against it and against the brute
+force).
 
 :class:`PoseCheck` prepares a car and its obstacles once: each car part an obstacle can touch
-(the whole outline, or under the 2.5-D rule of :mod:`planner.car_parts` the sections and
-tyres its height reaches) with its centre and bounding radius, each obstacle's box. A call
-bounds every (obstacle, part) pair from below by the gap between the part's bounding circle
+(the whole outline, or under the 2.5-D rule of :mod:`parksuite.planner.geometry.car_parts` the
+sections and tyres its height reaches) with its centre and bounding radius, each obstacle's box. A
+call bounds every (obstacle, part) pair from below by the gap between the part's bounding circle
 and the obstacle's box, and computes exact clearances in the order of those bounds until the
 next bound exceeds the best found: the same minimum as checking every pair, and on a tie the
 first obstacle in the given order, as a check in that order names it.
@@ -18,10 +19,10 @@ import functools
 import math
 from collections.abc import Sequence
 
-from models import Box, Vehicle
-from planner.car_parts import Rect, outline, parts_touching
-from planner.convex import signed_clearance_one
-from planner.overlap import is_whole_box
+from parksuite.models import Box, Vehicle
+from parksuite.planner.geometry.car_parts import Rect, outline, parts_touching
+from parksuite.planner.geometry.convex import signed_clearance_one
+from parksuite.planner.geometry.overlap import is_whole_box
 
 
 class PoseCheck:
@@ -66,8 +67,8 @@ class PoseCheck:
 
 def pose_clearance(vehicle: Vehicle, obstacles: Sequence, x: float, y: float,
                    yaw: float) -> tuple[float, str]:
-    """:func:`planner.footprint.clearance` of one rear-axle pose: (clearance m, nearest
-    obstacle's name), through a :class:`PoseCheck` kept per (vehicle, obstacles)."""
+    """:func:`parksuite.planner.geometry.footprint.clearance` of one rear-axle pose: (clearance m,
+    nearest obstacle's name), through a :class:`PoseCheck` kept per (vehicle, obstacles)."""
     return _check(vehicle, tuple(obstacles))(x, y, yaw)
 
 
@@ -89,7 +90,8 @@ def _rect_box_clearance(rect: Rect, x: float, y: float, c: float, s: float,
     heading cosine ``c`` and sine ``s`` to an axis-aligned box (:func:`_box_data`), m: the
     smallest distance from a vertex of one to the other (each a point-to-box distance, the
     car's in the car frame); on overlap minus the smallest separating-axis overlap over the
-    axes x, y and the car's two axes, as :func:`planner.footprint.clearance` gives it."""
+    axes x, y and the car's two axes, as :func:`parksuite.planner.geometry.footprint.clearance`
+    gives it."""
     bx, by, hx, hy, xmin, xmax, ymin, ymax = box
     lon0, lon1, lat0, lat1 = rect
     centre_lon, half_lon = 0.5 * (lon0 + lon1), 0.5 * (lon1 - lon0)

@@ -17,7 +17,7 @@ import copy
 from collections import OrderedDict
 from collections.abc import Callable, Hashable
 
-from sim import gl
+from parksuite.sim.physics import gl
 
 gl.check()  # before MuJoCo reads MUJOCO_GL at import
 

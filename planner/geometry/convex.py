@@ -4,7 +4,8 @@ arithmetic (:func:`signed_clearance_one`).
 
 For disjoint convex polygons the distance is the minimum over vertex-edge pairs both ways; on
 overlap the signed clearance is minus the smallest overlap of the projections over the axes of
-both polygons' edge normals (a penetration depth), as :mod:`planner.footprint` reports it.
+both polygons' edge normals (a penetration depth), as :mod:`parksuite.planner.geometry.footprint`
+reports it.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.car_parts import Rect
+from parksuite.planner.geometry.car_parts import Rect
 
 
 def rect_corners(rect: Rect, x: np.ndarray, y: np.ndarray, yaw: np.ndarray,

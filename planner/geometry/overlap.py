@@ -1,14 +1,16 @@
 """Whether the car overlaps any obstacle at many poses: the planners' collision test.
 
 The exact test is the separating-axis test of each car part (the whole outline, or the parts
-an obstacle's height reaches under the 2.5-D rule of :mod:`planner.car_parts`) against each
-convex piece of each obstacle, vectorised over poses: axis-aligned boxes that touch the whole
-outline in one pass (:func:`_overlaps_boxes`), every other (part, piece) pair within the part's
-reach of the poses stacked into one pass (:func:`planner.convex.rect_overlap`). A prepared set
-of obstacles (:func:`prepare`) may carry a distance field and the car's disc cover
-(:mod:`planner.distance_field`), which clear most poses of a large scene before any polygon
-test; the answers are the exact test's either way. :func:`planner.footprint.clearance`'s sign
-agrees with it (``min_clearance_m < margin`` where the car grown by ``margin`` overlaps).
+an obstacle's height reaches under the 2.5-D rule of :mod:`parksuite.planner.geometry.car_parts`)
+against each convex piece of each obstacle, vectorised over poses: axis-aligned boxes that touch the
+whole outline in one pass (:func:`_overlaps_boxes`), every other (part, piece) pair within the
+part's reach of the poses stacked into one pass
+(:func:`parksuite.planner.geometry.convex.rect_overlap`). A prepared set of obstacles
+(:func:`prepare`) may carry a distance field and the car's disc cover
+(:mod:`parksuite.planner.geometry.distance_field`), which clear most poses of a large scene before
+any polygon test; the answers are the exact test's either way.
+:func:`parksuite.planner.geometry.footprint.clearance`'s sign agrees with it (``min_clearance_m <
+margin`` where the car grown by ``margin`` overlaps).
 """
 
 from __future__ import annotations
@@ -21,10 +23,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models import Box, Vehicle
-from planner.car_parts import outline, parts_touching
-from planner.convex import Pieces, rect_overlap
-from planner.distance_field import CarCover, DistanceField
+from parksuite.models import Box, Vehicle
+from parksuite.planner.geometry.car_parts import outline, parts_touching
+from parksuite.planner.geometry.convex import Pieces, rect_overlap
+from parksuite.planner.geometry.distance_field import CarCover, DistanceField
 
 
 def is_whole_box(vehicle: Vehicle, obstacle) -> bool:
@@ -76,8 +78,8 @@ class Prepared:
     """Obstacles ready for :func:`overlaps`: the boxes the whole outline can touch as
     :func:`box_array` rows, every other (car part, convex piece) pair (:class:`Pairs`), and
     optionally a distance field with the car's disc cover that clears most poses without a
-    polygon test (:mod:`planner.distance_field`; used where its margin is at least the
-    test's)."""
+    polygon test (:mod:`parksuite.planner.geometry.distance_field`; used where its margin is at
+    least the test's)."""
 
     boxes: np.ndarray
     pairs: Pairs
@@ -89,8 +91,8 @@ def prepare(vehicle: Vehicle, obstacles: Sequence,
             field: tuple[tuple[float, float, float, float], float, float] | None = None
             ) -> Prepared:
     """``obstacles`` ready for :func:`overlaps`; with ``field`` = (bounds, resolution_m,
-    margin_m), a :class:`~planner.distance_field.DistanceField` over those bounds (m) and
-    the car's cover for that margin."""
+    margin_m), a :class:`~parksuite.planner.geometry.distance_field.DistanceField` over those bounds
+    (m) and the car's cover for that margin."""
     whole = [o for o in obstacles if is_whole_box(vehicle, o)]
     pairs = Pairs.of([(rect, piece) for o in obstacles if not is_whole_box(vehicle, o)
                       for rect in parts_touching(vehicle, o.height_m) for piece in o.pieces])

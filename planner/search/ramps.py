@@ -30,9 +30,9 @@ import math
 
 import numpy as np
 
-from models import Vehicle
-from planner.arcs import Arc, Pose, chain_end
-from planner.path import Path
+from parksuite.models import Vehicle
+from parksuite.planner.arcs import Arc, Pose, chain_end
+from parksuite.planner.path import Path
 
 RAMP_FACTOR = 1.2  # ramp length over the distance the steering needs at its rate limit
 

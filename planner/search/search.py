@@ -3,19 +3,20 @@ and Diebel, "Path planning for autonomous vehicles in unknown semi-structured en
 IJRR 29(5), 2010), for slots too short for the paper's one-move curve.
 
 The search runs over cells of (x, y, yaw, direction) on the car's own footprint check
-(:func:`planner.overlap.overlaps`, the outline grown by a clearance margin), expanding each
-node by arcs of one step length at a few steering levels in both directions. Every few
-expansions it tries an analytic Reeds-Shepp shot (:mod:`planner.reeds_shepp`) to the target; the
-first collision-free shot is a path; the search goes on for ``refine_expansions`` more (or until
-no open node can beat it) and returns the cheapest path it found. Costs: path length, plus
-penalties for a change of direction (a gear change), for steering, and for a change of steering
+(:func:`parksuite.planner.geometry.overlap.overlaps`, the outline grown by a clearance margin),
+expanding each node by arcs of one step length at a few steering levels in both directions. Every
+few expansions it tries an analytic Reeds-Shepp shot (:mod:`parksuite.planner.search.reeds_shepp`)
+to the target; the first collision-free shot is a path; the search goes on for ``refine_expansions``
+more (or until no open node can beat it) and returns the cheapest path it found. Costs: path length,
+plus penalties for a change of direction (a gear change), for steering, and for a change of steering
 between pieces.
 
 It searches the way *out* of the slot: from the parking goal to the start, where the open lane
-makes shots succeed early, then drives the result backwards (:func:`planner.arcs.reverse_arcs`):
-leaving a slot and entering it are the same path for a car that can reverse. The result is a
-sequence of one-direction segments of arcs and straights (piecewise-constant curvature, like
-every Hybrid A* path); :mod:`planner.smooth` gives the curvature-continuous variant.
+makes shots succeed early, then drives the result backwards
+(:func:`parksuite.planner.arcs.reverse_arcs`): leaving a slot and entering it are the same path for
+a car that can reverse. The result is a sequence of one-direction segments of arcs and straights
+(piecewise-constant curvature, like every Hybrid A* path); :mod:`parksuite.planner.search.smooth`
+gives the curvature-continuous variant.
 
 Limits: a budget of expansions and of wall time; running out of either, or of reachable cells,
 is a clear negative result (:class:`SearchStop`), never an exception.
@@ -32,12 +33,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from models import Box, Scenario
-from models.criteria import length_scale
-from planner.arcs import Arc, Pose, arc_end, arc_poses, chain_end, cusp_runs, reverse_arcs
-from planner.grid_heuristic import GridHeuristic
-from planner.overlap import overlaps, prepare
-from planner.reeds_shepp import shortest, words
+from parksuite.models import Box, Scenario
+from parksuite.models.criteria import length_scale
+from parksuite.planner.arcs import Arc, Pose, arc_end, arc_poses, chain_end, cusp_runs, reverse_arcs
+from parksuite.planner.geometry.overlap import overlaps, prepare
+from parksuite.planner.search.grid_heuristic import GridHeuristic
+from parksuite.planner.search.reeds_shepp import shortest, words
 
 GRID_RESOLUTION_M = 0.2  # cell of the holonomic heuristic's grid (paper car, scaled), m
 FIELD_RESOLUTION_M = 0.10  # cell of the distance field that clears poses (paper car, scaled), m

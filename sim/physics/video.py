@@ -10,13 +10,13 @@ import imageio.v2 as imageio
 import numpy as np
 from tqdm import tqdm
 
-from sim import gl
+from parksuite.sim.physics import gl
 
 gl.check()  # before MuJoCo reads MUJOCO_GL at import
 
 import mujoco  # noqa: E402
 
-from planner import PlanResult  # noqa: E402
+from parksuite.planner import PlanResult  # noqa: E402
 
 FRAME_SIZE = (640, 480)  # px, width x height
 FPS = 20  # frames per second of simulated time (rendering on the CPU costs ~10-20 ms a frame)

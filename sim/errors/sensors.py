@@ -3,15 +3,15 @@ wheel odometry and the steering-angle sensor, and the estimator that fuses them 
 controller sees.
 
 :class:`Sensing` sits between the plant and the controller. Each control instant it takes the
-true :class:`~control.Observation`, draws the sensor readings from the profile (all draws from
-one seeded generator, in a fixed order) and returns the estimator's state. With a profile whose
+true :class:`~parksuite.control.Observation`, draws the sensor readings from the profile (all draws
+from one seeded generator, in a fixed order) and returns the estimator's state. With a profile whose
 localisation and odometry are ideal, no :class:`Sensing` is made and the controller sees the
 true state.
 
 - A fix is taken at the control instants spaced ``1 / rate_hz`` apart (the first at t = 0):
   the true pose plus the bias (a random walk per axis) plus the wander (a first-order
   Gauss-Markov process per axis, ``wander_sigma_m`` and ``wander_tau_s``, from a stream of its
-  own: :mod:`sim.gauss_markov`) plus white noise; it reaches the
+  own: :mod:`parksuite.sim.errors.gauss_markov`) plus white noise; it reaches the
   estimator ``latency_s`` later (at the first control instant at or after that time).
 - Odometry: ``v_meas = (1 + wheel_radius_error) v + N(0, speed_sigma)``, rounded to the
   report's resolution ``speed_step_m_s``.
@@ -19,7 +19,7 @@ true state.
   wheels (this car's, drawn per seed where the profile says so) is not seen:
   ``delta_meas = delta - steer_offset``, rounded to the report's resolution ``steer_step_rad``.
 
-The estimator (:class:`control.estimator.BicycleEKF`) models the wander and estimates the
+The estimator (:class:`parksuite.control.estimator.BicycleEKF`) models the wander and estimates the
 steering offset, with the profile's offset magnitude as its prior (a range drawn uniformly per
 seed has a standard deviation of the range over sqrt 3): it knows the car's tolerances, never
 the values drawn for this car.
@@ -32,12 +32,12 @@ from collections import deque
 
 import numpy as np
 
-from control import Observation
-from control.estimator import BicycleEKF, EstimatorNoise
-from models import Vehicle
-from sim.actuators import quantise
-from sim.errors import Actuation, ErrorProfile
-from sim.gauss_markov import GaussMarkov
+from parksuite.control import Observation
+from parksuite.control.estimator import BicycleEKF, EstimatorNoise
+from parksuite.models import Vehicle
+from parksuite.sim.errors.actuators import quantise
+from parksuite.sim.errors.gauss_markov import GaussMarkov
+from parksuite.sim.errors.profiles import Actuation, ErrorProfile
 
 EPS_S = 1e-9  # s, tolerance on control-instant times
 DRIVE_ACCEL_M_S2 = 3.0  # the plants' full-drive acceleration, m/s^2 (how fast v can change)

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize
 
-from models.deferred import Deferred
-from planner.curves import Hybrid, Quintic, Sigmoid, curvature
+from parksuite.models.deferred import Deferred
+from parksuite.planner.paper.curves import Hybrid, Quintic, Sigmoid, curvature
 
 numba = Deferred("numba")  # 0.2 s at every command's start otherwise; only a plan needs it
 
@@ -36,8 +36,9 @@ class CurveStats:
 
 def _j1_points(rows: np.ndarray, w1: float, w2: float, w3: float) -> float:
     """J1 over the grid points whose (g', f' - g', g'', f'' - g'') are the columns of ``rows``
-    (the first and last the curve's ends): the operations of :func:`planner.curves.curvature`
-    on h = w1 f + (1 - w1) g, point by point, in the same order, so the same numbers."""
+    (the first and last the curve's ends): the operations of
+    :func:`parksuite.planner.paper.curves.curvature` on h = w1 f + (1 - w1) g, point by point, in
+    the same order, so the same numbers."""
     n = rows.shape[1]
     k_max, k_first, k_last = 0.0, 0.0, 0.0
     for i in range(n):
@@ -59,7 +60,7 @@ def _j1_points(rows: np.ndarray, w1: float, w2: float, w3: float) -> float:
 
 
 def _j1_numpy(rows: np.ndarray, w1: float, w2: float, w3: float) -> float:
-    """:func:`_j1_points` through numpy's :func:`~planner.curves.curvature`."""
+    """:func:`_j1_points` through numpy's :func:`~parksuite.planner.paper.curves.curvature`."""
     g1, d1, g2, d2 = rows
     k = np.abs(curvature(d1 * w1 + g1, d2 * w1 + g2))
     return w2 * (k[0] + k[-1]) + w3 * k.max()

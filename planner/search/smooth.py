@@ -1,21 +1,22 @@
 """Curvature-continuous variant of a search path: the paper's own quintic, one per segment.
 
-A Hybrid A* path (:mod:`planner.search`) is made of arcs and straights, so its curvature jumps
-wherever two pieces meet and the tracker has to step its steering there. Each segment (the
-path between two cusps, driven in one direction) is replaced by the quintic y(x) with the
-segment's end poses and end curvatures as boundary conditions (:class:`planner.approach.QuinticBC`,
-the curve family of the paper's Eq. (3) with both ends' curvature free): the curvature is then a
-smooth function along the segment, and the segment ends and starts as the raw one did, so the
-cusps and any steering at standstill are unchanged.
+A Hybrid A* path (:mod:`parksuite.planner.search.search`) is made of arcs and straights, so its
+curvature jumps wherever two pieces meet and the tracker has to step its steering there. Each
+segment (the path between two cusps, driven in one direction) is replaced by the quintic y(x) with
+the segment's end poses and end curvatures as boundary conditions
+(:class:`parksuite.planner.paper.approach.QuinticBC`, the curve family of the paper's Eq. (3) with
+both ends' curvature free): the curvature is then a smooth function along the segment, and the
+segment ends and starts as the raw one did, so the cusps and any steering at standstill are
+unchanged.
 
 Where one quintic breaks the curvature limit or comes too near an obstacle, the segment is
 halved at the arc joint nearest its middle (the raw pose there, the mean of the two arcs'
 curvatures) and each half gets its own quintic, C2 at the join, up to ``MAX_SPLITS`` halvings.
 Each result is checked against the car's curvature limit and, with the search's margin, against
 every obstacle. A segment of several arcs that fails at every depth gets its own arcs with
-curvature ramps at their joints (:mod:`planner.ramps`: the same geometry within millimetres,
-continuous curvature), checked the same way; one that fails that too keeps its raw shape, and the
-reason is returned.
+curvature ramps at their joints (:mod:`parksuite.planner.search.ramps`: the same geometry within
+millimetres, continuous curvature), checked the same way; one that fails that too keeps its raw
+shape, and the reason is returned.
 """
 
 from __future__ import annotations
@@ -25,14 +26,14 @@ import math
 
 import numpy as np
 
-from models import Scenario
-from models.criteria import length_scale
-from planner.approach import QuinticBC
-from planner.arcs import Arc, Pose, chain_end, sample_arcs
-from planner.overlap import overlaps
-from planner.path import Path, sample_path
-from planner.ramps import ramped
-from planner.segments import Segment
+from parksuite.models import Scenario
+from parksuite.models.criteria import length_scale
+from parksuite.planner.arcs import Arc, Pose, chain_end, sample_arcs
+from parksuite.planner.geometry.overlap import overlaps
+from parksuite.planner.paper.approach import QuinticBC
+from parksuite.planner.path import Path, sample_path
+from parksuite.planner.search.ramps import ramped
+from parksuite.planner.segments import Segment
 
 
 def _slope_d2(yaw: float, kappa: float) -> tuple[float, float]:

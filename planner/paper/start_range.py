@@ -10,12 +10,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models import Scenario
-from planner.curves import Hybrid, PlannerError, fit_curves
-from planner.footprint import Clearance, clearance
-from planner.objective import J1Objective
-from planner.overlap import overlaps
-from planner.path import sample_path
+from parksuite.models import Scenario
+from parksuite.planner.geometry.footprint import Clearance, clearance
+from parksuite.planner.geometry.overlap import overlaps
+from parksuite.planner.paper.curves import Hybrid, PlannerError, fit_curves
+from parksuite.planner.paper.objective import J1Objective
+from parksuite.planner.path import sample_path
 
 
 @dataclass(frozen=True)
@@ -47,8 +47,8 @@ def start_check(scenario: Scenario, x1: float, y1: float, w1: float | None = Non
     grids as :func:`plan` (J1 on ``N_GRID`` points, the path at 1 cm). Without
     ``always_clearance`` only the verdict is computed (clearance None): a start that fails on
     curvature is not checked for obstacles, and the obstacle check is the overlap test
-    (:func:`planner.overlap.overlaps`, which agrees with the clearance's sign), at about
-    half the cost.
+    (:func:`parksuite.planner.geometry.overlap.overlaps`, which agrees with the clearance's sign),
+    at about half the cost.
     """
     goal = scenario.goal
     if not x1 > goal[0]:  # the reversing curve runs from the start back to the goal's x

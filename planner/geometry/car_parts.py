@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import functools
 
-from models import Vehicle
+from parksuite.models import Vehicle
 
 Rect = tuple[float, float, float, float]  # (lon0, lon1, lat0, lat1) in the car frame, m
 

@@ -18,23 +18,23 @@ from pathlib import Path
 
 import numpy as np
 
-from sim import gl
+from parksuite.sim.physics import gl
 
 gl.check()  # before MuJoCo reads MUJOCO_GL at import
 
 import mujoco  # noqa: E402
 
-from control import Observation  # noqa: E402
-from models import Scenario  # noqa: E402
-from models.ackermann import ackermann, bicycle_from_wheels  # noqa: E402
-from models.mjcf import write_model  # noqa: E402
-from models.mjcf_obstacles import geom_names  # noqa: E402
-from planner import PlanResult  # noqa: E402
-from sim.errors import Road, VehicleErrors  # noqa: E402
-from sim.loop import Status  # noqa: E402
-from sim.settle import SETTLE_S, settled_data  # noqa: E402
-from sim.sweep import sweep_bound  # noqa: E402
-from sim.video import Video  # noqa: E402
+from parksuite.control import Observation  # noqa: E402
+from parksuite.models import Scenario  # noqa: E402
+from parksuite.models.ackermann import ackermann, bicycle_from_wheels  # noqa: E402
+from parksuite.models.mjcf import write_model  # noqa: E402
+from parksuite.models.mjcf_obstacles import geom_names  # noqa: E402
+from parksuite.planner import PlanResult  # noqa: E402
+from parksuite.sim.errors.profiles import Road, VehicleErrors  # noqa: E402
+from parksuite.sim.loop import Status  # noqa: E402
+from parksuite.sim.physics.settle import SETTLE_S, settled_data  # noqa: E402
+from parksuite.sim.physics.video import Video  # noqa: E402
+from parksuite.sim.sweep import sweep_bound  # noqa: E402
 
 CLEARANCE_CUTOFF_M = 1.0  # distance queries report at most this, m
 
@@ -64,10 +64,11 @@ class MujocoPlant:
     start : (x, y, yaw)
         Initial rear-axle pose, m and rad.
     video : str, optional
-        MP4 path; rendered off-screen (:mod:`sim.video`) with ``camera``.
+        MP4 path; rendered off-screen (:mod:`parksuite.sim.physics.video`) with ``camera``.
     camera : "top" or "chase"
     video_fps : float
-        Frames per second of simulated time in the video (default :data:`sim.video.FPS`).
+        Frames per second of simulated time in the video (default
+        :data:`parksuite.sim.physics.video.FPS`).
     seed : int
         Seeds the tiny initial perturbation of the wheel spin (kept for determinism checks).
     timestep : float, optional
@@ -82,7 +83,7 @@ class MujocoPlant:
         Longitudinal and cross slope (the gravity vector tilted accordingly).
 
     Contact is latched at every physics step wherever the car is within
-    :func:`sim.sweep.sweep_bound` of an obstacle at a control instant (there the period is
+    :func:`parksuite.sim.sweep.sweep_bound` of an obstacle at a control instant (there the period is
     stepped one physics step at a time and each step's contacts are read); elsewhere no part of
     the car can reach an obstacle before the next control instant.
 

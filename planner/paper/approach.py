@@ -30,10 +30,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models import Scenario
-from planner.footprint import clearance
-from planner.path import sample_path
-from planner.segments import Segment
+from parksuite.models import Scenario
+from parksuite.planner.geometry.footprint import clearance
+from parksuite.planner.path import sample_path
+from parksuite.planner.segments import Segment
 
 TARGETS = 9  # candidate starts across the window, tried centre first
 FORWARD_RUNS_M = (2.0, 3.5, 5.0, 7.0)  # forward-reverse: how far past the window, x L / 4.30

@@ -17,7 +17,7 @@ every run bit for bit what it is without a profile.
   ``steer_backlash_rad`` (total play between actuator and wheels); drive and brake gain errors
   (fractions); ``steer_command_step_rad``, the resolution of the steering command on the bus
   (each command rounded to a multiple of it; 0: continuous); ``per_seed`` (bool): each seed
-  draws its own car from these values as ranges (:func:`sim.actuators.draw_per_seed`).
+  draws its own car from these values as ranges (:func:`.actuators.draw_per_seed`).
 - ``[vehicle]``, ``[road]`` (MuJoCo only): payload ``payload_kg`` at ``payload_x_m`` ahead of
   the rear axle, friction per axle; slope ``slope_deg`` (rising towards +x) and cross-slope
   ``cross_slope_deg`` (rising away from the kerb).
@@ -40,10 +40,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from models import ScenarioError
-from models.fields import number
-from models.toml_file import read_toml
-from sim.error_sources import BUILTIN_SOURCES, UNSOURCED, Assumed, Source
+from parksuite.models import ScenarioError
+from parksuite.models.fields import number
+from parksuite.models.toml_file import read_toml
+from parksuite.sim.errors.sources import BUILTIN_SOURCES, UNSOURCED, Assumed, Source
 
 
 @dataclass(frozen=True)
@@ -54,7 +54,7 @@ class Localisation:
     rate_hz: float = 20.0  # fix rate, Hz (at most the 20 Hz control rate)
     latency_s: float = 0.0  # age of a fix when it arrives, s
     wander_sigma_m: float = 0.0  # time-correlated (Gauss-Markov) error per axis, 1 sigma, m
-    wander_tau_s: float = 10.0  # its correlation time, s (sim/gauss_markov.py)
+    wander_tau_s: float = 10.0  # its correlation time, s (sim/errors/gauss_markov.py)
 
 
 @dataclass(frozen=True)
@@ -334,7 +334,7 @@ def profile_from_dict(data: dict[str, Any], source: str = "<dict>",
 
 def _apollo_kit_real() -> ErrorProfile:
     """The Apollo D-KIT's sensing and actuation, each magnitude from a document or marked
-    assumed with its reason (:mod:`sim.error_sources`; never fitted to the paper's 0.057 m).
+    assumed with its reason (:mod:`parksuite.sim.errors.sources`; never fitted to 0.057 m).
 
     - Localisation: 20 Hz fixes 20 ms old; the RTK figure of 1 cm RMS (the kit's class of
       unit) split into a white part (0.5 cm) and a wander correlated over 10 s (0.87 cm), so
@@ -359,7 +359,7 @@ def _apollo_kit_real() -> ErrorProfile:
                             steer_command_step_rad=1.0 * deg, per_seed=True),
         start=StartErrors(replan=True),
         source="the kit's devkit CAN code and D-kit guide, its class of RTK GNSS/INS; "
-               "sim/error_sources.py",
+               "sim/errors/sources.py",
         sources=tuple(BUILTIN_SOURCES["apollo-kit-real"].items()),
     )
 

@@ -5,22 +5,23 @@ The way out of a tight slot is where a Hybrid A* search spends its budget (its h
 flat there: every small move looks alike), and it is the part that a geometric construction
 solves directly: the "several reversed trials" of Vorobieva, Minoiu Enache, Glaser and Mammar
 (IEEE T-ITS 16(1), 2015), full-lock moves forward towards the lane and backward away from it,
-each as long as the space allows (:class:`planner.reversed_trials.Mover`). Before each forward
-move this planner tries to reach the start from the car's pose: every Reeds-Shepp word to the
-start (:func:`planner.reeds_shepp.words`, shortest first) that keeps the margin; the first pose
-with one ends the way out. Where no word is free at any pose (a start far away among
-obstacles, as in TPCAP's cases), the search (:func:`planner.search.search`) plans from the
-start to the first pose from which the car can leave the slot, in the open space where it is
-quick.
+each as long as the space allows (:class:`parksuite.planner.search.reversed_trials.Mover`). Before
+each forward move this planner tries to reach the start from the car's pose: every Reeds-Shepp word
+to the start (:func:`parksuite.planner.search.reeds_shepp.words`, shortest first) that keeps the
+margin; the first pose with one ends the way out. Where no word is free at any pose (a start far
+away among obstacles, as in TPCAP's cases), the search
+(:func:`parksuite.planner.search.search.search`) plans from the start to the first pose from which
+the car can leave the slot, in the open space where it is quick.
 
 Leaving a slot and entering it are the same path for a car that can reverse, so the parking
-manoeuvre is the result driven backwards (:func:`planner.arcs.reverse_arcs`). The lane side is
-the start's side of the goal (in the goal's frame, which a scene is recentred and turned to).
+manoeuvre is the result driven backwards (:func:`parksuite.planner.arcs.reverse_arcs`). The lane
+side is the start's side of the goal (in the goal's frame, which a scene is recentred and turned
+to).
 
-Steering at standstill (:mod:`planner.steer_sweep`): a word is taken only where every place the
-manoeuvre steers standing still (its start, its cusps, its curvature steps) turns the front
-tyres clear of every obstacle by the margin; TPCAP case 5's first word turned a tyre into the
-wall beside the slot's mouth.
+Steering at standstill (:mod:`parksuite.planner.geometry.steer_sweep`): a word is taken only where
+every place the manoeuvre steers standing still (its start, its cusps, its curvature steps) turns
+the front tyres clear of every obstacle by the margin; TPCAP case 5's first word turned a tyre into
+the wall beside the slot's mouth.
 
 Margins: every pose keeps ``margin_m`` from every obstacle under the 2.5-D rule: 0.02 m for the
 paper car, scaled by L / 4.30 m, but at least ``MIN_MARGIN_M``. The rule (README, "Tight
@@ -39,14 +40,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models import Scenario
-from models.criteria import gear_changes, length_scale
-from planner.arcs import Arc, Pose, arc_poses, chain_end, cusp_runs, merge, reverse_arcs
-from planner.overlap import overlaps
-from planner.reeds_shepp import words
-from planner.reversed_trials import MIN_GAIN_RAD, Mover
-from planner.search import SearchConfig, SearchResult, SearchStop, search
-from planner.steer_sweep import arc_stops, steer_checked, stops_blocked
+from parksuite.models import Scenario
+from parksuite.models.criteria import gear_changes, length_scale
+from parksuite.planner.arcs import Arc, Pose, arc_poses, chain_end, cusp_runs, merge, reverse_arcs
+from parksuite.planner.geometry.overlap import overlaps
+from parksuite.planner.geometry.steer_sweep import arc_stops, steer_checked, stops_blocked
+from parksuite.planner.search.reeds_shepp import words
+from parksuite.planner.search.reversed_trials import MIN_GAIN_RAD, Mover
+from parksuite.planner.search.search import SearchConfig, SearchResult, SearchStop, search
 
 MIN_MARGIN_M = 0.010  # the margin's floor, whatever the car's size, m
 # the lattice of the search through open space to the way out (paper car; scaled): 0.5 m
@@ -99,7 +100,8 @@ class ExitConfig:
 def exit_first(scenario: Scenario, start: Pose, goal: Pose,
                config: ExitConfig | None = None) -> SearchResult:
     """A manoeuvre from ``start`` to ``goal`` (rear-axle poses) found by leaving the slot at
-    the goal: the arcs from the start, as :func:`planner.search.search` gives them."""
+    the goal: the arcs from the start, as :func:`parksuite.planner.search.search.search` gives
+    them."""
     cfg = config or ExitConfig().for_vehicle(scenario.vehicle.length)
     t0 = time.perf_counter()
     v = scenario.vehicle

@@ -3,27 +3,27 @@
 
 Where a manoeuvre's curvature steps (at a cusp, or where a segment could not be smoothed), the
 trackers stop and turn the wheels to the next segment's curvature before they move
-(:mod:`sim.cusps`), as production park assists do. A turned tyre sticks out of the car's
+(:mod:`parksuite.sim.cusps`), as production park assists do. A turned tyre sticks out of the car's
 outline: at the paper car's lock (0.64 rad on the inner wheel) MuJoCo's ellipsoid tyre reaches
 sqrt((r sin a)^2 + (b cos a)^2) = 0.20 m sideways from its centre, against b = 0.10 m straight,
 and a tyre's outer edge is the outline's side. So a car standing within 0.10 m of a wall
 beside its front axle touches it when it steers to lock there (MuJoCo: at 0.100 m, not at
 0.105 m; tested), and TPCAP case 5 did, with 0.026 m of body clearance and 2.7 mm of tracking
-error. The footprint checks of the planners (:mod:`planner.car_parts`) hold the tyres
-straight; this module checks them turned.
+error. The footprint checks of the planners (:mod:`parksuite.planner.geometry.car_parts`) hold the
+tyres straight; this module checks them turned.
 
 Each front tyre is the ground-plane outline of MuJoCo's ellipsoid tyre at its widest (semi-axes
 the wheel radius r and half the tyre width b) covered by an octagon: the rectangle
 |x| <= r, |y| <= b with its corners cut by the ellipse's tangents at 45 deg in its own scaled
 frame, |x| / r + |y| / b <= sqrt(2). The octagon lies at most 0.018 m outside the ellipse
 sideways at the paper car's lock, where the rectangle's corner lies 0.064 m outside. It turns
-about its wheel centre by the wheel's Ackermann angle (:func:`models.ackermann.ackermann`).
-The sweep from one bicycle angle to another is sampled every ``SWEEP_STEP_RAD`` and each sample
-grown by the most a tyre point moves between samples, 2 rho sin(step / 4) for the octagon's
-farthest vertex rho and the wheels' largest angle step: so every point of the real sweep is
-within that of some sample. Tyres touch every obstacle, whatever its height (their ground
-clearance is 0). The test is shapely's (``STRtree.query`` with ``dwithin``, then its distance),
-on the obstacles' whole polygons.
+about its wheel centre by the wheel's Ackermann angle
+(:func:`parksuite.models.ackermann.ackermann`). The sweep from one bicycle angle to another is
+sampled every ``SWEEP_STEP_RAD`` and each sample grown by the most a tyre point moves between
+samples, 2 rho sin(step / 4) for the octagon's farthest vertex rho and the wheels' largest angle
+step: so every point of the real sweep is within that of some sample. Tyres touch every obstacle,
+whatever its height (their ground clearance is 0). The test is shapely's (``STRtree.query`` with
+``dwithin``, then its distance), on the obstacles' whole polygons.
 """
 
 from __future__ import annotations
@@ -35,11 +35,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from models import Scenario, Vehicle
-from models.ackermann import ackermann_many
-from models.scene import shapely
-from planner.arcs import Arc, Pose, chain_end
-from planner.search import SearchResult, SearchStop
+from parksuite.models import Scenario, Vehicle
+from parksuite.models.ackermann import ackermann_many
+from parksuite.models.scene import shapely
+from parksuite.planner.arcs import Arc, Pose, chain_end
+from parksuite.planner.search.search import SearchResult, SearchStop
 
 SWEEP_STEP_RAD = 0.02  # spacing of the sampled bicycle angles, rad
 _CUT = math.sqrt(2.0) - 1.0  # where the octagon's cut meets the rectangle's side, a share
@@ -122,7 +122,7 @@ def sweep_clearance(vehicle: Vehicle, obstacles: Sequence, pose: Pose, delta0: f
 def path_tyre_clearance(vehicle: Vehicle, obstacles: Sequence, path,
                         cutoff_m: float = 1.0) -> tuple[float, str]:
     """The front tyres' smallest distance to the obstacles (m, at most ``cutoff_m``) at every
-    sampled pose of ``path`` (a :class:`planner.path.Path`), turned to its curvature's
+    sampled pose of ``path`` (a :class:`parksuite.planner.path.Path`), turned to its curvature's
     angle, and the nearest obstacle: the moving counterpart of :func:`sweep_clearance`,
     exact at the samples as the plan's own clearance is."""
     x, y, yaw = front_tyres(vehicle, path.x, path.y, path.yaw,
@@ -164,9 +164,9 @@ def arc_stops(vehicle: Vehicle, start: Pose, arcs: Sequence[Arc],
 
 
 def segment_stops(vehicle: Vehicle, segments: Sequence, steer0: float = 0.0) -> list[Stop]:
-    """Where a plan's driving segments (:class:`planner.segments.Segment`) steer at
-    standstill as the trackers drive them (:mod:`sim.cusps`): at each segment's first pose,
-    from the angle of the previous segment's last curvature (``steer0`` before the first) to
+    """Where a plan's driving segments (:class:`parksuite.planner.segments.Segment`) steer at
+    standstill as the trackers drive them (:mod:`parksuite.sim.cusps`): at each segment's first
+    pose, from the angle of the previous segment's last curvature (``steer0`` before the first) to
     that of its own first."""
     out: list[Stop] = []
     delta = steer0
@@ -207,8 +207,8 @@ def stops_clearance(vehicle: Vehicle, obstacles: Sequence, stops: Sequence[Stop]
 def steer_checked(scenario: Scenario, start: Pose, res: SearchResult,
                   margin_m: float) -> SearchResult:
     """``res``, or where its manoeuvre's steering at standstill turns a front tyre within
-    ``margin_m`` (m) of an obstacle (:mod:`planner.steer_sweep`), a result without arcs that
-    says where."""
+    ``margin_m`` (m) of an obstacle (:mod:`parksuite.planner.geometry.steer_sweep`), a result
+    without arcs that says where."""
     if not res.found:
         return res
     v = scenario.vehicle

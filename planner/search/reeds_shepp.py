@@ -2,7 +2,7 @@
 forwards and backwards", Pacific J. Math. 145(2), 1990), from the ``rsplan`` package.
 
 :func:`shortest` asks ``rsplan`` for the shortest word between two poses at a turning radius and
-returns it as :class:`planner.arcs.Arc` pieces, integrated by this project's own exact arc
+returns it as :class:`parksuite.planner.arcs.Arc` pieces, integrated by this project's own exact arc
 formula; a word whose end misses the goal by more than ``END_TOL_M`` / ``END_TOL_RAD`` (a library
 fault) is refused, so a shot is either exact or absent.
 """
@@ -13,7 +13,7 @@ import math
 
 from rsplan import planner as rs
 
-from planner.arcs import Arc, Pose, chain_end, merge
+from parksuite.planner.arcs import Arc, Pose, chain_end, merge
 
 END_TOL_M = 1e-3  # end position mismatch refused, m
 END_TOL_RAD = 1e-3  # end heading mismatch refused, rad
