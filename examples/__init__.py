@@ -1,1 +1,2 @@
-"""Example plugins (load them by path, FILE.py:ATTR, or as module:ATTR from the repository root)."""
+"""Example plugins, installed with the suite as ``parksuite.examples``: load one by module path
+(``parksuite.examples.stanley:Stanley``) or by file (``examples/stanley.py:Stanley``)."""

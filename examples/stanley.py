@@ -1,6 +1,6 @@
 """A third path tracker, loaded only through the controller plugin interface.
 
-    parksuite track --controller examples/stanley.py:Stanley
+    parksuite track --controller parksuite.examples.stanley:Stanley
 
 Forward segments: Stanley's front-axle law (Thrun et al., "Stanley: The robot that won the
 DARPA Grand Challenge", J. Field Robotics 23(9), 2006, sec. 9.2)::

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from pathlib import Path
 
 import numpy as np
 
@@ -29,7 +28,7 @@ START_ERRORS = {"+x": (0.1, 0.0), "-x": (-0.1, 0.0), "+y": (0.0, 0.1), "-y": (0.
 
 
 # the third tracker, loaded only through the controller plugin interface (the repository's copy)
-STANLEY = str(Path(__file__).resolve().parents[2] / "examples" / "stanley.py") + ":Stanley"
+STANLEY = "parksuite.examples.stanley:Stanley"  # the example plugin, loaded as module:ATTR
 
 
 TRACKER_KEYS = ("status", "verdict", "margin", "max_lateral_error_m", "mean_lateral_error_m",
