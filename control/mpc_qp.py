@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from parksuite.models.paper_numbers import PAPER_NC, PAPER_NP
+
 OSQP_INF = 1e30  # OSQP_INFTY
 
 
@@ -26,8 +28,8 @@ def nc_for(np_: int) -> int:
 class MPCConfig:
     """MPC settings. Units: s, m, rad; weights as in the module docstring."""
 
-    np_: int = 46  # prediction horizon Np, steps
-    nc: int = 9  # control horizon Nc, steps
+    np_: int = PAPER_NP  # prediction horizon Np, steps
+    nc: int = PAPER_NC  # control horizon Nc, steps
     dt: float = 0.05  # sample time T, s
     q: tuple[float, float, float] = (10.0, 10.0, 5.0)
     r: tuple[float, float] = (0.1, 0.5)

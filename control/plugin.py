@@ -45,12 +45,13 @@ from parksuite.control.mpc import MPCConfig, MPCController
 from parksuite.control.pure_pursuit import PurePursuit
 from parksuite.control.reference import Reference
 from parksuite.models import Vehicle
+from parksuite.models.paper_numbers import PAPER_LD_M, PAPER_NP
 from parksuite.planner import plugin_loader
 from parksuite.planner.plugin_loader import PluginRef, PluginSpecError, load_plugin
 
 ENTRY_POINT_GROUP = "parksuite.controllers"
-DEFAULT_NP = 46  # the paper's tuned MPC horizon Np, steps
-DEFAULT_LD_M = -0.5  # the paper's pure-pursuit preview distance, m (negative: reversing)
+DEFAULT_NP = PAPER_NP  # the paper's tuned MPC horizon Np, steps
+DEFAULT_LD_M = PAPER_LD_M  # the paper's pure-pursuit preview distance, m (negative: reversing)
 
 
 class MPC(MPCController):

@@ -16,6 +16,7 @@ import math
 
 from parksuite.control.base import Command, Observation
 from parksuite.control.reference import Reference
+from parksuite.models.paper_numbers import PAPER_LD_M
 
 
 class PurePursuit:
@@ -35,7 +36,7 @@ class PurePursuit:
     """
 
     def __init__(self, reference: Reference, *, wheelbase: float, max_steer: float,
-                 preview: float = -0.5, dt: float = 0.05) -> None:
+                 preview: float = PAPER_LD_M, dt: float = 0.05) -> None:
         if preview == 0 or not math.isfinite(preview):
             raise ValueError(f"preview: must be a non-zero distance in m, got {preview}")
         self.ref, self.l, self.max_steer, self.preview = reference, wheelbase, max_steer, preview

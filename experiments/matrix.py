@@ -40,7 +40,8 @@ from parksuite.experiments.campaign.records import RecordStatus
 from parksuite.experiments.io import write_json
 from parksuite.experiments.plots import plot_matrix
 from parksuite.models import Scenario, load_scenario
-from parksuite.models.criteria import MAX_GEAR_CHANGES, length_scale
+from parksuite.models.criteria import MAX_GEAR_CHANGES
+from parksuite.models.paper_numbers import length_scale
 from parksuite.planner.planners import plan_with
 from parksuite.planner.search.exit_first import ExitConfig
 from parksuite.planner.search.reversed_trials import reversed_trials

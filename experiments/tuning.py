@@ -14,6 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from parksuite.models import Scenario
+from parksuite.models.paper_numbers import PAPER
 from parksuite.planner import AnnealResult, PlanResult, anneal, plan
 from parksuite.sim import Status, track
 from parksuite.sim.errors.profiles import ErrorProfile
@@ -21,7 +22,7 @@ from parksuite.sim.errors.profiles import ErrorProfile
 NP_BOUNDS = (25, 55)
 LD_BOUNDS = (-3.0, -0.05)  # m; at -0.05 m the paper car's loop is already unstable
 LD_STEP = 0.01  # m
-TABLE2_NP = (46, 25, 35, 45, 55)
+TABLE2_NP = tuple(PAPER["table2"])  # the horizons of the paper's Table 2, in its order
 
 
 @dataclass(frozen=True)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 
 from parksuite.models.criteria import CriteriaConfig
+from parksuite.models.paper_numbers import length_scale
 from parksuite.models.scenario import Margins, Scenario, ScenarioError, Slot, Vehicle
 
 
@@ -81,7 +82,7 @@ def _paper_behind() -> Scenario:
 
 def _apollo_kit_far() -> Scenario:
     sc = _apollo_kit()
-    far = FAR_PAST_WINDOW_M * sc.vehicle.length / 4.30
+    far = FAR_PAST_WINDOW_M * length_scale(sc.vehicle.length)
     return dataclasses.replace(sc, name="apollo-kit-far", start_xy=(3.864 + far, sc.start[1]))
 
 

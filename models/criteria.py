@@ -22,22 +22,17 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 
+from parksuite.models.paper_numbers import length_scale
+
 YAW_LIMIT_RAD = math.radians(3.0)  # GB/T 41630-2022 final yaw, rad
 KERB_GAP_M = (0.05, 0.35)  # GB/T 41630-2022 tyre-to-kerb distance, m
 SIDE_LINE_GAP_M = 0.15  # GB/T 41630-2022 tyre to neighbours' side line (no kerb), m
 MAX_GEAR_CHANGES = 8  # GB/T 41630-2022, parallel slot
 MAX_SPEED_M_S = 10.0 / 3.6  # ISO 16787 / GB/T 41630-2022: 10 km/h in m/s
 POSITION_TOL_PAPER_M = 0.10  # final position tolerance for the paper car, m (our rule)
-PAPER_CAR_LENGTH_M = 4.30  # the paper car's length, m: the scale of length-dependent rules
 
 CRITERIA = ("plan_feasible", "run_completed", "no_contact", "final_yaw", "final_position",
             "inside_slot", "kerb_gap_front", "kerb_gap_rear", "gear_changes", "max_speed")
-
-
-def length_scale(car_length_m: float) -> float:
-    """The car's length over the paper car's (dimensionless): the factor by which thresholds
-    given for the paper car scale to another car."""
-    return car_length_m / PAPER_CAR_LENGTH_M
 
 
 def gear_changes(directions: Iterable[int]) -> int:

@@ -23,6 +23,7 @@ import math
 from dataclasses import dataclass, field
 
 from parksuite.models.criteria import KERB_GAP_M, CriteriaConfig
+from parksuite.models.paper_numbers import PAPER_CAR, PAPER_CAR_LENGTH_M
 from parksuite.models.scene import Obstacle, ObstacleKind
 
 MAX_COORD_M = 200.0  # start and goal within this distance of the slot's corner, m
@@ -72,11 +73,11 @@ class Vehicle:
         bumpers, never under a tyre.
     """
 
-    wheelbase: float = 2.6
-    front_overhang: float = 0.75
-    rear_overhang: float = 0.95
-    width: float = 1.64
-    max_steer: float = 0.5546
+    wheelbase: float = PAPER_CAR["wheelbase_m"]
+    front_overhang: float = PAPER_CAR["front_overhang_m"]
+    rear_overhang: float = PAPER_CAR["rear_overhang_m"]
+    width: float = PAPER_CAR["width_m"]
+    max_steer: float = PAPER_CAR["max_steer_rad"]
     max_steer_rate: float = 1.0
     wheel_radius: float = 0.31
     wheel_width: float = 0.205
@@ -116,8 +117,8 @@ class Slot:
 
     length: float = 7.0
     depth: float = 2.5
-    neighbour_length: float = 4.30
-    neighbour_width: float = 1.64
+    neighbour_length: float = PAPER_CAR_LENGTH_M  # the neighbours are paper cars, m
+    neighbour_width: float = PAPER_CAR["width_m"]
     kerb_depth: float = 0.15
     kerb_height: float = 0.15
     kerb: bool = True  # the slot has a kerb at y = 0

@@ -23,7 +23,7 @@ import math
 from dataclasses import dataclass
 
 from parksuite.models import Vehicle
-from parksuite.models.criteria import length_scale
+from parksuite.models.paper_numbers import length_scale
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,8 @@ import numpy as np
 
 from parksuite.control import PID, Command, Observation, Reference, split_longitudinal
 from parksuite.models import Vehicle
-from parksuite.models.criteria import gear_changes, length_scale
+from parksuite.models.criteria import gear_changes
+from parksuite.models.paper_numbers import length_scale
 from parksuite.sim.plugin_guard import PluginFault
 from parksuite.sim.verdict import Verdict
 

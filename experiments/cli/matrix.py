@@ -30,6 +30,7 @@ from parksuite.experiments.matrix import (
 )
 from parksuite.experiments.progress import Progress
 from parksuite.models import load_scenario
+from parksuite.models.paper_numbers import PAPER_CAR_LENGTH_M
 from parksuite.planner.planners import PLANNERS
 
 
@@ -46,7 +47,7 @@ def add_parser(sub) -> None:
     p.add_argument("--sim", choices=("kinematic", "mujoco"), default="kinematic")
     p.add_argument("--d", metavar="D[,D]",
                    help="slot-length labels (default all: "
-                   + ", ".join(str(d) for d, _ in d_values(4.3)) + ")")
+                   + ", ".join(str(d) for d, _ in d_values(PAPER_CAR_LENGTH_M)) + ")")
     p.add_argument("--depth", choices=("iso", "own", "both"), default="both",
                    help="slot depth: ISO 16787's W + 0.2 m, the scenario's own, or both")
     p.add_argument("--gap", default="all", metavar="G[,G]",
@@ -70,7 +71,7 @@ def spec_of(args: argparse.Namespace) -> MatrixSpec:
     vehicles = tuple(args.vehicle or ["paper"])
     for v in vehicles:
         load_scenario(v)  # a bad name or file: its one-line error
-    labels = tuple(str(d) for d, _ in d_values(4.3))
+    labels = tuple(str(d) for d, _ in d_values(PAPER_CAR_LENGTH_M))
     gaps = ("all",) if args.gap == "all" else choice_list(
         "--gap", args.gap, tuple(f"{g:g}" for g in GAPS_PAPER_M))
     return MatrixSpec(

@@ -4,8 +4,8 @@ criteria."""
 
 from __future__ import annotations
 
-from parksuite.experiments.paper import PAPER
 from parksuite.experiments.report.sections_real_car import real_car_verdict
+from parksuite.models.paper_numbers import PAPER
 from parksuite.planner.plugin_loader import short
 from parksuite.sim import VerdictLabel
 

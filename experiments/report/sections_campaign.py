@@ -3,8 +3,8 @@ stops grid."""
 
 from __future__ import annotations
 
-from parksuite.experiments.paper import PAPER
 from parksuite.experiments.report.markdown import range_text, table
+from parksuite.models.paper_numbers import PAPER
 from parksuite.planner.plugin_loader import short
 
 

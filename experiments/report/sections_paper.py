@@ -3,8 +3,17 @@ the steer-rate sweep, Fig. 5's start errors and the largest car."""
 
 from __future__ import annotations
 
-from parksuite.experiments.paper import PAPER
+import math
+
 from parksuite.experiments.report.markdown import fmt, range_text, table
+from parksuite.models.paper_numbers import (
+    PAPER,
+    PAPER_CAR,
+    PAPER_LD_M,
+    PAPER_NC,
+    PAPER_NP,
+    PAPER_W1,
+)
 
 
 def planner_section(r: dict) -> list[str]:
@@ -19,32 +28,34 @@ def planner_section(r: dict) -> list[str]:
          ", ".join(f"{c:.4f}" for c in r["sigmoid_8.05"]), "4x4 Newton solve, geometric guess"],
         ["quintic breaks the limit (Fig. 5)", "(8.05, 3.60), (8.15, 3.70)",
          ", ".join(f"({k})" for k, v in r["fig5"].items() if v["breaks_limit"]),
-         "limit tan(0.5546) / 2.6 = 0.2383 1/m"],
+         f"limit tan({PAPER_CAR['max_steer_rad']}) / {PAPER_CAR['wheelbase_m']} = "
+         f"{math.tan(PAPER_CAR['max_steer_rad']) / PAPER_CAR['wheelbase_m']:.4f} 1/m"],
         ["w1 by SA (Fig. 8)", fmt(PAPER["w1"], 3), f"{p['w1']:.4f} (exact {p['w1_exact']:.4f})",
          "J1 is flat near its minimum; see below"],
         ["J1 at the optimum", fmt(PAPER["J1"], 6), f"{p['J1']:.6f} (exact {p['J1_exact']:.6f})",
-         f"our J1 at the paper's w1 = 0.887 is {r['J1_at_paper_w1']:.6f}"],
+         f"our J1 at the paper's w1 = {PAPER_W1} is {r['J1_at_paper_w1']:.6f}"],
         ["SA iteration of the best", str(PAPER["sa_iteration"]), str(p["sa_best_iteration"]),
          "seeded; depends on the random stream"],
         ["feasible start x (Figs. 10-11)", "8.01 to 8.41 m",
          range_text(r["start_range"]["optimal_w1"]),
-         f"w1 re-optimised per start; with w1 fixed at 0.887: "
-         f"{r['start_range']['paper_w1_0.887']['min']:.3f} to "
-         f"{r['start_range']['paper_w1_0.887']['max']:.3f} m"],
+         f"w1 re-optimised per start; with w1 fixed at {PAPER_W1}: "
+         f"{r['start_range'][f'paper_w1_{PAPER_W1}']['min']:.3f} to "
+         f"{r['start_range'][f'paper_w1_{PAPER_W1}']['max']:.3f} m"],
         ["hybrid from (8.05, 3.60): k start / goal / max (1/m)", "not given",
          f"{p['curves']['hybrid']['kappa_start']:.4f} / {p['curves']['hybrid']['kappa_goal']:.4f}"
          f" / {p['curves']['hybrid']['kappa_max']:.4f}", "below the 0.2383 limit"],
     ])
     lines += [
         "Why w1 differs: Eq. (16) evaluated on the paper's own curves has its minimum at "
-        f"w1 = {p['w1_exact']:.3f} (J1 = {p['J1_exact']:.4f}); J1(0.887) = "
+        f"w1 = {p['w1_exact']:.3f} (J1 = {p['J1_exact']:.4f}); J1({PAPER_W1}) = "
         f"{r['J1_at_paper_w1']:.4f} is within 0.1 % of it, so the paper's value is not pinned "
         "down by its own definition, and the paper's fitness 3.1057 is below the minimum of "
         "Eq. (16), so its J1 must differ in a detail the text does not give. We report the "
-        "definition's minimiser and do not tune it toward 0.887.", "",
+        f"definition's minimiser and do not tune it toward {PAPER_W1}.", "",
         "Why the lower start limit differs: it is where the hybrid's k_max reaches the limit, "
         f"and so moves with w1 ({r['start_range']['optimal_w1']['min']:.3f} m at the optimal "
-        f"w1, {r['start_range']['paper_w1_0.887']['min']:.3f} m at the paper's 0.887); the "
+        f"w1, {r['start_range'][f'paper_w1_{PAPER_W1}']['min']:.3f} m at the paper's "
+        f"{PAPER_W1}); the "
         "upper limit is set by the front slot corner (paper 8.41 m, ours "
         f"{r['start_range']['optimal_w1']['max']:.3f} m).", "",
         "Figures: `figures/fig03_path.png`, `figures/fig04_06_09_curvature.png`, "
@@ -59,7 +70,8 @@ def vehicle_section(r: dict) -> list[str]:
     lines += table(["quantity", "derivation", "value", "chosen"], [
         ["wheelbase", "quintic 8.15 meets, 8.05 breaks tan(delta_max)/l",
          f"{lo:.3f} < l <= {hi:.3f} m", f"{r['chosen']['wheelbase']} m"],
-        ["wheelbase", "hybrid lower start limit 8.01 m binds (optimal w1 / w1 = 0.887)",
+        ["wheelbase", f"hybrid lower start limit {PAPER['start_range'][0]} m binds "
+         f"(optimal w1 / w1 = {PAPER_W1})",
          f"{r['wheelbase_from_hybrid_limit_8.01_optimal_w1_m']:.3f} / "
          f"{r['wheelbase_from_hybrid_limit_8.01_paper_w1_m']:.3f} m", ""],
         ["rear overhang", "goal x 1.20 - e1", f"{r['rear_overhang_m']:.3f} m",
@@ -70,7 +82,7 @@ def vehicle_section(r: dict) -> list[str]:
         ["start y", "Lp + e3 + W/2", f"{r['start_y_from_e3_m']:.3f} m", "paper uses 3.60 m"],
     ])
     lines += ["The paper's lower start limit of 8.01 m is consistent with the quintic interval "
-              "only with the paper's own w1 = 0.887 (l = "
+              f"only with the paper's own w1 = {PAPER_W1} (l = "
               f"{r['wheelbase_from_hybrid_limit_8.01_paper_w1_m']:.3f} m); with the optimal w1 of "
               "Eq. (16) the same limit would need a longer wheelbase than the quintic allows. "
               "SPEC's 2.6 m sits inside both constraints.", ""]
@@ -97,8 +109,8 @@ def tracking_section(r: dict) -> list[str]:
                   "sub-millimetre for every Np in [25, 55] (Table 2 below), so J2 is flat and the "
                   "SA's pick carries no weight; for pure pursuit J3 = 10 E_tot + var(delta) keeps "
                   "falling as the preview shortens until the loop turns unstable, so the SA "
-                  "lands next to that edge. The paper's -0.5 m is used for the comparisons "
-                  "below, as in the paper.", ""]
+                  f"lands next to that edge. The paper's {PAPER_LD_M} m is used for the "
+                  "comparisons below, as in the paper.", ""]
     rows = []
     for t in r["table2"]:
         paper = PAPER["table2"].get(t["Np"], (None, None))
@@ -110,7 +122,8 @@ def tracking_section(r: dict) -> list[str]:
     keys = list(PAPER["mpc"])
     rows = [[k, fmt(PAPER["mpc"][k]), fmt(r["mpc"][k]), fmt(PAPER["pp"][k]), fmt(r["pp"][k])]
             for k in keys]
-    lines += ["MPC (Np 46, Nc 9) against pure pursuit (ld -0.5 m), Figs. 14-16:", ""]
+    lines += [f"MPC (Np {PAPER_NP}, Nc {PAPER_NC}) against pure pursuit (ld {PAPER_LD_M} m), "
+              "Figs. 14-16:", ""]
     lines += table(["metric", "paper MPC", "ours MPC", "paper PP", "ours PP"], rows)
     lines += [
         f"MPC step: median {r['mpc']['mpc_step_ms_median']:.3f} ms, p99 "

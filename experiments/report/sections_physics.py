@@ -3,8 +3,8 @@ friction, the verdicts of the nominal runs, and the third tracker."""
 
 from __future__ import annotations
 
-from parksuite.experiments.paper import PAPER
 from parksuite.experiments.report.markdown import fmt, table
+from parksuite.models.paper_numbers import PAPER
 
 
 def _mujoco_table(r: dict, title: str, paper_note: str) -> list[str]:

@@ -4,9 +4,9 @@ have to be to reach it."""
 
 from __future__ import annotations
 
-from parksuite.experiments.paper import PAPER
 from parksuite.experiments.report.markdown import fmt, table
 from parksuite.models.deferred import Deferred
+from parksuite.models.paper_numbers import PAPER
 
 stats = Deferred("scipy.stats")  # 0.5 s at every command's start otherwise
 

@@ -11,10 +11,17 @@ import numpy as np
 
 from parksuite.control.mpc import nc_for
 from parksuite.experiments import plots
-from parksuite.experiments.paper import FIG5_STARTS, PAPER, PAPER_GOAL, PAPER_W1
 from parksuite.experiments.tuning import table2, tune_ld, tune_np
 from parksuite.experiments.validate.context import StageContext
 from parksuite.models import get_scenario
+from parksuite.models.paper_numbers import (
+    FIG5_STARTS,
+    PAPER,
+    PAPER_GOAL,
+    PAPER_LD_M,
+    PAPER_NP,
+    PAPER_W1,
+)
 from parksuite.planner import Quintic, plan, sample_path, scan_start_range
 from parksuite.planner.paper.curves import curvature, fit_curves
 from parksuite.planner.paper.objective import J1Objective
@@ -66,7 +73,7 @@ def stage_planner(ctx: StageContext) -> dict:
     plots.plot_sa(list(pr.sa.history), w_grid, j_grid, pr.w1, PAPER_W1, PAPER["J1"],
                   ctx.fig("fig08_sa_w1.png"))
     ranges = {"optimal_w1": scan_start_range(sc).to_dict(),
-              "paper_w1_0.887": scan_start_range(sc, w1=PAPER_W1).to_dict()}
+              f"paper_w1_{PAPER_W1}": scan_start_range(sc, w1=PAPER_W1).to_dict()}
     r = ranges["optimal_w1"]
     ends = {}
     for x1 in (r["min"], r["max"]):
@@ -129,13 +136,13 @@ def stage_tracking(ctx: StageContext) -> dict:
         out["tune_np"] = {**tn.to_dict(), "Nc": nc_for(int(tn.best))}
         out["tune_ld"] = tl.to_dict()
     out["table2"] = table2(sc, plan_result=pr)
-    runs_np = {f"Np = {n}": track(sc, "mpc", np_=n, plan_result=pr) for n in (25, 35, 46, 55)}
+    runs_np = {f"Np = {n}": track(sc, "mpc", np_=n, plan_result=pr) for n in (25, 35, PAPER_NP, 55)}
     plots.plot_series(runs_np, "lat_err", "lateral error (mm)",
                       "Fig. 12: MPC lateral error for several Np", ctx.fig("fig12_np.png"),
                       scale=1e3)
-    mpc = runs_np["Np = 46"]
-    pp = track(sc, "pp", ld=-0.5, plan_result=pr)
-    runs = {"MPC (Np 46)": mpc, "PP (ld -0.5 m)": pp}
+    mpc = runs_np[f"Np = {PAPER_NP}"]
+    pp = track(sc, "pp", ld=PAPER_LD_M, plan_result=pr)
+    runs = {f"MPC (Np {PAPER_NP})": mpc, f"PP (ld {PAPER_LD_M} m)": pp}
     plots.plot_series({"MPC": mpc}, "v", "speed (m/s)", "Fig. 13: PID speed tracking",
                       ctx.fig("fig13_speed.png"), reference=None)
     plots.plot_tracking(mpc, sc, ctx.fig("fig14a_mpc.png"))

@@ -11,10 +11,10 @@ import math
 import numpy as np
 
 from parksuite.experiments import plots
-from parksuite.experiments.paper import PAPER
 from parksuite.experiments.validate.context import StageContext
 from parksuite.experiments.validate.jobs import Job, RealCarJob, resolve, run_jobs
 from parksuite.models import get_scenario
+from parksuite.models.paper_numbers import PAPER
 from parksuite.sim import VerdictLabel
 from parksuite.sim.errors.profiles import ErrorProfile, load_profile
 

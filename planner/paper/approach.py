@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from parksuite.models import Scenario
+from parksuite.models.paper_numbers import length_scale
 from parksuite.planner.geometry.footprint import clearance
 from parksuite.planner.path import sample_path
 from parksuite.planner.segments import Segment
@@ -124,7 +125,7 @@ def plan_approach(scenario: Scenario, hybrid_plan, stop: tuple[float, float, flo
     lo, hi = window
     centre = 0.5 * (lo + hi)
     cand = sorted(np.linspace(lo, hi, TARGETS).tolist(), key=lambda x: (abs(x - centre), x))
-    scale = scenario.vehicle.length / 4.30
+    scale = length_scale(scenario.vehicle.length)
     tried: list[str] = []
     rule = (f"centre of the feasible start window [{lo:.3f}, {hi:.3f}] m, then towards its ends: "
             "the start farthest from both bounding constraints")

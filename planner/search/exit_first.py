@@ -41,7 +41,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from parksuite.models import Scenario
-from parksuite.models.criteria import gear_changes, length_scale
+from parksuite.models.criteria import gear_changes
+from parksuite.models.paper_numbers import length_scale
 from parksuite.planner.arcs import Arc, Pose, arc_poses, chain_end, cusp_runs, merge, reverse_arcs
 from parksuite.planner.geometry.overlap import overlaps
 from parksuite.planner.geometry.steer_sweep import arc_stops, steer_checked, stops_blocked

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from parksuite.models import Box, Scenario
-from parksuite.models.criteria import length_scale
+from parksuite.models.paper_numbers import length_scale
 from parksuite.planner.arcs import Arc, Pose, arc_end, arc_poses, chain_end, cusp_runs, reverse_arcs
 from parksuite.planner.geometry.overlap import overlaps, prepare
 from parksuite.planner.search.grid_heuristic import GridHeuristic

@@ -27,7 +27,7 @@ import math
 import numpy as np
 
 from parksuite.models import Scenario
-from parksuite.models.criteria import length_scale
+from parksuite.models.paper_numbers import length_scale
 from parksuite.planner.arcs import Arc, Pose, chain_end, sample_arcs
 from parksuite.planner.geometry.overlap import overlaps
 from parksuite.planner.paper.approach import QuinticBC

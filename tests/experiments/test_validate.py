@@ -66,8 +66,8 @@ def test_planner_stage_numbers_match_the_closed_form_quintic(quick):
 
     import numpy as np
 
-    from parksuite.experiments.paper import FIG5_STARTS, PAPER_GOAL
     from parksuite.models import get_scenario
+    from parksuite.models.paper_numbers import FIG5_STARTS, PAPER_GOAL
 
     res = json.loads((quick / "results.json").read_text())["planner"]
     x = np.linspace(PAPER_GOAL[0], 8.15, 57)

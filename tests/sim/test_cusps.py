@@ -15,7 +15,7 @@ from parksuite.control.plugin import MPC, PP
 from parksuite.control.segments import SegmentedReference, SegmentSequencer
 from parksuite.experiments.matrix import cell_scenario
 from parksuite.models import get_scenario
-from parksuite.models.criteria import length_scale
+from parksuite.models.paper_numbers import length_scale
 from parksuite.planner.arcs import Arc, sample_arcs
 from parksuite.planner.planners import plan_with
 from parksuite.sim import track

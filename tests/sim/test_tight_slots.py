@@ -16,7 +16,8 @@ import pytest
 
 from parksuite.experiments.matrix import cell_scenario, d_values, trials_count
 from parksuite.models import get_scenario
-from parksuite.models.criteria import MAX_GEAR_CHANGES, length_scale
+from parksuite.models.criteria import MAX_GEAR_CHANGES
+from parksuite.models.paper_numbers import length_scale
 from parksuite.models.tpcap import case_from_numbers, read_case
 from parksuite.planner.planners import plan_with
 from parksuite.planner.search.exit_first import ExitConfig
