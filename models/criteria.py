@@ -31,8 +31,52 @@ MAX_GEAR_CHANGES = 8  # GB/T 41630-2022, parallel slot
 MAX_SPEED_M_S = 10.0 / 3.6  # ISO 16787 / GB/T 41630-2022: 10 km/h in m/s
 POSITION_TOL_PAPER_M = 0.10  # final position tolerance for the paper car, m (our rule)
 
-CRITERIA = ("plan_feasible", "run_completed", "no_contact", "final_yaw", "final_position",
-            "inside_slot", "kerb_gap_front", "kerb_gap_rear", "gear_changes", "max_speed")
+
+
+@dataclass(frozen=True)
+class CriterionDef:
+    """One pass criterion, defined once: its name, the unit of its measure and limit, the limit
+    with its source, how it is measured, and the ``[criteria]`` key that requires it. The
+    names (:data:`CRITERIA`), :class:`CriteriaConfig`'s fields and the verdict
+    (``parksuite.sim.verdict.judge``, one measure per name) all follow :data:`DEFINITIONS`."""
+
+    name: str
+    unit: str  # of the measure and the limit: "m", "rad", "m/s", "count" or "bool"
+    limit: str  # the limit in words, with its source
+    measure: str  # how the run is measured
+    switch: str  # the [criteria] key that makes it required (true by default)
+
+
+DEFINITIONS: tuple[CriterionDef, ...] = (
+    CriterionDef("plan_feasible", "bool", "the plan is feasible (this suite's rule)",
+                 "the planner's own curvature and clearance checks", "plan_feasible"),
+    CriterionDef("run_completed", "bool", "the run ends with status ok (this suite's rule)",
+                 "how the closed loop ended", "run_completed"),
+    CriterionDef("no_contact", "m", "no contact with the neighbours or any obstacle "
+                 "(GB/T 41630-2022)", "smallest outline distance to the obstacles at any "
+                 "physics step, and the contacts MuJoCo reports", "no_contact"),
+    CriterionDef("final_yaw", "rad", "|yaw - goal yaw| <= 3 deg (GB/T 41630-2022)",
+                 "the final heading against the kerb line", "final_yaw"),
+    CriterionDef("final_position", "m", "within 0.10 m x L / 4.30 m of the planned goal "
+                 "(this suite's rule)", "the rear axle's final distance to the goal",
+                 "final_position"),
+    CriterionDef("inside_slot", "m", "every outline corner inside the slot, its lane side "
+                 "0.15 m out (GB/T 41630-2022's side-line tolerance)",
+                 "smallest distance of an outline corner inside that box", "inside_slot"),
+    CriterionDef("kerb_gap_front", "m", "0.05-0.35 m to the kerb, or within 0.15 m of the "
+                 "neighbours' side line without one (GB/T 41630-2022)",
+                 "the front kerb-side tyre's outer contact point", "kerb_gap"),
+    CriterionDef("kerb_gap_rear", "m", "as kerb_gap_front", "the rear kerb-side tyre's outer "
+                 "contact point", "kerb_gap"),
+    CriterionDef("gear_changes", "count", "at most 8 (GB/T 41630-2022, parallel slot)",
+                 "changes of travel direction, the first shift into reverse counting 1",
+                 "gear_changes"),
+    CriterionDef("max_speed", "m/s", "at most 10 km/h (ISO 16787, GB/T 41630-2022)",
+                 "the largest |speed| at any recorded step", "max_speed"),
+)
+CRITERIA = tuple(d.name for d in DEFINITIONS)
+BY_NAME = {d.name: d for d in DEFINITIONS}
+SWITCHES = tuple(dict.fromkeys(d.switch for d in DEFINITIONS))  # CriteriaConfig's bool fields
 
 
 def gear_changes(directions: Iterable[int]) -> int:
@@ -55,36 +99,33 @@ class CriteriaError(ValueError):
     """Bad ``[criteria]`` input; ``str(err)`` names the key and the fix."""
 
 
-@dataclass(frozen=True)
-class CriteriaConfig:
-    """Which criteria a scenario requires (all are always computed and shown).
-
-    ``kerb_gap`` switches both kerb-gap criteria (front and rear tyre).
-    ``position_tolerance_m`` of 0 derives the tolerance as ``0.10 * L / 4.30`` m.
-    """
-
-    plan_feasible: bool = True
-    run_completed: bool = True
-    no_contact: bool = True
-    final_yaw: bool = True
-    final_position: bool = True
-    inside_slot: bool = True
-    kerb_gap: bool = True
-    gear_changes: bool = True
-    max_speed: bool = True
-    position_tolerance_m: float = 0.0
-    note: str = ""  # why a criterion is not required (shown in the report)
+class _Required:
+    """The methods of :class:`CriteriaConfig` (its fields are made from :data:`SWITCHES`)."""
 
     def required(self, criterion: str) -> bool:
         """Whether ``criterion`` (a name of :data:`CRITERIA`) is required."""
-        key = "kerb_gap" if criterion.startswith("kerb_gap") else criterion
-        return bool(getattr(self, key))
+        return bool(getattr(self, BY_NAME[criterion].switch))
 
     def position_tolerance(self, car_length_m: float) -> float:
         """Final position tolerance, m."""
         if self.position_tolerance_m > 0:
             return self.position_tolerance_m
         return POSITION_TOL_PAPER_M * length_scale(car_length_m)
+
+
+CriteriaConfig = dataclasses.make_dataclass(
+    "CriteriaConfig",
+    [(key, bool, dataclasses.field(default=True)) for key in SWITCHES]
+    + [("position_tolerance_m", float, dataclasses.field(default=0.0)),
+       ("note", str, dataclasses.field(default=""))],
+    bases=(_Required,), frozen=True)
+CriteriaConfig.__module__ = __name__  # pickled by name into campaign workers
+CriteriaConfig.__doc__ = """Which criteria a scenario requires (all are always computed and shown).
+
+    One bool per ``switch`` of :data:`DEFINITIONS`, true by default (``kerb_gap`` switches both
+    kerb-gap criteria); ``position_tolerance_m`` of 0 derives the tolerance as
+    ``0.10 * L / 4.30`` m; ``note`` says why a criterion is not required (shown in the report).
+    """
 
 
 def criteria_from_dict(table: object, source: str = "[criteria]",

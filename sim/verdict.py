@@ -20,13 +20,15 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from parksuite.models import ObstacleKind, Scenario
 from parksuite.models.criteria import (
+    CRITERIA,
+    DEFINITIONS,
     KERB_GAP_M,
     MAX_GEAR_CHANGES,
     MAX_SPEED_M_S,
@@ -182,8 +184,114 @@ def _kerb_gaps(scenario: Scenario, x: float, y: float, yaw: float):
     return min(gaps, key=lambda g: min(abs(d) for d in g))
 
 
+@dataclass(frozen=True)
+class _Run:
+    """What every measure reads: the run in the canonical frame, the car and its tolerance."""
+
+    scenario: Scenario
+    facts: RunFacts
+    tol: float  # the final position tolerance, m
+
+
+Reading = tuple[float, float | tuple[float, float], bool, float, str]  # actual, limit, pass,
+# slack, note
+Measure = Callable[[_Run], Reading | None]  # None: the criterion does not apply to the scene
+
+
+def _plan_feasible(r: _Run) -> Reading:
+    f = r.facts
+    slack = min(f.plan_kappa_slack, f.plan_clearance_m / r.tol)
+    return (1.0 if f.plan_feasible else 0.0, 1.0, f.plan_feasible,
+            slack if f.plan_feasible else min(slack, -1.0), f.plan_reason or "")
+
+
+def _run_completed(r: _Run) -> Reading:
+    ok = r.facts.status == "ok"
+    return 1.0 if ok else 0.0, 1.0, ok, 1.0 if ok else -1.0, "" if ok else \
+        f"status {r.facts.status}"
+
+
+def _no_contact(r: _Run) -> Reading:
+    clr = r.facts.min_clearance_m
+    touched = r.facts.contact or clr < 0.0
+    return (clr, 0.0, not touched, min(clr / r.tol, -1e-9) if touched else clr / r.tol,
+            "smallest outline distance to the neighbours and the kerb at any physics step")
+
+
+def _final_yaw(r: _Run) -> Reading:
+    dyaw = abs((r.facts.final_pose[2] - r.scenario.goal_yaw + math.pi) % (2.0 * math.pi)
+               - math.pi)
+    return dyaw, YAW_LIMIT_RAD, dyaw <= YAW_LIMIT_RAD, upper_slack(dyaw, YAW_LIMIT_RAD), ""
+
+
+def _final_position(r: _Run) -> Reading:
+    x, y, _ = r.facts.final_pose
+    err = math.hypot(x - r.facts.goal[0], y - r.facts.goal[1])
+    derived = r.scenario.criteria.position_tolerance_m <= 0
+    return (err, r.tol, err <= r.tol, upper_slack(err, r.tol),
+            f"tolerance 0.10 m x L / 4.30 m = {r.tol:.4f} m" if derived else "")
+
+
+def _inside_slot(r: _Run) -> Reading | None:
+    if r.scenario.layout != "slot":
+        return None
+    slot = r.scenario.slot
+    # GB/T's tolerance at the lane side: the tyres may stand up to 0.15 m off the neighbours'
+    # side line, so the outline may cross the slot's lane-side line that far
+    inside = min(min(px, slot.length - px, py, slot.depth + SIDE_LINE_GAP_M - py)
+                 for px, py in car_corners(r.scenario.vehicle, *r.facts.final_pose)[0].tolist())
+    return (inside, 0.0, inside >= 0.0, inside / r.tol,
+            f"smallest distance of an outline corner inside the slot's box, its lane side "
+            f"{SIDE_LINE_GAP_M} m out (GB/T's side-line tolerance)")
+
+
+def _kerb_gap(index: int) -> Measure:
+    """The measure of the front (``index`` 0) or rear (1) kerb-side tyre's gap."""
+
+    def measure(r: _Run) -> Reading | None:
+        sc, cfg = r.scenario, r.scenario.criteria
+        gaps = _kerb_gaps(sc, *r.facts.final_pose)
+        if gaps is not None:
+            lo, hi = KERB_GAP_M
+            gap = gaps[index]
+            return (gap, (lo, hi), lo <= gap <= hi, range_slack(gap, lo, hi),
+                    cfg.note if not cfg.kerb_gap else "")
+        if sc.layout != "slot":
+            return None
+        _, ty = kerb_side_tyres(sc, *r.facts.final_pose)[index]
+        gap = abs(ty - (sc.slot.depth - sc.slot.neighbour_width))
+        return (gap, SIDE_LINE_GAP_M, gap <= SIDE_LINE_GAP_M, upper_slack(gap, SIDE_LINE_GAP_M),
+                "no kerb: distance to the neighbours' side line")
+
+    return measure
+
+
+def _gear_changes(r: _Run) -> Reading:
+    f = r.facts
+    gears = f.gear_speeds if f.gear_speeds is not None else f.speeds
+    n = gear_changes(travel_directions(gears, f.moving_speed_m_s))
+    return n, MAX_GEAR_CHANGES, n <= MAX_GEAR_CHANGES, upper_slack(n, MAX_GEAR_CHANGES), ""
+
+
+def _max_speed(r: _Run) -> Reading:
+    vmax = float(np.max(np.abs(r.facts.speeds))) if len(r.facts.speeds) else 0.0
+    return vmax, MAX_SPEED_M_S, vmax <= MAX_SPEED_M_S, upper_slack(vmax, MAX_SPEED_M_S), ""
+
+
+MEASURES: dict[str, Measure] = {
+    "plan_feasible": _plan_feasible, "run_completed": _run_completed,
+    "no_contact": _no_contact, "final_yaw": _final_yaw, "final_position": _final_position,
+    "inside_slot": _inside_slot, "kerb_gap_front": _kerb_gap(0), "kerb_gap_rear": _kerb_gap(1),
+    "gear_changes": _gear_changes, "max_speed": _max_speed,
+}
+if set(MEASURES) != set(CRITERIA):  # a criterion defined without a measure, or the reverse
+    raise ImportError(f"sim.verdict measures {sorted(MEASURES)}, models.criteria defines "
+                      f"{sorted(CRITERIA)}: give each definition one measure")
+
+
 def judge(scenario: Scenario, facts: RunFacts) -> Verdict:
-    """Every criterion of :data:`parksuite.models.criteria.CRITERIA` for one run.
+    """Every criterion of :data:`parksuite.models.criteria.DEFINITIONS` for one run, in their
+    order, each by its measure in :data:`MEASURES` (those that apply to the scene).
 
     Where the slot has a kerb (``slot.kerb``) the kerb-gap criteria measure to it; without one
     they measure to the neighbours' side line, ``y = depth - neighbour_width``.
@@ -193,61 +301,15 @@ def judge(scenario: Scenario, facts: RunFacts) -> Verdict:
         facts = dataclasses.replace(facts, final_pose=(x, -y, -yaw),
                                     goal=(facts.goal[0], -facts.goal[1]))
         scenario = scenario.canonical
-    cfg, v, slot = scenario.criteria, scenario.vehicle, scenario.slot
-    tol = cfg.position_tolerance(v.length)
-    x, y, yaw = facts.final_pose
+    cfg = scenario.criteria
+    run = _Run(scenario, facts, cfg.position_tolerance(scenario.vehicle.length))
     out: list[Criterion] = []
-
-    def add(name: str, actual: float, limit, unit: str, passed: bool, slack: float,
-            note: str = "") -> None:
-        out.append(Criterion(name, float(actual), limit, unit, bool(passed),
-                             cfg.required(name), float(slack), note))
-
-    plan_slack = min(facts.plan_kappa_slack, facts.plan_clearance_m / tol)
-    add("plan_feasible", 1.0 if facts.plan_feasible else 0.0, 1.0, "bool",
-        facts.plan_feasible, plan_slack if facts.plan_feasible else min(plan_slack, -1.0),
-        facts.plan_reason or "")
-    ok = facts.status == "ok"
-    add("run_completed", 1.0 if ok else 0.0, 1.0, "bool", ok, 1.0 if ok else -1.0,
-        "" if ok else f"status {facts.status}")
-    clr = facts.min_clearance_m
-    touched = facts.contact or clr < 0.0
-    add("no_contact", clr, 0.0, "m", not touched, min(clr / tol, -1e-9) if touched else clr / tol,
-        "smallest outline distance to the neighbours and the kerb at any physics step")
-    dyaw = abs((yaw - scenario.goal_yaw + math.pi) % (2.0 * math.pi) - math.pi)
-    add("final_yaw", dyaw, YAW_LIMIT_RAD, "rad", dyaw <= YAW_LIMIT_RAD,
-        upper_slack(dyaw, YAW_LIMIT_RAD))
-    err = math.hypot(x - facts.goal[0], y - facts.goal[1])
-    add("final_position", err, tol, "m", err <= tol, upper_slack(err, tol),
-        f"tolerance 0.10 m x L / 4.30 m = {tol:.4f} m" if cfg.position_tolerance_m <= 0 else "")
-    if scenario.layout == "slot":
-        # GB/T's tolerance at the lane side: the tyres may stand up to 0.15 m off the
-        # neighbours' side line, so the outline may cross the slot's lane-side line that far
-        inside = min(min(px, slot.length - px, py, slot.depth + SIDE_LINE_GAP_M - py)
-                     for px, py in car_corners(v, x, y, yaw)[0].tolist())
-        add("inside_slot", inside, 0.0, "m", inside >= 0.0, inside / tol,
-            f"smallest distance of an outline corner inside the slot's box, its lane side "
-            f"{SIDE_LINE_GAP_M} m out (GB/T's side-line tolerance)")
-    gaps = _kerb_gaps(scenario, x, y, yaw)
-    if gaps is not None:
-        for label, gap in zip(("front", "rear"), gaps, strict=True):
-            lo, hi = KERB_GAP_M
-            add(f"kerb_gap_{label}", gap, (lo, hi), "m", lo <= gap <= hi,
-                range_slack(gap, lo, hi), cfg.note if not cfg.kerb_gap else "")
-    elif scenario.layout == "slot":
-        front, rear = kerb_side_tyres(scenario, x, y, yaw)
-        for label, (_, ty) in (("front", front), ("rear", rear)):
-            gap = ty - (slot.depth - slot.neighbour_width)
-            add(f"kerb_gap_{label}", abs(gap), SIDE_LINE_GAP_M, "m",
-                abs(gap) <= SIDE_LINE_GAP_M, upper_slack(abs(gap), SIDE_LINE_GAP_M),
-                "no kerb: distance to the neighbours' side line")
-    gears = facts.gear_speeds if facts.gear_speeds is not None else facts.speeds
-    n_gear = gear_changes(travel_directions(gears, facts.moving_speed_m_s))
-    add("gear_changes", n_gear, MAX_GEAR_CHANGES, "count", n_gear <= MAX_GEAR_CHANGES,
-        upper_slack(n_gear, MAX_GEAR_CHANGES))
-    vmax = float(np.max(np.abs(facts.speeds))) if len(facts.speeds) else 0.0
-    add("max_speed", vmax, MAX_SPEED_M_S, "m/s", vmax <= MAX_SPEED_M_S,
-        upper_slack(vmax, MAX_SPEED_M_S))
+    for d in DEFINITIONS:
+        reading = MEASURES[d.name](run)
+        if reading is not None:
+            actual, limit, passed, slack, note = reading
+            out.append(Criterion(d.name, float(actual), limit, d.unit, bool(passed),
+                                 cfg.required(d.name), float(slack), note))
     required = [c for c in out if c.required]
     passed = all(c.passed for c in required)
     margin = min((c.slack for c in required), default=math.inf)

@@ -28,6 +28,10 @@ def range_text(d: dict) -> str:
 
 
 _FIG = re.compile(r"`(figures/([\w.-]+)\.(?:png|svg))`")
+# a run of figures named in prose ("`a.png`, `b.png` and `c.png`."): the separators and the
+# full stop go with the names, so the images stand alone
+_FIG_RUN = re.compile(r"`figures/[\w.-]+\.(?:png|svg)`"
+                      r"(?:(?:\s*,\s*(?:and\s+)?|\s+and\s+)`figures/[\w.-]+\.(?:png|svg)`)*\.?")
 
 
 _MP4 = re.compile(r"(?<!\[)`([\w.-]+\.mp4)`")
@@ -36,5 +40,6 @@ _MP4 = re.compile(r"(?<!\[)`([\w.-]+\.mp4)`")
 def inline_media(text: str) -> str:
     """Figures named by path become Markdown images, videos links: the report reads with its
     figures on a code host (and ``report_html`` turns the links into players)."""
-    text = _FIG.sub(lambda m: f"\n\n![{m.group(2)}]({m.group(1)})\n\n", text)
+    text = _FIG_RUN.sub(lambda run: "".join(
+        f"\n\n![{m.group(2)}]({m.group(1)})\n\n" for m in _FIG.finditer(run.group(0))), text)
     return _MP4.sub(lambda m: f"[`{m.group(1)}`]({m.group(1)})", text)

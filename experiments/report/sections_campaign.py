@@ -8,7 +8,7 @@ from parksuite.models.paper_numbers import PAPER
 from parksuite.planner.plugin_loader import short
 
 
-def campaign_section(r: dict) -> list[str]:
+def campaign_section(r: dict, results: dict) -> list[str]:
     lines = ["## Monte Carlo campaigns: MPC against PP, and the Stanley plugin (MuJoCo)", "",
              "Each scenario: parameter samples from a scrambled Halton sequence, each run once "
              "with MPC, once with PP and once with the Stanley plugin on the same sample and "
@@ -53,7 +53,7 @@ def campaign_section(r: dict) -> list[str]:
     return lines
 
 
-def start_map_section(r: dict) -> list[str]:
+def start_map_section(r: dict, results: dict) -> list[str]:
     c = r["counts"]
     scan = r["scan_at_nominal_y"]
     lines = ["## Feasible-start map: paper scenario (Figs. 10-11 in two dimensions)", "",
@@ -76,7 +76,7 @@ def start_map_section(r: dict) -> list[str]:
     return lines
 
 
-def stops_section(r: dict) -> list[str]:
+def stops_section(r: dict, results: dict) -> list[str]:
     n = len(r["cells"])
     planned = sum(c["feasible"] for c in r["cells"])
     w = r["window"]

@@ -25,7 +25,8 @@ def _why(c: dict) -> str:
     return ", ".join(failed) if failed else ""
 
 
-def matrix_section(r: dict, video: dict | None = None) -> list[str]:
+def matrix_section(r: dict, results: dict) -> list[str]:
+    video = results.get("iso_video")
     cells = r["cells"]
     vehicles = list(dict.fromkeys(c["vehicle"] for c in cells))
     planners = list(dict.fromkeys(c["planner"] for c in cells))

@@ -16,7 +16,7 @@ from parksuite.models.paper_numbers import (
 )
 
 
-def planner_section(r: dict) -> list[str]:
+def planner_section(r: dict, results: dict) -> list[str]:
     p = r["plan"]
     lines = ["## Path planning (paper section 3)", ""]
     lines += table(["item", "paper", "parksuite", "note"], [
@@ -64,7 +64,7 @@ def planner_section(r: dict) -> list[str]:
     return lines
 
 
-def vehicle_section(r: dict) -> list[str]:
+def vehicle_section(r: dict, results: dict) -> list[str]:
     lo, hi = r["wheelbase_interval_quintic_m"]
     lines = ["## Vehicle table (paper Table 3, missing: re-derived)", ""]
     lines += table(["quantity", "derivation", "value", "chosen"], [
@@ -89,7 +89,7 @@ def vehicle_section(r: dict) -> list[str]:
     return lines
 
 
-def tracking_section(r: dict) -> list[str]:
+def tracking_section(r: dict, results: dict) -> list[str]:
     lines = ["## Tracking, kinematic loop (paper sections 4 and 5.1)", "",
              "Steer-rate limit w_max = 1.0 rad/s (the paper gives none), T = 0.05 s, "
              "reference speed 1 m/s reversing with a trapezoidal profile (0.5 m/s^2).", ""]
@@ -141,7 +141,7 @@ def tracking_section(r: dict) -> list[str]:
     return lines
 
 
-def steer_rate_section(r: dict) -> list[str]:
+def steer_rate_section(r: dict, results: dict) -> list[str]:
     rows = [[fmt(x["w_max_rad_s"], 2), x["mpc"]["status"], fmt(x["mpc"]["max_lateral_error_m"]),
              x["pp"]["status"], fmt(x["pp"]["max_lateral_error_m"])] for x in r["rows"]]
     return (["## Sensitivity to the steer-rate limit w_max (kinematic)", ""]
@@ -150,7 +150,7 @@ def steer_rate_section(r: dict) -> list[str]:
             + ["Figure: `figures/sweep_w_max.png`.", ""])
 
 
-def start_errors_section(r: dict) -> list[str]:
+def start_errors_section(r: dict, results: dict) -> list[str]:
     rows = [[k, f"({v['start'][0]:.2f}, {v['start'][1]:.2f})", v["feasible"],
              fmt(v["kappa_max"]), v["status"], fmt(v["max_lateral_error_m"])]
             for k, v in r.items()]
@@ -159,7 +159,7 @@ def start_errors_section(r: dict) -> list[str]:
                       "max lat. error (m)"], rows))
 
 
-def max_vehicle_section(r: dict) -> list[str]:
+def max_vehicle_section(r: dict, results: dict) -> list[str]:
     return ["## Largest car (Fig. 17): 4.45 x 1.84 m", "",
             f"Plan: feasible {fmt(r['plan']['feasible'])}, min clearance "
             f"{r['plan']['min_clearance_m']:.3f} m ({r['plan']['nearest_obstacle']}); kinematic "

@@ -28,7 +28,7 @@ def _video(r: dict) -> str:
             f"in {v['wall_s']:.1f} s ({v['frames_per_s']:.1f} frames/s including the physics).")
 
 
-def friction_section(r: dict) -> list[str]:
+def friction_section(r: dict, results: dict) -> list[str]:
     rows = [[fmt(x["friction"], 2), x["mpc"]["status"], fmt(x["mpc"]["max_lateral_error_m"]),
              fmt(x["mpc"]["max_slip_angle_rad"]), x["pp"]["status"],
              fmt(x["pp"]["max_lateral_error_m"])] for x in r["rows"]]
@@ -43,7 +43,7 @@ def friction_section(r: dict) -> list[str]:
                "change the results (no tyre saturates).", ""])
 
 
-def verdicts_section(r: dict) -> list[str]:
+def verdicts_section(r: dict, results: dict) -> list[str]:
     lines = ["## Verdicts of the nominal runs (GB/T 41630-2022, ISO 16787)", "",
              "Every run is judged against the criteria of `models/criteria.py`; `status` says how "
              "the run ended, `verdict` whether it met the required criteria, `margin` the "
@@ -59,13 +59,14 @@ def verdicts_section(r: dict) -> list[str]:
     return lines
 
 
-def third_tracker_section(r: dict) -> list[str]:
+def third_tracker_section(r: dict, results: dict) -> list[str]:
     lines = ["## A third tracker through the plugin interface: Stanley", "",
-             f"`{r['spec']}`, loaded by its file path as any user's plugin would be: Stanley's "
-             "front-axle law on forward segments (Thrun et al. 2006), the rear-wheel-feedback "
-             "law in reverse (Paden et al. 2016; Stanley's law is unstable with the steered "
-             "axle trailing, see the example's docstring). Not tuned to this scenario: its "
-             "gains follow from the wheelbase alone. Same plan for all three trackers.", ""]
+             f"`{r['spec']}`, loaded by its module path as any user's installed plugin "
+             "would be: Stanley's front-axle law on forward segments (Thrun et al. 2006), the "
+             "rear-wheel-feedback law in reverse (Paden et al. 2016; Stanley's law is unstable "
+             "with the steered axle trailing, see the example's docstring). Not tuned to this "
+             "scenario: its gains follow from the wheelbase alone. Same plan for all three "
+             "trackers.", ""]
     rows = []
     for case, row in r.items():
         if case == "spec":
@@ -79,7 +80,7 @@ def third_tracker_section(r: dict) -> list[str]:
     return lines
 
 
-def mujoco_section(r: dict) -> list[str]:
+def mujoco_section(r: dict, results: dict) -> list[str]:
     return _mujoco_table(r, "Physics: paper scenario in MuJoCo",
                          "The paper's simulation is kinematic only; MuJoCo adds tyre "
                          "contact, steering-servo dynamics and a drivetrain. Real-time "
@@ -89,7 +90,7 @@ def mujoco_section(r: dict) -> list[str]:
                          "`figures/mujoco_paper_mpc.png`." + _video(r))
 
 
-def apollo_kit_section(r: dict) -> list[str]:
+def apollo_kit_section(r: dict, results: dict) -> list[str]:
     worst = max(r["mpc"]["max_lateral_error_m"], r["pp"]["max_lateral_error_m"])
     return _mujoco_table(
         r, "Apollo kit (1.43 x 0.89 m car, 3.0 x 1.5 m slot) in MuJoCo",

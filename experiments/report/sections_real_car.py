@@ -38,7 +38,7 @@ def real_car_verdict(mpc: dict) -> tuple[str, float]:
     return ("matches" if 5.0 <= pct <= 95.0 else "differs"), pct
 
 
-def real_car_section(r: dict) -> list[str]:
+def real_car_section(r: dict, results: dict) -> list[str]:
     paper = PAPER["apollo_max_error_m"]
     lo, hi = r["seeds"]
     lines = ["## A real car's errors: the Apollo kit under `apollo-kit-real` (MuJoCo)", "",

@@ -1,6 +1,6 @@
 """The validation stages, in run order, in one registry: each stage's name, its lane, the stages
-whose results it reads, and its implementation. ``validate --help``, ``--only`` / ``--skip``,
-the scheduler and the report read it.
+whose results it reads, its implementation and its section of the report. ``validate --help``,
+``--only`` / ``--skip``, the scheduler and the report (in this order) read it.
 
 Stages that use one core each run side by side in two worker processes (lanes 0 and 1, in order
 within a lane; ``vehicle`` reads ``planner``'s results); the rest, which spread their runs over
@@ -28,35 +28,65 @@ class Stage:
     impl: str
     lane: int | None  # 0 or 1: run in that lane, side by side; None: after the lanes
     needs: tuple[str, ...] = ()  # stages whose results it reads
+    # its report section, ``MODULE:NAME`` in parksuite.experiments.report: a function of (the
+    # stage's result, all results) giving Markdown lines; None for a stage whose output other
+    # sections show (a video)
+    section: str | None = None
 
     @property
     def run(self) -> Callable[[StageContext], dict]:
         """The stage's function."""
-        module, _, attr = self.impl.partition(":")
-        return getattr(importlib.import_module(f"parksuite.experiments.validate.{module}"), attr)
+        return _load("parksuite.experiments.validate", self.impl)
+
+    @property
+    def render(self) -> Callable[[dict, dict], list[str]] | None:
+        """The stage's report section, or None."""
+        return _load("parksuite.experiments.report", self.section) if self.section else None
+
+
+def _load(package: str, ref: str):
+    module, _, attr = ref.partition(":")
+    return getattr(importlib.import_module(f"{package}.{module}"), attr)
 
 
 STAGES: tuple[Stage, ...] = (
-    Stage("planner", "stages_paper:stage_planner", 0),
-    Stage("vehicle", "stages_paper:stage_vehicle", 0, needs=("planner",)),
-    Stage("tracking", "stages_paper:stage_tracking", 0),
-    Stage("steer_rate", "stages_paper:stage_steer_rate", 0),
-    Stage("start_errors", "stages_paper:stage_start_errors", 0),
-    Stage("third_tracker", "stages_paper:stage_third_tracker", 0),  # lane 0: the lanes even
+    Stage("planner", "stages_paper:stage_planner", 0,
+          section="sections_paper:planner_section"),
+    Stage("vehicle", "stages_paper:stage_vehicle", 0, needs=("planner",),
+          section="sections_paper:vehicle_section"),
+    Stage("tracking", "stages_paper:stage_tracking", 0,
+          section="sections_paper:tracking_section"),
+    Stage("steer_rate", "stages_paper:stage_steer_rate", 0,
+          section="sections_paper:steer_rate_section"),
+    Stage("start_errors", "stages_paper:stage_start_errors", 0,
+          section="sections_paper:start_errors_section"),
+    Stage("third_tracker", "stages_paper:stage_third_tracker", 0,
+          section="sections_physics:third_tracker_section"),  # lane 0: the lanes even
     Stage("iso_video", "stages_matrix:stage_iso_video", 0),
-    Stage("max_vehicle", "stages_physics:stage_max_vehicle", 1),
-    Stage("mujoco", "stages_physics:stage_mujoco", 1),
-    Stage("apollo_kit", "stages_physics:stage_apollo_kit", 1),
-    Stage("friction", "stages_physics:stage_friction", 1),
+    Stage("max_vehicle", "stages_physics:stage_max_vehicle", 1,
+          section="sections_paper:max_vehicle_section"),
+    Stage("mujoco", "stages_physics:stage_mujoco", 1,
+          section="sections_physics:mujoco_section"),
+    Stage("apollo_kit", "stages_physics:stage_apollo_kit", 1,
+          section="sections_physics:apollo_kit_section"),
+    Stage("friction", "stages_physics:stage_friction", 1,
+          section="sections_physics:friction_section"),
     Stage("behind_video", "stages_stops:stage_behind_video", 1),
     Stage("verdicts", "stages_physics:stage_verdicts", None,
-          needs=("tracking", "mujoco", "apollo_kit", "max_vehicle")),
-    Stage("real_car", "stages_real_car:stage_real_car", None),
-    Stage("campaign", "stages_campaign:stage_campaign", None),
-    Stage("rare", "stages_rare:stage_rare", None),
-    Stage("start_map", "stages_campaign:stage_start_map", None),
-    Stage("matrix", "stages_matrix:stage_matrix", None),
-    Stage("stops", "stages_stops:stage_stops", None),
+          needs=("tracking", "mujoco", "apollo_kit", "max_vehicle"),
+          section="sections_physics:verdicts_section"),
+    Stage("real_car", "stages_real_car:stage_real_car", None,
+          section="sections_real_car:real_car_section"),
+    Stage("campaign", "stages_campaign:stage_campaign", None,
+          section="sections_campaign:campaign_section"),
+    Stage("rare", "stages_rare:stage_rare", None,
+          section="sections_rare:rare_section"),
+    Stage("start_map", "stages_campaign:stage_start_map", None,
+          section="sections_campaign:start_map_section"),
+    Stage("matrix", "stages_matrix:stage_matrix", None,
+          section="sections_matrix:matrix_section"),
+    Stage("stops", "stages_stops:stage_stops", None,
+          section="sections_campaign:stops_section"),
     Stage("rare_video", "stages_rare:stage_rare_video", None, needs=("rare",)),
 )
 BY_NAME = {s.name: s for s in STAGES}

@@ -1,6 +1,7 @@
 """The validation run: stages, report, atomic partial results."""
 
 import json
+import re
 
 import pytest
 
@@ -42,7 +43,11 @@ def test_report_and_results(quick):
         res["tracking"]["mpc"]["max_lateral_error_m"]  # the same run, two stages
     assert tt["apollo-kit/mujoco"]["pp"]["max_lateral_error_m"] == \
         res["apollo_kit"]["pp"]["max_lateral_error_m"]
-    assert "Stanley" in report and "stanley.py:Stanley" in report
+    assert "Stanley" in report and "parksuite.examples.stanley:Stanley" in report
+    # figures named in prose stand alone: no "," or "." left between them as a paragraph
+    assert not re.findall(r"^[ \t]*[,.;][ \t]*$", report, re.M)
+    html = (quick / "report.html").read_text()
+    assert not re.findall(r"<p>\s*[,.;]\s*</p>", html)
     assert res["vehicle"]["wheelbase_interval_quintic_m"][0] < 2.6
     assert 2.6 <= res["vehicle"]["wheelbase_interval_quintic_m"][1]
 
@@ -184,6 +189,7 @@ def _break(monkeypatch, name: str) -> None:
 def test_every_stage_is_registered_with_a_function_and_known_dependencies(name):
     stage = BY_NAME[name]
     assert callable(stage.run) and stage.run.__name__ == f"stage_{name}"
+    assert stage.section is None or stage.render.__name__ == f"{name}_section"
     assert stage.lane in (0, 1, None)
     assert all(STAGE_NAMES.index(d) < STAGE_NAMES.index(name) for d in stage.needs)
 
@@ -301,3 +307,15 @@ def test_report_html_opens_in_a_real_browser(quick):
     (art / "report_load_s.txt").write_text(f"{load_s:.3f}\n")
     img = iio.imread(png)
     assert img.shape[0] > 2000 and img.std() > 10  # a long page with content, not blank
+
+
+def test_figures_named_in_prose_become_images_without_separators():
+    from parksuite.experiments.report.markdown import inline_media
+    out = inline_media("Figures: `figures/a.png`, `figures/b-1.png` and `figures/c.svg`.\nNext.")
+    assert out.count("![") == 3 and "(figures/b-1.png)" in out
+    paragraphs = [p.strip() for p in out.split("\n\n") if p.strip()]
+    assert paragraphs == ["Figures:", "![a](figures/a.png)", "![b-1](figures/b-1.png)",
+                          "![c](figures/c.svg)", "Next."]
+    # a figure inside a sentence keeps the words around it
+    assert inline_media("see `figures/a.png` here").split() == ["see", "![a](figures/a.png)",
+                                                                  "here"]

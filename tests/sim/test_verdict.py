@@ -202,3 +202,25 @@ def test_the_kerb_gap_is_the_tyres_distance_to_the_kerb_polygon():
         v = judge(sc, _facts(final_pose=(1.20, y_tyre + edge, 0.0)))
         for label in ("front", "rear"):
             assert _crit(v, f"kerb_gap_{label}").actual == pytest.approx(y_tyre, abs=1e-12)
+
+
+def test_each_criterion_is_defined_once_and_everything_follows_the_definitions():
+    """The names, CriteriaConfig's switches and the verdict's rows all come from DEFINITIONS:
+    a run's criteria are the definitions' names in order, each with its definition's unit."""
+    from parksuite.models.criteria import CRITERIA, DEFINITIONS, SWITCHES
+    from parksuite.sim.verdict import MEASURES
+    assert CRITERIA == tuple(d.name for d in DEFINITIONS) and set(MEASURES) == set(CRITERIA)
+    fields = [f.name for f in dataclasses.fields(CriteriaConfig)]
+    assert fields == [*SWITCHES, "position_tolerance_m", "note"]
+    assert "kerb_gap" in SWITCHES and "kerb_gap_front" not in SWITCHES
+    sc = get_scenario("paper")
+    v = judge(sc, RunFacts("ok", (sc.goal[0], sc.goal[1], 0.0), sc.goal, 0.3, False,
+                           [-1.0, -0.5, 0.0], 0.01))
+    assert [c.name for c in v.criteria] == list(CRITERIA)  # the paper slot: every one applies
+    units = {d.name: d.unit for d in DEFINITIONS}
+    assert all(c.unit == units[c.name] for c in v.criteria)
+    off = dataclasses.replace(sc, criteria=CriteriaConfig(kerb_gap=False))
+    v_off = judge(off, RunFacts("ok", (sc.goal[0], sc.goal[1], 0.0), sc.goal, 0.3, False,
+                                [-1.0], 0.01))
+    assert [c.name for c in v_off.criteria if not c.required] == ["kerb_gap_front",
+                                                                   "kerb_gap_rear"]
