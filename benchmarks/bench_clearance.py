@@ -33,6 +33,7 @@ from cli_args import positive_int
 from parksuite.models import get_scenario
 from parksuite.planner import plan
 from parksuite.sim import track
+from parksuite.sim.request import TrackRequest
 
 BASELINE_REV = "0b60c69"  # main before the clearance checks were trimmed (issue 26)
 CARS = ("paper", "apollo-kit")
@@ -74,7 +75,7 @@ def _poses(folder: Path) -> dict[str, str]:
     for name in CARS:
         sc = get_scenario(name)
         pr = plan(sc)
-        s = track(sc, "mpc", sim="mujoco", plan_result=pr).series
+        s = track(TrackRequest(sc, "mpc", sim="mujoco", plan_result=pr)).series
         p = pr.path_segments[0].path
         path = folder / f"{name}.npz"
         np.savez(path, run_x=s["x"], run_y=s["y"], run_yaw=s["yaw"], plan_x=p.x, plan_y=p.y,

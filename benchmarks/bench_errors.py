@@ -27,6 +27,7 @@ from parksuite.sim import track  # noqa: E402
 from parksuite.sim.errors.actuators import Actuators  # noqa: E402
 from parksuite.sim.errors.profiles import ErrorProfile, StartErrors, load_profile  # noqa: E402
 from parksuite.sim.errors.sensors import Sensing  # noqa: E402
+from parksuite.sim.request import TrackRequest  # noqa: E402
 
 ROUNDS = 11
 
@@ -68,7 +69,7 @@ class _Clock:
 def _per_step(sc, pr, errors: ErrorProfile, seed: int, clock: _Clock) -> tuple[float, float]:
     clock.layer = 0.0
     t0 = time.perf_counter()
-    res = track(sc, "mpc", sim="mujoco", plan_result=pr, errors=errors, seed=seed)
+    res = track(TrackRequest(sc, "mpc", sim="mujoco", plan_result=pr, errors=errors, seed=seed))
     wall = time.perf_counter() - t0
     return wall / res.series["t"].size, clock.layer / wall
 

@@ -20,12 +20,13 @@ from parksuite.control import MPCConfig, Observation
 from parksuite.models import get_scenario
 from parksuite.planner import plan
 from parksuite.sim import make_controller, track
+from parksuite.sim.request import TrackRequest
 
 
 def _observations() -> tuple[list[Observation], object]:
     sc = get_scenario("paper")
     pr = plan(sc)
-    s = track(sc, "mpc", plan_result=pr).series
+    s = track(TrackRequest(sc, "mpc", plan_result=pr)).series
     obs = [Observation(t, x, y, th, v, d) for t, x, y, th, v, d in
            zip(s["t"], s["x"], s["y"], s["yaw"], s["v"], s["steer"], strict=True)]
     return obs, (sc, pr)

@@ -27,6 +27,7 @@ from parksuite.planner import plan  # noqa: E402
 from parksuite.sim import track  # noqa: E402
 from parksuite.sim.physics.mujoco_plant import MujocoPlant  # noqa: E402
 from parksuite.sim.physics.video import FPS, FRAME_SIZE  # noqa: E402
+from parksuite.sim.request import TrackRequest  # noqa: E402
 
 ROUNDS = 15
 
@@ -35,7 +36,7 @@ def _rtf(sc, pr, controller: str, sim: str, steps_s: list | None = None) -> floa
     """The run's real-time factor; ``steps_s`` gets the wall time its controller's steps
     took in all (the MPC's own per-step timing, s)."""
     t0 = time.perf_counter()
-    res = track(sc, controller, sim=sim, plan_result=pr)
+    res = track(TrackRequest(sc, controller, sim=sim, plan_result=pr))
     wall = time.perf_counter() - t0
     if steps_s is not None:
         steps_s.append(float(res.series["solve_ms"].sum()) / 1e3)
@@ -77,7 +78,8 @@ def _render_fps(sc, pr) -> tuple[float, float]:
 def main() -> None:
     sc = get_scenario("paper")
     pr = plan(sc)
-    duration = track(sc, "mpc", sim="mujoco", plan_result=pr).metrics["duration_s"]  # warm-up
+    duration = track(TrackRequest(sc, "mpc", sim="mujoco",
+                                  plan_result=pr)).metrics["duration_s"]  # warm-up
     rounds = {"kin": [], "mpc": [], "pp": [], "phys": []}
     mpc_steps_s: list[float] = []
     for _ in range(ROUNDS):

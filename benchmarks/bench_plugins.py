@@ -22,13 +22,14 @@ from parksuite.planner import plan
 from parksuite.sim import make_controller, track
 from parksuite.sim.plugin_guard import GuardedController
 from parksuite.sim.plugin_process import PluginProcess
+from parksuite.sim.request import TrackRequest
 
 ROUNDS = 7
 STANLEY = "examples/stanley.py:Stanley"
 
 
 def _observations(sc, pr) -> list[Observation]:
-    s = track(sc, "mpc", plan_result=pr).series
+    s = track(TrackRequest(sc, "mpc", plan_result=pr)).series
     return [Observation(t, x, y, th, v, d) for t, x, y, th, v, d in
             zip(s["t"], s["x"], s["y"], s["yaw"], s["v"], s["steer"], strict=True)]
 
@@ -72,7 +73,7 @@ def main() -> None:
     for _ in range(ROUNDS):
         for spec, times in runs.items():
             t0 = time.perf_counter()
-            track(sc, spec, plan_result=pr)
+            track(TrackRequest(sc, spec, plan_result=pr))
             times.append(time.perf_counter() - t0)
     base = statistics.median(runs["pp"])
     for spec, times in runs.items():

@@ -46,6 +46,7 @@ from parksuite.planner.planners import plan_with
 from parksuite.planner.search.exit_first import ExitConfig
 from parksuite.planner.search.reversed_trials import reversed_trials
 from parksuite.sim import VerdictLabel, track
+from parksuite.sim.request import TrackRequest
 
 D_PAPER_M: tuple[float | str, ...] = (2.7, 1.5, "iso", 1.2, 1.0, 0.8, 0.7, 0.6, 0.5, 0.4)
 GAPS_PAPER_M = (0.5, 1.0, 1.5)
@@ -226,8 +227,9 @@ def run_cell(cell: Cell, *, video: str | None = None, video_fps: float | None = 
                smoothing=list(getattr(plan, "smoothing", ())) or None,
                expansions=plan.search.expansions if hasattr(plan, "search") else None)
     options = {"video": video, "video_fps": video_fps} if video else None  # plant seed as without
-    res = track(sc, cell["controller"], sim=cell["sim"], plan_result=plan, seed=cell["seed"],
-                plant_options=options)
+    res = track(TrackRequest(sc, cell["controller"], sim=cell["sim"], plan_result=plan,
+                             seed=cell["seed"],
+                plant_options=options))
     m = res.metrics
     v = res.verdict
     out.update(

@@ -28,6 +28,7 @@ from parksuite.experiments.io import write_json
 from parksuite.models import Scenario, ScenarioError, load_scenario
 from parksuite.planner import PlannerError, StartOutcome, plan, start_cell
 from parksuite.sim import VerdictLabel, track
+from parksuite.sim.request import TrackRequest
 
 OUTCOMES = tuple(StartOutcome)
 MAX_MAP_CELLS = 1_000_000  # cells a map may have (each a plan: 0.01-1 s)
@@ -93,9 +94,9 @@ def map_batch(ctx: MapContext, cells: list[MapPoint]) -> list[dict]:
         cell.update(outcome=c.outcome, kappa_max=c.kappa_max, clearance_m=c.clearance_m)
         if ctx.track and c.outcome is StartOutcome.FEASIBLE:
             try:
-                res = track(at, ctx.controller, sim=ctx.sim,
+                res = track(TrackRequest(at, ctx.controller, sim=ctx.sim,
                             plan_result=plan(at, seed=ctx.seed), seed=ctx.seed,
-                            start_offset=(0.0, 0.0, yaw), step_budget_s=ctx.step_budget_s)
+                            start_offset=(0.0, 0.0, yaw), step_budget_s=ctx.step_budget_s))
                 cell.update(verdict=res.verdict.label, status=res.status.value,
                             margin=res.verdict.margin)
             except PlannerError as exc:

@@ -18,6 +18,7 @@ from parksuite.models.paper_numbers import PAPER
 from parksuite.planner import AnnealResult, PlanResult, anneal, plan
 from parksuite.sim import Status, track
 from parksuite.sim.errors.profiles import ErrorProfile
+from parksuite.sim.request import TrackRequest
 
 NP_BOUNDS = (25, 55)
 LD_BOUNDS = (-3.0, -0.05)  # m; at -0.05 m the paper car's loop is already unstable
@@ -70,8 +71,8 @@ def tune_np(scenario: Scenario, *, seed: int = 0, plan_result: PlanResult | None
     pr = plan_result or plan(scenario, seed=seed)
 
     def run(n: float) -> dict:
-        d = track(scenario, "mpc", sim=sim, np_=int(n), plan_result=pr, errors=errors,
-                  seed=seed).to_dict()
+        d = track(TrackRequest(scenario, "mpc", sim=sim, np_=int(n), plan_result=pr, errors=errors,
+                  seed=seed)).to_dict()
         if on_run:
             on_run()
         return d
@@ -95,8 +96,8 @@ def tune_ld(scenario: Scenario, *, seed: int = 0, plan_result: PlanResult | None
     pr = plan_result or plan(scenario, seed=seed)
 
     def run(ld: float) -> dict:
-        d = track(scenario, "pp", sim=sim, ld=ld, plan_result=pr, errors=errors,
-                  seed=seed).to_dict()
+        d = track(TrackRequest(scenario, "pp", sim=sim, ld=ld, plan_result=pr, errors=errors,
+                  seed=seed)).to_dict()
         if on_run:
             on_run()
         return d
@@ -114,7 +115,7 @@ def table2(scenario: Scenario, *, plan_result: PlanResult | None = None, seed: i
     pr = plan_result or plan(scenario, seed=seed)
     rows = []
     for n in horizons:
-        d = track(scenario, "mpc", np_=n, plan_result=pr).to_dict()
+        d = track(TrackRequest(scenario, "mpc", np_=n, plan_result=pr)).to_dict()
         rows.append({"Np": d["Np"], "Nc": d["Nc"], "status": d["status"],
                      "max_lateral_error_m": d["max_lateral_error_m"],
                      "total_lateral_error_m": d["total_lateral_error_m"], "J2": d["J2"]})

@@ -5,8 +5,10 @@ cusps and the run's assembly in ``runner``), the plants (``kinematic``; MuJoCo i
 
 from parksuite.sim.kinematic import KinematicPlant
 from parksuite.sim.loop import RunResult, Status, run_closed_loop
+from parksuite.sim.request import TrackRequest
 from parksuite.sim.runner import make_controller, track
 from parksuite.sim.verdict import VerdictLabel
 
-__all__ = ["KinematicPlant", "RunResult", "Status", "VerdictLabel", "make_controller",
+__all__ = ["KinematicPlant", "RunResult", "Status", "TrackRequest", "VerdictLabel",
+           "make_controller",
            "run_closed_loop", "track"]

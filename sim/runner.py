@@ -19,12 +19,12 @@ from parksuite.planner.planners import plan_with
 from parksuite.planner.plugin_loader import PluginRef
 from parksuite.sim.cusps import CuspPolicy, SegmentGuard
 from parksuite.sim.errors.actuators import Actuators, draw_per_seed
-from parksuite.sim.errors.profiles import ErrorProfile
 from parksuite.sim.errors.sensors import Sensing
 from parksuite.sim.kinematic import KinematicPlant
 from parksuite.sim.loop import LoopLimits, RunResult, Status, run_closed_loop
 from parksuite.sim.plugin_guard import GuardedController
 from parksuite.sim.plugin_process import PluginProcess, RemoteFault
+from parksuite.sim.request import TrackRequest
 from parksuite.sim.sweep import sweep_bound
 from parksuite.sim.verdict import RunFacts, Verdict, judge
 
@@ -139,109 +139,23 @@ def make_controller(kind: str | type, scenario: Scenario, plan_result: PlanResul
     return ref.cls(reference, v, dt=CONTROL_DT_S, **opts)
 
 
-def track(scenario: Scenario, controller: str | type = "mpc", *, sim: str = "kinematic",
-          np_: int | None = None, ld: float | None = None, seed: int = 0,
-          plan_result: PlanResult | None = None,
-          mpc_config: MPCConfig | None = None, plant_options: dict | None = None,
-          errors: ErrorProfile | None = None, compensate_latency: bool | None = None,
-          steer_ramp: bool = False,
-          start_offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
-          planner: str = "paper", controller_options: dict | None = None,
-          step_budget_s: float | None = None) -> RunResult:
-    """Plan (unless ``plan_result`` is given) and track ``scenario`` in the chosen simulator;
-    judge the run against the scenario's criteria.
-
-    Parameters
-    ----------
-    errors : ErrorProfile, optional
-        The imperfections of a real car (default ``ideal``: none). Its MuJoCo-only sections
-        (vehicle, road) are refused in the kinematic loop unless the profile is built in, in
-        which case they are left out and listed in ``info["errors_not_applied"]``.
-    compensate_latency : bool, optional
-        Predict the state over the actuation latency before solving (default: the profile's
-        ``estimator.compensate_latency``).
-    steer_ramp : bool
-        Kinematic loop only: ramp each steering change over the control period as MuJoCo's
-        servos do (for like-for-like comparisons of the two plants).
-    seed : int
-        Seeds the planner's annealing and, independently, every error draw of the run.
-    start_offset : (dx, dy, dyaw)
-        m, m, rad: a fixed start-pose offset from the plan's start, added to the profile's
-        random start error (a campaign's sampled start pose).
-    controller : str or class
-        ``mpc``, ``pp``, a controller plugin (``NAME``, ``FILE.py:ATTR``, ``module:ATTR``;
-        :mod:`parksuite.control.plugin`) or a plugin class.
-    np_, ld, mpc_config
-        The MPC's horizon (steps) or whole configuration, pure pursuit's preview (m): given to
-        any controller that takes an option of that name (``np_``, ``config``, ``ld``).
-    controller_options : dict, optional
-        Keyword options for the controller's constructor (each one it takes).
-    step_budget_s : float, optional
-        Wall time one controller step may take, s (default: no limit); a step over it ends
-        the run with status ``plugin_error``.
-    planner : str
-        ``paper``, ``search``, ``search-raw``, ``auto`` or a planner plugin
-        (:mod:`parksuite.planner.plugin`), when no ``plan_result`` is given.
-    """
-    errors = errors or ErrorProfile()
-    plan_result = plan_result or plan_with(scenario, planner, seed=seed)
-    v = scenario.vehicle
-    # children 0 and 1 as before; 2 only for a profile that draws its actuation per seed
-    streams = np.random.SeedSequence([seed, ERROR_STREAM]).spawn(3)
-    start_rng, sense_rng = (np.random.default_rng(s) for s in streams[:2])
-    actuation = errors.actuation
-    if actuation.per_seed:
-        actuation = draw_per_seed(actuation, np.random.default_rng(streams[2]))
-    st = errors.start
-    dx, dy, dyaw = start_rng.standard_normal(3) * (st.x_sigma_m, st.y_sigma_m, st.yaw_sigma_rad)
-    ox, oy, oyaw = start_offset
-    start = (plan_result.start[0] + dx + ox, plan_result.start[1] + dy + oy,
-             plan_result.start_yaw + dyaw + oyaw)
-    sensing = (None if errors.senses_truth
-               else Sensing(errors, sense_rng, vehicle=v, dt=CONTROL_DT_S, actuation=actuation))
-    if st.replan:  # the paper's procedure: plan from where the car believes it stopped
-        believed = (start if sensing is None
-                    else sensing.first_fix(Observation(0.0, *start, 0.0, 0.0)))
-        plan_result = replan_from(scenario, plan_result, believed, planner, seed)
+def track(request: TrackRequest) -> RunResult:
+    """Plan (unless the request carries a plan) and track the request's scenario in its
+    simulator; judge the run against the scenario's criteria (:class:`TrackRequest`)."""
+    rq, errors = request, request.errors
+    plan_result = rq.plan_result or plan_with(rq.scenario, rq.planner, seed=rq.seed)
+    start, sensing, actuation, plan_result = _start(rq, plan_result)
     if not plan_result.path_segments:  # the search found no manoeuvre: nothing to track
         raise PlannerError(plan_result.reason or "no path")
-    ref = resolve_controller(controller)
-    opts = options_for(ref, controller_options, np_=np_, ld=ld, mpc_config=mpc_config)
-    comp = errors.estimator.compensate_latency if compensate_latency is None \
-        else compensate_latency
-    build_error = None
-    if ref.source == "built-in":  # the built-ins' option checks are input errors
-        ctrl = make_controller(ref, scenario, plan_result, options=opts)
-    else:  # a plugin runs in a process of its own (parksuite.sim.plugin_process)
-        try:
-            ctrl = PluginProcess(lambda: make_controller(ref, scenario, plan_result,
-                                                         options=opts), step_budget_s)
-        except RemoteFault as exc:
-            ctrl, build_error = None, exc
-    cfg = getattr(ctrl, "cfg", None)
-    if ctrl is not None and comp and errors.actuation.latency_s > 0:
-        ctrl = LatencyCompensated(ctrl, latency_s=errors.actuation.latency_s,
-                                  wheelbase=v.wheelbase, dt=CONTROL_DT_S)
-    guarded = GuardedController(ctrl, ref.name, step_budget_s, build_error=build_error)
-    not_applied: list[str] = []
-    options = dict(plant_options or {})
-    if sim == "kinematic":
-        not_applied = errors.mujoco_only_keys()
-        plant = KinematicLoopPlant(scenario, start, steer_ramp=steer_ramp, **options)
-    elif sim == "mujoco":
-        from parksuite.sim.physics.mujoco_plant import MujocoPlant
-
-        if errors.mujoco_only_keys():
-            options.update(vehicle_errors=errors.vehicle, road=errors.road)
-        plant = MujocoPlant(scenario, plan_result, start, **options)
-    else:
-        raise ValueError(f"sim: unknown {sim!r}; use kinematic or mujoco")
+    ref, opts, ctrl, guarded = _controller(rq, plan_result)
+    plant, not_applied = _plant(rq, plan_result, start)
+    v = rq.scenario.vehicle
     actuators = None if errors.actuates_exactly else Actuators(plant, actuation)
     limits = LoopLimits.for_vehicle(v)
     guard = SegmentGuard(CuspPolicy().for_vehicle(v), v.wheelbase, limits.stop_speed_m_s)
     wall = time.perf_counter()
     try:
-        result = run_closed_loop(plant, guarded, make_reference(scenario, plan_result),
+        result = run_closed_loop(plant, guarded, make_reference(rq.scenario, plan_result),
                                  goal=plan_result.goal, dt=CONTROL_DT_S, limits=limits,
                                  sensing=sensing, actuators=actuators,
                                  segment_guard=guard)
@@ -251,34 +165,111 @@ def track(scenario: Scenario, controller: str | type = "mpc", *, sim: str = "kin
         elif isinstance(getattr(ctrl, "tracker", None), PluginProcess):
             ctrl.tracker.close()  # latency compensation around a plugin
     wall = time.perf_counter() - wall
+    info = _info(rq, plan_result, ref, opts, ctrl, actuation, start, result)
+    if not_applied:
+        info["errors_not_applied"] = not_applied
+    metrics = dict(result.metrics)
+    metrics.update(_solve_stats(ctrl) if ctrl is not None else {})
+    metrics["wall_s"] = wall
+    if rq.sim == "mujoco":
+        metrics.update(_mujoco_metrics(result, plant, wall))
+        info["video"] = plant.close()
+        info["collision_geoms"] = list(plant.collision[:2]) if plant.collision else None
+        info["plant"] = plant
+    verdict = judge_run(rq.scenario, plan_result, result.status.value, result.series, metrics,
+                        info["contact"], limits)
+    return RunResult(result.status, result.reason, metrics, result.series, info, verdict)
+
+
+def _start(rq: TrackRequest, plan_result: PlanResult):
+    """The run's start pose (the plan's, with the profile's random start error and the
+    request's offset), its sensing and actuation, and the plan (planned again from where the
+    car believes it stands where the profile says so)."""
+    errors, v = rq.errors, rq.scenario.vehicle
+    # children 0 and 1 as before; 2 only for a profile that draws its actuation per seed
+    streams = np.random.SeedSequence([rq.seed, ERROR_STREAM]).spawn(3)
+    start_rng, sense_rng = (np.random.default_rng(s) for s in streams[:2])
+    actuation = errors.actuation
+    if actuation.per_seed:
+        actuation = draw_per_seed(actuation, np.random.default_rng(streams[2]))
+    st = errors.start
+    dx, dy, dyaw = start_rng.standard_normal(3) * (st.x_sigma_m, st.y_sigma_m, st.yaw_sigma_rad)
+    ox, oy, oyaw = rq.start_offset
+    start = (plan_result.start[0] + dx + ox, plan_result.start[1] + dy + oy,
+             plan_result.start_yaw + dyaw + oyaw)
+    sensing = (None if errors.senses_truth
+               else Sensing(errors, sense_rng, vehicle=v, dt=CONTROL_DT_S, actuation=actuation))
+    if st.replan:  # the paper's procedure: plan from where the car believes it stopped
+        believed = (start if sensing is None
+                    else sensing.first_fix(Observation(0.0, *start, 0.0, 0.0)))
+        plan_result = replan_from(rq.scenario, plan_result, believed, rq.planner, rq.seed)
+    return start, sensing, actuation, plan_result
+
+
+def _compensates(rq: TrackRequest) -> bool:
+    """Whether the run predicts the state over the actuation latency."""
+    comp = (rq.errors.estimator.compensate_latency if rq.compensate_latency is None
+            else rq.compensate_latency)
+    return bool(comp and rq.errors.actuation.latency_s > 0)
+
+
+def _controller(rq: TrackRequest, plan_result: PlanResult):
+    """(the plugin reference, its options, the controller or None where a plugin failed to
+    build, the guarded controller the loop steps)."""
+    ref = resolve_controller(rq.controller)
+    opts = options_for(ref, rq.controller_options, np_=rq.np_, ld=rq.ld,
+                       mpc_config=rq.mpc_config)
+    build_error = None
+    if ref.source == "built-in":  # the built-ins' option checks are input errors
+        ctrl = make_controller(ref, rq.scenario, plan_result, options=opts)
+    else:  # a plugin runs in a process of its own (parksuite.sim.plugin_process)
+        try:
+            ctrl = PluginProcess(lambda: make_controller(ref, rq.scenario, plan_result,
+                                                         options=opts), rq.step_budget_s)
+        except RemoteFault as exc:
+            ctrl, build_error = None, exc
+    if ctrl is not None and _compensates(rq):
+        ctrl = LatencyCompensated(ctrl, latency_s=rq.errors.actuation.latency_s,
+                                  wheelbase=rq.scenario.vehicle.wheelbase, dt=CONTROL_DT_S)
+    guarded = GuardedController(ctrl, ref.name, rq.step_budget_s, build_error=build_error)
+    return ref, opts, ctrl, guarded
+
+
+def _plant(rq: TrackRequest, plan_result: PlanResult, start: tuple[float, float, float]):
+    """The request's plant at ``start``, and the profile's keys it leaves out."""
+    options = dict(rq.plant_options)
+    if rq.sim == "kinematic":
+        plant = KinematicLoopPlant(rq.scenario, start, steer_ramp=rq.steer_ramp, **options)
+        return plant, rq.errors.mujoco_only_keys()
+    from parksuite.sim.physics.mujoco_plant import MujocoPlant
+
+    if rq.errors.mujoco_only_keys():
+        options.update(vehicle_errors=rq.errors.vehicle, road=rq.errors.road)
+    return MujocoPlant(rq.scenario, plan_result, start, **options), []
+
+
+def _info(rq: TrackRequest, plan_result: PlanResult, ref: PluginRef, opts: dict, ctrl,
+          actuation, start: tuple[float, float, float], result) -> dict:
+    """The run's ``info``: what ran, with which settings and errors, from where."""
+    inner = ctrl.tracker if isinstance(ctrl, LatencyCompensated) else ctrl
+    cfg = getattr(inner, "cfg", None)
     takes = option_names(ref.cls)
-    info = {"controller": ref.name, "sim": sim, "scenario": scenario.name,
+    errors, sc = rq.errors, rq.scenario
+    info = {"controller": ref.name, "sim": rq.sim, "scenario": sc.name,
             "planner": getattr(plan_result, "planner", "paper"),
             "Np": cfg.np_ if cfg else None, "Nc": cfg.nc if cfg else None,
             "ld": (opts.get("ld", DEFAULT_LD_M) if takes is not None and "ld" in takes
                    else None), "errors": errors.name,
             "errors_unsourced": errors.unsourced(),
             "actuation": dataclasses.asdict(actuation) if errors.actuation.per_seed else None,
-            "compensate_latency": bool(comp and errors.actuation.latency_s > 0),
-            "seed": seed, "start_pose": list(start), **result.info}
-    if not_applied:
-        info["errors_not_applied"] = not_applied
-    info.update(_obstacle_clearances(scenario, result.series))
-    if scenario.origin != (0.0, 0.0) or scenario.frame_yaw:  # a re-centred scene
-        info["origin"] = list(scenario.origin)
-        info["start_pose_own_frame"] = [*scenario.in_own_frame(*start[:2]),
-                                        scenario.yaw_in_own_frame(start[2])]
-    metrics = dict(result.metrics)
-    metrics.update(_solve_stats(ctrl) if ctrl is not None else {})
-    metrics["wall_s"] = wall
-    if sim == "mujoco":
-        metrics.update(_mujoco_metrics(result, plant, wall))
-        info["video"] = plant.close()
-        info["collision_geoms"] = list(plant.collision[:2]) if plant.collision else None
-        info["plant"] = plant
-    verdict = judge_run(scenario, plan_result, result.status.value, result.series, metrics,
-                        info["contact"], limits)
-    return RunResult(result.status, result.reason, metrics, result.series, info, verdict)
+            "compensate_latency": _compensates(rq),
+            "seed": rq.seed, "start_pose": list(start), **result.info}
+    info.update(_obstacle_clearances(sc, result.series))
+    if sc.origin != (0.0, 0.0) or sc.frame_yaw:  # a re-centred scene
+        info["origin"] = list(sc.origin)
+        info["start_pose_own_frame"] = [*sc.in_own_frame(*start[:2]),
+                                        sc.yaw_in_own_frame(start[2])]
+    return info
 
 
 def replan_from(scenario: Scenario, plan_result: PlanResult,

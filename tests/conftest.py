@@ -23,11 +23,12 @@ def park_all(sim: str) -> dict:
     from parksuite.models import get_scenario
     from parksuite.planner import plan
     from parksuite.sim import track
+    from parksuite.sim.request import TrackRequest
 
     out = {}
     for name in ("paper", "apollo-kit"):
         sc = get_scenario(name)
         pr = plan(sc)
         for ctrl in ("mpc", "pp"):
-            out[name, ctrl] = (sc, track(sc, ctrl, sim=sim, plan_result=pr))
+            out[name, ctrl] = (sc, track(TrackRequest(sc, ctrl, sim=sim, plan_result=pr)))
     return out

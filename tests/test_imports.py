@@ -202,7 +202,6 @@ LONG_FUNCTIONS = {
     "shot share the loop's state",
     "sim.loop.run_closed_loop": "the 20 Hz loop: sensing, control, actuation and the end "
     "conditions share one step's state (the speed issue reworks it)",
-    "sim.runner.track": "one entry point: plan, plant, controller and errors wired in order",
 }
 
 

@@ -18,6 +18,7 @@ from parksuite.models import Scenario
 from parksuite.planner import PlannerError
 from parksuite.planner.planners import plan_with
 from parksuite.sim import VerdictLabel, track
+from parksuite.sim.request import TrackRequest
 
 
 @functools.lru_cache(maxsize=32)
@@ -54,10 +55,10 @@ def run_task(spec: CampaignSpec, task: Task, *, video: str | None = None):
     # the video only: the plant's own seed (its settling perturbation, not an error source)
     # stays the one the run without a video has, so that a rendered replay is the record
     options = {"video": video} if video else None
-    return track(sc, task["controller"], sim=spec.sim, plan_result=pr, errors=profile,
+    return track(TrackRequest(sc, task["controller"], sim=spec.sim, plan_result=pr, errors=profile,
                  seed=task["seed"], compensate_latency=spec.compensate_latency or None,
                  start_offset=offset, plant_options=options,
-                 step_budget_s=spec.step_budget_s or None)
+                 step_budget_s=spec.step_budget_s or None))
 
 
 def record_of(task: Task, result, wall_s: float) -> dict:

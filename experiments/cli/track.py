@@ -27,6 +27,7 @@ from parksuite.experiments.cli.text import track_summary
 from parksuite.experiments.io import to_json
 from parksuite.experiments.plots import plot_tracking
 from parksuite.sim import VerdictLabel, track
+from parksuite.sim.request import TrackRequest
 from parksuite.sim.runner import options_for
 
 TRACK_KEYS = (
@@ -77,11 +78,12 @@ def cmd_track(args: argparse.Namespace) -> int:
         out = plan_result.to_dict()
         args.stdout.write(to_json(out) + "\n" if args.json else f"no path: {out['reason']}\n")
         return EXIT_NEGATIVE
-    result = track(sc, args.controller, sim=args.sim, np_=args.np, ld=args.ld, seed=args.seed,
+    result = track(TrackRequest(sc, args.controller, sim=args.sim, np_=args.np, ld=args.ld,
+                                seed=args.seed,
                    plan_result=plan_result, controller_options=dict(args.option or []),
                    step_budget_s=args.step_budget,
                    plant_options=plant_options, errors=errors,
-                   compensate_latency=True if args.compensate_latency else None)
+                   compensate_latency=True if args.compensate_latency else None))
     out = result.to_dict()
     if args.video and not args.quiet and not sys.stderr.isatty():  # the terminal had a bar
         sys.stderr.write(f"parksuite: rendered {args.video} ({out.get('wall_s', 0):.1f} s)\n")

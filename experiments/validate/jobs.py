@@ -15,6 +15,7 @@ from parksuite.models import get_scenario
 from parksuite.planner import PlannerError, plan
 from parksuite.sim import track
 from parksuite.sim.errors.profiles import profile_from_dict
+from parksuite.sim.request import TrackRequest
 
 SEED_CHUNK = 6  # seeds per unit of executor work
 
@@ -67,8 +68,9 @@ def job_runs(job: RealCarJob) -> list[dict]:
     pr = cached_plan(sc, job.plan_seed)
     errors = profile_from_dict({k: v for k, v in job.profile.items() if k != "name"},
                                name=job.profile["name"])
-    return [track(sc, job.controller, sim=job.sim, plan_result=pr, errors=errors, seed=s,
-                  **job.options).to_dict() for s in job.seeds]
+    return [track(TrackRequest(sc, job.controller, sim=job.sim, plan_result=pr, errors=errors,
+                               seed=s,
+                  **job.options)).to_dict() for s in job.seeds]
 
 
 def run_jobs(jobs: list[RealCarJob], chunk: int = SEED_CHUNK) -> list[list[dict]]:
@@ -113,7 +115,7 @@ def stop_cells(batch: list[StopJob]) -> list[dict]:
 
 
 def _stop_run(sc, controller: str, pr, seed: int) -> dict:
-    res = track(sc, controller, sim="mujoco", plan_result=pr, seed=seed)
+    res = track(TrackRequest(sc, controller, sim="mujoco", plan_result=pr, seed=seed))
     m, series = res.metrics, res.series
     cusp = None
     if "segment" in series:  # the error around the cusp: 1 s either side

@@ -27,6 +27,7 @@ from parksuite.planner.paper.curves import curvature, fit_curves
 from parksuite.planner.paper.objective import J1Objective
 from parksuite.planner.paper.start_range import start_check
 from parksuite.sim import track
+from parksuite.sim.request import TrackRequest
 
 W_MAX_SWEEP = [0.5, 0.75, 1.0, 1.5, 2.0]  # rad/s
 
@@ -136,12 +137,13 @@ def stage_tracking(ctx: StageContext) -> dict:
         out["tune_np"] = {**tn.to_dict(), "Nc": nc_for(int(tn.best))}
         out["tune_ld"] = tl.to_dict()
     out["table2"] = table2(sc, plan_result=pr)
-    runs_np = {f"Np = {n}": track(sc, "mpc", np_=n, plan_result=pr) for n in (25, 35, PAPER_NP, 55)}
+    runs_np = {f"Np = {n}": track(TrackRequest(sc, "mpc", np_=n, plan_result=pr))
+               for n in (25, 35, PAPER_NP, 55)}
     plots.plot_series(runs_np, "lat_err", "lateral error (mm)",
                       "Fig. 12: MPC lateral error for several Np", ctx.fig("fig12_np.png"),
                       scale=1e3)
     mpc = runs_np[f"Np = {PAPER_NP}"]
-    pp = track(sc, "pp", ld=PAPER_LD_M, plan_result=pr)
+    pp = track(TrackRequest(sc, "pp", ld=PAPER_LD_M, plan_result=pr))
     runs = {f"MPC (Np {PAPER_NP})": mpc, f"PP (ld {PAPER_LD_M} m)": pp}
     plots.plot_series({"MPC": mpc}, "v", "speed (m/s)", "Fig. 13: PID speed tracking",
                       ctx.fig("fig13_speed.png"), reference=None)
@@ -162,10 +164,10 @@ def stage_tracking(ctx: StageContext) -> dict:
     out["start_curvature"] = {"kappa": k0,
                               "delta_ref_rad": math.atan(sc.vehicle.wheelbase * k0)}
     if not ctx.quick:
-        out["mpc_tuned"] = track(sc, "mpc", np_=int(out["tune_np"]["best"]),
-                                 plan_result=pr).to_dict()
-        out["pp_tuned"] = track(sc, "pp", ld=out["tune_ld"]["best"],
-                                plan_result=pr).to_dict()
+        out["mpc_tuned"] = track(TrackRequest(sc, "mpc", np_=int(out["tune_np"]["best"]),
+                                 plan_result=pr)).to_dict()
+        out["pp_tuned"] = track(TrackRequest(sc, "pp", ld=out["tune_ld"]["best"],
+                                plan_result=pr)).to_dict()
     return out
 
 
@@ -179,7 +181,7 @@ def stage_third_tracker(ctx: StageContext) -> dict:
         for sim in ("kinematic", "mujoco"):
             row = {}
             for key, ctrl in (("mpc", "mpc"), ("pp", "pp"), ("stanley", STANLEY)):
-                d = track(sc, ctrl, sim=sim, plan_result=pr).to_dict()
+                d = track(TrackRequest(sc, ctrl, sim=sim, plan_result=pr)).to_dict()
                 row[key] = {k: d.get(k) for k in TRACKER_KEYS}
             out[f"{name}/{sim}"] = row
     return out
@@ -194,7 +196,7 @@ def stage_steer_rate(ctx: StageContext) -> dict:
         scw = dataclasses.replace(sc, vehicle=car)
         row = {"w_max_rad_s": w}
         for ctrl in ("mpc", "pp"):
-            d = track(scw, ctrl, plan_result=pr).to_dict()
+            d = track(TrackRequest(scw, ctrl, plan_result=pr)).to_dict()
             row[ctrl] = {"status": d["status"], "max_lateral_error_m":
                          d["max_lateral_error_m"], "max_steer_error_rad":
                          d["max_steer_error_rad"]}
@@ -214,7 +216,7 @@ def stage_start_errors(ctx: StageContext) -> dict:
     for label, (dx, dy) in START_ERRORS.items():
         s2 = sc.with_start((sc.start[0] + dx, sc.start[1] + dy))
         pr = plan(s2, seed=ctx.seed, approach=False)
-        d = track(s2, "mpc", plan_result=pr).to_dict()
+        d = track(TrackRequest(s2, "mpc", plan_result=pr)).to_dict()
         rows[label] = {"start": list(s2.start), "feasible": pr.feasible,
                        "reason": pr.reason, "w1": pr.w1,
                        "kappa_max": pr.curves["hybrid"].kappa_max,

@@ -14,6 +14,7 @@ from parksuite.planner import plan, scan_start_range
 from parksuite.sim import track
 from parksuite.sim.physics.mujoco_plant import load_model
 from parksuite.sim.physics.video import FPS
+from parksuite.sim.request import TrackRequest
 
 FRICTION_SWEEP = [1.0, 0.3, 0.1, 0.05, 0.02]  # tyre-road sliding friction, dimensionless
 
@@ -25,7 +26,7 @@ def stage_max_vehicle(ctx: StageContext) -> dict:
     out = {"plan": {"feasible": pr.feasible, "min_clearance_m": pr.clearance.min_clearance_m,
                     "nearest_obstacle": pr.clearance.nearest_obstacle}}
     for sim in ("kinematic", "mujoco"):
-        out[sim] = track(sc, "mpc", sim=sim, plan_result=pr).to_dict()
+        out[sim] = track(TrackRequest(sc, "mpc", sim=sim, plan_result=pr)).to_dict()
     wider = dataclasses.replace(sc, vehicle=dataclasses.replace(sc.vehicle, width=1.94))
     out["wider_by_0.1m_plan_feasible"] = plan(wider, seed=ctx.seed,
                                                approach=False).feasible
@@ -37,16 +38,16 @@ def _mujoco_runs(ctx: StageContext, sc: Scenario, video_name: str | None) -> dic
     pr = ctx.paper_plan if sc.name == "paper" else plan(sc, seed=ctx.seed)
     out = {}
     for ctrl in ("mpc", "pp"):
-        res = track(sc, ctrl, sim="mujoco", plan_result=pr)  # headless: honest RTF
+        res = track(TrackRequest(sc, ctrl, sim="mujoco", plan_result=pr))  # headless: honest RTF
         out[ctrl] = res.to_dict()
-        out[f"{ctrl}_kinematic"] = track(sc, ctrl, plan_result=pr).to_dict()
+        out[f"{ctrl}_kinematic"] = track(TrackRequest(sc, ctrl, plan_result=pr)).to_dict()
         if ctrl == "mpc":
             plots.plot_tracking(res, sc, ctx.fig(f"mujoco_{sc.name}_mpc.png"))
     if video_name and ctx.video:
         t0 = time.perf_counter()
-        res = track(sc, "mpc", sim="mujoco", plan_result=pr,
+        res = track(TrackRequest(sc, "mpc", sim="mujoco", plan_result=pr,
                     plant_options={"video": str(ctx.out / video_name), "camera": "top",
-                                   "video_fps": ctx.fps()})
+                                   "video_fps": ctx.fps()}))
         wall = time.perf_counter() - t0
 
         fps = ctx.fps() or FPS
@@ -82,8 +83,8 @@ def stage_friction(ctx: StageContext) -> dict:
                 m.geom_friction[g][0] = mu
         row = {"friction": mu}
         for ctrl in ("mpc", "pp"):
-            d = track(sc, ctrl, sim="mujoco", plan_result=pr,
-                      plant_options={"model": m}).to_dict()
+            d = track(TrackRequest(sc, ctrl, sim="mujoco", plan_result=pr,
+                      plant_options={"model": m})).to_dict()
             row[ctrl] = {k: d[k] for k in ("status", "max_lateral_error_m",
                                            "final_position_error_m", "max_slip_angle_rad")}
         rows.append(row)

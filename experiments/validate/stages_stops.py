@@ -12,6 +12,7 @@ from parksuite.experiments.validate.jobs import StopJob, lost_piece, stop_cells
 from parksuite.models import get_scenario
 from parksuite.planner import scan_start_range
 from parksuite.sim import VerdictLabel, track
+from parksuite.sim.request import TrackRequest
 
 STOP_XS = 12  # stop positions along the lane per lateral gap in the stops stage
 
@@ -60,8 +61,8 @@ def stage_behind_video(ctx: StageContext) -> dict:
     if not ctx.video:
         return {}
     name = "paper_behind_mpc.mp4"
-    res = track(get_scenario("paper-behind"), "mpc", sim="mujoco", seed=ctx.seed,
+    res = track(TrackRequest(get_scenario("paper-behind"), "mpc", sim="mujoco", seed=ctx.seed,
                 plant_options={"video": str(ctx.out / name),
-                               "video_fps": ctx.fps(long=True)})
+                               "video_fps": ctx.fps(long=True)}))
     return {"file": name, "verdict": res.verdict.label,
             "gear_changes": res.metrics["gear_changes"]}

@@ -11,6 +11,7 @@ from parksuite.control import MPCConfig
 from parksuite.control.osqp_ext import OSQP_TESTED, ext_solver
 from parksuite.models import get_scenario
 from parksuite.planner import plan
+from parksuite.sim.request import TrackRequest
 from parksuite.sim.runner import make_controller, track
 
 
@@ -36,7 +37,7 @@ def test_a_missing_private_path_is_a_clear_error():
 
 
 def test_nominal_run_uses_no_slack_no_clamp_no_fallback():
-    res = track(get_scenario("paper"), "mpc")
+    res = track(TrackRequest(get_scenario("paper"), "mpc"))
     m = res.metrics
     assert m["mpc_clamps"] == 0 and m["mpc_fallbacks"] == 0
     assert m["mpc_slack_steps"] == 0 and m["mpc_slack_max"] == 0.0
@@ -48,7 +49,7 @@ def test_steering_bound_shows_as_slack_or_clamp():
     sc = get_scenario("paper")
     pr = plan(sc)
     weak = dataclasses.replace(sc, vehicle=dataclasses.replace(sc.vehicle, max_steer=0.45))
-    res = track(weak, "mpc", plan_result=pr)
+    res = track(TrackRequest(weak, "mpc", plan_result=pr))
     m = res.metrics
     assert m["mpc_slack_steps"] > 0 and m["mpc_clamps"] > 0
     assert m["mpc_clamps"] <= m["mpc_slack_steps"]  # only a softened bound lets u past it
@@ -58,7 +59,7 @@ def test_steering_bound_shows_as_slack_or_clamp():
 
 
 def test_solver_fallbacks_are_counted():
-    res = track(get_scenario("paper"), "mpc", mpc_config=MPCConfig(max_iter=1))
+    res = track(TrackRequest(get_scenario("paper"), "mpc", mpc_config=MPCConfig(max_iter=1)))
     assert res.metrics["mpc_fallbacks"] > 0
     assert res.metrics["mpc_fallbacks"] == float((~res.series["solver_ok"].astype(bool)).sum())
 

@@ -31,6 +31,7 @@ from parksuite.experiments.executors import LocalExecutor
 from parksuite.models import get_scenario
 from parksuite.planner import plan
 from parksuite.sim import track
+from parksuite.sim.request import TrackRequest
 
 # a small noisy kinematic campaign on the Apollo kit, planned from the nominal start (the
 # start-offset profile): some runs fail (a start pushed 0.2 m
@@ -196,7 +197,7 @@ def test_zero_error_spec_is_a_plain_track(tmp_path):
     recs = read_records(tmp_path / RUNS_FILE)
     sc = get_scenario("paper")
     for r in recs:
-        plain = track(sc, "mpc", plan_result=plan(sc, seed=0), seed=r["seed"])
+        plain = track(TrackRequest(sc, "mpc", plan_result=plan(sc, seed=0), seed=r["seed"]))
         for k, v in plain.metrics.items():
             if k not in ("wall_s", "mpc_step_ms_median", "mpc_step_ms_p99"):
                 assert r["metrics"][k] == v or (math.isnan(v) and r["metrics"][k] is None), k

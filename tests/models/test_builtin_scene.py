@@ -12,6 +12,7 @@ import pytest
 from parksuite.models import ObstacleKind, builtin_names, get_scenario
 from parksuite.planner import plan
 from parksuite.sim import track
+from parksuite.sim.request import TrackRequest
 
 
 @pytest.mark.parametrize("name", builtin_names())
@@ -47,7 +48,8 @@ def test_where_the_kerb_does_not_bind_the_kerb_rule_changes_nothing(name):
     # the kerb's own clearance can only grow when less of the car can touch it
     assert (new.clearance.per_obstacle_m["kerb"]
             >= old.clearance.per_obstacle_m["kerb"] - 1e-12)
-    a, b = track(sc, "mpc", plan_result=new), track(wall, "mpc", plan_result=old)
+    a, b = track(TrackRequest(sc, "mpc", plan_result=new)), track(TrackRequest(wall, "mpc",
+                                                                               plan_result=old))
     for k in ("max_lateral_error_m", "final_position_error_m", "gear_changes"):
         assert a.metrics[k] == b.metrics[k], k
     assert a.verdict.label == b.verdict.label

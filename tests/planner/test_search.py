@@ -26,6 +26,7 @@ from parksuite.planner.geometry.overlap import overlaps
 from parksuite.planner.planners import plan_search, plan_with
 from parksuite.planner.search.reeds_shepp import shortest
 from parksuite.planner.search.search import SearchConfig, SearchStop, end_error, search
+from parksuite.sim.request import TrackRequest
 from parksuite.sim.runner import track
 
 ISO_NO_KERB = {"base": "paper", "slot": {"length": 4.30 * 1.25, "depth": 1.84, "kerb": False}}
@@ -214,7 +215,7 @@ def test_smoothing_makes_curvature_continuous_where_it_applies(iso_plan):
 @pytest.mark.mujoco
 def test_iso_slot_parks_in_mujoco(iso_plan):
     sc, smooth, _ = iso_plan
-    res = track(sc, "mpc", sim="mujoco", plan_result=smooth)
+    res = track(TrackRequest(sc, "mpc", sim="mujoco", plan_result=smooth))
     assert res.status.value == "ok", res.reason
     assert res.verdict.passed, res.verdict.failed()
     assert res.metrics["gear_changes"] <= 8
@@ -242,7 +243,7 @@ def test_search_negative_results_are_quick_and_clear():
     plan = plan_search(short)
     assert not plan.feasible and plan.reason.startswith("search:")
     with pytest.raises(Exception, match="search"):
-        track(short, "mpc", plan_result=plan)
+        track(TrackRequest(short, "mpc", plan_result=plan))
 
 
 @pytest.mark.slow
@@ -275,8 +276,8 @@ def test_short_slot_goal_comes_from_the_kerb_gap_rule():
 def test_mirror_gives_the_same_run_kinematic():
     for sc, planner in ((get_scenario("paper"), "paper"),
                         (scenario_from_dict(ISO_NO_KERB), "search")):
-        a = track(sc, "mpc", planner=planner)
-        b = track(dataclasses.replace(sc, side="left"), "mpc", planner=planner)
+        a = track(TrackRequest(sc, "mpc", planner=planner))
+        b = track(TrackRequest(dataclasses.replace(sc, side="left"), "mpc", planner=planner))
         assert b.info["start_pose"][1] == pytest.approx(-a.info["start_pose"][1])
         assert a.verdict.passed and b.verdict.passed
         for key, val in a.metrics.items():
@@ -292,8 +293,8 @@ def test_mirror_gives_the_same_run_kinematic():
 def test_mirror_gives_the_same_run_in_mujoco(iso_plan):
     sc, smooth, _ = iso_plan
     left = dataclasses.replace(sc, side="left")
-    a = track(sc, "mpc", sim="mujoco", plan_result=smooth)
-    b = track(left, "mpc", sim="mujoco", plan_result=plan_with(left, "search"))
+    a = track(TrackRequest(sc, "mpc", sim="mujoco", plan_result=smooth))
+    b = track(TrackRequest(left, "mpc", sim="mujoco", plan_result=plan_with(left, "search")))
     assert b.verdict.passed
     for key, tol in (("max_lateral_error_m", 1e-3), ("final_position_error_m", 1e-3),
                      ("min_clearance_swept_m", 1e-3), ("duration_s", 0.11)):
@@ -347,7 +348,7 @@ def test_run_changes_gear_only_at_the_plans_cusps(iso_plan):
     """Kinematic loop: the run's gear changes are the plan's; the car never backs up against
     the last segment to correct an overshoot at the goal."""
     sc, smooth, _ = iso_plan
-    res = track(sc, "mpc", plan_result=smooth)
+    res = track(TrackRequest(sc, "mpc", plan_result=smooth))
     assert res.verdict.passed
     assert res.metrics["gear_changes"] == smooth.gear_changes
     v_cmd = res.series["v_cmd"]

@@ -16,6 +16,7 @@ from parksuite.models.criteria import gear_changes
 from parksuite.planner import PlannerError, plan
 from parksuite.planner.geometry.footprint import clearance_bruteforce
 from parksuite.sim import track
+from parksuite.sim.request import TrackRequest
 
 PAPER = get_scenario("paper")
 CAR = PAPER.vehicle
@@ -102,7 +103,7 @@ def test_outline_is_collision_free_by_brute_force(plans, name):
 @pytest.mark.parametrize("ctrl", ["mpc", "pp"])
 def test_the_car_rests_at_the_cusp_and_parks(plans, sim, ctrl):
     sc, pr = get_scenario("paper-behind"), plans["paper-behind"]
-    res = track(sc, ctrl, sim=sim, plan_result=pr)
+    res = track(TrackRequest(sc, ctrl, sim=sim, plan_result=pr))
     assert res.status.value == "ok" and res.verdict.passed, res.reason
     s = res.series
     k = int(np.argmax(s["segment"] > 0))  # first step on the reverse segment

@@ -13,6 +13,7 @@ from parksuite.models import get_scenario
 from parksuite.sim import track
 from parksuite.sim.errors.actuators import draw_per_seed
 from parksuite.sim.errors.profiles import Actuation, ErrorProfile, load_profile
+from parksuite.sim.request import TrackRequest
 
 RANGES = Actuation(steer_offset_rad=0.01, steer_deadband_rad=0.002, steer_backlash_rad=0.004,
                    drive_gain_error=-0.05, brake_gain_error=0.05, per_seed=True)
@@ -31,7 +32,7 @@ def test_each_draw_lies_in_its_range_and_covers_it():
 
 def _actuation(profile: ErrorProfile, seed: int) -> dict | None:
     sc = get_scenario("apollo-kit")
-    return track(sc, "pp", errors=profile, seed=seed).info["actuation"]
+    return track(TrackRequest(sc, "pp", errors=profile, seed=seed)).info["actuation"]
 
 
 @pytest.mark.slow

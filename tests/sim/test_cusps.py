@@ -22,6 +22,7 @@ from parksuite.sim import track
 from parksuite.sim.cusps import CuspPolicy, SegmentGuard
 from parksuite.sim.kinematic import KinematicPlant
 from parksuite.sim.loop import LoopLimits, Status, run_closed_loop
+from parksuite.sim.request import TrackRequest
 
 SC = get_scenario("paper")
 CAR = SC.vehicle
@@ -169,5 +170,5 @@ def test_every_tracker_parks_the_iso_slot_with_its_kerb(controller):
     sc = cell_scenario(SC, 0.25 * CAR.length, "iso", 1.0, "right", "own")
     plan = plan_with(sc, "search")
     assert plan.feasible, plan.reason
-    run = track(sc, controller, sim="mujoco", plan_result=plan)
+    run = track(TrackRequest(sc, controller, sim="mujoco", plan_result=plan))
     assert run.verdict.passed, (run.status, run.reason, run.verdict.failed())

@@ -9,6 +9,7 @@ from parksuite.models import ScenarioError, get_scenario
 from parksuite.sim import track
 from parksuite.sim.errors.profiles import builtin_profiles, load_profile, profile_from_dict
 from parksuite.sim.errors.sources import BUILTIN_SOURCES, Assumed, Source
+from parksuite.sim.request import TrackRequest
 
 
 @pytest.mark.parametrize("name", builtin_profiles())
@@ -35,7 +36,7 @@ def test_a_users_profile_without_sources_is_reported_unsourced(tmp_path):
     assert prof.unsourced() == ["localisation.position_sigma_m"]
     assert prof.provenance()["actuation.latency_s"] == {
         "kind": "assumed", "reason": "a guess for a slow actuator"}
-    d = track(get_scenario("paper"), "pp", errors=prof).to_dict()
+    d = track(TrackRequest(get_scenario("paper"), "pp", errors=prof)).to_dict()
     assert d["errors_unsourced"] == ["localisation.position_sigma_m"]
 
 

@@ -19,6 +19,7 @@ from parksuite.models.ackermann import ackermann, steer_rate_headroom
 from parksuite.planner import PoseCheck, plan
 from parksuite.sim import track
 from parksuite.sim.errors.profiles import ErrorProfile, load_profile, profile_from_dict
+from parksuite.sim.request import TrackRequest
 from parksuite.sim.runner import KinematicLoopPlant
 
 TIMING = ("wall_s", "mpc_step_ms_median", "mpc_step_ms_p99", "real_time_factor")
@@ -32,8 +33,9 @@ def paper():
 
 def _run(paper, errors: dict, sim="kinematic", ctrl="mpc", seed=0, **kw):
     sc, pr = paper
-    return track(sc, ctrl, sim=sim, plan_result=pr, errors=profile_from_dict(errors), seed=seed,
-                 **kw)
+    return track(TrackRequest(sc, ctrl, sim=sim, plan_result=pr, errors=profile_from_dict(errors),
+                              seed=seed,
+                 **kw))
 
 
 @pytest.mark.parametrize("sim", ["kinematic", "mujoco"])
@@ -42,7 +44,8 @@ def test_ideal_and_zero_magnitudes_change_nothing(paper, sim):
     zero = _run(paper, {"localisation": {"position_sigma_m": 0.0, "latency_s": 0.0},
                         "actuation": {"steer_offset_rad": 0.0}, "start": {"x_sigma_m": 0.0}},
                 sim=sim, seed=5)  # another seed: with zero magnitudes nothing is drawn
-    ideal = track(*paper[:1], "mpc", sim=sim, plan_result=paper[1], errors=load_profile("ideal"))
+    ideal = track(TrackRequest(*paper[:1], "mpc", sim=sim, plan_result=paper[1],
+                               errors=load_profile("ideal")))
     for k in ("x", "y", "yaw", "v", "steer"):
         assert np.array_equal(base.series[k], zero.series[k])
         assert np.array_equal(base.series[k], ideal.series[k])
@@ -140,7 +143,7 @@ def test_kinematic_run_of_a_builtin_profile_lists_what_it_left_out(paper):
     prof = dataclasses.replace(load_profile("apollo-kit-real"),
                                road=profile_from_dict({"road": {"slope_deg": 2.0}}).road)
     sc, pr = paper
-    r = track(sc, "mpc", plan_result=pr, errors=prof)
+    r = track(TrackRequest(sc, "mpc", plan_result=pr, errors=prof))
     assert r.info["errors_not_applied"] == ["road.slope_deg"]
 
 
@@ -159,7 +162,7 @@ def test_noisy_runs_are_deterministic_across_processes():
         outs.append(d)
     assert outs[0] == outs[1]
     sc = get_scenario("apollo-kit")
-    here = track(sc, "mpc", errors=load_profile("apollo-kit-real"), seed=7).to_dict()
+    here = track(TrackRequest(sc, "mpc", errors=load_profile("apollo-kit-real"), seed=7)).to_dict()
     assert here["max_lateral_error_m"] == outs[0]["max_lateral_error_m"]
 
 

@@ -18,6 +18,7 @@ from parksuite.planner import plan
 from parksuite.sim import track
 from parksuite.sim.errors import sensors
 from parksuite.sim.errors.profiles import Actuation, load_profile
+from parksuite.sim.request import TrackRequest
 
 RUNS = 30
 
@@ -29,7 +30,7 @@ def _plan():
 
 def _mean_nees(profile, controller: str = "mpc") -> float:
     sc = get_scenario("apollo-kit")
-    per_run = [track(sc, controller, plan_result=_plan(), errors=profile, seed=s)
+    per_run = [track(TrackRequest(sc, controller, plan_result=_plan(), errors=profile, seed=s))
                .metrics["mean_nees"] for s in range(RUNS)]
     return float(np.mean(per_run))
 

@@ -15,6 +15,7 @@ from parksuite.sim import track
 from parksuite.sim.errors.gauss_markov import GaussMarkov
 from parksuite.sim.errors.profiles import ErrorProfile, Localisation, profile_from_dict
 from parksuite.sim.errors.sensors import Sensing
+from parksuite.sim.request import TrackRequest
 
 SIGMA_M, TAU_S, DT_S = 0.02, 2.0, 0.05
 T_S = 20_000.0  # series length: 5,000 correlation times
@@ -97,7 +98,7 @@ def test_the_error_after_the_first_metre_leaves_the_start_offset_out():
     """A car placed 0.05 m off its path's start: the whole-run maximum is the offset, the
     maximum after the first metre travelled is the tracking error (a few mm)."""
     sc = get_scenario("paper")
-    res = track(sc, "mpc", start_offset=(0.0, 0.05, 0.0))
+    res = track(TrackRequest(sc, "mpc", start_offset=(0.0, 0.05, 0.0)))
     m = res.metrics
     assert m["max_lateral_error_m"] == pytest.approx(0.05, abs=0.005)
     assert m["max_lateral_error_after_1m_m"] < 0.5 * m["max_lateral_error_m"]

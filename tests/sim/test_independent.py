@@ -14,6 +14,7 @@ from parksuite.models.ackermann import ackermann, bicycle_from_wheels
 from parksuite.planner import scan_start_range
 from parksuite.planner.paper.start_range import start_feasibility
 from parksuite.sim.loop import LoopLimits
+from parksuite.sim.request import TrackRequest
 from parksuite.sim.runner import track
 
 L, DT = 2.6, 0.05
@@ -98,7 +99,7 @@ def test_start_range_ends_are_feasible_and_just_beyond_are_not(name):
 @pytest.mark.parametrize("controller", ["mpc", "pp"])
 def test_every_ok_run_has_stopped_at_the_end(name, controller):
     sc = get_scenario(name)
-    res = track(sc, controller)
+    res = track(TrackRequest(sc, controller))
     if res.status.value == "ok":
         stop = LoopLimits.for_vehicle(sc.vehicle).stop_speed_m_s
         assert abs(res.series["v"][-1]) < stop

@@ -14,6 +14,7 @@ from parksuite.models.mjcf import model_dir, write_model
 from parksuite.planner import plan
 from parksuite.sim import Status, track
 from parksuite.sim.physics.mujoco_plant import MujocoPlant, load_model
+from parksuite.sim.request import TrackRequest
 
 NAMED = [
     (mujoco.mjtObj.mjOBJ_BODY, "nbody", 1), (mujoco.mjtObj.mjOBJ_JOINT, "njnt", 0),
@@ -199,7 +200,7 @@ def test_parks_in_mujoco(parked, name, ctrl):
 @pytest.mark.mujoco
 def test_mujoco_matches_kinematic_closely(parked):
     sc, res = parked["paper", "mpc"]
-    kin = track(sc, "mpc")
+    kin = track(TrackRequest(sc, "mpc"))
     assert abs(res.metrics["max_lateral_error_m"] - kin.metrics["max_lateral_error_m"]) < 0.01
 
 
@@ -210,7 +211,7 @@ def test_obstacle_on_the_path_is_a_collision():
     g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "car_behind")
     m.geom_pos[g][:2] = (3.0, 2.3)  # into the slot, across the path
     pr = plan(sc)
-    res = track(sc, "mpc", sim="mujoco", plan_result=pr, plant_options={"model": m})
+    res = track(TrackRequest(sc, "mpc", sim="mujoco", plan_result=pr, plant_options={"model": m}))
     assert res.status is Status.COLLISION
     assert "car_behind" in res.reason
     assert res.info["collision_geoms"][1] == "car_behind"
@@ -268,7 +269,7 @@ def test_a_contact_between_control_instants_is_latched():
 @pytest.mark.parametrize("options", [{"timestep": 0.5}])
 def test_instability_is_diverged_not_an_exception(options):
     sc = get_scenario("paper")
-    res = track(sc, "mpc", sim="mujoco", plant_options=options)
+    res = track(TrackRequest(sc, "mpc", sim="mujoco", plant_options=options))
     assert res.status is Status.DIVERGED
 
 
@@ -295,7 +296,7 @@ def test_absurd_gains_diverge():
         a = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, n)
         m.actuator_gainprm[a][0] = 1e12
         m.actuator_biasprm[a][1] = -1e12
-    res = track(sc, "mpc", sim="mujoco", plant_options={"model": m})
+    res = track(TrackRequest(sc, "mpc", sim="mujoco", plant_options={"model": m}))
     assert res.status is Status.DIVERGED
 
 
@@ -303,8 +304,8 @@ def test_absurd_gains_diverge():
 def test_same_seed_same_qpos_sequence():
     sc = get_scenario("apollo-kit")
     pr = plan(sc)
-    a = track(sc, "pp", sim="mujoco", plan_result=pr, seed=3).info["plant"].qpos_log
-    b = track(sc, "pp", sim="mujoco", plan_result=pr, seed=3).info["plant"].qpos_log
+    a = track(TrackRequest(sc, "pp", sim="mujoco", plan_result=pr, seed=3)).info["plant"].qpos_log
+    b = track(TrackRequest(sc, "pp", sim="mujoco", plan_result=pr, seed=3)).info["plant"].qpos_log
     assert len(a) == len(b) > 100
     assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
 
@@ -316,7 +317,8 @@ def test_video_decodes_with_expected_frames(tmp_path):
 
     sc = get_scenario("apollo-kit")
     out = tmp_path / "kit.mp4"
-    res = track(sc, "pp", sim="mujoco", plant_options={"video": str(out), "camera": "chase"})
+    res = track(TrackRequest(sc, "pp", sim="mujoco", plant_options={"video": str(out),
+                                                                    "camera": "chase"}))
     assert res.status is Status.OK
     assert res.info["video"] == str(out)
     frames = iio.imread(out, index=None)

@@ -9,6 +9,7 @@ import pytest
 from parksuite.models import get_scenario
 from parksuite.sim import track
 from parksuite.sim.errors.profiles import ErrorProfile, StartErrors
+from parksuite.sim.request import TrackRequest
 
 OFF_M = 0.05  # the stop's offset from the nominal start, sideways, m
 
@@ -17,7 +18,7 @@ OFF_M = 0.05  # the stop's offset from the nominal start, sideways, m
 def test_a_car_stopped_off_the_start_plans_from_its_own_pose(sim):
     sc = get_scenario("paper")
     replan = ErrorProfile(name="replan", start=StartErrors(replan=True))
-    res = track(sc, "mpc", sim=sim, errors=replan, start_offset=(0.0, OFF_M, 0.0))
+    res = track(TrackRequest(sc, "mpc", sim=sim, errors=replan, start_offset=(0.0, OFF_M, 0.0)))
     assert res.status.value == "ok"
     # the plan starts where the car stands...
     assert res.info["start_pose"][1] == pytest.approx(sc.start[1] + OFF_M, abs=1e-12)
@@ -26,7 +27,7 @@ def test_a_car_stopped_off_the_start_plans_from_its_own_pose(sim):
     assert m["max_lateral_error_after_1m_m"] < 0.2 * OFF_M
     assert m["max_lateral_error_m"] < 0.3 * OFF_M
     # the old procedure: the same stop against the nominal plan starts OFF_M off the path
-    old = track(sc, "mpc", sim=sim, start_offset=(0.0, OFF_M, 0.0))
+    old = track(TrackRequest(sc, "mpc", sim=sim, start_offset=(0.0, OFF_M, 0.0)))
     assert old.metrics["max_lateral_error_m"] == pytest.approx(OFF_M, rel=0.1)
 
 
@@ -37,7 +38,7 @@ def test_replanning_from_the_first_fix_uses_the_cars_belief():
 
     sc = get_scenario("apollo-kit")
     prof = load_profile("apollo-kit-real")
-    res = track(sc, "mpc", errors=prof, seed=3)
+    res = track(TrackRequest(sc, "mpc", errors=prof, seed=3))
     loc = prof.localisation
     sigma = (loc.position_sigma_m**2 + loc.wander_sigma_m**2) ** 0.5
     e0 = abs(float(res.series["lat_err"][0]))

@@ -23,6 +23,7 @@ from parksuite.planner.planners import plan_with
 from parksuite.sim import Status, track
 from parksuite.sim.errors.profiles import load_profile
 from parksuite.sim.loop import MAX_SIM_S
+from parksuite.sim.request import TrackRequest
 
 FAULTS = "tests/plugins/faults.py"
 PLANNERS = "tests/plugins/planners.py"
@@ -44,10 +45,10 @@ def paper():
 ])
 def test_a_plugin_that_exits_or_crashes_ends_only_its_run(paper, plugin, what):
     sc, pr = paper
-    res = track(sc, f"{FAULTS}:{plugin}", plan_result=pr)
+    res = track(TrackRequest(sc, f"{FAULTS}:{plugin}", plan_result=pr))
     assert res.status is Status.PLUGIN_ERROR
     assert plugin in res.reason and what in res.reason, res.reason
-    after = track(sc, "mpc", plan_result=pr)  # this process is unharmed
+    after = track(TrackRequest(sc, "mpc", plan_result=pr))  # this process is unharmed
     assert after.status is Status.OK
 
 
@@ -57,10 +58,12 @@ def test_a_fault_under_an_error_profile_is_a_status_not_a_traceback(paper, sim):
     the plugin's status (the sensed rows outnumbered the recorded ones and broke the loop)."""
     sc, pr = paper
     prof = load_profile("apollo-kit-real")
-    res = track(sc, f"{FAULTS}:RaiseAt10", sim=sim, plan_result=pr, errors=prof, seed=1)
+    res = track(TrackRequest(sc, f"{FAULTS}:RaiseAt10", sim=sim, plan_result=pr, errors=prof,
+                             seed=1))
     assert res.status is Status.PLUGIN_ERROR and "step 10" in res.reason
     assert res.series["t"].size == res.series["m_lat_err"].size == 10
-    mpc = track(sc, "mpc", sim=sim, plan_result=pr, errors=prof, seed=1, step_budget_s=1e-9)
+    mpc = track(TrackRequest(sc, "mpc", sim=sim, plan_result=pr, errors=prof, seed=1,
+                             step_budget_s=1e-9))
     assert mpc.status is Status.PLUGIN_ERROR and "over the step budget" in mpc.reason
 
 
@@ -69,11 +72,12 @@ def test_a_plugin_that_edits_its_reference_changes_no_other_run(paper):
     in the process, as the campaign's cache shares it) and the next MPC run are untouched."""
     sc, pr = paper
     before = [seg.path.y.copy() for seg in pr.path_segments]
-    clean = track(sc, "mpc", plan_result=pr)
-    track(sc, f"{FAULTS}:EditsItsReference", plan_result=pr)  # edits its own copy only
+    clean = track(TrackRequest(sc, "mpc", plan_result=pr))
+    track(TrackRequest(sc, f"{FAULTS}:EditsItsReference",
+                       plan_result=pr))  # edits its own copy only
     assert all(np.array_equal(b, seg.path.y) for b, seg in zip(before, pr.path_segments,
                                                                strict=True))
-    again = track(sc, "mpc", plan_result=pr)
+    again = track(TrackRequest(sc, "mpc", plan_result=pr))
     assert again.metrics["max_lateral_error_m"] == clean.metrics["max_lateral_error_m"]
     assert again.verdict.passed
 
@@ -82,7 +86,7 @@ def test_a_loop_that_never_returns_is_stopped_by_the_step_budget(paper):
     """Item 12: the plugin spins for ever on its step 5; a 0.5 s budget ends the run."""
     sc, pr = paper
     t0 = time.monotonic()
-    res = track(sc, f"{FAULTS}:LoopForever", plan_result=pr, step_budget_s=0.5)
+    res = track(TrackRequest(sc, f"{FAULTS}:LoopForever", plan_result=pr, step_budget_s=0.5))
     assert time.monotonic() - t0 < 10.0
     assert res.status is Status.PLUGIN_ERROR and "within its wall budget" in res.reason
     assert "step 5" in res.reason
@@ -148,7 +152,7 @@ def test_every_run_has_a_simulated_time_cap():
     """Item 15: an acceleration limit of 1e-300 m/s^2 makes the speed profile last for ever;
     the run ends as a timeout at the cap."""
     sc = scenario_from_dict({"base": "paper", "vehicle": {"max_accel": 1e-300}})
-    res = track(sc, "mpc")
+    res = track(TrackRequest(sc, "mpc"))
     assert res.status is Status.TIMEOUT
     assert MAX_SIM_S - 0.1 <= res.series["t"][-1] <= MAX_SIM_S + 0.1
 

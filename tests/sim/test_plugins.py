@@ -15,6 +15,7 @@ from parksuite.models import get_scenario
 from parksuite.planner import PlannerError, plan
 from parksuite.planner.plugin_loader import PluginSpecError
 from parksuite.sim import Status, track
+from parksuite.sim.request import TrackRequest
 
 STANLEY = "examples/stanley.py:Stanley"
 FAULTS = "tests/plugins/faults.py"
@@ -45,16 +46,16 @@ def test_file_module_entry_point_and_class_give_the_same_numbers(monkeypatch):
 
     sc = get_scenario("paper")
     pr = plan(sc)
-    direct = track(sc, Stanley, plan_result=pr)
+    direct = track(TrackRequest(sc, Stanley, plan_result=pr))
     assert direct.status is Status.OK
     _fake_entry_points(monkeypatch, "parksuite.controllers",
                        stanley="examples.stanley:Stanley", mypp="parksuite.control.plugin:PP")
     for spec in (STANLEY, "examples.stanley:Stanley", "stanley"):
-        _same_run(track(sc, spec, plan_result=pr), direct)
+        _same_run(track(TrackRequest(sc, spec, plan_result=pr)), direct)
     # the built-in pure pursuit goes through the same interface
-    pp = track(sc, PP, plan_result=pr)
+    pp = track(TrackRequest(sc, PP, plan_result=pr))
     for spec in ("pp", "parksuite.control.plugin:PP", "mypp"):
-        _same_run(track(sc, spec, plan_result=pr), pp)
+        _same_run(track(TrackRequest(sc, spec, plan_result=pr)), pp)
     assert resolve_controller("stanley").source.startswith("entry point")
 
 
@@ -71,7 +72,7 @@ def test_plugins_command_lists_builtins_and_entry_points(monkeypatch, capsys):
 @pytest.mark.parametrize("sim", ["kinematic", "mujoco"])
 @pytest.mark.parametrize("name", ["paper", "apollo-kit"])
 def test_stanley_parks_with_verdict_pass(name, sim):
-    res = track(get_scenario(name), STANLEY, sim=sim)
+    res = track(TrackRequest(get_scenario(name), STANLEY, sim=sim))
     assert res.status is Status.OK, res.reason
     assert res.verdict.passed, [c for c in res.verdict.criteria if not c.passed]
     # within a few centimetres of the path throughout (10 mm-scale on the paper car)
@@ -81,7 +82,7 @@ def test_stanley_parks_with_verdict_pass(name, sim):
 @pytest.mark.slow
 def test_stanley_tracks_forward_segments_too():
     """A plan with a forward segment (start behind the slot): the front-axle law in use."""
-    res = track(get_scenario("paper-behind"), STANLEY)
+    res = track(TrackRequest(get_scenario("paper-behind"), STANLEY))
     assert res.status is Status.OK and res.verdict.passed
     assert res.metrics["gear_changes"] >= 1
 
@@ -97,7 +98,7 @@ def test_stanley_tracks_forward_segments_too():
 ])
 def test_a_failing_plugin_ends_its_run_with_a_status(cls, status, needles):
     spec = f"{FAULTS}:{cls}"
-    res = track(get_scenario("paper"), spec)
+    res = track(TrackRequest(get_scenario("paper"), spec))
     assert res.status is status
     assert spec in res.reason and "\n" not in res.reason
     for n in needles:
@@ -115,8 +116,8 @@ def test_the_step_budget_is_off_by_default_and_ends_a_slow_step():
     spec = f"{FAULTS}:Sleepy"  # sleeps 50 ms on step 3
     sc = get_scenario("paper")
     pr = plan(sc)
-    assert track(sc, spec, plan_result=pr).status is Status.OK
-    res = track(sc, spec, plan_result=pr, step_budget_s=0.02)
+    assert track(TrackRequest(sc, spec, plan_result=pr)).status is Status.OK
+    res = track(TrackRequest(sc, spec, plan_result=pr, step_budget_s=0.02))
     assert res.status is Status.PLUGIN_ERROR
     assert "step 3" in res.reason and "budget" in res.reason
     assert res.series["t"].size == 3
@@ -124,7 +125,7 @@ def test_the_step_budget_is_off_by_default_and_ends_a_slow_step():
 
 @pytest.mark.mujoco
 def test_a_failing_plugin_in_mujoco_is_a_status_too():
-    res = track(get_scenario("apollo-kit"), f"{FAULTS}:RaiseAt10", sim="mujoco")
+    res = track(TrackRequest(get_scenario("apollo-kit"), f"{FAULTS}:RaiseAt10", sim="mujoco"))
     assert res.status is Status.PLUGIN_ERROR and "step 10" in res.reason
 
 
@@ -175,11 +176,11 @@ def test_a_bad_controller_spec_is_a_one_line_error(spec, needle, capsys):
 def test_options_reach_the_plugin_and_unknown_ones_are_refused(capsys):
     sc = get_scenario("paper")
     pr = plan(sc)
-    base = track(sc, STANLEY, plan_result=pr)
-    slower = track(sc, STANLEY, plan_result=pr, controller_options={"decay_wb": 1.5})
+    base = track(TrackRequest(sc, STANLEY, plan_result=pr))
+    slower = track(TrackRequest(sc, STANLEY, plan_result=pr, controller_options={"decay_wb": 1.5}))
     assert slower.metrics["max_lateral_error_m"] != base.metrics["max_lateral_error_m"]
     with pytest.raises(ValueError, match="takes no foo"):
-        track(sc, STANLEY, plan_result=pr, controller_options={"foo": 1})
+        track(TrackRequest(sc, STANLEY, plan_result=pr, controller_options={"foo": 1}))
     assert main(["track", "--controller", STANLEY, "--np", "30"]) == 2
     assert "--np" in capsys.readouterr().err
 
@@ -188,8 +189,8 @@ def test_options_reach_the_plugin_and_unknown_ones_are_refused(capsys):
 
 def test_a_planner_plugin_returning_the_papers_segments_tracks_the_same():
     sc = get_scenario("paper")
-    ref = track(sc, "mpc", planner="paper")
-    got = track(sc, "mpc", planner=f"{PLANNERS}:PaperSegments")
+    ref = track(TrackRequest(sc, "mpc", planner="paper"))
+    got = track(TrackRequest(sc, "mpc", planner=f"{PLANNERS}:PaperSegments"))
     _same_run(got, ref)
     assert got.info["planner"] == f"{PLANNERS}:PaperSegments"
 
@@ -232,5 +233,5 @@ def test_the_readmes_minimal_plugin_runs_as_written(tmp_path):
     block = next(b.split("\n", 1)[1] for b in text.split("```python")[1:]
                  if "class ShortPreview" in b).split("```")[0]
     (tmp_path / "mine.py").write_text(block)
-    res = track(get_scenario("paper"), f"{tmp_path / 'mine.py'}:ShortPreview")
+    res = track(TrackRequest(get_scenario("paper"), f"{tmp_path / 'mine.py'}:ShortPreview"))
     assert res.status is Status.OK and res.verdict.passed, res.reason

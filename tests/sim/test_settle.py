@@ -10,6 +10,7 @@ from parksuite.sim import track
 from parksuite.sim.errors.profiles import Road, VehicleErrors
 from parksuite.sim.physics.mujoco_plant import MujocoPlant, load_model
 from parksuite.sim.physics.settle import clear_cache
+from parksuite.sim.request import TrackRequest
 
 pytestmark = pytest.mark.mujoco
 SC = get_scenario("apollo-kit")
@@ -19,10 +20,11 @@ START = (*PR.start, 0.0)
 
 def test_a_run_from_the_cache_is_the_run_settled_in_place():
     clear_cache()
-    runs = [track(SC, "pp", sim="mujoco", plan_result=PR) for _ in range(2)]  # cold, cached
+    runs = [track(TrackRequest(SC, "pp", sim="mujoco",
+                               plan_result=PR)) for _ in range(2)]  # cold, cached
     # a model of one's own is never cached: this one settles in place
-    runs.append(track(SC, "pp", sim="mujoco", plan_result=PR,
-                      plant_options={"model": load_model(SC)}))
+    runs.append(track(TrackRequest(SC, "pp", sim="mujoco", plan_result=PR,
+                      plant_options={"model": load_model(SC)})))
     for k in ("t", "x", "y", "yaw", "v", "steer", "clearance", "slip_angle"):
         assert np.array_equal(runs[0].series[k], runs[1].series[k]), k
         assert np.array_equal(runs[0].series[k], runs[2].series[k]), k

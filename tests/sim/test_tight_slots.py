@@ -22,6 +22,7 @@ from parksuite.models.tpcap import case_from_numbers, read_case
 from parksuite.planner.planners import plan_with
 from parksuite.planner.search.exit_first import ExitConfig
 from parksuite.sim import track
+from parksuite.sim.request import TrackRequest
 
 DATA = Path(__file__).parent.parent / "data"
 
@@ -36,7 +37,7 @@ def _cell(name: str, label: str, gap_paper_m: float, side: str):
 def _park(sc):
     plan = plan_with(sc, "search")
     assert plan.feasible, plan.reason
-    res = track(sc, "mpc", sim="mujoco", plan_result=plan, seed=0)
+    res = track(TrackRequest(sc, "mpc", sim="mujoco", plan_result=plan, seed=0))
     return plan, res
 
 
@@ -127,5 +128,5 @@ def test_a_slot_open_only_away_from_the_start_is_left_on_that_side():
     plan = plan_with(sc, "search")
     assert plan.feasible, plan.reason
     assert plan.search.method.startswith("exit-first") and plan.search.time_s < 3.0
-    res = track(sc, "mpc", plan_result=plan, seed=0)  # kinematic
+    res = track(TrackRequest(sc, "mpc", plan_result=plan, seed=0))  # kinematic
     assert res.status.value == "ok", res.reason

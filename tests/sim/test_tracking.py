@@ -14,6 +14,7 @@ from parksuite.control import MPCConfig
 from parksuite.models import get_scenario
 from parksuite.planner import plan
 from parksuite.sim import Status, track
+from parksuite.sim.request import TrackRequest
 
 TIMING = ("wall_s", "mpc_step_ms_median", "mpc_step_ms_p99")
 
@@ -89,7 +90,7 @@ def test_metric_definitions(runs):
 
 def test_forced_solver_failure_is_a_status():
     sc = get_scenario("paper")
-    res = track(sc, "mpc", mpc_config=MPCConfig(max_iter=1))
+    res = track(TrackRequest(sc, "mpc", mpc_config=MPCConfig(max_iter=1)))
     assert res.status is Status.SOLVER_FAILED
     assert "maximum iterations" in res.reason
     assert np.all(np.isfinite(res.series["steer_cmd"]))
@@ -102,14 +103,14 @@ def test_forced_solver_failure_is_a_status():
 def test_collision_is_a_status():
     sc = get_scenario("paper")
     wide = dataclasses.replace(sc, vehicle=dataclasses.replace(sc.vehicle, width=2.2))
-    res = track(wide, "mpc")
+    res = track(TrackRequest(wide, "mpc"))
     assert res.status is Status.COLLISION
     assert "car_ahead" in res.reason or "car_behind" in res.reason or "kerb" in res.reason
 
 
 def test_same_seed_same_numbers():
     sc = get_scenario("apollo-kit")
-    a, b = (track(sc, "mpc", seed=4).to_dict() for _ in range(2))
+    a, b = (track(TrackRequest(sc, "mpc", seed=4)).to_dict() for _ in range(2))
     for key in TIMING:
         a.pop(key), b.pop(key)
     assert a == b
@@ -126,7 +127,7 @@ def test_tune_np_is_memoised_and_deterministic():
     assert 25 <= a.best <= 55
     assert a.n_simulations <= 31 < a.sa.n_evaluations
     # the reported best is the best of the horizons it simulated
-    direct = track(sc, "mpc", np_=int(a.best), plan_result=pr).metrics["J2"]
+    direct = track(TrackRequest(sc, "mpc", np_=int(a.best), plan_result=pr)).metrics["J2"]
     assert a.fitness == pytest.approx(direct)
 
 

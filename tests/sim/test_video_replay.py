@@ -37,11 +37,12 @@ def test_a_video_at_any_frame_rate_leaves_the_run_as_it_is(tmp_path):
     from parksuite.models import get_scenario
     from parksuite.planner import plan
     from parksuite.sim import track
+    from parksuite.sim.request import TrackRequest
 
     sc = get_scenario("apollo-kit")
     pr = plan(sc)
-    plain = track(sc, "pp", sim="mujoco", plan_result=pr)
-    shot = track(sc, "pp", sim="mujoco", plan_result=pr,
-                 plant_options={"video": str(tmp_path / "v.mp4"), "video_fps": 8.0})
+    plain = track(TrackRequest(sc, "pp", sim="mujoco", plan_result=pr))
+    shot = track(TrackRequest(sc, "pp", sim="mujoco", plan_result=pr,
+                 plant_options={"video": str(tmp_path / "v.mp4"), "video_fps": 8.0}))
     for k in ("x", "y", "yaw", "v", "steer"):
         assert (plain.series[k] == shot.series[k]).all(), k
