@@ -144,19 +144,12 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
     pid.reset()
     reference.reset()
     limits = limits or LoopLimits()
-    cusps = len(reference.refs) - 1 if getattr(reference, "is_segmented", False) else 0
-    timeout = timeout if timeout is not None else reference.duration + 15.0 + 5.0 * cusps
-    if not timeout <= limits.max_sim_s:  # a huge or non-finite duration
-        timeout = limits.max_sim_s
-    rows: list[list] = []  # one record per step, in the order of SERIES_KEYS
-    extras: list[tuple] = []  # plant.extra() per step, in the order of plant.extra_keys
-    measured: list[tuple] = []  # per step, in the order of MEASURED_KEYS (with sensing)
+    timeout = _timeout(reference, limits, timeout)
+    log = _Log()
     status, reason = Status.TIMEOUT, f"did not reach the goal within {timeout:.1f} s"
     fault_tb = None  # the traceback of a controller that raised (PluginFault)
     segmented = getattr(reference, "is_segmented", False)
-    path_len = reference.length if segmented else reference.path.length
-    end_s = path_len - limits.end_tolerance_m
-    segment_of_row: list[int] = []
+    end_s = (reference.length if segmented else reference.path.length) - limits.end_tolerance_m
     belief_ref = reference
     if sensing is not None:
         belief_ref = copy.copy(reference)
@@ -164,120 +157,152 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
     guard = segment_guard if segmented else None
     if guard is not None:
         guard.start_segment(belief_ref.active, 0.0)
-    try:
+    try:  # a tracker that fails (PluginFault) ends the run with why
         controller.reset()
-        running = True
-    except PluginFault as f:
-        (status, reason, fault_tb), running = (Status(f.status), f.reason, f.traceback), False
-    while running:
-        obs = plant.observe()
-        fault = plant.fault()
-        # one sum: NaN or inf in any term (or an overflow, as divergent) makes it non-finite
-        if fault is None and not math.isfinite(obs.x + obs.y + obs.yaw + obs.v + obs.steer):
-            fault = (Status.DIVERGED, f"non-finite state at t = {obs.t:.2f} s")
-        if fault is not None:
-            status, reason = fault
-            break
-        _, s, lat = reference.nearest(obs.x, obs.y)
-        _, _, yaw_r, delta_r = reference.point_at(s)
-        clr, clr_name = plant.clearance()
-        if sensing is None:
-            seen, s_seen = obs, s
-        else:
-            seen = sensing.observe(obs)
-            _, s_seen, lat_m = belief_ref.nearest(seen.x, seen.y)
-            yaw_m = belief_ref.point_at(s_seen)[2]
-            measured.append((seen.x, seen.y, seen.yaw, seen.v, seen.steer, lat_m,
-                             wrap_angle(seen.yaw - yaw_m), s_seen, *sensing.sigma,
-                             sensing.last_nees))
-        at_cusp = False
-        if segmented and not belief_ref.is_last:
-            at_cusp = s_seen >= belief_ref.segment_end - limits.end_tolerance_m
-            if at_cusp and abs(seen.v) < limits.stop_speed_m_s:
-                # stopped at the cusp: change direction, drive the next segment from here
-                for ref in {id(reference): reference, id(belief_ref): belief_ref}.values():
-                    ref.advance()
-                at_cusp = False
-                if guard is not None:
-                    guard.start_segment(belief_ref.active, obs.t)
-                try:
+        while True:
+            obs = plant.observe()
+            fault = plant.fault()
+            # one sum: NaN or inf in any term (or an overflow, as divergent) is non-finite
+            if fault is None and not math.isfinite(obs.x + obs.y + obs.yaw + obs.v + obs.steer):
+                fault = (Status.DIVERGED, f"non-finite state at t = {obs.t:.2f} s")
+            if fault is not None:
+                status, reason = fault
+                break
+            _, s, lat = reference.nearest(obs.x, obs.y)
+            _, _, yaw_r, delta_r = reference.point_at(s)
+            clr, clr_name = plant.clearance()
+            seen, s_seen = _sense(obs, s, sensing, belief_ref, log)
+            at_cusp = False
+            if segmented and not belief_ref.is_last:
+                at_cusp = s_seen >= belief_ref.segment_end - limits.end_tolerance_m
+                if at_cusp and abs(seen.v) < limits.stop_speed_m_s:
+                    # stopped at the cusp: change direction, drive the next segment from here
+                    for ref in {id(reference): reference, id(belief_ref): belief_ref}.values():
+                        ref.advance()
+                    at_cusp = False
+                    if guard is not None:
+                        guard.start_segment(belief_ref.active, obs.t)
                     controller.advance()
-                except PluginFault as f:
-                    status, reason, fault_tb = Status(f.status), f.reason, f.traceback
-                    break
-        settling = guard is not None and guard.settling(obs.t, seen.steer)
-        try:  # while the steering settles at standstill the tracker waits
+            settling = guard is not None and guard.settling(obs.t, seen.steer)
+            # while the steering settles at standstill the tracker waits
             cmd = Command(guard.target, 0.0) if settling else controller.step(seen)
-        except PluginFault as f:  # a tracker that failed ends the run with why
-            status, reason, fault_tb = Status(f.status), f.reason, f.traceback
-            break
-        if segmented:
-            segment_of_row.append(reference.k)
-        v_cmd = cmd.speed
-        remaining = belief_ref.segment_end - s_seen if segmented else 0.0
-        if guard is not None and not settling:
-            v_cmd = guard.speed(v_cmd, remaining, belief_ref.active.direction)
-        at_end = s_seen >= end_s and (not segmented or belief_ref.is_last)
-        if at_end or at_cusp:
-            # at (or past) a segment's end the car stops where it is: a command against the
-            # segment's direction (a tracker correcting an overshoot) would be a gear change
-            # and a move of its own, so it is not driven; the next segment (the other gear at
-            # a cusp, the same at a stop-and-steer point) starts once the car stands
-            direction = (belief_ref.active if segmented else belief_ref).direction
-            if v_cmd * direction < 0.0:
-                v_cmd = 0.0
-        # the last: the PID's output, set below when it runs
-        row = [obs.t, obs.x, obs.y, obs.yaw, obs.v, v_cmd, obs.steer, cmd.steer, delta_r,
-               lat, wrap_angle(obs.yaw - yaw_r), obs.steer - delta_r, s, clr, cmd.solve_ms,
-               not cmd.failed, cmd.solver_code, 0.0]
-        rows.append(row)
-        extras.append(plant.extra())
-        if clr < 0.0:
-            status, reason = Status.COLLISION, (f"car overlaps {clr_name} by {-clr:.3f} m at "
-                                                f"t = {obs.t:.2f} s")
-            break
-        if abs(lat) > limits.diverge_lateral_m:
-            status, reason = Status.DIVERGED, (f"lateral error {lat:.2f} m exceeds "
-                                               f"{limits.diverge_lateral_m:.3g} m at "
-                                               f"t = {obs.t:.2f} s")
-            break
-        stall = guard.stalled(obs.t, seen.v, remaining) if guard is not None else None
-        if stall:
-            status, reason = Status.STALLED, stall
-            break
-        if cmd.give_up:
-            status, reason = Status.SOLVER_FAILED, (
-                f"the MPC solver failed on too many consecutive steps, up to t = {obs.t:.2f} s "
-                f"(last status: {cmd.solver_status})")
-            break
-        if at_end and abs(seen.v) < limits.stop_speed_m_s:
-            status, reason = Status.OK, None
-            break
-        if obs.t >= timeout:
-            break
-        u = pid.step(v_cmd, seen.v, dt)
-        row[-1] = u
-        drive, brake = split_longitudinal(u, seen.v)
-        if (at_end or at_cusp or settling) and abs(v_cmd) < 1e-3:
-            drive, brake = 0.0, 1.0  # hold the car at the goal (or the cusp, until it stops)
-        if actuators is None:
-            plant.advance(cmd.steer, drive, brake, dt)
-        else:
-            actuators.apply(obs.t, cmd.steer, drive, brake, dt)
+            if segmented:
+                log.segment.append(reference.k)
+            v_cmd = cmd.speed
+            remaining = belief_ref.segment_end - s_seen if segmented else 0.0
+            if guard is not None and not settling:
+                v_cmd = guard.speed(v_cmd, remaining, belief_ref.active.direction)
+            at_end = s_seen >= end_s and (not segmented or belief_ref.is_last)
+            if at_end or at_cusp:
+                # at (or past) a segment's end the car stops where it is: a command against
+                # the segment's direction (a tracker correcting an overshoot) would be a gear
+                # change and a move of its own, so it is not driven; the next segment (the
+                # other gear at a cusp, the same at a stop-and-steer point) starts once the
+                # car stands
+                direction = (belief_ref.active if segmented else belief_ref).direction
+                if v_cmd * direction < 0.0:
+                    v_cmd = 0.0
+            # the last: the PID's output, set below when it runs
+            row = [obs.t, obs.x, obs.y, obs.yaw, obs.v, v_cmd, obs.steer, cmd.steer, delta_r,
+                   lat, wrap_angle(obs.yaw - yaw_r), obs.steer - delta_r, s, clr, cmd.solve_ms,
+                   not cmd.failed, cmd.solver_code, 0.0]
+            log.rows.append(row)
+            log.extras.append(plant.extra())
+            end = _ended(obs.t, clr, clr_name, lat, limits, guard, seen.v, remaining, cmd)
+            if end is None and at_end and abs(seen.v) < limits.stop_speed_m_s:
+                end = (Status.OK, None)
+            if end is not None:
+                status, reason = end
+                break
+            if obs.t >= timeout:
+                break
+            u = pid.step(v_cmd, seen.v, dt)
+            row[-1] = u
+            drive, brake = split_longitudinal(u, seen.v)
+            if (at_end or at_cusp or settling) and abs(v_cmd) < 1e-3:
+                drive, brake = 0.0, 1.0  # hold the car at the goal (or the cusp, until it stops)
+            if actuators is None:
+                plant.advance(cmd.steer, drive, brake, dt)
+            else:
+                actuators.apply(obs.t, cmd.steer, drive, brake, dt)
+    except PluginFault as f:
+        status, reason, fault_tb = Status(f.status), f.reason, f.traceback
+    return _result(log, plant, reference, goal, dt, limits, sensing is not None,
+                   (status, reason, fault_tb))
+
+
+def _timeout(reference: Reference, limits: LoopLimits, timeout: float | None) -> float:
+    """The run's time limit, s: ``timeout``, or the reference's duration with 15 s to spare
+    and 5 s a cusp; at most ``limits.max_sim_s`` (a huge or non-finite duration)."""
+    cusps = len(reference.refs) - 1 if getattr(reference, "is_segmented", False) else 0
+    timeout = timeout if timeout is not None else reference.duration + 15.0 + 5.0 * cusps
+    return timeout if timeout <= limits.max_sim_s else limits.max_sim_s
+
+
+@dataclass
+class _Log:
+    """What the loop records, one entry per step."""
+
+    rows: list = field(default_factory=list)  # in the order of SERIES_KEYS
+    extras: list = field(default_factory=list)  # plant.extra(), in plant.extra_keys' order
+    measured: list = field(default_factory=list)  # in MEASURED_KEYS' order (with sensing)
+    segment: list = field(default_factory=list)  # the segment driven (a segmented reference)
+
+
+def _sense(obs: Observation, s: float, sensing, belief_ref, log: _Log):
+    """What the car believes of ``obs`` and where on its path (m) it believes it is; the
+    belief logged with sensing, the truth passed through without."""
+    if sensing is None:
+        return obs, s
+    seen = sensing.observe(obs)
+    _, s_seen, lat_m = belief_ref.nearest(seen.x, seen.y)
+    yaw_m = belief_ref.point_at(s_seen)[2]
+    log.measured.append((seen.x, seen.y, seen.yaw, seen.v, seen.steer, lat_m,
+                         wrap_angle(seen.yaw - yaw_m), s_seen, *sensing.sigma,
+                         sensing.last_nees))
+    return seen, s_seen
+
+
+def _ended(t: float, clr: float, clr_name: str, lat: float, limits: LoopLimits, guard,
+           v_seen: float, remaining: float, cmd: Command) -> tuple[Status, str] | None:
+    """How this step ends the run (a collision, a divergence, a stall or a solver given up),
+    or None."""
+    if clr < 0.0:
+        return Status.COLLISION, f"car overlaps {clr_name} by {-clr:.3f} m at t = {t:.2f} s"
+    if abs(lat) > limits.diverge_lateral_m:
+        return Status.DIVERGED, (f"lateral error {lat:.2f} m exceeds "
+                                 f"{limits.diverge_lateral_m:.3g} m at t = {t:.2f} s")
+    stall = guard.stalled(t, v_seen, remaining) if guard is not None else None
+    if stall:
+        return Status.STALLED, stall
+    if cmd.give_up:
+        return Status.SOLVER_FAILED, (
+            f"the MPC solver failed on too many consecutive steps, up to t = {t:.2f} s "
+            f"(last status: {cmd.solver_status})")
+    return None
+
+
+def _result(log: _Log, plant: Plant, reference: Reference, goal: tuple[float, float], dt: float,
+            limits: LoopLimits, sensed: bool, end: tuple) -> RunResult:
+    """The run's series and metrics from ``log``, with how it ``end``-ed (status, reason,
+    traceback)."""
+    status, reason, fault_tb = end
+    rows = log.rows
     table = np.array(rows, dtype=float).reshape(len(rows), len(SERIES_KEYS))
     series = {k: table[:, i].copy() for i, k in enumerate(SERIES_KEYS)}
     if plant.extra_keys:
-        extra = np.array(extras, dtype=float).reshape(len(extras), len(plant.extra_keys))
+        extra = np.array(log.extras, dtype=float).reshape(len(log.extras), len(plant.extra_keys))
         series.update({k: extra[:, i].copy() for i, k in enumerate(plant.extra_keys)})
-    if sensing is not None:
+    if sensed:
         # a step that ended the run (a controller fault) was sensed but never recorded
-        mt = np.array(measured[:len(rows)], dtype=float).reshape(len(rows), len(MEASURED_KEYS))
+        mt = np.array(log.measured[:len(rows)], dtype=float).reshape(len(rows),
+                                                                     len(MEASURED_KEYS))
         series.update({k: mt[:, i].copy() for i, k in enumerate(MEASURED_KEYS)})
     metrics = compute_metrics(series, goal, dt)
     metrics.update(measured_metrics(series, goal, dt, metrics))
     metrics.update(manoeuvre_metrics(series, limits.stop_speed_m_s))
-    if segmented:
-        series["segment"] = np.array(segment_of_row, dtype=float)
+    if getattr(reference, "is_segmented", False):
+        series["segment"] = np.array(log.segment, dtype=float)
         metrics.update(segment_metrics(series, len(reference.refs)))
     swept, contact = plant.swept()  # the control instants' clearances included
     metrics["min_clearance_swept_m"] = float(swept)

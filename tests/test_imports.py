@@ -200,8 +200,6 @@ LONG_FUNCTIONS = {
     "models.mjcf_car.car_xml": "one MJCF template: the car's bodies, joints and actuators in order",
     "planner.search.search.search": "the Hybrid A* loop: open list, expansion and the analytic "
     "shot share the loop's state",
-    "sim.loop.run_closed_loop": "the 20 Hz loop: sensing, control, actuation and the end "
-    "conditions share one step's state (the speed issue reworks it)",
 }
 
 
