@@ -1,5 +1,5 @@
 """One closed loop for every plant: controller at 20 Hz under zero-order hold, PID speed loop,
-per-step records, end conditions and the metrics of the paper's section 5.1.
+per-step records and end conditions; the run's metrics are :mod:`parksuite.sim.metrics`'.
 """
 
 from __future__ import annotations
@@ -14,13 +14,16 @@ import numpy as np
 
 from parksuite.control import PID, Command, Observation, Reference, split_longitudinal
 from parksuite.models import Vehicle
-from parksuite.models.criteria import gear_changes
 from parksuite.models.paper_numbers import length_scale
+from parksuite.sim.metrics import (
+    compute_metrics,
+    manoeuvre_metrics,
+    measured_metrics,
+    segment_metrics,
+)
 from parksuite.sim.plugin_guard import PluginFault
 from parksuite.sim.verdict import Verdict
 
-E_HAT = 0.35  # Eq. (37) lateral error threshold, m
-W4, W5 = 10.0, 1.0  # Eq. (40) weights
 # the per-step series every run records (plants add their own extra_keys)
 SERIES_KEYS = ("t", "x", "y", "yaw", "v", "v_cmd", "steer", "steer_cmd", "steer_ref", "lat_err",
                "yaw_err", "steer_err", "s", "clearance", "solve_ms", "solver_ok", "solver_code",
@@ -28,14 +31,6 @@ SERIES_KEYS = ("t", "x", "y", "yaw", "v", "v_cmd", "steer", "steer_cmd", "steer_
 # what the car's own localisation saw, recorded when the controller does not see the truth
 MEASURED_KEYS = ("m_x", "m_y", "m_yaw", "m_v", "m_steer", "m_lat_err", "m_yaw_err", "m_s",
                  "m_sigma_x", "m_sigma_y", "m_sigma_yaw", "m_nees")
-# metrics that depend on the state: each also as measured by the car (prefix "measured_")
-STATE_METRICS = ("max_lateral_error_m", "max_lateral_error_after_1m_m",
-                 "mean_lateral_error_m", "final_lateral_error_m",
-                 "total_lateral_error_m", "max_yaw_error_rad", "mean_yaw_error_rad",
-                 "final_yaw_rad", "final_position_error_m", "J2", "J3")
-
-
-SETTLED_AFTER_M = 1.0  # travel after which a lateral error counts as tracking, m
 MAX_SIM_S = 600.0  # simulated time cap of every run, s (the longest built-in manoeuvre: ~60 s)
 
 
@@ -132,25 +127,22 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
     """Drive ``plant`` with ``controller`` until the goal, a fault or ``timeout`` (s).
 
     ``reference`` measures the tracking errors (it is not the controller's own instance).
-    ``sensing`` (a :class:`parksuite.sim.errors.sensors.Sensing`) turns the true state into what the
-    car believes; the controller, the PID and the car's own end decision (at the end and stopped)
-    use that belief, the metrics and the simulator's fault checks the true state. ``actuators``
-    (a :class:`parksuite.sim.errors.actuators.Actuators`) carries the commands to the plant. Without
-    either the controller sees the truth and drives the plant directly. ``segment_guard`` (a
-    :class:`parksuite.sim.cusps.SegmentGuard`) sets the steering at standstill before each segment
-    of a manoeuvre, floors its speed and ends a stalled run.
-    """
-    pid = pid or PID()
+    ``sensing`` (:class:`parksuite.sim.errors.sensors.Sensing`) turns the true state into what
+    the car believes; the controller, the PID and the car's own end decision (at the end and
+    stopped) use that belief, the metrics and the fault checks the true state. ``actuators``
+    (:class:`parksuite.sim.errors.actuators.Actuators`) carries the commands to the plant;
+    without either the controller sees the truth and drives the plant directly.
+    ``segment_guard`` (:class:`parksuite.sim.cusps.SegmentGuard`) sets the steering at
+    standstill before each segment, floors its speed and ends a stalled run."""
+    pid, limits, log = pid or PID(), limits or LoopLimits(), _Log()
     pid.reset()
     reference.reset()
-    limits = limits or LoopLimits()
     timeout = _timeout(reference, limits, timeout)
-    log = _Log()
     status, reason = Status.TIMEOUT, f"did not reach the goal within {timeout:.1f} s"
     fault_tb = None  # the traceback of a controller that raised (PluginFault)
     segmented = getattr(reference, "is_segmented", False)
     end_s = (reference.length if segmented else reference.path.length) - limits.end_tolerance_m
-    belief_ref = reference
+    belief_ref = reference  # as the car believes it drives it: a copy of its own with sensing
     if sensing is not None:
         belief_ref = copy.copy(reference)
         belief_ref.reset()
@@ -161,10 +153,7 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
         controller.reset()
         while True:
             obs = plant.observe()
-            fault = plant.fault()
-            # one sum: NaN or inf in any term (or an overflow, as divergent) is non-finite
-            if fault is None and not math.isfinite(obs.x + obs.y + obs.yaw + obs.v + obs.steer):
-                fault = (Status.DIVERGED, f"non-finite state at t = {obs.t:.2f} s")
+            fault = _fault(plant, obs)
             if fault is not None:
                 status, reason = fault
                 break
@@ -172,36 +161,17 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
             _, _, yaw_r, delta_r = reference.point_at(s)
             clr, clr_name = plant.clearance()
             seen, s_seen = _sense(obs, s, sensing, belief_ref, log)
-            at_cusp = False
-            if segmented and not belief_ref.is_last:
-                at_cusp = s_seen >= belief_ref.segment_end - limits.end_tolerance_m
-                if at_cusp and abs(seen.v) < limits.stop_speed_m_s:
-                    # stopped at the cusp: change direction, drive the next segment from here
-                    for ref in {id(reference): reference, id(belief_ref): belief_ref}.values():
-                        ref.advance()
-                    at_cusp = False
-                    if guard is not None:
-                        guard.start_segment(belief_ref.active, obs.t)
-                    controller.advance()
+            at_cusp = segmented and _at_cusp(reference, belief_ref, controller, guard, limits,
+                                             obs.t, s_seen, seen.v)
             settling = guard is not None and guard.settling(obs.t, seen.steer)
             # while the steering settles at standstill the tracker waits
             cmd = Command(guard.target, 0.0) if settling else controller.step(seen)
             if segmented:
                 log.segment.append(reference.k)
-            v_cmd = cmd.speed
             remaining = belief_ref.segment_end - s_seen if segmented else 0.0
-            if guard is not None and not settling:
-                v_cmd = guard.speed(v_cmd, remaining, belief_ref.active.direction)
             at_end = s_seen >= end_s and (not segmented or belief_ref.is_last)
-            if at_end or at_cusp:
-                # at (or past) a segment's end the car stops where it is: a command against
-                # the segment's direction (a tracker correcting an overshoot) would be a gear
-                # change and a move of its own, so it is not driven; the next segment (the
-                # other gear at a cusp, the same at a stop-and-steer point) starts once the
-                # car stands
-                direction = (belief_ref.active if segmented else belief_ref).direction
-                if v_cmd * direction < 0.0:
-                    v_cmd = 0.0
+            v_cmd = _speed_command(cmd.speed, belief_ref, guard if not settling else None,
+                                   remaining, at_end or at_cusp)
             # the last: the PID's output, set below when it runs
             row = [obs.t, obs.x, obs.y, obs.yaw, obs.v, v_cmd, obs.steer, cmd.steer, delta_r,
                    lat, wrap_angle(obs.yaw - yaw_r), obs.steer - delta_r, s, clr, cmd.solve_ms,
@@ -229,6 +199,49 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
         status, reason, fault_tb = Status(f.status), f.reason, f.traceback
     return _result(log, plant, reference, goal, dt, limits, sensing is not None,
                    (status, reason, fault_tb))
+
+
+def _fault(plant: Plant, obs: Observation) -> tuple[Status, str] | None:
+    """The plant's own fault, or a non-finite state (one sum: NaN or inf in any term, or an
+    overflow, is non-finite: divergent)."""
+    fault = plant.fault()
+    if fault is None and not math.isfinite(obs.x + obs.y + obs.yaw + obs.v + obs.steer):
+        fault = (Status.DIVERGED, f"non-finite state at t = {obs.t:.2f} s")
+    return fault
+
+
+def _at_cusp(reference, belief_ref, controller: Controller, guard, limits: LoopLimits,
+             t: float, s_seen: float, v_seen: float) -> bool:
+    """Whether the car is at the end of a segment that is not the last, still moving; once it
+    stands there, every reference and the controller move on to the next segment (the
+    direction changes, the next segment is driven from here) and it is no longer."""
+    if belief_ref.is_last or s_seen < belief_ref.segment_end - limits.end_tolerance_m:
+        return False
+    if abs(v_seen) >= limits.stop_speed_m_s:
+        return True
+    for ref in {id(reference): reference, id(belief_ref): belief_ref}.values():
+        ref.advance()
+    if guard is not None:
+        guard.start_segment(belief_ref.active, t)
+    controller.advance()
+    return False
+
+
+def _speed_command(v_cmd: float, belief_ref, guard, remaining: float, at_stop: bool) -> float:
+    """The tracker's speed command as driven: the cusp guard's floor and stall rules
+    (``guard`` None while the steering settles or without segments), and at (or past) a
+    segment's end (``at_stop``) the car stops where it is: a command against the segment's
+    direction (a tracker correcting an overshoot) would be a gear change and a move of its
+    own, so it is not driven; the next segment (the other gear at a cusp, the same at a
+    stop-and-steer point) starts once the car stands."""
+    segmented = getattr(belief_ref, "is_segmented", False)
+    if guard is not None:
+        v_cmd = guard.speed(v_cmd, remaining, belief_ref.active.direction)
+    if at_stop:
+        direction = (belief_ref.active if segmented else belief_ref).direction
+        if v_cmd * direction < 0.0:
+            v_cmd = 0.0
+    return v_cmd
 
 
 def _timeout(reference: Reference, limits: LoopLimits, timeout: float | None) -> float:
@@ -310,87 +323,3 @@ def _result(log: _Log, plant: Plant, reference: Reference, goal: tuple[float, fl
     if fault_tb:
         info["traceback"] = fault_tb
     return RunResult(status, reason, metrics, series, info)
-
-
-def manoeuvre_metrics(series: dict[str, np.ndarray], stop_speed: float) -> dict[str, float]:
-    """Gear changes (GB/T 41630-2022's count, from the commanded speed's sign wherever it
-    exceeds ``stop_speed`` m/s: the gear the car is in) and the steering travel done at
-    standstill (both ends of a control period below ``stop_speed``), rad: dry steering, which
-    the curvature-continuous paths avoid."""
-    v, steer = series["v"], series["steer"]
-    dirs = [1 if x > 0 else -1 for x in series["v_cmd"].tolist() if abs(x) > stop_speed]
-    still = (np.abs(v[1:]) < stop_speed) & (np.abs(v[:-1]) < stop_speed)
-    return {"gear_changes": float(gear_changes(dirs)),
-            "standstill_steer_rad": float(np.abs(np.diff(steer))[still].sum())
-            if v.size > 1 else 0.0}
-
-
-def segment_metrics(series: dict[str, np.ndarray], n: int) -> dict[str, float]:
-    """Per segment k: time driving it (s) and its max lateral error (m)."""
-    out: dict[str, float] = {}
-    seg, t, lat = series["segment"], series["t"], np.abs(series["lat_err"])
-    for k in range(n):
-        mask = seg == k
-        if not mask.any():
-            continue
-        out[f"segment{k}_duration_s"] = float(t[mask][-1] - t[mask][0])
-        out[f"segment{k}_max_lateral_error_m"] = float(lat[mask].max())
-    return out
-
-
-def measured_metrics(series: dict[str, np.ndarray], goal: tuple[float, float], dt: float,
-                     true_metrics: dict[str, float]) -> dict[str, float]:
-    """The state-dependent metrics as the car's own localisation measures them (``measured_``
-    prefix); equal to the true ones when the controller sees the truth."""
-    if "m_x" not in series:
-        return {f"measured_{k}": true_metrics[k] for k in STATE_METRICS if k in true_metrics}
-    seen = dict(series)
-    for k in ("x", "y", "yaw", "lat_err", "yaw_err"):
-        seen[k] = series[f"m_{k}"]
-    m = compute_metrics(seen, goal, dt)
-    out = {f"measured_{k}": m[k] for k in STATE_METRICS if k in m}
-    # the estimator's consistency: mean NEES of (x, y, yaw), 3 for a consistent filter
-    if "m_nees" in series:
-        nees = series["m_nees"]
-        out["mean_nees"] = float(nees.mean()) if nees.size else float("nan")
-    return out
-
-
-def compute_metrics(series: dict[str, np.ndarray], goal: tuple[float, float],
-                    dt: float) -> dict[str, float]:
-    """Section 5.1 metrics, J2 (Eq. 37) and J3 (Eq. 40) from the per-step series."""
-    nan = float("nan")
-    lat = np.abs(series["lat_err"])
-    if lat.size == 0:
-        return {"duration_s": 0.0}
-    steer_err = series["steer_err"]
-    yaw_err = np.abs(series["yaw_err"])
-    solve = series["solve_ms"][series["solve_ms"] > 0]
-    # the error once the car has travelled SETTLED_AFTER_M: an offset at the start (a car
-    # placed off its path) is not tracking, and the paper's real test planned from the pose
-    # where the car stood
-    travelled = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(series["x"]),
-                                                          np.diff(series["y"])))])
-    settled = lat[travelled >= SETTLED_AFTER_M]
-    return {
-        "max_lateral_error_m": float(lat.max()),
-        "max_lateral_error_after_1m_m": float(settled.max()) if settled.size else nan,
-        "mean_lateral_error_m": float(lat.mean()),
-        "final_lateral_error_m": float(series["lat_err"][-1]),
-        "total_lateral_error_m": float(lat.sum()),
-        "max_steer_rad": float(np.abs(series["steer"]).max()),
-        "max_steer_error_rad": float(np.abs(steer_err).max()),
-        "mean_steer_error_rad": float(np.abs(steer_err).mean()),
-        "final_steer_error_rad": float(steer_err[-1]),
-        "max_yaw_error_rad": float(yaw_err.max()),
-        "mean_yaw_error_rad": float(yaw_err.mean()),
-        "final_yaw_rad": float(series["yaw"][-1]),
-        "final_position_error_m": float(math.hypot(series["x"][-1] - goal[0],
-                                                   series["y"][-1] - goal[1])),
-        "min_clearance_m": float(series["clearance"].min()),
-        "J2": float(lat.sum() * dt / E_HAT),
-        "J3": float(W4 * lat.sum() + W5 * np.var(series["steer"])),
-        "duration_s": float(series["t"][-1]),
-        "mpc_step_ms_median": float(np.median(solve)) if solve.size else nan,
-        "mpc_step_ms_p99": float(np.percentile(solve, 99)) if solve.size else nan,
-    }

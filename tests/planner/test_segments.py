@@ -123,7 +123,7 @@ def test_the_car_rests_at_the_cusp_and_parks(plans, sim, ctrl):
 def test_dry_steering_is_measured():
     """The metric sums the steering travel while the car is still: a run that stands and
     steers scores the steering done, one that steers only while rolling scores zero."""
-    from parksuite.sim.loop import manoeuvre_metrics
+    from parksuite.sim.metrics import manoeuvre_metrics
 
     still = {"v": np.zeros(5), "v_cmd": np.zeros(5), "steer": np.array([0, .1, .2, .2, .1])}
     assert manoeuvre_metrics(still, 0.02)["standstill_steer_rad"] == pytest.approx(0.3)

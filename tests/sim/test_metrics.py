@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from parksuite.models import get_scenario
-from parksuite.sim.loop import (
-    LoopLimits,
+from parksuite.sim.loop import LoopLimits
+from parksuite.sim.metrics import (
     compute_metrics,
     manoeuvre_metrics,
     measured_metrics,
