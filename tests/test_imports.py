@@ -198,8 +198,6 @@ def test_long_modules_listed_are_long():
 # functions over 80 lines, and why each reads better whole
 LONG_FUNCTIONS = {
     "models.mjcf_car.car_xml": "one MJCF template: the car's bodies, joints and actuators in order",
-    "planner.search.search.search": "the Hybrid A* loop: open list, expansion and the analytic "
-    "shot share the loop's state",
 }
 
 

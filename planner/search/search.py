@@ -33,17 +33,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from parksuite.models import Box, Scenario
+from parksuite.models import Scenario
 from parksuite.models.paper_numbers import length_scale
-from parksuite.planner.arcs import Arc, Pose, arc_end, arc_poses, chain_end, cusp_runs, reverse_arcs
-from parksuite.planner.geometry.overlap import overlaps, prepare
-from parksuite.planner.search.grid_heuristic import GridHeuristic
-from parksuite.planner.search.reeds_shepp import shortest, words
+from parksuite.planner.arcs import Arc, Pose, chain_end, reverse_arcs
+from parksuite.planner.search.space import Node, SearchSpace, chain
 
-GRID_RESOLUTION_M = 0.2  # cell of the holonomic heuristic's grid (paper car, scaled), m
-FIELD_RESOLUTION_M = 0.10  # cell of the distance field that clears poses (paper car, scaled), m
 FINE_BELOW_M = 2.0  # paper-car slot free length below which the fine grid is used, m
-MAX_YAW_RAD = math.radians(80.0)  # |yaw| bound: parallel parking never faces across the lane
 
 
 class SearchStop(enum.Enum):
@@ -166,50 +161,13 @@ class SearchResult:
         return self.stop is SearchStop.FOUND
 
 
-@dataclass
-class _Node:
-    pose: Pose
-    direction: int  # of the piece that reached it (0 at the root)
-    kappa: float
-    g: float
-    parent: _Node | None
-    arc: Arc | None
-
-
-def _bounds(scenario: Scenario, start: Pose, goal: Pose) -> tuple[float, float, float, float]:
-    """Where the rear axle may go: the slot, its neighbours and a strip of lane, m; for a
-    scene (its frame turned to the goal's heading) two car lengths around start and goal."""
-    v, s = scenario.vehicle, scenario.slot
-    if scenario.layout == "scene":
-        xs, ys = (start[0], goal[0]), (start[1], goal[1])
-        return (min(xs) - 2 * v.length, max(xs) + 2 * v.length, min(ys) - 2 * v.length,
-                max(ys) + 2 * v.length)
-    lo_x = min(start[0], goal[0], 0.0) - v.length
-    hi_x = max(start[0], goal[0], s.length) + v.length
-    hi_y = max(start[1], goal[1], s.depth) + v.length
-    return lo_x, hi_x, 0.0, hi_y
-
-
 def search(scenario: Scenario, start: Pose, goal: Pose,
            config: SearchConfig | None = None) -> SearchResult:
     """A collision-free manoeuvre from ``start`` to ``goal`` (rear-axle poses, canonical frame:
     the kerb at y = 0, the lane at y > depth) for the scenario's car and obstacles."""
     cfg = config or SearchConfig().for_scenario(scenario)
     t0 = time.perf_counter()
-    v = scenario.vehicle
-    boxes: tuple[Box, ...] = scenario.obstacles()
-    lo_x, hi_x, lo_y, hi_y = _bounds(scenario, start, goal)
-    pad = v.length + cfg.margin_m  # a disc of the car's cover is at most this far from the axle
-    box_arr = prepare(v, boxes, ((lo_x - pad, hi_x + pad, lo_y - pad, hi_y + pad),
-                                 FIELD_RESOLUTION_M * length_scale(v.length), cfg.margin_m))
-    # parallel parking in a slot never faces across the lane; a scene's start may face anywhere
-    max_yaw = MAX_YAW_RAD if scenario.layout == "slot" else math.inf
-
-    def free(x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> bool:
-        if (x.min() < lo_x or x.max() > hi_x or y.min() < lo_y or y.max() > hi_y
-                or np.abs(yaw).max() > max_yaw):
-            return False
-        return not overlaps(v, box_arr, x, y, yaw, cfg.margin_m).any()
+    space = SearchSpace(scenario, start, goal, cfg)
 
     def done(stop: SearchStop, n: int, why: str | None, arcs: tuple[Arc, ...] = (),
              cost: float = math.inf) -> SearchResult:
@@ -217,79 +175,16 @@ def search(scenario: Scenario, start: Pose, goal: Pose,
 
     for label, pose, stop in (("goal", goal, SearchStop.GOAL_BLOCKED),
                               ("start", start, SearchStop.START_BLOCKED)):
-        if not free(*(np.array([c]) for c in pose)):
+        if not space.free(*(np.array([c]) for c in pose)):
             return done(stop, 0, f"the car at the {label} ({pose[0]:.3f}, {pose[1]:.3f}) m, "
                         f"{pose[2]:+.3f} rad is within {cfg.margin_m:.3f} m of an obstacle or "
                         f"outside the search area")
-    kmax = cfg.steer_fraction * v.kappa_limit
-    radius = 1.0 / kmax
-    levels = np.linspace(-kmax, kmax, cfg.steer_levels)
-    sample_step = 0.5 * cfg.xy_resolution_m
-    n_sub = max(2, int(math.ceil(cfg.step_m / sample_step)) + 1)
-    s_sub = np.linspace(0.0, cfg.step_m, n_sub)[1:]
-    children = [(d, float(k)) for d in (1, -1) for k in levels]  # (direction, curvature)
-    sigma = np.array([d for d, _ in children], dtype=float)[:, None] * s_sub[None, :]
-    kap_col = np.array([k for _, k in children])[:, None]
-    # the exit problem: from the goal out to the start
-    root, target = goal, start
-
-    def key(p: Pose, d: int) -> tuple[int, int, int, int]:
-        return (int(math.floor(p[0] / cfg.xy_resolution_m)),
-                int(math.floor(p[1] / cfg.xy_resolution_m)),
-                int(math.floor(p[2] / cfg.yaw_resolution_rad)), d)
-
-    grid = GridHeuristic(boxes, (lo_x, hi_x, lo_y, hi_y), target[:2], 0.5 * v.width,
-                         GRID_RESOLUTION_M * length_scale(v.length))
-
-    def heuristic(p: Pose) -> float:
-        dyaw = abs((p[2] - target[2] + math.pi) % (2 * math.pi) - math.pi)
-        h = max(math.hypot(p[0] - target[0], p[1] - target[1]), radius * dyaw)
-        around = grid(p[0], p[1])  # around the obstacles, where the grid has a value
-        return cfg.heuristic_weight * (max(h, around) if around < math.inf else h)
-
-    def in_sight(p: Pose) -> bool:
-        if cfg.shot_detour == math.inf:
-            return True
-        straight = math.hypot(p[0] - target[0], p[1] - target[1])
-        return grid(p[0], p[1]) <= cfg.shot_detour * straight + grid.res
-
-    def shot(node: _Node) -> list[Arc] | None:
-        for arcs in (words(node.pose, target, radius)[:cfg.shot_words] if cfg.shot_words > 1
-                     else [shortest(node.pose, target, radius)]):
-            if arcs is not None and shot_ok(node, arcs):
-                return arcs
-        return None
-
-    def shot_ok(node: _Node, arcs: list[Arc]) -> bool:
-        # every one-direction run that ends at a cusp (the node's own, if the shot turns back,
-        # and the shot's inner ones) must be at least min_segment_m long
-        runs = cusp_runs(arcs, node.direction, _run_length(node) if node.direction else 0.0)
-        if any(r < cfg.min_segment_m for r in runs):
-            return False
-        p = node.pose
-        for a in arcs:
-            m = max(2, int(math.ceil(a.length / sample_step)) + 1)
-            xs, ys, ths = arc_poses(p, a, np.linspace(0.0, a.length, m))
-            if not free(xs, ys, ths):
-                return False
-            p = arc_end(p, a)
-        return True
-
-    start_node = _Node(root, 0, 0.0, 0.0, None, None)
-    best_g: dict[tuple[int, int, int, int], float] = {key(root, 0): 0.0}
+    root = space.root
+    best_g: dict[tuple[int, int, int, int], float] = {space.key(root, 0): 0.0}
     tie = 0
-    open_heap: list[tuple[float, int, _Node]] = [(heuristic(root), tie, start_node)]
+    open_heap: list[tuple[float, int, Node]] = [
+        (space.heuristic(root), tie, Node(root, 0, 0.0, 0.0, None, None))]
     closed: set[tuple[int, int, int, int]] = set()
-    def shot_cost(node: _Node, arcs: list[Arc]) -> float:
-        g, d, k = node.g, node.direction, node.kappa
-        for a in arcs:
-            g += a.length * (1.0 + cfg.steer_cost * abs(a.kappa) / kmax)
-            if d and a.direction != d:
-                g += cfg.gear_cost_m
-            g += cfg.steer_change_cost_m * abs(a.kappa - k) / (2 * kmax)
-            d, k = a.direction, a.kappa
-        return g
-
     best: tuple[float, list[Arc]] | None = None
     stop_at = cfg.max_expansions
     expansions = 0
@@ -304,70 +199,36 @@ def search(scenario: Scenario, start: Pose, goal: Pose,
             return done(SearchStop.TIME_LIMIT, expansions,
                         f"no path within {cfg.max_time_s:g} s of search")
         _, _, node = heapq.heappop(open_heap)
-        k = key(node.pose, node.direction)
+        k = space.key(node.pose, node.direction)
         if k in closed:
             continue
         closed.add(k)
-        if expansions % cfg.shot_every == 0 and in_sight(node.pose):
-            arcs = shot(node)
+        if expansions % cfg.shot_every == 0 and space.in_sight(node.pose):
+            arcs = space.shot(node)
             if arcs is not None:
-                cost = shot_cost(node, arcs)
+                cost = space.shot_cost(node, arcs)
                 if best is None:
                     stop_at = min(cfg.max_expansions, expansions + cfg.refine_expansions)
                 if best is None or cost < best[0]:
-                    best = (cost, _chain(node) + arcs)
+                    best = (cost, chain(node) + arcs)
         expansions += 1
-        # every child of the node at once: poses (children, substeps), one overlap test
-        x0, y0, th0 = node.pose
-        dth = sigma * kap_col
-        chord = sigma * np.sinc(dth / (2.0 * np.pi))
-        mid = th0 + 0.5 * dth
-        cxs, cys, cths = x0 + chord * np.cos(mid), y0 + chord * np.sin(mid), th0 + dth
-        ok = ((cxs.min(axis=1) >= lo_x) & (cxs.max(axis=1) <= hi_x) & (cys.min(axis=1) >= lo_y)
-              & (cys.max(axis=1) <= hi_y) & (np.abs(cths).max(axis=1) <= max_yaw))
-        if ok.any():
-            hit = overlaps(v, box_arr, cxs[ok].ravel(), cys[ok].ravel(), cths[ok].ravel(),
-                           cfg.margin_m).reshape(-1, n_sub - 1).any(axis=1)
-            ok[np.flatnonzero(ok)[hit]] = False
-        for j in np.flatnonzero(ok).tolist():
-            d, kappa = children[j]
-            arc = Arc(d, kappa, cfg.step_m)
-            pose = (float(cxs[j, -1]), float(cys[j, -1]), float(cths[j, -1]))
-            ck = key(pose, d)
+        for j, pose in space.free_children(node):
+            d, kappa = space.children[j]
+            ck = space.key(pose, d)
             if ck in closed:
                 continue
-            g = node.g + cfg.step_m * (1.0 + cfg.steer_cost * abs(kappa) / kmax)
-            if node.direction and d != node.direction:
-                g += cfg.gear_cost_m
-            if node.arc is not None:
-                g += cfg.steer_change_cost_m * abs(kappa - node.kappa) / (2 * kmax)
+            g = space.step_cost(node, d, kappa)
             if g >= best_g.get(ck, math.inf):
                 continue
             best_g[ck] = g
             tie += 1
-            heapq.heappush(open_heap, (g + heuristic(pose), tie,
-                                       _Node(pose, d, float(kappa), g, node, arc)))
+            heapq.heappush(open_heap, (g + space.heuristic(pose), tie,
+                                       Node(pose, d, float(kappa), g, node,
+                                             Arc(d, kappa, cfg.step_m))))
     if best is not None:
         return done(SearchStop.FOUND, expansions, None, tuple(reverse_arcs(best[1])), best[0])
     return done(SearchStop.EXHAUSTED, expansions,
                 f"every reachable cell was expanded ({expansions}) without a path")
-
-
-def _chain(node: _Node) -> list[Arc]:
-    arcs = []
-    while node.arc is not None:
-        arcs.append(node.arc)
-        node = node.parent  # type: ignore[assignment]
-    return arcs[::-1]
-
-
-def _run_length(node: _Node) -> float:
-    """Length of the one-direction run of pieces that ends at ``node``, m."""
-    total, d = 0.0, node.direction
-    while node.arc is not None and node.direction == d:
-        total += node.arc.length
-        node = node.parent  # type: ignore[assignment]
-    return total
 
 
 def end_error(start: Pose, arcs: tuple[Arc, ...], goal: Pose) -> tuple[float, float]:
