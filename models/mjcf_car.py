@@ -100,16 +100,93 @@ def key_qpos(pose: tuple[float, float, float], z: float) -> str:
 N_HINGES = 6  # two steering joints, four wheel spins: qpos of the car beyond its free joint
 
 
-def car_xml(vehicle: Vehicle, mesh_file: str = "assets/body.obj",
-            cabin_file: str = "assets/cabin.obj",
-            pose: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> str:
-    """The car as an MJCF fragment (``<mujoco model="car">`` with its own defaults), its rear
-    axle at ``pose`` (x m, y m, yaw rad): where it spawns when the scene is opened."""
+@dataclass(frozen=True)
+class CarDynamics:
+    """The car's masses, inertias and actuator gains as the MJCF writes them (SI units)."""
+
+    chassis_mass: float  # kg
+    chassis_inertia: tuple[float, float, float]  # kg m^2, about x, y, z
+    wheel_mass: float  # kg
+    wheel_axle_inertia: float  # about its axle, kg m^2
+    wheel_other_inertia: float  # about the other two axes, kg m^2
+    knuckle_inertia: float  # kg m^2, each axis
+    armature: float  # the steering joint's armature, kg m^2
+    steer_kp: float  # the steering servo's position gain, N m / rad
+    steer_kv: float  # its velocity gain, N m s / rad
+    steer_rate: float  # the servo's rate limit (its ctrlrange), rad/s
+    steer_range: float  # the steering joint's range, rad
+    drive_gear: float  # N m total at ctrl = 1
+    brake_gain: float  # N m s / rad per wheel
+    com: tuple[float, float]  # centre of mass x, z in the chassis frame, m
+
+
+def car_dynamics(vehicle: Vehicle) -> CarDynamics:
+    """:class:`CarDynamics` of ``vehicle``: the steering servo critically damped at
+    ``STEER_BANDWIDTH`` (a ramp lags by kv / kp = 2 / bandwidth seconds), its rate limit the
+    car's with ``STEER_RATE_MARGIN`` and the Ackermann headroom."""
     v, g = vehicle, CarGeometry(vehicle)
     r, w, wb = v.wheel_radius, v.wheel_width, v.wheelbase
-    half_t = v.track_width / 2
-    length = v.length
-    sections = "\n".join(
+    mw = g.wheel_mass
+    iw_other = mw * (3 * r * r + w * w) / 12
+    knuckle_i = g.knuckle_mass * (0.1 * g.scale) ** 2  # kg m^2, a 0.1 m radius of gyration
+    armature = 0.5 * knuckle_i
+    steer_inertia = knuckle_i + armature + iw_other  # about the kingpin, kg m^2
+    return CarDynamics(
+        chassis_mass=g.chassis_mass,
+        chassis_inertia=_box_inertia(g.chassis_mass, v.length, v.width, BODY_HEIGHT * g.scale),
+        wheel_mass=mw, wheel_axle_inertia=0.5 * mw * r * r, wheel_other_inertia=iw_other,
+        knuckle_inertia=knuckle_i, armature=armature,
+        steer_kp=steer_inertia * STEER_BANDWIDTH**2,
+        steer_kv=2.0 * steer_inertia * STEER_BANDWIDTH,
+        steer_rate=(1.0 + STEER_RATE_MARGIN) * steer_rate_headroom(v) * v.max_steer_rate,
+        steer_range=ackermann(v.max_steer, wb, v.track_width)[0] + 0.05,
+        drive_gear=v.mass * DRIVE_ACCEL * r,
+        brake_gain=v.mass * BRAKE_DECEL * r * r / (4 * BRAKE_SPEED),
+        com=(0.55 * wb, COM_HEIGHT * g.scale - r))
+
+
+def _indent(text: str, n: int) -> str:
+    return "\n".join(" " * n + line for line in text.splitlines())
+
+
+def _wheel_xml(dyn: CarDynamics, name: str, pos: tuple[float, float, float]) -> str:
+    io, ia = dyn.wheel_other_inertia, dyn.wheel_axle_inertia
+    return (f'<body name="wheel_{name}" pos="{_f(*pos)}">\n'
+            f'  <inertial pos="0 0 0" mass="{dyn.wheel_mass:.6g}" '
+            f'diaginertia="{_f(io, ia, io)}"/>\n'
+            f'  <joint name="wheel_{name}" class="wheel"/>\n'
+            f'  <geom name="tyre_{name}" class="tyre"/>\n'
+            f'  <geom name="rim_{name}" class="rim"/>\n'
+            f'</body>')
+
+
+def _wheels_xml(vehicle: Vehicle, dyn: CarDynamics) -> str:
+    """The rear wheels and the front knuckles with their wheels, indented into the chassis."""
+    g, half_t, wb = CarGeometry(vehicle), vehicle.track_width / 2, vehicle.wheelbase
+    ki = dyn.knuckle_inertia
+
+    def knuckle(side: str, y: float, wname: str) -> str:
+        inner = _wheel_xml(dyn, wname, (0.0, 0.0, 0.0)).replace("\n", "\n  ")
+        return (f'<body name="knuckle_{side}" pos="{_f(wb, y, 0.0)}">\n'
+                f'  <inertial pos="0 0 0" mass="{g.knuckle_mass:.6g}" '
+                f'diaginertia="{_f(ki, ki, ki)}"/>\n'
+                f'  <joint name="steer_{side}" class="steer"/>\n'
+                f'  {inner}\n'
+                f'</body>')
+
+    return "\n".join([
+        _indent(_wheel_xml(dyn, "rl", (0.0, half_t, 0.0)), 6),
+        _indent(_wheel_xml(dyn, "rr", (0.0, -half_t, 0.0)), 6),
+        _indent(knuckle("left", half_t, "fl"), 6),
+        _indent(knuckle("right", -half_t, "fr"), 6),
+    ])
+
+
+def _sections_xml(vehicle: Vehicle) -> str:
+    """The collision boxes of the rear overhang, the body and the front overhang, each from
+    its own ground clearance up to the body's top."""
+    v, g, r, wb = vehicle, CarGeometry(vehicle), vehicle.wheel_radius, vehicle.wheelbase
+    return "\n".join(
         f'      <geom name="{n}" class="body_collision" '
         f'pos="{_f((a + b) / 2, 0.0, (c - r + g.body_top) / 2)}" '
         f'size="{_f((b - a) / 2, v.width / 2, (g.body_top - c + r) / 2)}"/>'
@@ -118,72 +195,15 @@ def car_xml(vehicle: Vehicle, mesh_file: str = "assets/body.obj",
                            ("body_collision", 0.0, wb, v.body_clearance_m),
                            ("front_collision", wb, wb + v.front_overhang,
                             v.front_overhang_clearance_m)))
-    mc = g.chassis_mass
-    ixx, iyy, izz = _box_inertia(mc, length, v.width, BODY_HEIGHT * g.scale)
-    mw = g.wheel_mass
-    iw_axle = 0.5 * mw * r * r
-    iw_other = mw * (3 * r * r + w * w) / 12
-    knuckle_i = g.knuckle_mass * (0.1 * g.scale) ** 2  # kg m^2, a 0.1 m radius of gyration
-    armature = 0.5 * knuckle_i
-    steer_inertia = knuckle_i + armature + iw_other  # about the kingpin, kg m^2
-    # critically damped at STEER_BANDWIDTH: a ramp lags by kv / kp = 2 / bandwidth seconds
-    kp = steer_inertia * STEER_BANDWIDTH**2
-    kv = 2.0 * steer_inertia * STEER_BANDWIDTH
-    rate = (1.0 + STEER_RATE_MARGIN) * steer_rate_headroom(v) * v.max_steer_rate
-    steer_range = ackermann(v.max_steer, wb, v.track_width)[0] + 0.05
-    drive_gear = v.mass * DRIVE_ACCEL * r  # N m total at ctrl = 1
-    brake_gain = v.mass * BRAKE_DECEL * r * r / (4 * BRAKE_SPEED)  # N m s / rad per wheel
-    com_x = 0.55 * wb
-    com_z = COM_HEIGHT * g.scale - r
 
-    def wheel(name: str, pos: tuple[float, float, float]) -> str:
-        return (f'<body name="wheel_{name}" pos="{_f(*pos)}">\n'
-                f'  <inertial pos="0 0 0" mass="{mw:.6g}" '
-                f'diaginertia="{_f(iw_other, iw_axle, iw_other)}"/>\n'
-                f'  <joint name="wheel_{name}" class="wheel"/>\n'
-                f'  <geom name="tyre_{name}" class="tyre"/>\n'
-                f'  <geom name="rim_{name}" class="rim"/>\n'
-                f'</body>')
 
-    def knuckle(side: str, y: float, wname: str) -> str:
-        inner = wheel(wname, (0.0, 0.0, 0.0)).replace("\n", "\n  ")
-        return (f'<body name="knuckle_{side}" pos="{_f(wb, y, 0.0)}">\n'
-                f'  <inertial pos="0 0 0" mass="{g.knuckle_mass:.6g}" '
-                f'diaginertia="{_f(knuckle_i, knuckle_i, knuckle_i)}"/>\n'
-                f'  <joint name="steer_{side}" class="steer"/>\n'
-                f'  {inner}\n'
-                f'</body>')
-
-    def indent(text: str, n: int) -> str:
-        return "\n".join(" " * n + line for line in text.splitlines())
-
-    bodies = "\n".join([
-        indent(wheel("rl", (0.0, half_t, 0.0)), 6),
-        indent(wheel("rr", (0.0, -half_t, 0.0)), 6),
-        indent(knuckle("left", half_t, "fl"), 6),
-        indent(knuckle("right", -half_t, "fr"), 6),
-    ])
-    excludes = "\n".join(
-        f'    <exclude name="exclude_chassis_{b}" body1="chassis" body2="{b}"/>'
-        for b in ("wheel_rl", "wheel_rr", "knuckle_left", "knuckle_right", "wheel_fl",
-                  "wheel_fr"))
-    brakes = "\n".join(
-        f'    <general name="brake_{n}" class="brake" joint="wheel_{n}"/>'
-        for n in ("fl", "fr", "rl", "rr"))
-    return f'''<mujoco model="car">
-  <!-- Generated by parksuite.models.mjcf from the scenario's Vehicle; see models/README.md. -->
-  <compiler angle="radian" meshdir="."/>
-
-  <asset>
-    <mesh name="body" file="{mesh_file}"/>
-    <mesh name="cabin" file="{cabin_file}"/>
-    <material name="paint" rgba="0.75 0.1 0.1 1" specular="0.6" shininess="0.6"/>
-    <material name="glass" rgba="0.15 0.2 0.25 0.9" specular="0.9" shininess="0.9"/>
-    <material name="rubber" rgba="0.08 0.08 0.08 1"/>
-    <material name="alloy" rgba="0.7 0.7 0.72 1" specular="0.8"/>
-  </asset>
-
-  <default>
+def _defaults_xml(vehicle: Vehicle, dyn: CarDynamics) -> str:
+    """The car's default classes: collision boxes, visuals, wheels, tyres (their contact),
+    rims, the steering joints and servos, the brakes."""
+    r, w = vehicle.wheel_radius, vehicle.wheel_width
+    kp, kv, rate, steer_range = dyn.steer_kp, dyn.steer_kv, dyn.steer_rate, dyn.steer_range
+    armature, brake_gain = dyn.armature, dyn.brake_gain
+    return f'''  <default>
     <default class="car">
       <geom contype="0" conaffinity="0"/>
       <default class="body_collision">
@@ -215,7 +235,40 @@ def car_xml(vehicle: Vehicle, mesh_file: str = "assets/body.obj",
       <default class="brake">
         <general gaintype="affine" gainprm="{_f(0.0, 0.0, -brake_gain)}" ctrlrange="0 1"/>
       </default>
-    </default>
+'''
+
+
+def car_xml(vehicle: Vehicle, mesh_file: str = "assets/body.obj",
+            cabin_file: str = "assets/cabin.obj",
+            pose: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> str:
+    """The car as an MJCF fragment (``<mujoco model="car">`` with its own defaults), its rear
+    axle at ``pose`` (x m, y m, yaw rad): where it spawns when the scene is opened."""
+    v, g, dyn = vehicle, CarGeometry(vehicle), car_dynamics(vehicle)
+    r, wb = v.wheel_radius, v.wheelbase
+    (com_x, com_z), (ixx, iyy, izz) = dyn.com, dyn.chassis_inertia
+    sections, bodies, defaults = _sections_xml(v), _wheels_xml(v, dyn), _defaults_xml(v, dyn)
+    excludes = "\n".join(
+        f'    <exclude name="exclude_chassis_{b}" body1="chassis" body2="{b}"/>'
+        for b in ("wheel_rl", "wheel_rr", "knuckle_left", "knuckle_right", "wheel_fl",
+                  "wheel_fr"))
+    brakes = "\n".join(
+        f'    <general name="brake_{n}" class="brake" joint="wheel_{n}"/>'
+        for n in ("fl", "fr", "rl", "rr"))
+    mc, drive_gear = dyn.chassis_mass, dyn.drive_gear
+    return f'''<mujoco model="car">
+  <!-- Generated by parksuite.models.mjcf from the scenario's Vehicle; see models/README.md. -->
+  <compiler angle="radian" meshdir="."/>
+
+  <asset>
+    <mesh name="body" file="{mesh_file}"/>
+    <mesh name="cabin" file="{cabin_file}"/>
+    <material name="paint" rgba="0.75 0.1 0.1 1" specular="0.6" shininess="0.6"/>
+    <material name="glass" rgba="0.15 0.2 0.25 0.9" specular="0.9" shininess="0.9"/>
+    <material name="rubber" rgba="0.08 0.08 0.08 1"/>
+    <material name="alloy" rgba="0.7 0.7 0.72 1" specular="0.8"/>
+  </asset>
+
+{defaults}    </default>
   </default>
 
   <worldbody>

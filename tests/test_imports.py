@@ -196,9 +196,7 @@ def test_long_modules_listed_are_long():
 
 
 # functions over 80 lines, and why each reads better whole
-LONG_FUNCTIONS = {
-    "models.mjcf_car.car_xml": "one MJCF template: the car's bodies, joints and actuators in order",
-}
+LONG_FUNCTIONS: dict[str, str] = {}
 
 
 def _function_lengths() -> dict[str, int]:
