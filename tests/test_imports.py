@@ -227,3 +227,31 @@ def test_deferred_modules_are_the_listed_ones():
     found = {(name, _local(m.group(1))) for name, path in MODULES.items()
              for m in re.finditer(r'Deferred\("([\w.]+)"', path.read_text(encoding="utf-8"))}
     assert found == set(DEFERRED)
+
+
+# (module, expression): another object's underscore attribute used on purpose, and why
+PRIVATE_USES = {
+    ("planner.search.reeds_shepp", "rs._solve_path"): "rsplan's every word, before it picks the "
+    "shortest (no public call gives them; rsplan pinned <2 in pyproject.toml)",
+}
+PUBLIC_UNDERSCORE = {"os._exit"}  # documented API despite its name
+
+
+def _private_uses() -> set[tuple[str, str]]:
+    out = set()
+    for name, path in MODULES.items():
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if (isinstance(node, ast.Attribute) and node.attr.startswith("_")
+                    and not node.attr.startswith("__")
+                    and not (isinstance(node.value, ast.Name) and node.value.id in ("self", "cls"))
+                    and ast.unparse(node) not in PUBLIC_UNDERSCORE):
+                out.add((name, ast.unparse(node)))
+    return out
+
+
+def test_no_module_reaches_into_another_objects_private_attributes():
+    """``self.plant._timestep`` from the video would tie it to the plant's insides; only
+    ``self._x`` and ``cls._x`` (and the listed library calls) are allowed."""
+    found = _private_uses()
+    assert not found - set(PRIVATE_USES), sorted(found - set(PRIVATE_USES))
+    assert set(PRIVATE_USES) <= found, f"stale entries in PRIVATE_USES: {set(PRIVATE_USES) - found}"

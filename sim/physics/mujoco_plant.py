@@ -274,7 +274,7 @@ class MujocoPlant:
             m, d = self.m, self.d
             for k in range(n):
                 mujoco.mj_step(m, d)
-                if self._latch_contact():
+                if self.latch_contact():
                     if n - 1 - k:  # latched: the rest of the period in one call
                         mujoco.mj_step(m, d, nstep=n - 1 - k)
                     break
@@ -282,7 +282,13 @@ class MujocoPlant:
             mujoco.mj_step(self.m, self.d, nstep=n)
         mujoco.mj_kinematics(self.m, self.d)  # positions consistent with qpos and time
 
-    def _latch_contact(self) -> bool:
+    @property
+    def rear_axle_pos(self) -> np.ndarray:
+        """The rear axle's position in the world (x, y, z m): a live view of MuJoCo's data,
+        current after every step."""
+        return self._site_pos
+
+    def latch_contact(self) -> bool:
         """Record the first contact of the car with an obstacle (at this physics step)."""
         if self.collision is not None:
             return True
@@ -344,7 +350,7 @@ class MujocoPlant:
         # obstacles are static and collide with nothing but the car (contype/conaffinity 2),
         # so any contact with an obstacle geom is the car touching it (latched in advance()
         # at every physics step near an obstacle, and checked here at the control instant)
-        if self.collision is None and not self._latch_contact():
+        if self.collision is None and not self.latch_contact():
             return None
         return Status.COLLISION, (f"contact {self.collision[0]} - {self.collision[1]} at "
                                   f"t = {self.collision[2]:.3f} s")

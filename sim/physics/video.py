@@ -79,7 +79,7 @@ class Video:
     def step(self, n: int, latch: bool = False) -> None:
         """``n`` physics steps, grabbing frames on the way; with ``latch``, one at a time with
         the plant's contact latch after each."""
-        m, d, h = self.plant.m, self.plant.d, self.plant._timestep
+        m, d, h = self.plant.m, self.plant.d, self.plant.step_s
         end = d.time + n * h - 1e-9
         while d.time < end:
             # up to the next frame, never past the period (end is a hair before its last step)
@@ -87,7 +87,7 @@ class Video:
             if latch and self.plant.collision is None:
                 for _ in range(k):
                     mujoco.mj_step(m, d)
-                    self.plant._latch_contact()
+                    self.plant.latch_contact()
             else:
                 mujoco.mj_step(m, d, nstep=k)
             if d.time >= self.next_frame - 1e-9:
@@ -104,7 +104,7 @@ class Video:
 
     def _grab(self) -> None:
         d = self.plant.d
-        pos = self.plant._site_pos
+        pos = self.plant.rear_axle_pos
         self.trace.append(np.array([pos[0], pos[1], 0.03]))
         self.renderer.update_scene(d, camera=self.camera)
         scn = self.renderer.scene
