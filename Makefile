@@ -21,6 +21,7 @@ run: $(STAMP)
 # two pytest-xdist workers, each test file on one of them (its module fixtures run once)
 test: $(STAMP)
 	$(BIN)/ruff check .
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
 	MUJOCO_GL=$${MUJOCO_GL:-egl} $(BIN)/python -m pytest -n 2 --dist loadfile --no-loadscope-reorder
 
 # the quick lane to run while working (well under a minute): everything not marked slow
@@ -36,16 +37,9 @@ mutate: $(STAMP)
 	rm -rf mutants
 	MUJOCO_GL=$${MUJOCO_GL:-egl} $(BIN)/python tests/mutate.py
 
+# every benchmark; their reports, with the date and the CPU, go to docs/benchmarks.md
 bench: $(STAMP)
-	$(BIN)/python benchmarks/bench_planner.py
-	$(BIN)/python benchmarks/bench_mpc.py
-	$(BIN)/python benchmarks/bench_mujoco.py
-	$(BIN)/python benchmarks/bench_clearance.py
-	$(BIN)/python benchmarks/bench_errors.py
-	$(BIN)/python benchmarks/bench_campaign.py
-	$(BIN)/python benchmarks/bench_search.py
-	$(BIN)/python benchmarks/bench_rare.py
-	$(BIN)/python benchmarks/bench_plugins.py
+	MUJOCO_GL=$${MUJOCO_GL:-egl} $(BIN)/python benchmarks/write_page.py
 
 clean:
 	rm -rf $(VENV) results mutants

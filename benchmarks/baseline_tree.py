@@ -4,6 +4,8 @@ today's code beside an older one in the same run (`bench_search.py`, `bench_camp
 from __future__ import annotations
 
 import contextlib
+import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -11,6 +13,68 @@ from collections.abc import Iterator
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+LAYERS = ("models", "planner", "control", "sim", "experiments", "examples")
+# modules whose place changed when the suite became one import name, parksuite.<package>
+# (the package's name, then the module's before): a script written for today's names runs in
+# an older tree with these
+MOVED = {
+    **{f"planner.paper.{m}": f"planner.{m}" for m in
+       ("curves", "objective", "annealing", "plan", "approach", "start_range")},
+    **{f"planner.search.{m}": f"planner.{m}" for m in
+       ("exit_first", "search", "grid_heuristic", "reeds_shepp", "reversed_trials", "ramps",
+        "smooth", "space")},
+    **{f"planner.geometry.{m}": f"planner.{m}" for m in
+       ("footprint", "overlap", "convex", "distance_field", "car_parts", "steer_sweep",
+        "pose_check")},
+    "sim.errors.actuators": "sim.actuators", "sim.errors.gauss_markov": "sim.gauss_markov",
+    "sim.errors.sensors": "sim.sensors", "sim.errors.profiles": "sim.errors",
+    "sim.errors.sources": "sim.error_sources",
+    **{f"sim.physics.{m}": f"sim.{m}" for m in ("mujoco_plant", "settle", "gl", "video")},
+    "sim.physics": "sim", "sim.request": "sim", "sim.metrics": "sim.loop",
+    "models.paper_numbers": "experiments.paper",
+}
+
+
+def one_import_name(tree: Path) -> bool:
+    """Whether ``tree``'s code is imported as ``parksuite.<package>``."""
+    return '"parksuite.models" = "models"' in (tree / "pyproject.toml").read_text()
+
+
+def script_for(script: str, tree: Path) -> str:
+    """``script`` (written with today's ``parksuite.*`` names) as ``tree``'s code names its
+    modules."""
+    if one_import_name(tree):
+        return script
+
+    def old(m: re.Match) -> str:
+        name = m.group(1)
+        for k in range(name.count(".") + 1, 0, -1):
+            head = ".".join(name.split(".")[:k])
+            if head in MOVED:
+                return MOVED[head] + name[len(head):]
+        return name
+
+    layers = "|".join(LAYERS)
+    return re.sub(rf"\bparksuite\.((?:{layers})(?:\.\w+)*)", old, script)
+
+
+def run_in(tree: Path, script: str, *args: str, check: bool = True
+           ) -> subprocess.CompletedProcess:
+    """``python -c script args`` on the code of ``tree`` (this tree or a worktree), in a fresh
+    process: a tree imported as ``parksuite.*`` through a folder of links named parksuite
+    (ahead of the installed one), an older one from its root."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = str(tree)
+        if one_import_name(tree):
+            shim = Path(tmp) / "parksuite"
+            shim.mkdir()
+            for layer in LAYERS:
+                if (tree / layer).is_dir():
+                    (shim / layer).symlink_to(tree / layer)
+            path = tmp
+        return subprocess.run([sys.executable, "-c", script_for(script, tree), *args],
+                              cwd=tree, env={**os.environ, "PYTHONPATH": path},
+                              capture_output=True, text=True, check=check)
 
 
 @contextlib.contextmanager

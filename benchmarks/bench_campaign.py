@@ -17,7 +17,6 @@ import argparse
 import json
 import os
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -25,7 +24,7 @@ from pathlib import Path
 
 os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")  # loopback: read at import
 
-from baseline_tree import ROOT, checkout  # noqa: E402
+from baseline_tree import ROOT, checkout, run_in  # noqa: E402
 
 from parksuite.sim.physics import gl  # noqa: E402
 
@@ -102,9 +101,7 @@ def _campaign(spec, executor) -> tuple[float, float]:
 
 def _bare_in(tree: Path, spec_dict: dict) -> float:
     """Runs per second of the bare loop in a fresh process on the code of ``tree``."""
-    run = subprocess.run([sys.executable, "-c", _BARE_SCRIPT, json.dumps(spec_dict)],
-                         cwd=tree, env={**os.environ, "PYTHONPATH": str(tree)}, check=True,
-                         capture_output=True, text=True)
+    run = run_in(tree, _BARE_SCRIPT, json.dumps(spec_dict))
     return json.loads(run.stdout.strip().splitlines()[-1])
 
 

@@ -20,14 +20,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
-from baseline_tree import checkout
+from baseline_tree import checkout, run_in
 from cli_args import positive_int
 
 from parksuite.models import get_scenario
@@ -87,9 +85,7 @@ def _poses(folder: Path) -> dict[str, str]:
 def _time(tree: Path, poses: dict[str, str], repeats: int) -> dict | None:
     """The timings in ``tree``; None (and the error's last line on stderr) where its code
     cannot run them (a revision without these checks)."""
-    r = subprocess.run([sys.executable, "-c", _TIMING_SCRIPT, json.dumps(poses), str(repeats)],
-                       cwd=tree, env={**os.environ, "PYTHONPATH": str(tree)},
-                       capture_output=True, text=True, check=False)
+    r = run_in(tree, _TIMING_SCRIPT, json.dumps(poses), str(repeats), check=False)
     if r.returncode:
         last = (r.stderr.strip().splitlines() or ["no output"])[-1]
         sys.stderr.write(f"bench_clearance: the checks failed in {tree}: {last}\n")

@@ -21,12 +21,10 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import subprocess
-import sys
 import time
 from pathlib import Path
 
-from baseline_tree import checkout
+from baseline_tree import checkout, run_in
 from cli_args import positive_int
 
 from parksuite.experiments.matrix import cell_scenario
@@ -91,9 +89,7 @@ def baseline_times(rev: str, specs: list[dict]) -> list[dict] | None:
     with checkout(rev, "bench_search") as tree:
         if tree is None:
             return None
-        run = subprocess.run([sys.executable, "-c", _BASELINE_SCRIPT, json.dumps(specs)],
-                             cwd=tree, env={"PYTHONPATH": str(tree), "PATH": "/usr/bin"},
-                             check=True, capture_output=True, text=True)
+        run = run_in(tree, _BASELINE_SCRIPT, json.dumps(specs))
         return json.loads(run.stdout.strip().splitlines()[-1])
 
 

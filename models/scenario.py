@@ -1,6 +1,6 @@
 """Vehicle, parking slot, margins and scenario: frozen, validated parameter records.
 
-Frame (SPEC.md, paper Fig. 2): x along the kerb, y away from it. The slot is the box
+Frame (docs/method.md, paper Fig. 2): x along the kerb, y away from it. The slot is the box
 x in [0, slot.length], y in [0, slot.depth]; the lane is y > slot.depth; the kerb is at y = 0.
 The reference point is the centre of the rear axle; the car faces +x (yaw 0) at start and goal
 and reverses from the start P1 in the lane to the goal P2 in the slot.
@@ -55,7 +55,7 @@ class Vehicle:
     max_steer : float
         Front-wheel (bicycle) steer limit ``delta_max``, rad.
     max_steer_rate : float
-        Front-wheel steer-rate limit ``w_max``, rad/s (the paper gives none; see SPEC.md).
+        Front-wheel steer-rate limit ``w_max``, rad/s (the paper gives none; see docs/method.md).
     wheel_radius, wheel_width : float
         Tyre radius and width, m.
     mass : float

@@ -13,8 +13,8 @@ obstacles bar the whole footprint), and the scene is re-centred on its goal
 The vehicle is the competition's: wheelbase 2.8 m, front and rear overhangs 0.96 / 0.929 m,
 width 1.942 m. The case files and the format page state no steering limit or rate; this project
 takes |steer| <= 0.7 rad and a steer rate <= 0.5 rad/s, the figures given for the TPCAP /
-CommonParking vehicle (``../shared/STANDARDS.md``; not confirmed from the competition's own
-text, so assumed).
+CommonParking vehicle (https://github.com/libai1943/CommonParking; not confirmed from the
+competition's own text, so assumed).
 """
 
 from __future__ import annotations

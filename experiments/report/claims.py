@@ -56,7 +56,7 @@ def claims(results: dict) -> list[tuple[str, str, str, str, str]]:
     pl = results.get("planner", {}).get("plan")
     if pl:
         out.append(("SA blend weight w1 (Table 1)", f"{PAPER['w1']:.3f}", f"{pl['w1']:.3f}",
-                    _rel(pl["w1"], PAPER["w1"]), "the vehicle table is inferred (SPEC.md)"))
+                    _rel(pl["w1"], PAPER["w1"]), "the vehicle table is inferred (docs/method.md)"))
     rng = results.get("planner", {}).get("start_range", {}).get("optimal_w1")
     if rng:
         lo, hi = PAPER["start_range"]

@@ -15,7 +15,7 @@ UNMODELLED = (
     "the kit's real steering servo (its rate limit, overshoot and compliance under load: the "
     "MJCF's steering is an ideal position servo)",
     "the paper's own vehicle parameters (wheelbase, steer limit, overhangs: not published, "
-    "inferred in SPEC.md) and its MPC weights on the kit",
+    "inferred in docs/method.md) and its MPC weights on the kit",
     "RTK float or degraded fixes and jumps near walls and parked cars (the profile has a "
     "Gauss-Markov wander, not outages)",
     "the antenna lever arm and the frame in which the kit's error was logged (the paper does "

@@ -1,0 +1,77 @@
+"""``make bench``: every benchmark in turn, its output written to ``docs/benchmarks.md`` with
+the date and the machine's CPU, the one place where machine-dependent figures live.
+
+The page is the text of ``benchmarks/page.md`` (what each benchmark measures and its target)
+followed by each benchmark's own report. It is written atomically once all have run; a
+benchmark that fails is reported on the page with its exit status and the end of its stderr,
+and the others still run.
+"""
+
+from __future__ import annotations
+
+import datetime
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+PAGE = HERE.parent / "docs" / "benchmarks.md"
+BENCHMARKS = ("bench_planner.py", "bench_mpc.py", "bench_mujoco.py", "bench_clearance.py",
+              "bench_errors.py", "bench_campaign.py", "bench_search.py", "bench_rare.py",
+              "bench_plugins.py")
+
+
+def cpu_name() -> str:
+    """The CPU's model name (Linux's /proc/cpuinfo), else what the platform says."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def run(name: str) -> tuple[str, float]:
+    """The report of one benchmark (its stdout, or why it failed) and its wall time, s."""
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, str(HERE / name)], cwd=HERE, capture_output=True,
+                       text=True, check=False)
+    wall = time.perf_counter() - t0
+    sys.stderr.write(f"make bench: {name} {wall:.0f} s (exit {r.returncode})\n")
+    out = r.stdout.rstrip()
+    if r.returncode:
+        tail = "\n".join(r.stderr.strip().splitlines()[-5:])
+        out += f"\n(exit status {r.returncode})\n{tail}"
+    return out, wall
+
+
+def main() -> None:
+    names = sys.argv[1:] or BENCHMARKS
+    started = datetime.datetime.now(datetime.UTC)
+    sections = []
+    total = 0.0
+    for name in names:
+        out, wall = run(name)
+        total += wall
+        sections += [f"### `{name}` ({wall:.0f} s)", "", "```text", out, "```", ""]
+    head = (HERE / "page.md").read_text(encoding="utf-8").rstrip()
+    text = "\n".join([
+        head, "", "## Results", "",
+        f"From `make bench` on {started:%Y-%m-%d %H:%M} UTC, {os.cpu_count()} cores of "
+        f"{cpu_name()}, Python {platform.python_version()}; {total / 60:.1f} min in all. "
+        "Each benchmark prints its own ratios against a baseline measured in the same run.", "",
+        *sections])
+    with tempfile.NamedTemporaryFile("w", dir=PAGE.parent, delete=False, encoding="utf-8",
+                                     suffix=".partial") as fh:
+        fh.write(text)
+    os.replace(fh.name, PAGE)
+    sys.stderr.write(f"make bench: {PAGE}\n")
+
+
+if __name__ == "__main__":
+    main()
