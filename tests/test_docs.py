@@ -51,7 +51,8 @@ def _commands(page: Path) -> list[str]:
             i += 1
     prose = re.sub(r"^```.*?^```", "", text, flags=re.S | re.M)
     out += [m.group(1) for m in re.finditer(r"`(parksuite [^`]+)`", prose)]
-    return [re.sub(r"\s+#.*$", "", c).strip() for c in out]
+    cmds = [re.sub(r"\s+#.*$", "", c).strip() for c in out]
+    return [c for c in cmds if re.match(r"parksuite [A-Za-z]", c)]  # not "parksuite ..."
 
 
 CASES = [(page, cmd) for page in PAGES for cmd in _commands(page)]
@@ -62,7 +63,7 @@ def _how(cmd: str) -> str:
     args = cmd.split()[1:]
     if any(ch in cmd for ch in "[]|") or "..." in cmd:
         return "help"  # a synopsis
-    if any(PLACEHOLDER.match(a) for a in args[1:]):
+    if any(PLACEHOLDER.match(a) for a in args):
         return "help"
     if any(re.search(pat, " ".join(args)) for pat in LONG):
         return "help"
@@ -117,12 +118,15 @@ def test_every_command_in_the_docs_runs_as_shown(page, cmd, scratch):
         assert "Traceback" not in r.stderr, r.stderr[-2000:]
         # plan and track exit 0 on a feasible plan and a passing verdict; a campaign or an
         # estimate exits 1 when a run failed, which the text's small ones may
-        ok = (0,) if argv[0] in ("plan", "track", "validate", "plugins", "import", "view",
+        # (view exits 1 where there is no display, saying where the scene file is)
+        ok = (0,) if argv[0] in ("plan", "track", "validate", "plugins", "import",
                                  "replay") else (0, 1)
         assert r.returncode in ok, f"{cmd}: exit {r.returncode}\n{r.stderr[-2000:]}"
         return
-    sub = next(a for a in argv if not a.startswith("-"))
-    r = _parksuite([sub, "--help"], cwd, timeout=60)
+    sub = argv[0]
+    if PLACEHOLDER.match(sub):  # "parksuite SUBCOMMAND --help": the command's own help
+        sub = "--help"
+    r = _parksuite([sub, "--help"] if sub != "--help" else [sub], cwd, timeout=60)
     assert r.returncode == 0, f"{cmd}: no sub-command {sub!r}: {r.stderr[-500:]}"
     flags = set(re.findall(r"(?<![\w-])(--[a-z][\w-]*)", cmd))
     missing = sorted(f for f in flags if f not in r.stdout)
