@@ -10,7 +10,8 @@ gl.configure()
 # collection order (--no-loadscope-reorder), so each worker starts on one of them and the
 # many short files fill in behind, instead of one long file starting last while the other
 # worker idles.
-LONGEST_FIRST = ("tests/experiments/test_validate.py", "tests/experiments/test_ray.py")
+LONGEST_FIRST = ("tests/experiments/test_validate.py", "tests/experiments/test_ray.py",
+                 "tests/test_docs.py")
 
 
 def pytest_collection_modifyitems(session, config, items) -> None:

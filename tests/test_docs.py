@@ -20,6 +20,8 @@ from pathlib import Path
 
 import pytest
 
+from parksuite.experiments.cli.main import build_parser
+
 ROOT = Path(__file__).resolve().parent.parent
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 # commands that run for minutes: checked through --help (each with why)
@@ -55,7 +57,9 @@ def _commands(page: Path) -> list[str]:
     return [c for c in cmds if re.match(r"parksuite [A-Za-z]", c)]  # not "parksuite ..."
 
 
-CASES = [(page, cmd) for page in PAGES for cmd in _commands(page)]
+# each command once, on the first page that shows it
+CASES = list({cmd: (page, cmd) for page in reversed(PAGES) for cmd in _commands(page)}.values())
+CASES.sort(key=lambda case: (PAGES.index(case[0]), _commands(case[0]).index(case[1])))
 
 
 def _how(cmd: str) -> str:
@@ -110,7 +114,7 @@ def test_the_pages_show_commands_and_the_rules_see_them():
 @pytest.mark.subprocess
 @pytest.mark.parametrize(("page", "cmd"), CASES,
                          ids=[f"{p.name}:{c[10:50]}" for p, c in CASES])
-def test_every_command_in_the_docs_runs_as_shown(page, cmd, scratch):
+def test_every_command_in_the_docs_runs_as_shown(page, cmd, scratch, capsys):
     argv = shlex.split(cmd)[1:]
     cwd = scratch(page)
     if _how(cmd) == "run":
@@ -124,12 +128,14 @@ def test_every_command_in_the_docs_runs_as_shown(page, cmd, scratch):
         assert r.returncode in ok, f"{cmd}: exit {r.returncode}\n{r.stderr[-2000:]}"
         return
     sub = argv[0]
-    if PLACEHOLDER.match(sub):  # "parksuite SUBCOMMAND --help": the command's own help
-        sub = "--help"
-    r = _parksuite([sub, "--help"] if sub != "--help" else [sub], cwd, timeout=60)
-    assert r.returncode == 0, f"{cmd}: no sub-command {sub!r}: {r.stderr[-500:]}"
+    # the sub-command's help from the command's own parser ("parksuite SUBCOMMAND --help":
+    # the command's)
+    with pytest.raises(SystemExit) as done:
+        build_parser().parse_args(["--help"] if PLACEHOLDER.match(sub) else [sub, "--help"])
+    shown = capsys.readouterr().out
+    assert done.value.code == 0, f"{cmd}: no sub-command {sub!r}"
     flags = set(re.findall(r"(?<![\w-])(--[a-z][\w-]*)", cmd))
-    missing = sorted(f for f in flags if f not in r.stdout)
+    missing = sorted(f for f in flags if f not in shown)
     assert not missing, f"{cmd}: {sub} --help shows no {missing}"
 
 

@@ -225,13 +225,16 @@ def test_a_planner_plugin_that_misses_the_start_is_infeasible_and_says_so():
     assert not res.feasible and "starts 0.100 m" in res.reason
 
 
-def test_the_readmes_minimal_plugin_runs_as_written(tmp_path):
-    """The README's complete minimal example, copied out of the README, parks the paper car."""
+def test_the_docs_minimal_plugin_runs_as_written(tmp_path):
+    """The plugins page's complete minimal example, copied out of the page, parks the paper
+    car, and examples/short_preview.py holds the same code."""
     from pathlib import Path
 
-    text = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    root = Path(__file__).resolve().parents[2]
+    text = (root / "docs" / "plugins.md").read_text()
     block = next(b.split("\n", 1)[1] for b in text.split("```python")[1:]
                  if "class ShortPreview" in b).split("```")[0]
+    assert block in (root / "examples" / "short_preview.py").read_text()
     (tmp_path / "mine.py").write_text(block)
     res = track(TrackRequest(get_scenario("paper"), f"{tmp_path / 'mine.py'}:ShortPreview"))
     assert res.status is Status.OK and res.verdict.passed, res.reason
