@@ -39,8 +39,8 @@ def cpu_name() -> str:
 def run(name: str) -> tuple[str, float]:
     """The report of one benchmark (its stdout, or why it failed) and its wall time, s."""
     t0 = time.perf_counter()
-    r = subprocess.run([sys.executable, str(HERE / name)], cwd=HERE, capture_output=True,
-                       text=True, check=False)
+    r = subprocess.run([sys.executable, str(HERE / name)], cwd=HERE.parent,
+                       capture_output=True, text=True, check=False)
     wall = time.perf_counter() - t0
     sys.stderr.write(f"make bench: {name} {wall:.0f} s (exit {r.returncode})\n")
     out = r.stdout.rstrip()

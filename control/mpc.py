@@ -1,18 +1,17 @@
 """Linear time-varying-reference MPC on the kinematic bicycle model (paper section 4.1),
 solved with OSQP.
 
-Model (Eq. 1) with state xi = (x, y, yaw) and control u = (v, delta), linearised about the
-reference point (Eqs. 21-23). SPEC's fixes: B's steering column is v_r / (l cos^2 delta_r) and
-u is ordered (v, delta). Discretised with A_k = I + T A, B_k = T B (Eqs. 24-25), augmented
-with the previous control error (Eqs. 26-29), condensed over Np steps with Nc increments
-(Eqs. 30-32). Because A has a single non-zero column and a zero bottom row, A^2 = 0 and every
-power has a closed form, (I + T A)^i = I + i T A: :func:`prediction_matrices` builds Psi and
-Theta from it without matrix powers (tested against a brute-force rollout), and
-:func:`condensed_cost` goes one step further, forming Theta' Q Theta and Theta' Q Psi phi from
-horizon sums precomputed once per (Np, Nc), so a step costs the same for any Np (tested
-against the explicit products). The controller goes further still: :func:`qp_maps` turns a
-step's few numbers into OSQP's P, q, l and u with one matrix product each (tested against the
-dense QP of Eqs. 32-36).
+Model (Eq. 1) with state xi = (x, y, yaw) and control u = (v, delta), linearised about the reference
+point (Eqs. 21-23). The paper's typos fixed (docs/method.md): B's steering column is v_r / (l cos^2
+delta_r) and u is ordered (v, delta). Discretised with A_k = I + T A, B_k = T B (Eqs. 24-25),
+augmented with the previous control error (Eqs. 26-29), condensed over Np steps with Nc increments
+(Eqs. 30-32). Because A has a single non-zero column and a zero bottom row, A^2 = 0 and every power
+has a closed form, (I + T A)^i = I + i T A: :func:`prediction_matrices` builds Psi and Theta from it
+without matrix powers (tested against a brute-force rollout), and :func:`condensed_cost` goes one
+step further, forming Theta' Q Theta and Theta' Q Psi phi from horizon sums precomputed once per
+(Np, Nc), so a step costs the same for any Np (tested against the explicit products). The controller
+goes further still: :func:`qp_maps` turns a step's few numbers into OSQP's P, q, l and u with one
+matrix product each (tested against the dense QP of Eqs. 32-36).
 
 Cost (Eq. 33): sum_i ||eta(k+i)||_Q^2 + sum_j ||du(k+j)||_R^2 + rho eps^2, with eta the state
 error. Constraints: the applied control's increments lie within the steer-rate and

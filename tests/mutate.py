@@ -36,6 +36,21 @@ COPIED = ("models", "planner", "control", "sim", "experiments", "examples", "tes
           "pyproject.toml")
 
 
+def importable(work: Path) -> Path:
+    """A folder whose ``parksuite`` holds links to the copies mutmut mutates
+    (``work/mutants/<layer>``), put first on the tests' path: the tests import
+    ``parksuite.planner`` and so on, which would otherwise find this tree's unmutated
+    folders through the editable install."""
+    shim = work / "importable"
+    pkg = shim / "parksuite"
+    pkg.mkdir(parents=True, exist_ok=True)
+    for layer in ("models", "planner", "control", "sim", "experiments", "examples"):
+        link = pkg / layer
+        if not link.is_symlink():
+            link.symlink_to(work / "mutants" / layer, target_is_directory=True)
+    return shim
+
+
 def _toml_value(v) -> str:
     return json.dumps(v)  # strings, lists of strings and booleans read the same in TOML
 
@@ -169,7 +184,8 @@ def main(argv: list[str] | None = None) -> int:
         cmd = [sys.executable, "-m", "mutmut", "run"]
         if args.max_children:
             cmd += ["--max-children", str(args.max_children)]
-        env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+        env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
+               "PYTHONPATH": str(importable(work))}
         t0 = time.perf_counter()
         rc = subprocess.call(cmd, cwd=work, env=env)
         walls[phase["name"]] = time.perf_counter() - t0

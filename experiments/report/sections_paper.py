@@ -85,7 +85,8 @@ def vehicle_section(r: dict, results: dict) -> list[str]:
               f"only with the paper's own w1 = {PAPER_W1} (l = "
               f"{r['wheelbase_from_hybrid_limit_8.01_paper_w1_m']:.3f} m); with the optimal w1 of "
               "Eq. (16) the same limit would need a longer wheelbase than the quintic allows. "
-              "SPEC's 2.6 m sits inside both constraints.", ""]
+              f"The chosen {PAPER_CAR['wheelbase_m']} m (docs/method.md) sits inside both "
+              "constraints.", ""]
     return lines
 
 

@@ -97,7 +97,7 @@ def stage_planner(ctx: StageContext) -> dict:
 
 # ------------------------------------------------------------------ vehicle table
 def stage_vehicle(ctx: StageContext) -> dict:
-    """Re-derive SPEC's inferred vehicle from the paper's own thresholds."""
+    """Re-derive the inferred vehicle (docs/method.md) from the paper's own thresholds."""
     sc = ctx.paper
     v = sc.vehicle
     tan_d = math.tan(v.max_steer)
