@@ -30,7 +30,6 @@ from parksuite.planner.geometry.overlap import overlaps, prepare
 from parksuite.planner.geometry.steer_sweep import (
     path_tyre_clearance,
     segment_stops,
-    steer_checked,
     stops_clearance,
 )
 from parksuite.planner.paper.curves import PlannerError
@@ -40,7 +39,13 @@ from parksuite.planner.plugin import PluginPlan, plan_plugin, resolve_planner
 from parksuite.planner.search import reeds_shepp
 from parksuite.planner.search.exit_first import ExitConfig, exit_first, parking_gear_changes
 from parksuite.planner.search.reversed_trials import reversed_trials
-from parksuite.planner.search.search import SearchConfig, SearchResult, SearchStop, search
+from parksuite.planner.search.search import (
+    SearchConfig,
+    SearchResult,
+    SearchStop,
+    search,
+    steer_checked,
+)
 from parksuite.planner.search.smooth import smooth
 from parksuite.planner.segments import Segment, SegmentedPlan
 

@@ -36,8 +36,8 @@ DEFERRED = {
     ("experiments.campaign.rare_events", "openturns"): "0.3 s; only cross-entropy needs it",
     ("experiments.campaign.falsify", "cma"): "0.2 s; only falsification needs it",
     ("experiments.campaign.rare_sweep", "scipy.stats"): "0.5 s at every command's start",
-    ("models.mjcf_car", "trimesh"): "0.1 s; only the car's meshes need it",
-    ("models.mjcf_obstacles", "trimesh"): "as above: only the obstacles' meshes",
+    ("models.mjcf.car", "trimesh"): "0.1 s; only the car's meshes need it",
+    ("models.mjcf.obstacles", "trimesh"): "as above: only the obstacles' meshes",
     ("models.scene", "shapely"): "0.1 s; only a scene with polygons needs it",
     ("planner.paper.objective", "numba"): "0.2 s at every command's start; only a plan needs it",
     ("control.estimator", "control.ekf_kernels"): "numba, as above; only a filter needs it",
@@ -255,3 +255,14 @@ def test_no_module_reaches_into_another_objects_private_attributes():
     found = _private_uses()
     assert not found - set(PRIVATE_USES), sorted(found - set(PRIVATE_USES))
     assert set(PRIVATE_USES) <= found, f"stale entries in PRIVATE_USES: {set(PRIVATE_USES) - found}"
+
+
+MAX_MODULES_PER_PACKAGE = 15  # a folder with more is split by idea into sub-packages
+
+
+@pytest.mark.parametrize("package", sorted({str(p.parent.relative_to(ROOT)) for layer in LAYERS
+                                            for p in (ROOT / layer).rglob("__init__.py")}))
+def test_no_package_holds_more_than_15_modules(package):
+    modules = [p.name for p in (ROOT / package).glob("*.py")
+               if p.name not in ("__init__.py", "__main__.py")]
+    assert len(modules) <= MAX_MODULES_PER_PACKAGE, f"{package}: {len(modules)} modules"

@@ -108,7 +108,7 @@ def test_the_installed_wheel_runs_from_its_own_files(installed, tmp_path):
         assert Path(line).is_relative_to(installed.parent), line  # not this tree's files
     # the committed MJCF of a built-in scenario loads from the installed package, meshes too
     r = _run(installed, tmp_path, "python", "-c",
-             "import mujoco; from parksuite.models.mjcf import model_dir; "
+             "import mujoco; from parksuite.models.mjcf.scene import model_dir; "
              "p = model_dir('paper') / 'scene.xml'; m = mujoco.MjModel.from_xml_path(str(p)); "
              "print(p); print(m.nmesh)")
     assert r.returncode == 0, r.stderr[-1500:]

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from parksuite.experiments.cli.common import EXIT_NEGATIVE, EXIT_OK, add_scenario, scenario_from
 from parksuite.models import builtin_names
-from parksuite.models.mjcf import model_dir, write_model
+from parksuite.models.mjcf.scene import model_dir, write_model
 
 
 def cmd_view(args: argparse.Namespace) -> int:

@@ -28,18 +28,16 @@ whatever its height (their ground clearance is 0). The test is shapely's (``STRt
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import math
 from collections.abc import Sequence
 
 import numpy as np
 
-from parksuite.models import Scenario, Vehicle
+from parksuite.models import Vehicle
 from parksuite.models.ackermann import ackermann_many
 from parksuite.models.scene import shapely
 from parksuite.planner.arcs import Arc, Pose, chain_end
-from parksuite.planner.search.search import SearchResult, SearchStop
 
 SWEEP_STEP_RAD = 0.02  # spacing of the sampled bicycle angles, rad
 _CUT = math.sqrt(2.0) - 1.0  # where the octagon's cut meets the rectangle's side, a share
@@ -204,24 +202,6 @@ def stops_clearance(vehicle: Vehicle, obstacles: Sequence, stops: Sequence[Stop]
     return best
 
 
-def steer_checked(scenario: Scenario, start: Pose, res: SearchResult,
-                  margin_m: float) -> SearchResult:
-    """``res``, or where its manoeuvre's steering at standstill turns a front tyre within
-    ``margin_m`` (m) of an obstacle (:mod:`parksuite.planner.geometry.steer_sweep`), a result
-    without arcs that says where."""
-    if not res.found:
-        return res
-    v = scenario.vehicle
-    blocked = stops_blocked(v, scenario.obstacles(), arc_stops(v, start, res.arcs), margin_m)
-    if blocked is None:
-        return res
-    (x, y, _), name = blocked
-    return dataclasses.replace(
-        res, stop=SearchStop.STEER_BLOCKED, arcs=(), cost=math.inf,
-        reason=f"steering at standstill at ({x:.2f}, {y:.2f}) turns a front tyre within "
-               f"{margin_m:.3f} m of {name}")
-
-
 __all__ = ["SWEEP_STEP_RAD", "Stop", "arc_stops", "segment_stops", "steer_angle",
-           "front_tyres", "path_tyre_clearance", "steer_checked", "stops_blocked",
+           "front_tyres", "path_tyre_clearance", "stops_blocked",
            "stops_clearance", "sweep_blocked", "sweep_clearance", "tyre_frames", "tyre_octagon"]

@@ -45,10 +45,16 @@ from parksuite.models.criteria import gear_changes
 from parksuite.models.paper_numbers import length_scale
 from parksuite.planner.arcs import Arc, Pose, arc_poses, chain_end, cusp_runs, merge, reverse_arcs
 from parksuite.planner.geometry.overlap import overlaps
-from parksuite.planner.geometry.steer_sweep import arc_stops, steer_checked, stops_blocked
+from parksuite.planner.geometry.steer_sweep import arc_stops, stops_blocked
 from parksuite.planner.search.reeds_shepp import words
 from parksuite.planner.search.reversed_trials import MIN_GAIN_RAD, Mover
-from parksuite.planner.search.search import SearchConfig, SearchResult, SearchStop, search
+from parksuite.planner.search.search import (
+    SearchConfig,
+    SearchResult,
+    SearchStop,
+    search,
+    steer_checked,
+)
 
 MIN_MARGIN_M = 0.010  # the margin's floor, whatever the car's size, m
 # the lattice of the search through open space to the way out (paper car; scaled): 0.5 m

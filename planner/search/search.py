@@ -36,6 +36,7 @@ import numpy as np
 from parksuite.models import Scenario
 from parksuite.models.paper_numbers import length_scale
 from parksuite.planner.arcs import Arc, Pose, chain_end, reverse_arcs
+from parksuite.planner.geometry.steer_sweep import arc_stops, stops_blocked
 from parksuite.planner.search.space import Node, SearchSpace, chain
 
 FINE_BELOW_M = 2.0  # paper-car slot free length below which the fine grid is used, m
@@ -236,3 +237,21 @@ def end_error(start: Pose, arcs: tuple[Arc, ...], goal: Pose) -> tuple[float, fl
     x, y, yaw = chain_end(start, arcs)
     return (math.hypot(x - goal[0], y - goal[1]),
             abs((yaw - goal[2] + math.pi) % (2 * math.pi) - math.pi))
+
+
+def steer_checked(scenario: Scenario, start: Pose, res: SearchResult,
+                  margin_m: float) -> SearchResult:
+    """``res``, or where its manoeuvre's steering at standstill turns a front tyre within
+    ``margin_m`` (m) of an obstacle (:mod:`parksuite.planner.geometry.steer_sweep`), a result
+    without arcs that says where."""
+    if not res.found:
+        return res
+    v = scenario.vehicle
+    blocked = stops_blocked(v, scenario.obstacles(), arc_stops(v, start, res.arcs), margin_m)
+    if blocked is None:
+        return res
+    (x, y, _), name = blocked
+    return dataclasses.replace(
+        res, stop=SearchStop.STEER_BLOCKED, arcs=(), cost=math.inf,
+        reason=f"steering at standstill at ({x:.2f}, {y:.2f}) turns a front tyre within "
+               f"{margin_m:.3f} m of {name}")

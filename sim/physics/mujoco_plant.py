@@ -27,8 +27,8 @@ import mujoco  # noqa: E402
 from parksuite.control import Observation  # noqa: E402
 from parksuite.models import Scenario  # noqa: E402
 from parksuite.models.ackermann import ackermann, bicycle_from_wheels  # noqa: E402
-from parksuite.models.mjcf import write_model  # noqa: E402
-from parksuite.models.mjcf_obstacles import geom_names  # noqa: E402
+from parksuite.models.mjcf.obstacles import geom_names  # noqa: E402
+from parksuite.models.mjcf.scene import write_model  # noqa: E402
 from parksuite.planner import PlanResult  # noqa: E402
 from parksuite.sim.errors.profiles import Road, VehicleErrors  # noqa: E402
 from parksuite.sim.loop import Status  # noqa: E402

@@ -23,7 +23,7 @@ from parksuite.experiments.campaign.spec import spec_from_dict
 from parksuite.experiments.cli import main
 from parksuite.experiments.executors import LocalExecutor
 from parksuite.models import get_scenario
-from parksuite.models.mjcf import write_model
+from parksuite.models.mjcf.scene import write_model
 
 SPEC = {"name": "h", "scenario": "apollo-kit", "controllers": ["mpc"], "sim": "kinematic",
         "seed": 5, "sampler": {"n": 4}}

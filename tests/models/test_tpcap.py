@@ -15,8 +15,8 @@ import shapely
 
 from parksuite.experiments.cli.main import main
 from parksuite.models import ScenarioError, load_scenario
-from parksuite.models.mjcf import write_model
-from parksuite.models.mjcf_obstacles import geom_names
+from parksuite.models.mjcf.obstacles import geom_names
+from parksuite.models.mjcf.scene import write_model
 from parksuite.models.tpcap import read_case, slot_type
 
 OFF = 1.0e6  # m: the case lies this far from its origin in x and y

@@ -306,7 +306,7 @@ def test_mirrored_scene_geometry():
     sc = dataclasses.replace(get_scenario("paper"), side="left")
     boxes = {b.name: b for b in sc.obstacles()}
     assert boxes["kerb"].ymin == 0.0 and boxes["car_ahead"].ymax < 0
-    from parksuite.models.mjcf import scene_xml
+    from parksuite.models.mjcf.scene import scene_xml
 
     xml = scene_xml(sc)
     assert 'name="line_lane" class="marking" pos="3.5 -2.5 ' in xml

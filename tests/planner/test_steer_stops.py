@@ -21,7 +21,6 @@ from parksuite.planner.geometry.overlap import overlaps
 from parksuite.planner.geometry.steer_sweep import (
     arc_stops,
     segment_stops,
-    steer_checked,
     stops_blocked,
     stops_clearance,
     sweep_clearance,
@@ -29,7 +28,7 @@ from parksuite.planner.geometry.steer_sweep import (
 from parksuite.planner.path import Path
 from parksuite.planner.planners import plan_of
 from parksuite.planner.search.exit_first import ExitConfig, exit_first
-from parksuite.planner.search.search import SearchConfig, SearchResult, SearchStop
+from parksuite.planner.search.search import SearchConfig, SearchResult, SearchStop, steer_checked
 from parksuite.planner.segments import Segment
 from parksuite.sim.physics.mujoco_plant import MujocoPlant
 

@@ -10,7 +10,7 @@ from conftest import park_all
 from parksuite.control import PID, split_longitudinal
 from parksuite.models import builtin_names, get_scenario
 from parksuite.models.ackermann import ackermann, ackermann_many, bicycle_from_wheels
-from parksuite.models.mjcf import model_dir, write_model
+from parksuite.models.mjcf.scene import model_dir, write_model
 from parksuite.planner import plan
 from parksuite.sim import Status, track
 from parksuite.sim.physics.mujoco_plant import MujocoPlant, load_model
@@ -57,7 +57,7 @@ def test_model_compiles_names_everything_and_runs_randomly(name, tmp_path):
 @pytest.mark.parametrize("name", builtin_names())
 def test_committed_models_are_current(name):
     folder = model_dir(name)
-    from parksuite.models.mjcf import car_xml, scene_xml, start_pose
+    from parksuite.models.mjcf.scene import car_xml, scene_xml, start_pose
 
     sc = get_scenario(name)
     assert (folder / "car.xml").read_text() == car_xml(sc.vehicle, pose=start_pose(sc))

@@ -108,7 +108,7 @@ def test_no_kerb_measures_to_the_side_line(gap, passes):
 
 
 def test_slot_without_kerb_from_toml_has_no_kerb_obstacle():
-    from parksuite.models.mjcf import scene_xml
+    from parksuite.models.mjcf.scene import scene_xml
 
     sc = scenario_from_dict({"base": "paper", "slot": {"kerb": False}})
     assert sc.slot.kerb is False

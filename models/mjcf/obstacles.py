@@ -4,7 +4,7 @@ obstacle's height as an inline mesh asset and one collision geom, its material b
 from __future__ import annotations
 
 from parksuite.models.deferred import Deferred
-from parksuite.models.mjcf_text import xml_text
+from parksuite.models.mjcf.text import xml_text
 from parksuite.models.scenario import Box, Scenario
 from parksuite.models.scene import shapely
 

@@ -1,12 +1,12 @@
 """Regenerate the committed MJCF of the built-in scenarios: ``python -m
-parksuite.models.generate``."""
+parksuite.models.mjcf.generate``."""
 
 from __future__ import annotations
 
 import sys
 
 from parksuite.models.builtin_scenarios import builtin_names, get_scenario
-from parksuite.models.mjcf import model_dir, write_model
+from parksuite.models.mjcf.scene import model_dir, write_model
 
 
 def main() -> int:
