@@ -8,7 +8,7 @@ printed per module: the mutants made, those killed (a failing test or a timeout)
 survived, those no test of the phase reaches, and those argued equivalent in
 ``tests/mutation_equivalent.toml`` (each with its reason; they are not re-reported). The score
 is killed / (made - equivalent). Survivors not argued equivalent are listed by name; ``cd
-mutants/<phase> && mutmut show NAME`` prints a survivor's diff. The table also goes to
+mutants/<phase> && mutmut show parksuite.NAME`` prints a survivor's diff. The table also goes to
 ``mutants/scores.json``.
 
 Usage: ``python tests/mutate.py [--no-run] [--phase NAME] [--max-children N]``. ``--no-run``
@@ -32,23 +32,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 PHASES_FILE = ROOT / "tests" / "mutation.toml"
 EQUIVALENT_FILE = ROOT / "tests" / "mutation_equivalent.toml"
-COPIED = ("models", "planner", "control", "sim", "experiments", "examples", "tests",
-          "pyproject.toml")
-
-
-def importable(work: Path) -> Path:
-    """A folder whose ``parksuite`` holds links to the copies mutmut mutates
-    (``work/mutants/<layer>``), put first on the tests' path: the tests import
-    ``parksuite.planner`` and so on, which would otherwise find this tree's unmutated
-    folders through the editable install."""
-    shim = work / "importable"
-    pkg = shim / "parksuite"
-    pkg.mkdir(parents=True, exist_ok=True)
-    for layer in ("models", "planner", "control", "sim", "experiments", "examples"):
-        link = pkg / layer
-        if not link.is_symlink():
-            link.symlink_to(work / "mutants" / layer, target_is_directory=True)
-    return shim
+LAYERS = ("models", "planner", "control", "sim", "experiments", "examples")
+# the copy holds the layers as the package's folders, parksuite/<layer>, so that the tests'
+# imports (parksuite.planner...) find mutmut's mutated copies under mutants/ first and mutmut
+# names each mutant by the same module path; examples/ and tests/ also at the top, as the
+# tests reach them by file path
+COPIED = ("examples", "tests", "pyproject.toml")
 
 
 def _toml_value(v) -> str:
@@ -58,18 +47,19 @@ def _toml_value(v) -> str:
 def prepare(phase: dict, common: dict, work: Path) -> None:
     """The phase's copy of the tree, its ``[tool.mutmut]`` appended to ``pyproject.toml``."""
     work.mkdir(parents=True, exist_ok=True)
-    for name in COPIED:
-        src, dst = ROOT / name, work / name
+    for name in (*COPIED, *(f"parksuite/{layer}" for layer in LAYERS)):
+        src, dst = ROOT / name.removeprefix("parksuite/"), work / name
         if dst.exists():
             shutil.rmtree(dst) if dst.is_dir() else dst.unlink()
         if src.is_dir():
             shutil.copytree(src, dst, ignore=shutil.ignore_patterns("__pycache__"))
         else:
             shutil.copy2(src, dst)
-    cfg = {**common, "source_paths": ["models", "planner", "control", "sim"],
-           "only_mutate": phase["mutate"],
+    cfg = {**common, "source_paths": [f"parksuite/{p}" for p in ("models", "planner", "control",
+                                                                  "sim")],
+           "only_mutate": [f"parksuite/{m}" for m in phase["mutate"]],
            "pytest_add_cli_args_test_selection": phase["tests"],
-           "also_copy": ["experiments", "examples"]}
+           "also_copy": ["parksuite/experiments", "parksuite/examples", "examples"]}
     text = "\n[tool.mutmut]\n" + "".join(f"{k} = {_toml_value(v)}\n" for k, v in cfg.items())
     with open(work / "pyproject.toml", "a", encoding="utf-8") as fh:
         fh.write(text)
@@ -97,7 +87,8 @@ def read_results(mutants: Path) -> dict[str, str]:
     out = {}
     for meta in sorted(mutants.rglob("*.meta")):
         for name, code in json.loads(meta.read_text())["exit_code_by_key"].items():
-            out[name] = status_by_exit_code[code]
+            # named as the equivalents file names them, without the package's prefix
+            out[name.removeprefix("parksuite.")] = status_by_exit_code[code]
     return out
 
 
@@ -108,6 +99,7 @@ def load_phases(path: Path = PHASES_FILE) -> tuple[dict, list[dict]]:
 
 def module_of(name: str) -> str:
     """``planner.paper.curves.xǁSigmoidǁfit__mutmut_3`` -> ``planner/paper/curves.py``."""
+    name = name.removeprefix("parksuite.")
     dotted = name.split(".x", 1)[0] if ".x" in name else name.rsplit(".", 1)[0]
     return dotted.replace(".", "/") + ".py"
 
@@ -184,8 +176,7 @@ def main(argv: list[str] | None = None) -> int:
         cmd = [sys.executable, "-m", "mutmut", "run"]
         if args.max_children:
             cmd += ["--max-children", str(args.max_children)]
-        env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
-               "PYTHONPATH": str(importable(work))}
+        env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
         t0 = time.perf_counter()
         rc = subprocess.call(cmd, cwd=work, env=env)
         walls[phase["name"]] = time.perf_counter() - t0
