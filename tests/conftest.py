@@ -5,13 +5,14 @@ from parksuite.sim.physics import gl
 
 gl.configure()
 
-# The files that take longest (most of it in module fixtures: a quick validation, a Ray
-# cluster), first in the collection: `make test` hands whole files to two xdist workers in
-# collection order (--no-loadscope-reorder), so each worker starts on one of them and the
-# many short files fill in behind, instead of one long file starting last while the other
-# worker idles.
-LONGEST_FIRST = ("tests/experiments/test_validate.py", "tests/experiments/test_ray.py",
-                 "tests/test_docs.py")
+# The files that take longest (most of it in module fixtures: a Ray cluster, a quick
+# validation; the docs' commands), first in the collection, longest first: `make test` hands
+# whole files to two xdist workers in collection order (--no-loadscope-reorder), so each worker
+# starts on one of them and the many short files fill in behind, instead of one long file
+# starting last while the other worker idles.
+LONGEST_FIRST = ("tests/experiments/test_ray.py", "tests/experiments/test_validate.py",
+                 "tests/test_docs.py", "tests/experiments/test_campaign.py",
+                 "tests/models/test_scenarios.py")
 
 
 def pytest_collection_modifyitems(session, config, items) -> None:
