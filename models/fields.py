@@ -9,7 +9,7 @@ import re
 from collections.abc import Iterable
 from typing import Any
 
-from parksuite.models.scenario import ScenarioError
+from parksuite.models.input_error import ScenarioError, heading, short  # noqa: F401
 
 
 def number(key: str, value: Any, *, finite: bool = False, positive: bool = False,
@@ -19,7 +19,7 @@ def number(key: str, value: Any, *, finite: bool = False, positive: bool = False
         raise error(key, f"must be a number, got {type(value).__name__} {value!r}")
     value = float(value)
     if (finite or positive or nonneg) and not math.isfinite(value):
-        raise error(key, f"must be finite, got {value!r}")
+        raise error(key, f"must be finite, got {short(value)}")
     if positive and value <= 0:
         raise error(key, f"must be > 0, got {value!r}")
     if nonneg and value < 0:
@@ -67,8 +67,8 @@ def point(key: str, value: Any, *, error: type[ScenarioError] = ScenarioError
     """``[x, y]`` in metres."""
     if not isinstance(value, list) or len(value) != 2:
         raise error(key, f"must be a list [x, y] in metres, got {value!r}")
-    return (number(f"{key}[0]", value[0], error=error),
-            number(f"{key}[1]", value[1], error=error))
+    return (number(f"{key}[0]", value[0], finite=True, error=error),
+            number(f"{key}[1]", value[1], finite=True, error=error))
 
 
 def table(key: str, value: Any, *, error: type[ScenarioError] = ScenarioError) -> dict:

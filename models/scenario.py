@@ -23,19 +23,12 @@ import math
 from dataclasses import dataclass, field
 
 from parksuite.models.criteria import KERB_GAP_M, CriteriaConfig
+from parksuite.models.input_error import ScenarioError, heading, short  # noqa: F401
 from parksuite.models.paper_numbers import PAPER_CAR, PAPER_CAR_LENGTH_M
 from parksuite.models.scene import Obstacle, ObstacleKind
 
 MAX_COORD_M = 200.0  # start and goal within this distance of the slot's corner, m
 NEIGHBOUR_HEIGHT_M = 1.0  # parked neighbours' body height at the paper car's scale, m
-
-
-class ScenarioError(ValueError):
-    """Bad scenario input. ``str(err)`` is one line naming the field and the fix."""
-
-    def __init__(self, field_name: str, message: str) -> None:
-        self.field = field_name
-        super().__init__(f"{field_name}: {message}")
 
 
 @dataclass(frozen=True)
@@ -307,7 +300,8 @@ class Scenario:
     def with_start(self, start: tuple[float, float], yaw: float | None = None) -> Scenario:
         """Copy with another start (and heading, rad), validated."""
         out = dataclasses.replace(self, start_xy=(float(start[0]), float(start[1])),
-                                  start_yaw=self.start_yaw if yaw is None else float(yaw))
+                                  start_yaw=self.start_yaw if yaw is None
+                                  else heading("start_yaw", yaw))
         validate(out)
         return out
 
@@ -352,18 +346,23 @@ def validate(sc: Scenario) -> Scenario:
         raise ScenarioError("speed", f"must be negative (reversing), m/s; got {sc.speed!r}")
     for label, yaw in (("start_yaw", sc.start_yaw), ("goal_yaw", sc.goal_yaw)):
         if not math.isfinite(yaw):
-            raise ScenarioError(label, f"must be a finite heading in rad, got {yaw!r}")
+            raise ScenarioError(label, f"must be a finite heading in rad, got {short(yaw)}")
     if sc.layout not in ("slot", "scene"):
         raise ScenarioError("layout", f"must be \"slot\" or \"scene\", got {sc.layout!r}")
     if sc.layout == "scene" and (sc.start_xy is None or sc.goal_xy is None):
         raise ScenarioError("start" if sc.start_xy is None else "goal",
                             "a scene (layout \"scene\") must give its start and goal")
+    if sc.layout == "scene" and not sc.extra_obstacles:
+        raise ScenarioError("obstacles", "a scene (layout \"scene\") needs at least one "
+                            "obstacle: add an [[obstacles]] table with a polygon")
     for label, pt in (("start", sc.start), ("goal", sc.goal)):
         if len(pt) != 2 or not all(math.isfinite(c) for c in pt):
-            raise ScenarioError(label, f"must be two finite numbers [x, y] in m, got {pt!r}")
+            raise ScenarioError(label, "must be two finite numbers [x, y] in m, got "
+                                f"({', '.join(short(c) for c in pt)})")
         if max(abs(c) for c in pt) > MAX_COORD_M:
-            raise ScenarioError(label, f"{pt!r} lies over {MAX_COORD_M:g} m from the slot; a "
-                                "parking manoeuvre starts within a few car lengths of it")
+            raise ScenarioError(label, f"({', '.join(short(c) for c in pt)}) lies over "
+                                f"{MAX_COORD_M:g} m from the slot; a parking manoeuvre starts "
+                                "within a few car lengths of it")
     for k, ob in enumerate(sc.extra_obstacles):
         far = max(abs(c) for p in ob.polygon for c in p)
         if far > 10 * MAX_COORD_M:

@@ -4,13 +4,22 @@ applied to a scenario in code (campaign parameters)."""
 from __future__ import annotations
 
 import dataclasses
+import math
 from pathlib import Path
 from typing import Any
 
 from parksuite.models.builtin_scenarios import BUILTINS, get_scenario
 from parksuite.models.criteria import CriteriaError, criteria_from_dict
-from parksuite.models.fields import NAME_RE, flag, name, number, point
-from parksuite.models.scenario import Margins, Scenario, ScenarioError, Slot, Vehicle, validate
+from parksuite.models.fields import NAME_RE, flag, heading, name, number, point, short
+from parksuite.models.scenario import (
+    MAX_COORD_M,
+    Margins,
+    Scenario,
+    ScenarioError,
+    Slot,
+    Vehicle,
+    validate,
+)
 from parksuite.models.scene import (
     DEFAULT_HEIGHT_M,
     Obstacle,
@@ -121,11 +130,11 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
     if "speed" in data:
         changes["speed"] = number("speed", data["speed"])
     if "start_yaw" in data:
-        changes["start_yaw"] = number("start_yaw", data["start_yaw"])
+        changes["start_yaw"] = heading("start_yaw", data["start_yaw"])
     if "side" in data:
         changes["side"] = data["side"]
     if "goal_yaw" in data:
-        changes["goal_yaw"] = number("goal_yaw", data["goal_yaw"])
+        changes["goal_yaw"] = heading("goal_yaw", data["goal_yaw"])
     if "layout" in data:
         changes["layout"] = data["layout"]
     if "obstacles" in data:
@@ -143,7 +152,15 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
     changes["goal_xy"] = point("goal", data["goal"]) if "goal" in data else (
         None if geometry_changed else sc.goal_xy)
     changes["extra_obstacles"] = changes.pop("obstacles", sc.extra_obstacles)
-    return validate(dataclasses.replace(sc, **changes).recentred())
+    out = dataclasses.replace(sc, **changes)
+    if out.layout == "scene" and out.start_xy is not None and out.goal_xy is not None:
+        # a scene is re-centred on its goal: judge its start's distance as the file gives it
+        (x, y), (gx, gy) = out.start_xy, out.goal_xy
+        if math.hypot(x - gx, y - gy) > MAX_COORD_M:
+            raise ScenarioError("start", f"({short(x)}, {short(y)}) lies over {MAX_COORD_M:g} "
+                                f"m from the goal ({short(gx)}, {short(gy)}); a parking "
+                                "manoeuvre starts within a few car lengths of it")
+    return validate(out.recentred())
 
 
 def scenario_toml(sc: Scenario) -> str:

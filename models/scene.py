@@ -68,10 +68,15 @@ def _convex(points: tuple[tuple[float, float], ...]) -> bool:
 def check_polygon(points) -> tuple[tuple[float, float], ...]:
     """``points`` as a counter-clockwise polygon without a repeated closing vertex, or
     :class:`PolygonError`."""
-    try:
-        pts = [(float(p[0]), float(p[1])) for p in points]
-    except (TypeError, ValueError, IndexError):
-        raise PolygonError("give the vertices as [[x, y], ...] in m") from None
+    if isinstance(points, str | bytes | dict) or not hasattr(points, "__len__"):
+        raise PolygonError("give the vertices as [[x, y], ...] in m")
+    for k, p in enumerate(points):
+        # exactly two numbers: a third value or a true/false is a mistake, not a coordinate
+        if isinstance(p, str | bytes) or not hasattr(p, "__len__") or len(p) != 2 or any(
+                isinstance(c, bool) or not isinstance(c, int | float) for c in p):
+            raise PolygonError(f"vertex {k} is {str(p)[:40]}: give each vertex as [x, y], two "
+                               "numbers in m")
+    pts = [(float(p[0]), float(p[1])) for p in points]
     if len(pts) > 1 and pts[0] == pts[-1]:
         pts = pts[:-1]
     if not 3 <= len(pts) <= MAX_VERTICES:

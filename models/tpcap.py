@@ -44,6 +44,9 @@ def read_numbers(path: str | Path) -> list[float]:
         text = p.read_text(encoding="utf-8")
     except OSError as exc:
         raise ScenarioError("tpcap", f"cannot read {p}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError("tpcap", f"{p.name}: byte {exc.start} is not UTF-8 text; a TPCAP "
+                            "case is a text file of numbers") from None
     fields = [f for f in re.split(r"[,\s]+", text.strip()) if f]
     try:
         return [float(f) for f in fields]
