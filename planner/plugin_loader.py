@@ -133,8 +133,8 @@ def load_plugin(spec: str, *, kind: str, group: str, builtins: Mapping[str, type
             cls = getattr(mod, attr)
     if not isinstance(cls, type):
         raise PluginSpecError(f"{kind} {spec!r}: {type(cls).__name__} is not a class; a "
-                              f"{kind} plugin is a class (see the README, Plugins)")
+                              f"{kind} plugin is a class (see docs/plugins.md)")
     why = check(cls, spec)
     if why:
-        raise PluginSpecError(f"{kind} {spec!r}: {why} (see the README, Plugins)")
+        raise PluginSpecError(f"{kind} {spec!r}: {why} (see docs/plugins.md)")
     return PluginRef(spec, cls, source)

@@ -178,15 +178,25 @@ def subset_simulation(g: LimitState, dim: int, n: int, rng: np.random.Generator,
                     margins, np.concatenate(lev), weight, bound)
 
 
+class BudgetSpent(RuntimeError):
+    """An estimator's next batch would take it past its budget of runs; it stopped there,
+    without an estimate (the runs it made are kept)."""
+
+
 def cross_entropy(g: LimitState, dim: int, n: int, seed: int, *,
-                  quantile: float = 0.1) -> Estimate:
+                  quantile: float = 0.1, budget: int | None = None) -> Estimate:
     """OpenTURNS' standard-space cross-entropy importance sampling, ``n`` runs per iteration,
-    seeded with ``seed``."""
+    seeded with ``seed``, within ``budget`` runs (:class:`BudgetSpent` where the iterations
+    have not reached the failure domain by then)."""
     pts: list[np.ndarray] = []
     mar: list[np.ndarray] = []
 
     def batch(x):
         u = np.asarray(x, dtype=float)
+        if budget is not None and sum(len(a) for a in pts) + len(u) > budget:
+            raise BudgetSpent(f"cross-entropy did not reach the failure domain within "
+                              f"{budget} runs ({len(pts)} iterations of {n}); give a larger "
+                              "--budget, or use subset simulation")
         m = np.asarray(g(u), dtype=float)
         pts.append(u)
         mar.append(m)
@@ -198,7 +208,14 @@ def cross_entropy(g: LimitState, dim: int, n: int, seed: int, *,
     algo = ot.StandardSpaceCrossEntropyImportanceSampling(event, quantile)
     algo.setMaximumOuterSampling(1)  # one block of n per iteration: one batch of runs
     algo.setBlockSize(n)
-    algo.run()
+    try:
+        algo.run()
+    except Exception as exc:  # OpenTURNS passes the function's exception on, wrapped or not
+        if pts and budget is not None and sum(len(a) for a in pts) + n > budget:
+            raise BudgetSpent(f"cross-entropy did not reach the failure domain within "
+                              f"{budget} runs ({len(pts)} iterations of {n}); give a larger "
+                              "--budget, or use subset simulation") from None
+        raise exc
     res = algo.getResult()
     points, margins = np.concatenate(pts), np.concatenate(mar)
     stage = np.concatenate([np.full(len(a), k) for k, a in enumerate(pts)])

@@ -148,10 +148,10 @@ def estimate(spec: CampaignSpec, controller: str, executor, *, method: str = "su
     if method == "mc":
         est = monte_carlo_to_cov(sweep, budget, level_size, rng, target_cov)
     elif method == "subset":
-        levels = max(1, budget // level_size - 1)
-        est = subset_simulation(sweep, sweep.dim, level_size, rng, max_levels=levels)
+        est = subset_simulation(sweep, sweep.dim, level_size, rng,
+                                max_levels=subset_levels(budget, level_size))
     elif method == "ce":
-        est = cross_entropy(sweep, sweep.dim, level_size, root)
+        est = cross_entropy(sweep, sweep.dim, level_size, root, budget=budget)
     elif method == "falsify":
         res = falsify(lambda u: sweep(stats.norm.ppf(u)), sweep.dim, budget, root,
                       popsize=level_size)
@@ -162,6 +162,14 @@ def estimate(spec: CampaignSpec, controller: str, executor, *, method: str = "su
         raise ValueError(f"method: {method!r}; use one of {', '.join(METHODS)}")
     sweep.annotate(est)
     return est, sweep
+
+
+def subset_levels(budget: int, n: int, p0: float = 0.1) -> int:
+    """How many levels past the first subset simulation may take within ``budget`` runs: the
+    first level costs ``n`` runs, each later one ``n`` less its ``p0 n`` seeds (already run)."""
+    if budget < n:
+        raise ValueError(f"budget: {budget} runs is less than one level of {n}")
+    return int((budget - n) // (n - round(p0 * n)))
 
 
 def monte_carlo_to_cov(sweep: RareSweep, budget: int, chunk: int, rng: np.random.Generator,

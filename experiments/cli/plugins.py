@@ -16,7 +16,7 @@ def cmd_plugins(args: argparse.Namespace) -> int:
 
     out = {"controllers": [{"name": n, "source": src} for n, src in available_controllers()],
            "planners": [{"name": n, "source": src} for n, src in available_planners(PLANNERS)],
-           "by_path": "FILE.py:ATTR or module:ATTR (see the README, Plugins)"}
+           "by_path": "FILE.py:ATTR or module:ATTR (see docs/plugins.md)"}
     if args.json:
         args.stdout.write(to_json(out) + "\n")
         return EXIT_OK

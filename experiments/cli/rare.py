@@ -9,9 +9,10 @@ import argparse
 from pathlib import Path
 
 from parksuite.experiments.campaign import rare_store
+from parksuite.experiments.campaign.rare_events import BudgetSpent
 from parksuite.experiments.campaign.rare_sweep import METHODS, estimate, summary
 from parksuite.experiments.campaign.records import FolderError
-from parksuite.experiments.campaign.spec import spec_from_dict
+from parksuite.experiments.campaign.spec import MAX_RUNS, spec_from_dict
 from parksuite.experiments.cli.common import (
     EXIT_NEGATIVE,
     EXIT_OK,
@@ -27,24 +28,39 @@ from parksuite.experiments.io import to_json
 from parksuite.models.toml_file import read_toml
 
 
-def cmd_rare(args: argparse.Namespace) -> int:
-    path = Path(args.spec)
-    if path.suffix != ".toml" or not path.is_file():
-        raise InputError(f"--spec: expected an existing FILE.toml, got {args.spec!r}")
-    spec = spec_from_dict(read_toml(args.spec, "--spec"), source=str(path))
+def _check(args: argparse.Namespace) -> None:
+    """The budget and the options, against the method, before any run (InputError)."""
     least = 4 if args.method == "falsify" else 10  # a CMA-ES population; a level's runs
     for flag, value, low in (("--budget", args.budget, 1), ("--level-size", args.level_size,
                                                             least)):
         if value < low:
             raise InputError(f"{flag}: must be >= {low}, got {value}")
+    if args.budget > MAX_RUNS:
+        raise InputError(f"--budget: at most {MAX_RUNS:,} runs (a campaign's limit), got "
+                         f"{args.budget:.6g}")
+    if args.target_cov is not None and args.method != "mc":
+        raise InputError(f"--target-cov: only Monte Carlo (--method mc) stops on a CoV; "
+                         f"{args.method} would ignore it, so leave it out")
     if args.target_cov is not None and not args.target_cov > 0:
         raise InputError(f"--target-cov: must be > 0, got {args.target_cov}")
+    if args.method in ("subset", "ce") and args.budget < args.level_size:
+        raise InputError(f"--budget: {args.budget} runs is less than one "
+                         f"{'level' if args.method == 'subset' else 'iteration'} "
+                         f"(--level-size {args.level_size}); give at least that many")
     if args.method == "falsify" and args.budget < args.level_size:
         raise InputError(f"--budget: {args.budget} runs is less than one CMA-ES generation "
                          f"(--level-size {args.level_size}); give at least that many")
     if args.method == "subset" and args.level_size % 10:
         raise InputError(f"--level-size: subset simulation needs a multiple of 10 (1 / p0), "
                          f"got {args.level_size}")
+
+
+def cmd_rare(args: argparse.Namespace) -> int:
+    path = Path(args.spec)
+    if path.suffix != ".toml" or not path.is_file():
+        raise InputError(f"--spec: expected an existing FILE.toml, got {args.spec!r}")
+    spec = spec_from_dict(read_toml(args.spec, "--spec"), source=str(path))
+    _check(args)
     controller = args.controller or spec.controllers[0]
     check_executor(args)
     settings = {"method": args.method, "controller": controller, "level_size": args.level_size,
@@ -70,6 +86,8 @@ def cmd_rare(args: argparse.Namespace) -> int:
         else:
             est, sweep, out_d = rare_store.estimate_in(out, spec, controller, executor,
                                                        settings, force=args.force, **kw)
+    except BudgetSpent as exc:  # the runs made are in --out; no estimate within the budget
+        raise InputError(f"--budget: {exc}") from None
     except FolderError as exc:
         hint = "; --force starts it over" if exc.forceable else ""
         raise InputError(f"--out: {exc}{hint}") from None

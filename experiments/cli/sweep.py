@@ -110,7 +110,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 def add_parser(sub) -> None:
     p = sub.add_parser("sweep", help="Monte Carlo campaign: sampled runs, success rates with "
                        "intervals, counterexamples, junit.xml", allow_abbrev=False)
-    p.add_argument("--spec", metavar="FILE.toml", help="campaign spec (see README)")
+    p.add_argument("--spec", metavar="FILE.toml", help="campaign spec (see docs/campaigns.md)")
     add_quiet(p)
     p.add_argument("--n", type=int, help="parameter samples (runs per controller)")
     add_seed(p, None, "root seed S (run i's seed derives from S, i)")

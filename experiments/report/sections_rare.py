@@ -31,7 +31,7 @@ def rare_section(r: dict, results: dict) -> list[str]:
              "product). The plain campaign (200 Halton samples, same model) beside it. "
              "Records in `rare/` (`parksuite replay rare/FOLDER --run K`); a full-size "
              "estimate: `parksuite rare --spec SPEC.toml --method subset --level-size 500 "
-             "--budget 5000 --out DIR` (README, Rare failures).", ""]
+             "--budget 5000 --out DIR` (docs/campaigns.md, rare failures).", ""]
     rows = []
     for key, e in r["estimates"].items():
         name, controller = key.split("/")

@@ -7,8 +7,8 @@ scaled by length), the actuation latency and the localisation noise uniform from
 profile's, in MuJoCo. Subset simulation estimates the Apollo kit's failure probability with MPC and
 the paper car's with pure pursuit (``LEVEL_SIZE`` runs per level, at most ``MAX_LEVELS`` levels past
 the first); CMA-ES then searches the kit's box for its worst case within ``FALSIFY_RUNS`` runs, and
-that run is replayed with a video. The budgets fit ``make run``; the README gives the full-size
-command.
+that run is replayed with a video. The budgets fit ``make run``; docs/campaigns.md gives the
+full-size command.
 """
 
 from __future__ import annotations

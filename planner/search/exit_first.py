@@ -24,12 +24,11 @@ the front tyres clear of every obstacle by the margin; TPCAP case 5's first word
 the wall beside the slot's mouth.
 
 Margins: every pose keeps ``margin_m`` from every obstacle under the 2.5-D rule: 0.02 m for the
-paper car, scaled by L / 4.30 m, but at least ``MIN_MARGIN_M``. The rule (README, "Tight
-slots"): at least twice the largest lateral tracking error that MPC makes in MuJoCo on the
-in-slot moves of these plans (asserted in ``tests/sim/test_tight_slots.py``). Measured: the
-paper car up to 0.0024 m (0.02 m is 8x that), the kit up to 0.0039 m, whose double (0.0078 m)
-is above its scaled 0.0067 m: hence the floor of 0.010 m.
-"""
+paper car, scaled by L / 4.30 m, but at least ``MIN_MARGIN_M``. The rule (docs/planners.md,
+"Margins: the rule"): at least twice the largest lateral tracking error that MPC makes in MuJoCo on
+the in-slot moves of these plans (asserted in ``tests/sim/test_tight_slots.py``). Measured: the
+paper car up to 0.0024 m (0.02 m is 8x that), the kit up to 0.0039 m, whose double (0.0078 m) is
+above its scaled 0.0067 m: hence the floor of 0.010 m. """
 
 from __future__ import annotations
 
