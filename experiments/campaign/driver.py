@@ -157,11 +157,11 @@ def prepare_folder(spec: CampaignSpec, out: Path, *, force: bool = False
             f.unlink(missing_ok=True)
     write_json(spec_path, stored)
     write_json(inputs_path, prints)
-    truncate_torn(runs_path)
+    torn = truncate_torn(runs_path)
     records, bad = scan_records(runs_path, controllers=spec.controllers, runs=spec.runs)
     if bad:
         rewrite_records(runs_path, records)
-    return records, bad
+    return records, bad + ([torn] if torn else [])
 
 
 def run_campaign(spec: CampaignSpec, out: str | Path, *, executor: Executor | None = None,

@@ -43,17 +43,17 @@ SETTINGS_FILE, ESTIMATE_FILE = "rare.json", "estimate.json"
 
 
 def prepare(out: Path, spec: CampaignSpec, settings: dict, *, force: bool = False
-            ) -> dict[int, dict]:
+            ) -> tuple[dict[int, dict], list]:
     """``out`` ready for this estimate; the records already there, by index (empty when it
-    starts afresh)."""
+    starts afresh), and the lines of runs.jsonl dropped (each a ``BadLine``)."""
     refuse_links(out, (SPEC_FILE, RUNS_FILE, SETTINGS_FILE, ESTIMATE_FILE))
     spec_path, set_path, runs_path = out / SPEC_FILE, out / SETTINGS_FILE, out / RUNS_FILE
     why = None
-    for path, want, what in ((spec_path, spec.to_dict(), "campaign spec"),
-                             (set_path, settings, "estimator settings")):
+    for path, want, what in ((spec_path, spec.to_dict(), "of another campaign spec"),
+                             (set_path, settings, "made with other estimator settings")):
         if path.exists():
             if read_json(path) != want:
-                why = why or f"holds an estimate with another {what}"
+                why = why or f"holds an estimate {what}"
         elif runs_path.exists() and runs_path.stat().st_size:
             why = why or f"holds runs but no {path.name}"
     if why is not None:
@@ -63,11 +63,11 @@ def prepare(out: Path, spec: CampaignSpec, settings: dict, *, force: bool = Fals
             f.unlink(missing_ok=True)
     write_json(spec_path, spec.to_dict())
     write_json(set_path, settings)
-    truncate_torn(runs_path)
+    torn = truncate_torn(runs_path)
     records, bad = scan_records(runs_path, controllers=spec.controllers)
     if bad:
         rewrite_records(runs_path, records)
-    return {r["index"]: r for r in records if "z" in r}
+    return {r["index"]: r for r in records if "z" in r}, bad + ([torn] if torn else [])
 
 
 def finish(out: Path, records: list[dict], summary: dict) -> None:
@@ -80,12 +80,13 @@ def estimate_in(out: Path, spec: CampaignSpec, controller: str, executor, settin
                 force: bool = False, **kw) -> tuple:
     """:func:`parksuite.experiments.campaign.rare_sweep.estimate` into the folder ``out`` (holding
     its lock): what is there reused, each batch appended as it arrives, the records and the
-    estimate written at the end. ``kw`` goes to ``estimate``; (estimate, sweep, summary)."""
+    estimate written at the end. ``kw`` goes to ``estimate``; (estimate, sweep, summary), the
+    summary's ``dropped`` naming each line of runs.jsonl a resume dropped."""
     if out.exists() and not out.is_dir():
         raise FolderError(f"{out} is a file; give a folder")
     out.mkdir(parents=True, exist_ok=True)
     with folder_lock(out):
-        previous = prepare(out, spec, settings, force=force)
+        previous, dropped = prepare(out, spec, settings, force=force)
         appender = Appender(out / RUNS_FILE)
         try:
             est, sweep = estimate(spec, controller, executor, previous=previous,
@@ -95,5 +96,7 @@ def estimate_in(out: Path, spec: CampaignSpec, controller: str, executor, settin
             appender.close()
         res = {"spec": spec.name, "controller": controller, "settings": settings,
                **summary(est, sweep)}
+        if dropped:
+            res["dropped"] = [str(b) for b in dropped]
         finish(out, sweep.records, res)
     return est, sweep, res

@@ -22,12 +22,11 @@ LOCK_FILE = ".lock"  # held while a sweep writes the folder
 
 class FolderError(ValueError):
     """A campaign folder that cannot be used as asked. ``problem`` says why; ``forceable``:
-    ``force`` would start the folder over (the message then says so)."""
+    ``force`` would start the folder over (each command says so in its own words)."""
 
     def __init__(self, problem: str, *, forceable: bool = False) -> None:
         self.problem, self.forceable = problem, forceable
-        super().__init__(problem + ("; give another folder, or force to start it over"
-                                    if forceable else ""))
+        super().__init__(problem)
 
 
 class CampaignArgError(ValueError):
@@ -150,15 +149,18 @@ def rewrite_records(path: Path, records: list[RunRecord]) -> None:
     write_atomic(path, "".join(json.dumps(r, allow_nan=False) + "\n" for r in records))
 
 
-def truncate_torn(path: Path) -> None:
-    """Cut a torn last line off ``runs.jsonl`` so that appends start on a fresh line."""
+def truncate_torn(path: Path) -> BadLine | None:
+    """Cut a torn last line off ``runs.jsonl`` so that appends start on a fresh line; the
+    line cut, or None."""
     if not path.exists():
-        return
+        return None
     data = path.read_bytes()
     keep = data.rfind(b"\n") + 1
-    if keep != len(data):
-        with path.open("r+b") as fh:
-            fh.truncate(keep)
+    if keep == len(data):
+        return None
+    with path.open("r+b") as fh:
+        fh.truncate(keep)
+    return BadLine(data.count(b"\n") + 1, "torn (the write was cut off)")
 
 
 class Appender:

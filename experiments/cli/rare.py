@@ -6,12 +6,13 @@ and an interrupted estimate resumes from (:mod:`parksuite.experiments.campaign.r
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from parksuite.experiments.campaign import rare_store
 from parksuite.experiments.campaign.rare_events import BudgetSpent
 from parksuite.experiments.campaign.rare_sweep import METHODS, estimate, summary
-from parksuite.experiments.campaign.records import FolderError
+from parksuite.experiments.campaign.records import RUNS_FILE, FolderError
 from parksuite.experiments.campaign.spec import MAX_RUNS, spec_from_dict
 from parksuite.experiments.cli.common import (
     EXIT_NEGATIVE,
@@ -89,12 +90,14 @@ def cmd_rare(args: argparse.Namespace) -> int:
     except BudgetSpent as exc:  # the runs made are in --out; no estimate within the budget
         raise InputError(f"--budget: {exc}") from None
     except FolderError as exc:
-        hint = "; --force starts it over" if exc.forceable else ""
-        raise InputError(f"--out: {exc}{hint}") from None
+        hint = "; give another --out, or --force to start it over" if exc.forceable else ""
+        raise InputError(f"--out: {exc.problem}{hint}") from None
     except ValueError as exc:
         raise InputError(f"--spec: {exc}") from None
     finally:
         executor.close()
+    for line in out_d.get("dropped", ()):  # what a resume could not use, said once each
+        sys.stderr.write(f"parksuite: {out / RUNS_FILE} {line}\n")
     if args.json:
         args.stdout.write(to_json(out_d) + "\n")
     elif out_d["method"] == "falsify":

@@ -98,3 +98,38 @@ def test_cross_entropy_over_its_budget_is_one_line_and_keeps_its_runs(capsys, sp
     assert "cross-entropy did not reach the failure domain within 150 runs" in err
     records = (tmp_path / "ce" / "runs.jsonl").read_text().splitlines()
     assert 0 < len(records) <= 150
+
+
+@pytest.mark.slow
+def test_a_rare_resume_reports_each_dropped_line_and_names_the_file(capsys, spec, tmp_path):
+    """A bad middle line and a torn last line are each said once, as one plain sentence with
+    the file's name; the estimate is the uninterrupted one's (the runs are done again)."""
+    out = tmp_path / "r"
+    argv = ["--method", "subset", "--level-size", "20", "--budget", "40", "--json",
+            "--out", str(out)]
+    rc, first, _ = _rare(capsys, spec, *argv)
+    assert rc == 0
+    runs = out / "runs.jsonl"
+    lines = runs.read_text().splitlines(True)
+    lines[3] = "garbage\n"
+    runs.write_text("".join(lines) + '{"index": 5, "con')
+    rc, again, err = _rare(capsys, spec, *argv)
+    assert rc == 0, err
+    said = [e for e in err.splitlines() if "dropped" in e]
+    assert said == [f"parksuite: {runs} line 4: not JSON (Expecting value); dropped, its run "
+                    "is done again",
+                    f"parksuite: {runs} line {len(lines) + 1}: torn (the write was cut off); "
+                    "dropped, its run is done again"]
+    assert json.loads(again)["p"] == json.loads(first)["p"]
+
+
+def test_a_refused_folder_says_how_to_start_it_over_once(capsys, spec, tmp_path):
+    out = tmp_path / "r"
+    out.mkdir()
+    (out / "rare.json").write_text("{}")
+    (out / "spec.json").write_text("{}")
+    rc, _, err = _rare(capsys, spec, "--method", "subset", "--level-size", "20", "--budget",
+                       "40", "--out", str(out))
+    assert rc == 2 and err.count("\n") == 1, err
+    assert "holds an estimate of another campaign spec" in err
+    assert err.count("force") == 1 and "give another --out, or --force to start it over" in err
