@@ -43,6 +43,7 @@ from parksuite.planner.search.search import (
     SearchConfig,
     SearchResult,
     SearchStop,
+    at_goal,
     search,
     steer_checked,
 )
@@ -130,6 +131,9 @@ def cached_search(scenario: Scenario, start: tuple, goal: tuple, cfg: SearchConf
     (:func:`parksuite.planner.search.exit_first.exit_first`) as a first try, at 0.9 of full lock and
     then at full lock; where it finds nothing or needs more than GB/T's gear changes, Hybrid A*
     (:func:`parksuite.planner.search.search.search`) too, and the result with fewer gear changes."""
+    already = at_goal(start, goal, cfg)
+    if already is not None:
+        return already
     t0 = time.perf_counter()
     exit_cfg = ExitConfig().for_vehicle(scenario.vehicle.length)
     best: SearchResult | None = None

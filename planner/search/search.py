@@ -52,6 +52,7 @@ class SearchStop(enum.Enum):
     GOAL_BLOCKED = "goal_blocked"  # the car at the goal overlaps an obstacle
     START_BLOCKED = "start_blocked"  # the car at the start overlaps an obstacle
     STEER_BLOCKED = "steer_blocked"  # steering at standstill turns a tyre into an obstacle
+    AT_GOAL = "at_goal"  # the start is the goal: nothing to plan
 
 
 @dataclass(frozen=True)
@@ -160,6 +161,20 @@ class SearchResult:
     @property
     def found(self) -> bool:
         return self.stop is SearchStop.FOUND
+
+
+AT_GOAL_M, AT_GOAL_RAD = 0.01, 0.01  # a start this close to the goal is the goal (m, rad)
+
+
+def at_goal(start: Pose, goal: Pose, cfg: SearchConfig) -> SearchResult | None:
+    """An empty result that says why, where ``start`` is the goal to within ``AT_GOAL_M`` and
+    ``AT_GOAL_RAD`` (a manoeuvre there would drive out and back in for nothing); else None."""
+    dxy, dyaw = end_error(start, (), goal)
+    if dxy > AT_GOAL_M or dyaw > AT_GOAL_RAD:
+        return None
+    return SearchResult(SearchStop.AT_GOAL, (), 0, 0.0,
+                        f"the start is the goal ({dxy:.3f} m, {dyaw:.3f} rad away): nothing to "
+                        "plan", cfg, 0.0)
 
 
 def search(scenario: Scenario, start: Pose, goal: Pose,

@@ -128,3 +128,18 @@ def test_a_well_formed_scene_still_reads():
                                                         [18.5, -1.3]]}]})
     assert len(sc.extra_obstacles) == 1
     assert sc.yaw_in_own_frame(sc.start_yaw) == pytest.approx(0.2, abs=1e-12)
+
+
+def test_the_start_at_the_goal_is_an_empty_plan_that_says_so(tmp_path):
+    """It was a 2.6 m plan with 3 gear changes: driving out and back in for nothing."""
+    from parksuite.models import load_scenario
+    f = tmp_path / "same.toml"
+    f.write_text('base = "paper"\nlayout = "scene"\nstart = [-11.39, -14.75]\n'
+                 'start_yaw = 0.3\ngoal = [-11.39, -14.7549]\ngoal_yaw = 0.305\n'
+                 + WALL.format(polygon=TRIANGLE))
+    p = plan_search(load_scenario(str(f)))
+    assert not p.segments and not p.feasible
+    assert "at_goal: the start is the goal (0.005 m, 0.005 rad away)" in p.reason
+    far = f.read_text().replace("goal_yaw = 0.305", "goal_yaw = 0.32")  # 0.02 rad: not there
+    f.write_text(far)
+    assert plan_search(load_scenario(str(f))).search.stop.value != "at_goal"
