@@ -31,8 +31,12 @@ Plugins are given as ``NAME`` (a built-in planner or an entry point of the group
 
 from __future__ import annotations
 
+import contextlib
 import inspect
 import math
+import os
+import signal
+import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -154,15 +158,49 @@ def densify(path) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     return tuple(a[i] + u * (a[i + 1] - a[i]) for a in (x, y, yaw))
 
 
+@contextlib.contextmanager
+def _signals_seen():
+    """The interrupts (SIGINT, SIGTERM) the process receives while the block runs, each still
+    handled as before; None outside the main thread, where no handler can be set."""
+    if threading.current_thread() is not threading.main_thread():
+        yield None
+        return
+    seen: list[int] = []
+    previous = {}
+
+    def handler(signum, frame):
+        seen.append(signum)
+        old = previous[signum]
+        if callable(old):
+            old(signum, frame)
+        elif old == signal.SIG_DFL:  # the default: end as it would have
+            signal.signal(signum, old)
+            os.kill(os.getpid(), signum)
+
+    for s in (signal.SIGINT, signal.SIGTERM):
+        previous[s] = signal.signal(s, handler)
+    try:
+        yield seen
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
 def plan_plugin(ref: PluginRef, scenario: Scenario, *, seed: int = 0) -> PluginPlan:
     """Run the planner plugin ``ref`` on ``scenario`` (canonical: slot on the right) and check
     its segments; a plugin that raises or returns the wrong type is a :class:`PlannerError`."""
-    try:
-        segs = ref.cls().plan(scenario, seed=seed)
-    except KeyboardInterrupt:  # the user's Ctrl-C (a planner runs in the loop's process)
-        raise
-    except BaseException as exc:  # noqa: BLE001 - sys.exit() in a plugin is its failure
-        raise PlannerError(f"planner {ref.name} raised {type(exc).__name__}: {exc}") from exc
+    with _signals_seen() as seen:
+        try:
+            segs = ref.cls().plan(scenario, seed=seed)
+        except KeyboardInterrupt:
+            if seen is None or seen:  # the user's Ctrl-C or a SIGTERM: the command ends
+                raise
+            raise PlannerError(f"planner {ref.name} raised KeyboardInterrupt itself (no "
+                               "interrupt reached the suite): its failure, not the command's "
+                               "end") from None
+        except BaseException as exc:  # noqa: BLE001 - sys.exit() in a plugin is its failure
+            raise PlannerError(f"planner {ref.name} raised {type(exc).__name__}: {exc}") \
+                from exc
     if not isinstance(segs, list | tuple) or not segs or not all(
             isinstance(s, Segment) and s.direction in (1, -1) and _is_path(s.path)
             for s in segs):

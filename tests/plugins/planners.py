@@ -51,3 +51,23 @@ class Exits:
 
     def plan(self, scenario, *, seed=0):
         sys.exit(5)
+
+
+class Interrupts:
+    """Raises KeyboardInterrupt itself: the planner's failure, not the user's Ctrl-C."""
+
+    def plan(self, scenario, *, seed=0):
+        raise KeyboardInterrupt
+
+
+class InterruptedByTheUser:
+    """Sends the process a real SIGINT while it plans: the user's Ctrl-C, which ends the
+    command."""
+
+    def plan(self, scenario, *, seed=0):
+        import os
+        import signal
+        import time
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(1.0)  # the handler raises KeyboardInterrupt here
+        raise AssertionError("not interrupted")

@@ -147,6 +147,23 @@ def test_a_planner_plugin_that_exits_is_no_path_not_the_end(capsys):
     assert rc == 1 and not out["feasible"] and "raised SystemExit" in out["reason"]
 
 
+def test_a_planner_plugins_own_keyboard_interrupt_is_its_failure(capsys):
+    """A KeyboardInterrupt the plugin raises itself, with no interrupt sent to the process,
+    is the planner's fault: no path, with the reason; the command goes on."""
+    from parksuite.experiments.cli import main
+
+    rc = main(["plan", "--planner", f"{PLANNERS}:Interrupts", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 1 and not out["feasible"]
+    assert "raised KeyboardInterrupt itself" in out["reason"]
+
+
+def test_a_real_interrupt_while_a_planner_plugin_plans_still_ends_the_command():
+    """A SIGINT that reaches the process while the plugin plans is the user's Ctrl-C."""
+    with pytest.raises(KeyboardInterrupt):
+        plan_with(get_scenario("paper"), f"{PLANNERS}:InterruptedByTheUser")
+
+
 @pytest.mark.slow
 def test_every_run_has_a_simulated_time_cap():
     """Item 15: an acceleration limit of 1e-300 m/s^2 makes the speed profile last for ever;
