@@ -216,3 +216,32 @@ def test_the_sampled_sweep_never_reports_more_than_the_swept_tyre_keeps():
                for lo, hi in zip(fine_edges[:-1], fine_edges[1:], strict=True))
     assert coarse <= fine + 1e-12
     assert fine < 0.002  # the post is where the corner passes
+
+
+def test_a_post_met_only_between_two_sampled_angles_is_caught_by_the_growth():
+    """One sampling step (two samples, 0 and SWEEP_STEP_RAD): a post just inside the circle
+    the left tyre's farthest octagon vertex traces, at the step's middle angle. Neither
+    sampled octagon touches it (each clears it by millimetres) while the turning tyre passes
+    over it, so only the growth between samples can say it touches: without it the sweep
+    reports the post clear. (A growth halved still catches this post, whose nearest sampled
+    feature is an edge, not the vertex: the bound is loose by design there.)"""
+    cx, cy = POSE[0] + CAR.wheelbase, POSE[1] + CAR.track_width / 2  # the left wheel centre
+    octagon = tyre_octagon(CAR)
+    radius = np.hypot(octagon[:, 0], octagon[:, 1])
+    k = int(np.argmax(radius))  # the first of the farthest vertices (r, cut b)
+    left0, _ = ackermann(0.0, CAR.wheelbase, CAR.track_width)
+    left1, _ = ackermann(SWEEP_STEP_RAD, CAR.wheelbase, CAR.track_width)
+    mid = math.atan2(octagon[k, 1], octagon[k, 0]) + 0.5 * (left0 + left1) + POSE[2]
+    r = radius[k] - 1e-4  # just inside: the turning vertex passes over it
+    px, py = cx + r * math.cos(mid), cy + r * math.sin(mid)
+    h = 5e-5
+    post = Obstacle("post", ((px - h, py - h), (px + h, py - h), (px + h, py + h),
+                             (px - h, py + h)), 2.0)
+    for a in (0.0, SWEEP_STEP_RAD):  # each sample alone: clear
+        assert sweep_clearance(CAR, [post], POSE, a, a)[0] > 2e-4
+    fine = min(sweep_clearance(CAR, [post], POSE, a, a)[0]
+               for a in np.linspace(0.0, SWEEP_STEP_RAD, 201))
+    assert fine <= 0.0  # the tyre does pass over it between the samples
+    clr, name = sweep_clearance(CAR, [post], POSE, 0.0, SWEEP_STEP_RAD)
+    assert clr <= 0.0 and name == "post"
+    assert sweep_blocked(CAR, [post], POSE, 0.0, SWEEP_STEP_RAD) == "post"
