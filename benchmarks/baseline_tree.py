@@ -22,7 +22,7 @@ MOVED = {
        ("curves", "objective", "annealing", "plan", "approach", "start_range")},
     **{f"planner.search.{m}": f"planner.{m}" for m in
        ("exit_first", "search", "grid_heuristic", "reeds_shepp", "reversed_trials", "ramps",
-        "smooth", "space")},
+        "smooth")},
     **{f"planner.geometry.{m}": f"planner.{m}" for m in
        ("footprint", "overlap", "convex", "distance_field", "car_parts", "steer_sweep",
         "pose_check")},

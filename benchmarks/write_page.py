@@ -52,6 +52,11 @@ def run(name: str) -> tuple[str, float]:
 
 def main() -> None:
     names = sys.argv[1:] or BENCHMARKS
+    unknown = [n for n in names if n not in BENCHMARKS]
+    if unknown:  # the page is only ever rewritten from benchmarks that exist
+        sys.stderr.write(f"write_page: unknown benchmark {unknown[0]!r}; the benchmarks are "
+                         f"{', '.join(BENCHMARKS)}\n")
+        raise SystemExit(2)
     started = datetime.datetime.now(datetime.UTC)
     sections = []
     total = 0.0

@@ -277,6 +277,11 @@ class Scenario:
         if self.layout != "scene" or self.goal_xy is None or self.start_xy is None:
             return self
         (gx, gy), th = self.goal_xy, self.goal_yaw
+        x, y = self.start_xy
+        if math.hypot(x - gx, y - gy) > MAX_COORD_M:  # said as given, before the move
+            raise ScenarioError("start", f"({short(x)}, {short(y)}) lies over {MAX_COORD_M:g} "
+                                f"m from the goal ({short(gx)}, {short(gy)}); a parking "
+                                "manoeuvre starts within a few car lengths of it")
         c, s = math.cos(th), math.sin(th)
 
         def inward(p: tuple[float, float]) -> tuple[float, float]:

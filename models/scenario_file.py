@@ -4,15 +4,13 @@ applied to a scenario in code (campaign parameters)."""
 from __future__ import annotations
 
 import dataclasses
-import math
 from pathlib import Path
 from typing import Any
 
 from parksuite.models.builtin_scenarios import BUILTINS, get_scenario
 from parksuite.models.criteria import CriteriaError, criteria_from_dict
-from parksuite.models.fields import NAME_RE, flag, heading, name, number, point, short
+from parksuite.models.fields import NAME_RE, flag, heading, name, number, point
 from parksuite.models.scenario import (
-    MAX_COORD_M,
     Margins,
     Scenario,
     ScenarioError,
@@ -152,15 +150,7 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<dict>") -> Scenario
     changes["goal_xy"] = point("goal", data["goal"]) if "goal" in data else (
         None if geometry_changed else sc.goal_xy)
     changes["extra_obstacles"] = changes.pop("obstacles", sc.extra_obstacles)
-    out = dataclasses.replace(sc, **changes)
-    if out.layout == "scene" and out.start_xy is not None and out.goal_xy is not None:
-        # a scene is re-centred on its goal: judge its start's distance as the file gives it
-        (x, y), (gx, gy) = out.start_xy, out.goal_xy
-        if math.hypot(x - gx, y - gy) > MAX_COORD_M:
-            raise ScenarioError("start", f"({short(x)}, {short(y)}) lies over {MAX_COORD_M:g} "
-                                f"m from the goal ({short(gx)}, {short(gy)}); a parking "
-                                "manoeuvre starts within a few car lengths of it")
-    return validate(out.recentred())
+    return validate(dataclasses.replace(sc, **changes).recentred())
 
 
 def scenario_toml(sc: Scenario) -> str:

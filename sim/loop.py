@@ -171,7 +171,7 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
             remaining = belief_ref.segment_end - s_seen if segmented else 0.0
             at_end = s_seen >= end_s and (not segmented or belief_ref.is_last)
             v_cmd = _speed_command(cmd.speed, belief_ref, guard if not settling else None,
-                                   remaining, at_end or at_cusp)
+                                   remaining, at_end or at_cusp, segmented)
             # the last: the PID's output, set below when it runs
             row = [obs.t, obs.x, obs.y, obs.yaw, obs.v, v_cmd, obs.steer, cmd.steer, delta_r,
                    lat, wrap_angle(obs.yaw - yaw_r), obs.steer - delta_r, s, clr, cmd.solve_ms,
@@ -227,14 +227,14 @@ def _at_cusp(reference, belief_ref, controller: Controller, guard, limits: LoopL
     return False
 
 
-def _speed_command(v_cmd: float, belief_ref, guard, remaining: float, at_stop: bool) -> float:
+def _speed_command(v_cmd: float, belief_ref, guard, remaining: float, at_stop: bool,
+                   segmented: bool) -> float:
     """The tracker's speed command as driven: the cusp guard's floor and stall rules
     (``guard`` None while the steering settles or without segments), and at (or past) a
     segment's end (``at_stop``) the car stops where it is: a command against the segment's
     direction (a tracker correcting an overshoot) would be a gear change and a move of its
     own, so it is not driven; the next segment (the other gear at a cusp, the same at a
     stop-and-steer point) starts once the car stands."""
-    segmented = getattr(belief_ref, "is_segmented", False)
     if guard is not None:
         v_cmd = guard.speed(v_cmd, remaining, belief_ref.active.direction)
     if at_stop:

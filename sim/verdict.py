@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -192,6 +193,12 @@ class _Run:
     facts: RunFacts
     tol: float  # the final position tolerance, m
 
+    @functools.cached_property
+    def kerb_gaps(self):
+        """The front and rear kerb-side tyres' gaps to the kerb (m), or None: both kerb-gap
+        measures read them, computed once."""
+        return _kerb_gaps(self.scenario, *self.facts.final_pose)
+
 
 Reading = tuple[float, float | tuple[float, float], bool, float, str]  # actual, limit, pass,
 # slack, note
@@ -250,7 +257,7 @@ def _kerb_gap(index: int) -> Measure:
 
     def measure(r: _Run) -> Reading | None:
         sc, cfg = r.scenario, r.scenario.criteria
-        gaps = _kerb_gaps(sc, *r.facts.final_pose)
+        gaps = r.kerb_gaps
         if gaps is not None:
             lo, hi = KERB_GAP_M
             gap = gaps[index]

@@ -191,12 +191,18 @@ def cross_entropy(g: LimitState, dim: int, n: int, seed: int, *,
     pts: list[np.ndarray] = []
     mar: list[np.ndarray] = []
 
+    def over(k: int) -> bool:  # whether k more runs would pass the budget
+        return budget is not None and sum(len(a) for a in pts) + k > budget
+
+    def spent() -> BudgetSpent:
+        return BudgetSpent(f"cross-entropy did not reach the failure domain within {budget} "
+                           f"runs ({len(pts)} iterations of {n}); give a larger --budget, or "
+                           "use subset simulation")
+
     def batch(x):
         u = np.asarray(x, dtype=float)
-        if budget is not None and sum(len(a) for a in pts) + len(u) > budget:
-            raise BudgetSpent(f"cross-entropy did not reach the failure domain within "
-                              f"{budget} runs ({len(pts)} iterations of {n}); give a larger "
-                              "--budget, or use subset simulation")
+        if over(len(u)):
+            raise spent()
         m = np.asarray(g(u), dtype=float)
         pts.append(u)
         mar.append(m)
@@ -210,12 +216,10 @@ def cross_entropy(g: LimitState, dim: int, n: int, seed: int, *,
     algo.setBlockSize(n)
     try:
         algo.run()
-    except Exception as exc:  # OpenTURNS passes the function's exception on, wrapped or not
-        if pts and budget is not None and sum(len(a) for a in pts) + n > budget:
-            raise BudgetSpent(f"cross-entropy did not reach the failure domain within "
-                              f"{budget} runs ({len(pts)} iterations of {n}); give a larger "
-                              "--budget, or use subset simulation") from None
-        raise exc
+    except Exception:  # OpenTURNS passes the function's exception on, wrapped or not
+        if pts and over(n):
+            raise spent() from None
+        raise
     res = algo.getResult()
     points, margins = np.concatenate(pts), np.concatenate(mar)
     stage = np.concatenate([np.full(len(a), k) for k, a in enumerate(pts)])

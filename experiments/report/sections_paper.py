@@ -18,6 +18,7 @@ from parksuite.models.paper_numbers import (
 
 def planner_section(r: dict, results: dict) -> list[str]:
     p = r["plan"]
+    limit = math.tan(PAPER_CAR["max_steer_rad"]) / PAPER_CAR["wheelbase_m"]  # 1/m
     lines = ["## Path planning (paper section 3)", ""]
     lines += table(["item", "paper", "parksuite", "note"], [
         ["quintic from (8.15, 3.60), Eq. 11, a0..a5",
@@ -29,7 +30,7 @@ def planner_section(r: dict, results: dict) -> list[str]:
         ["quintic breaks the limit (Fig. 5)", "(8.05, 3.60), (8.15, 3.70)",
          ", ".join(f"({k})" for k, v in r["fig5"].items() if v["breaks_limit"]),
          f"limit tan({PAPER_CAR['max_steer_rad']}) / {PAPER_CAR['wheelbase_m']} = "
-         f"{math.tan(PAPER_CAR['max_steer_rad']) / PAPER_CAR['wheelbase_m']:.4f} 1/m"],
+         f"{limit:.4f} 1/m"],
         ["w1 by SA (Fig. 8)", fmt(PAPER["w1"], 3), f"{p['w1']:.4f} (exact {p['w1_exact']:.4f})",
          "J1 is flat near its minimum; see below"],
         ["J1 at the optimum", fmt(PAPER["J1"], 6), f"{p['J1']:.6f} (exact {p['J1_exact']:.6f})",
@@ -43,7 +44,7 @@ def planner_section(r: dict, results: dict) -> list[str]:
          f"{r['start_range'][f'paper_w1_{PAPER_W1}']['max']:.3f} m"],
         ["hybrid from (8.05, 3.60): k start / goal / max (1/m)", "not given",
          f"{p['curves']['hybrid']['kappa_start']:.4f} / {p['curves']['hybrid']['kappa_goal']:.4f}"
-         f" / {p['curves']['hybrid']['kappa_max']:.4f}", "below the 0.2383 limit"],
+         f" / {p['curves']['hybrid']['kappa_max']:.4f}", f"below the {limit:.4f} limit"],
     ])
     lines += [
         "Why w1 differs: Eq. (16) evaluated on the paper's own curves has its minimum at "
