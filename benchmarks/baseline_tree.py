@@ -35,6 +35,10 @@ MOVED = {
     "models.mjcf.scene": "models.mjcf", "models.mjcf.car": "models.mjcf_car",
     "models.mjcf.obstacles": "models.mjcf_obstacles", "models.mjcf.text": "models.mjcf_text",
     "models.mjcf.generate": "models.generate",
+    **{f"experiments.rare.{new}": f"experiments.campaign.{old}" for new, old in
+       (("estimate", "rare_events"), ("monte_carlo", "rare_events"),
+        ("subset", "rare_events"), ("cross_entropy", "rare_events"), ("sweep", "rare_sweep"),
+        ("store", "rare_store"), ("falsify", "falsify"))},
 }
 
 
@@ -45,17 +49,23 @@ def one_import_name(tree: Path) -> bool:
 
 def script_for(script: str, tree: Path) -> str:
     """``script`` (written with today's ``parksuite.*`` names) as ``tree``'s code names its
-    modules."""
-    if one_import_name(tree):
-        return script
+    modules: each module that ``tree`` lacks by its :data:`MOVED` name, in turn, until one it
+    has."""
+    prefix = "parksuite." if one_import_name(tree) else ""
+
+    def has(module: str) -> bool:
+        path = tree / module.replace(".", "/")
+        return path.is_dir() or path.with_suffix(".py").is_file()
 
     def old(m: re.Match) -> str:
         name = m.group(1)
-        for k in range(name.count(".") + 1, 0, -1):
-            head = ".".join(name.split(".")[:k])
-            if head in MOVED:
-                return MOVED[head] + name[len(head):]
-        return name
+        for _ in range(len(MOVED)):
+            heads = [".".join(name.split(".")[:k]) for k in range(name.count(".") + 1, 0, -1)]
+            head = next((h for h in heads if h in MOVED and not has(h)), None)
+            if head is None:
+                break
+            name = MOVED[head] + name[len(head):]
+        return prefix + name
 
     layers = "|".join(LAYERS)
     return re.sub(rf"\bparksuite\.((?:{layers})(?:\.\w+)*)", old, script)

@@ -25,10 +25,11 @@ import time
 import numpy as np
 from scipy import stats
 
-from parksuite.experiments.campaign.rare_events import cross_entropy, subset_simulation
-from parksuite.experiments.campaign.rare_sweep import estimate
 from parksuite.experiments.campaign.spec import spec_from_dict
 from parksuite.experiments.executors import LocalExecutor
+from parksuite.experiments.rare.cross_entropy import cross_entropy
+from parksuite.experiments.rare.subset import subset_simulation
+from parksuite.experiments.rare.sweep import estimate
 
 REPS = 50
 BETA = 3.719

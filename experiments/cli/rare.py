@@ -1,7 +1,7 @@
 """``parksuite rare``: a campaign spec's failure probability by plain Monte Carlo, subset
 simulation or cross-entropy importance sampling, or its worst cases by falsification
-(:mod:`parksuite.experiments.campaign.rare_sweep`); with ``--out`` a folder that ``replay`` reads
-and an interrupted estimate resumes from (:mod:`parksuite.experiments.campaign.rare_store`)."""
+(:mod:`parksuite.experiments.rare.sweep`); with ``--out`` a folder that ``replay`` reads
+and an interrupted estimate resumes from (:mod:`parksuite.experiments.rare.store`)."""
 
 from __future__ import annotations
 
@@ -9,9 +9,6 @@ import argparse
 import sys
 from pathlib import Path
 
-from parksuite.experiments.campaign import rare_store
-from parksuite.experiments.campaign.rare_events import BudgetSpent
-from parksuite.experiments.campaign.rare_sweep import METHODS, estimate, summary
 from parksuite.experiments.campaign.records import RUNS_FILE, FolderError
 from parksuite.experiments.campaign.spec import MAX_RUNS, spec_from_dict
 from parksuite.experiments.cli.common import (
@@ -26,11 +23,16 @@ from parksuite.experiments.cli.common import (
     executor_from,
 )
 from parksuite.experiments.io import to_json
+from parksuite.experiments.rare import store as rare_store
+from parksuite.experiments.rare.estimate import BudgetSpent
+from parksuite.experiments.rare.sweep import AUTO, METHODS, estimate, summary
 from parksuite.models.toml_file import read_toml
 
 
 def _check(args: argparse.Namespace) -> None:
-    """The budget and the options, against the method, before any run (InputError)."""
+    """The budget and the options, against the method, before any run (InputError); ``auto``
+    becomes the method it stands for."""
+    args.method = AUTO if args.method == "auto" else args.method
     least = 4 if args.method == "falsify" else 10  # a CMA-ES population; a level's runs
     for flag, value, low in (("--budget", args.budget, 1), ("--level-size", args.level_size,
                                                             least)):
@@ -114,6 +116,10 @@ def cmd_rare(args: argparse.Namespace) -> int:
                 f"p = {est.p:.3g} (CoV {est.cov:.2f}, 95 % {lo:.3g}-{hi:.3g})")
         args.stdout.write(f"{spec.name}, {controller}, {est.method}: {told} from {est.runs} "
                           f"runs, {out_d['failures']} failures\n")
+        for reason in est.diagnostics.unreliable:
+            args.stdout.write(f"UNRELIABLE: {reason}\n")
+        for note in est.diagnostics.notes:
+            args.stdout.write(f"note: {note}\n")
         mpp = out_d.get("most_probable_failure")
         if mpp:
             drivers = sorted(mpp["importance"].items(), key=lambda kv: -kv[1])
@@ -132,7 +138,10 @@ def add_parser(sub) -> None:
                        allow_abbrev=False)
     p.add_argument("--spec", required=True, metavar="FILE.toml",
                    help="campaign spec: its params' distributions are the probability model")
-    p.add_argument("--method", choices=METHODS, default="subset")
+    p.add_argument("--method", choices=METHODS, default="auto",
+                   help=f"auto (the default) runs {AUTO} simulation: on the flat-with-jump "
+                   "margins of parking runs its interval holds or it flags itself; ce only for "
+                   "smooth margins with one failure mode (docs/campaigns.md)")
     p.add_argument("--budget", type=int, default=5000, metavar="RUNS",
                    help="Monte Carlo's runs, subset simulation's or falsification's most "
                    "(default 5000)")

@@ -18,6 +18,16 @@ def _campaign_rate(campaign: dict | None, name: str, controller: str) -> str:
             f"[{100 * (1 - hi):.2f}, {100 * (1 - lo):.2f}]")
 
 
+def _trust(d: dict | None) -> str:
+    """The diagnostics' verdict on an estimate's interval, with the reasons where it is not
+    to be trusted."""
+    if d is None:
+        return "-"
+    if d["reliable"]:
+        return "reliable" + "".join(f"; {n}" for n in d["notes"])
+    return "UNRELIABLE: " + "; ".join(d["unreliable"])
+
+
 def rare_section(r: dict, results: dict) -> list[str]:
     lines = ["## Rare failures: subset simulation and falsification (MuJoCo)", "",
              "The campaign stage's probability model (`apollo-kit-real`, for the paper car "
@@ -41,10 +51,16 @@ def rare_section(r: dict, results: dict) -> list[str]:
                      "-" if e["cov"] is None or e["cov"] == float("inf") else f"{e['cov']:.2f}",
                      f"[{lo:.3g}, {hi:.3g}]", str(e["failures"]),
                      ", ".join(f"{b:.4g}" for b in e["levels"]),
-                     _campaign_rate(results.get("campaign"), name, controller)])
+                     _campaign_rate(results.get("campaign"), name, controller),
+                     _trust(e.get("diagnostics"))])
     lines += table(["car", "controller", "method", "runs", "p", "CoV", "95 % interval",
-                    "failing runs", "level thresholds (margin)", "campaign's failure rate"],
-                   rows)
+                    "failing runs", "level thresholds (margin)", "campaign's failure rate",
+                    "diagnostics"], rows)
+    lines += ["The 95 % interval is drawn from the CoV were the levels fully correlated (Au "
+              "and Beck's bound; the CoV column takes them as independent). An estimate whose "
+              "own runs show its interval cannot be trusted (chains that barely moved, few "
+              "seeds or lineages) is marked UNRELIABLE with the reason (docs/campaigns.md, "
+              "diagnostics).", ""]
     f = r.get("falsify")
     if f:
         w = f["worst"][0]

@@ -15,10 +15,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from parksuite.experiments.campaign import rare_store
 from parksuite.experiments.campaign.replay import replay
 from parksuite.experiments.campaign.spec import spec_from_dict
 from parksuite.experiments.executors import LocalExecutor
+from parksuite.experiments.rare import store as rare_store
 from parksuite.experiments.validate.context import StageContext
 from parksuite.experiments.validate.stages_campaign import real_model
 

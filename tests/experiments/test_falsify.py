@@ -1,4 +1,4 @@
-"""Falsification by CMA-ES (experiments/campaign/falsify.py) on functions whose minimum is known:
+"""Falsification by CMA-ES (experiments/rare/falsify.py) on functions whose minimum is known:
 a shifted quadratic in 3 dimensions (minimum at a stated point), a one-dimensional one (the
 dummy second dimension CMA-ES needs), and a budget smaller than a generation refused."""
 
@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from parksuite.experiments.campaign.falsify import falsify
+from parksuite.experiments.rare.falsify import falsify
 
 TARGET = np.array([0.2, 0.7, 0.9])
 

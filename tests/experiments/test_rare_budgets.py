@@ -9,9 +9,10 @@ import json
 import numpy as np
 import pytest
 
-from parksuite.experiments.campaign.rare_events import BudgetSpent, cross_entropy
-from parksuite.experiments.campaign.rare_sweep import subset_levels
 from parksuite.experiments.cli import main
+from parksuite.experiments.rare.cross_entropy import cross_entropy
+from parksuite.experiments.rare.estimate import BudgetSpent
+from parksuite.experiments.rare.sweep import subset_levels
 
 SPEC = """name = "kit"
 scenario = "apollo-kit"

@@ -12,7 +12,9 @@ import openturns as ot
 import pytest
 from scipy import stats
 
-from parksuite.experiments.campaign.rare_events import cross_entropy, monte_carlo, subset_simulation
+from parksuite.experiments.rare.cross_entropy import cross_entropy
+from parksuite.experiments.rare.monte_carlo import monte_carlo
+from parksuite.experiments.rare.subset import subset_simulation
 
 REPS = 100
 SUBSET_REPS = 400  # subset simulation is cheap on these: the coverage to +-1.5 %

@@ -26,9 +26,11 @@ def _records(out):
 def folder(tmp_path_factory):
     d = tmp_path_factory.mktemp("rare")
     spec = d / "spec.toml"
-    # latency above about 0.2 s makes the kit fail with PP: a few per cent on [0, 0.21] s,
-    # so that subset simulation needs a second level
-    spec.write_text(SPEC.format(high=0.21))
+    # latency near 0.17-0.2 s makes the kit fail with PP; with the start's lateral offset
+    # as well (its margin otherwise steps with the control period, and ties), a few per
+    # cent fail on [0, 0.17] s, so that subset simulation needs a second level
+    spec.write_text(SPEC.format(high=0.17) + '[params."start.y_m"]\ndist = "normal"\n'
+                    'mean = 0.0\nsigma = 0.05\n')
     out = d / "out"
     assert main(["rare", "--spec", str(spec), *ARGS, "--out", str(out), "--json"]) in (0, 1)
     return spec, out, json.loads((out / "estimate.json").read_text())

@@ -10,15 +10,11 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from parksuite.experiments.campaign.rare_sweep import (
-    RareSweep,
-    estimate,
-    monte_carlo_to_cov,
-    summary,
-)
 from parksuite.experiments.campaign.spec import spec_from_dict
 from parksuite.experiments.cli.main import main
 from parksuite.experiments.executors import LocalExecutor
+from parksuite.experiments.rare.monte_carlo import monte_carlo
+from parksuite.experiments.rare.sweep import RareSweep, estimate, summary
 
 SPEC = {"name": "kit-offset", "scenario": "apollo-kit", "controllers": ["pp"],
         "sim": "kinematic", "errors": "ideal", "seed": 3,
@@ -110,11 +106,11 @@ def test_monte_carlo_stops_at_its_target_cov():
         def __call__(self, u):
             return np.where(u[:, 0] > stats.norm.isf(0.2), -1.0, 1.0)
     rng = np.random.default_rng(0)
-    est = monte_carlo_to_cov(Fake(), 10_000, 10, rng, 0.25)
+    est = monte_carlo(Fake(), 1, 10_000, rng, chunk=10, target_cov=0.25)
     k = int((est.margins <= 0).sum())
     assert np.sqrt((1 - k / est.runs) / k) <= 0.25
     assert est.runs <= 200 and est.runs % 10 == 0
-    full = monte_carlo_to_cov(Fake(), est.runs, 10, np.random.default_rng(0), None)
+    full = monte_carlo(Fake(), 1, est.runs, np.random.default_rng(0), chunk=10)
     assert (full.p, full.runs) == (est.p, est.runs)  # one stream: stopping changes nothing
 
 

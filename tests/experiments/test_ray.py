@@ -144,7 +144,7 @@ def test_a_rare_event_estimate_on_ray_is_the_local_one(cluster):
     # subset simulation's levels and a falsification's generations as Ray batches: the same
     # estimate and the same records as on the local pool (the runs' seeds come from their
     # indices, the points from the root seed)
-    from parksuite.experiments.campaign.rare_sweep import estimate
+    from parksuite.experiments.rare.sweep import estimate
 
     _, ex, _ = cluster
     spec = spec_from_dict({**SPEC, "controllers": ["pp"], "sampler": {"n": 1}})

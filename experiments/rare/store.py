@@ -9,13 +9,13 @@ the records alone.
   (the call of the limit state), ``z`` (the standard normal point), and, once the estimate is
   done, ``stage`` (the subset level, cross-entropy or falsification iteration, Monte Carlo
   chunk) and ``weight`` (its share of the estimate: ``p = sum(weight)``; see
-  :class:`parksuite.experiments.campaign.rare_events.Estimate`). The file is rewritten atomically
+  :class:`parksuite.experiments.rare.estimate.Estimate`). The file is rewritten atomically
   then.
 - ``estimate.json``: what the command prints (its ``--json``).
 
 Resuming: the estimators draw their points from the root seed alone, so a rerun asks for the
 same points in the same order; a stored record whose index, controller and point match is
-reused instead of run again (:class:`parksuite.experiments.campaign.rare_sweep.RareSweep`), and the
+reused instead of run again (:class:`parksuite.experiments.rare.sweep.RareSweep`), and the
 estimate comes out the same as an uninterrupted run's.
 """
 
@@ -24,7 +24,6 @@ from __future__ import annotations
 from pathlib import Path
 
 from parksuite.experiments.campaign.driver import folder_lock
-from parksuite.experiments.campaign.rare_sweep import estimate, summary
 from parksuite.experiments.campaign.records import (
     RUNS_FILE,
     SPEC_FILE,
@@ -38,6 +37,7 @@ from parksuite.experiments.campaign.records import (
 )
 from parksuite.experiments.campaign.spec import CampaignSpec
 from parksuite.experiments.io import write_json
+from parksuite.experiments.rare.sweep import estimate, summary
 
 SETTINGS_FILE, ESTIMATE_FILE = "rare.json", "estimate.json"
 
@@ -78,7 +78,7 @@ def finish(out: Path, records: list[dict], summary: dict) -> None:
 
 def estimate_in(out: Path, spec: CampaignSpec, controller: str, executor, settings: dict, *,
                 force: bool = False, **kw) -> tuple:
-    """:func:`parksuite.experiments.campaign.rare_sweep.estimate` into the folder ``out`` (holding
+    """:func:`parksuite.experiments.rare.sweep.estimate` into the folder ``out`` (holding
     its lock): what is there reused, each batch appended as it arrives, the records and the
     estimate written at the end. ``kw`` goes to ``estimate``; (estimate, sweep, summary), the
     summary's ``dropped`` naming each line of runs.jsonl a resume dropped."""

@@ -2,7 +2,7 @@
 (each parameter's distribution, mapped from standard normal space by z -> Phi(z) -> the
 parameter's inverse CDF), its runs' graded margin
 (:attr:`parksuite.sim.verdict.Verdict.tracking_margin`) as the limit state, and an estimator of
-:mod:`parksuite.experiments.campaign.rare_events` on top.
+:mod:`parksuite.experiments.rare` on top.
 
 Each batch of points (a subset level's chain step, a cross-entropy iteration, a Monte Carlo
 chunk) runs on the campaign executors as campaign tasks: a run's seed comes from its point's
@@ -20,21 +20,22 @@ from collections.abc import Callable
 import numpy as np
 
 from parksuite.experiments.campaign.driver import batch_size
-from parksuite.experiments.campaign.falsify import Falsification, falsify
-from parksuite.experiments.campaign.rare_events import (
-    Estimate,
-    cross_entropy,
-    subset_simulation,
-    zero_bound,
-)
 from parksuite.experiments.campaign.records import Task
 from parksuite.experiments.campaign.runner import lost_batch, run_batch
 from parksuite.experiments.campaign.spec import CampaignSpec
+from parksuite.experiments.rare.cross_entropy import cross_entropy
+from parksuite.experiments.rare.estimate import Estimate
+from parksuite.experiments.rare.falsify import Falsification, falsify
+from parksuite.experiments.rare.monte_carlo import monte_carlo
+from parksuite.experiments.rare.subset import subset_simulation
 from parksuite.models.deferred import Deferred
 
 stats = Deferred("scipy.stats")  # 0.5 s at every command's start otherwise
 
-METHODS = ("mc", "subset", "ce", "falsify")
+METHODS = ("auto", "mc", "subset", "ce", "falsify")
+# what ``auto`` runs: subset simulation, the one estimator whose interval held (or that flagged
+# itself) on the flat-with-jump margins parking runs have (docs/campaigns.md, which method)
+AUTO = "subset"
 NO_MARGIN = -1.0  # the margin of a run with no plan, or that raised
 NOISE = "run.noise_seed"  # the last coordinate: the run's own draws (its seed)
 SEEDS = 2**32  # run seeds are u * SEEDS, u the noise coordinate's CDF value
@@ -145,8 +146,10 @@ def estimate(spec: CampaignSpec, controller: str, executor, *, method: str = "su
                          "distribution")
     root = spec.seed if seed is None else seed
     rng = np.random.default_rng(np.random.SeedSequence([root, 0x5A5E]))
+    method = AUTO if method == "auto" else method
     if method == "mc":
-        est = monte_carlo_to_cov(sweep, budget, level_size, rng, target_cov)
+        est = monte_carlo(sweep, sweep.dim, budget, rng, chunk=level_size,
+                          target_cov=target_cov)
     elif method == "subset":
         est = subset_simulation(sweep, sweep.dim, level_size, rng,
                                 max_levels=subset_levels(budget, level_size))
@@ -170,31 +173,6 @@ def subset_levels(budget: int, n: int, p0: float = 0.1) -> int:
     if budget < n:
         raise ValueError(f"budget: {budget} runs is less than one level of {n}")
     return int((budget - n) // (n - round(p0 * n)))
-
-
-def monte_carlo_to_cov(sweep: RareSweep, budget: int, chunk: int, rng: np.random.Generator,
-               target_cov: float | None) -> Estimate:
-    """Plain Monte Carlo in chunks until the CoV reaches ``target_cov`` or the budget is
-    spent; the chunks' points are one stream, so the estimate at n runs is the same whether
-    it stopped there or went on."""
-    u_all, m_all = [], []
-    n = 0
-    while n < budget:
-        k = min(chunk, budget - n)
-        u = rng.standard_normal((k, sweep.dim))
-        u_all.append(u)
-        m_all.append(sweep(u))
-        n += k
-        fails = int(sum((m <= 0).sum() for m in m_all))
-        if target_cov is not None and fails and math.sqrt((1 - fails / n) / fails) <= \
-                target_cov:
-            break
-    u, m = np.concatenate(u_all), np.concatenate(m_all)
-    k = int((m <= 0).sum())
-    p = k / n
-    return Estimate("mc", p, math.sqrt((1 - p) / (n * p)) if k else math.inf, n, (), u, m,
-                    np.concatenate([np.full(len(a), i) for i, a in enumerate(u_all)]),
-                    np.where(m <= 0, 1.0 / n, 0.0), zero_bound(n))
 
 
 def summary(est: Estimate | Falsification, sweep: RareSweep, top: int = 10) -> dict:
@@ -221,8 +199,9 @@ def summary(est: Estimate | Falsification, sweep: RareSweep, top: int = 10) -> d
     fails.sort(key=lambda r: float(np.dot(r["z"], r["z"])))
     mpp = est.most_probable_failure
     out = {"method": est.method, "p": est.p, "cov": est.cov, "ci95": list(est.ci95),
-           "runs": est.runs, "reused": sweep.reused, "levels": list(est.levels),
-           "failures": len(fails), "worst": [row(r) for r in fails[:top]]}
+           "reliable": est.reliable, "runs": est.runs, "reused": sweep.reused,
+           "levels": list(est.levels), "failures": len(fails),
+           "diagnostics": est.diagnostics.to_dict(), "worst": [row(r) for r in fails[:top]]}
     if mpp is not None:
         norm = float(np.linalg.norm(mpp))
         out["most_probable_failure"] = {
