@@ -16,15 +16,15 @@ at an acceptance rate near 0.44):
 - how many of the first level's runs the last level's failures descend from (their
   lineages: each chain inherits its seed's).
 
-Flagged: a level whose chains accepted fewer than :data:`LOW_ACCEPTANCE` of their proposals
-(its states are mostly copies of its seeds, and gamma_j is estimated from a few moves), or
-whose chains started from fewer than :data:`FEW_SEEDS` distinct runs (chains that share a start
-are correlated in a way gamma_j does not see), a level past the first whose chains all tie on a
-plateau with nothing below (they may not have reached the level's other parts), or failures that descend from fewer than
-:data:`FEW_LINEAGES` first-level runs (measured: on a margin that another criterion sets, slowly
-varying in a direction the failure does not lie in, the levels follow that criterion and the
-failures come from 1-4 lineages, with intervals that miss; on the smooth analytic cases the
-lineages' 5th percentile is 7 at p = 1e-6 and 14 at p = 1e-4).
+Flagged: a level whose chains accepted fewer than :data:`LOW_ACCEPTANCE` of their proposals (its
+states are mostly copies of its seeds, and gamma_j is estimated from a few moves), or whose
+chains started from fewer than :data:`FEW_SEEDS` distinct runs (chains that share a start are
+correlated in a way gamma_j does not see), a level past the first whose chains all tie on a
+plateau with nothing below (they may not have reached the level's other parts), or failures that
+descend from fewer than :data:`FEW_LINEAGES` first-level runs (measured: on a margin that
+another criterion sets, slowly varying in a direction the failure does not lie in, the levels
+follow that criterion and the failures come from 1-4 lineages, with intervals that miss; on the
+smooth analytic cases the lineages' 5th percentile is 7 at p = 1e-6 and 14 at p = 1e-4).
 
 Importance sampling (cross-entropy):
 
