@@ -39,6 +39,7 @@ MOVED = {
        (("estimate", "rare_events"), ("monte_carlo", "rare_events"),
         ("subset", "rare_events"), ("cross_entropy", "rare_events"), ("sweep", "rare_sweep"),
         ("store", "rare_store"), ("falsify", "falsify"))},
+    "experiments.cli.commands": "experiments.cli.main",
 }
 
 

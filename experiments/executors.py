@@ -12,7 +12,11 @@ in the iterator takes effect at once and the driver holds only the batches in fl
   batch that ran when it happened (the others are not); a batch charged ``MAX_ATTEMPTS``
   deaths is split into single runs, and a single run that keeps killing its worker becomes a
   failed record (``lost``) instead of stalling the campaign. Workers die with the driver
-  (Linux ``PR_SET_PDEATHSIG``): a killed driver leaves none behind.
+  (Linux ``PR_SET_PDEATHSIG``): a killed driver leaves none behind. Workers ignore SIGINT and
+  die silently on SIGTERM: Ctrl-C reaches the whole process group, and the driver alone
+  handles it. ``close`` cancels what has not started, waits ``CLOSE_GRACE_S`` for the batches
+  running, then kills their workers: an interrupted command ends within seconds, what
+  finished already written.
 - :class:`RayExecutor`: Ray tasks (the ``cluster`` extra). Without an address it starts a
   private local Ray that listens on loopback only; with one it joins that cluster, Ray's token
   authentication on (the token from ``RAY_AUTH_TOKEN``, ``RAY_AUTH_TOKEN_PATH`` or
@@ -25,7 +29,9 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 import socket
+import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -33,6 +39,7 @@ from typing import Protocol
 
 from parksuite.sim.plugin_process import die_with_parent
 
+CLOSE_GRACE_S = 1.0  # how long close waits for running batches before it kills their workers, s
 MAX_ATTEMPTS = 3  # tries of a batch whose worker died, before it is split / given up
 WINDOW_PER_WORKER = 2  # batches in flight per worker
 
@@ -46,6 +53,15 @@ class Executor(Protocol):
              ) -> Iterator[list]: ...
 
     def close(self) -> None: ...
+
+
+def _worker_start() -> None:
+    """A pool worker's first act: die with the driver, leave Ctrl-C to it, and end on SIGTERM
+    without a word (the driver's own SIGTERM handler, inherited by a fork, would raise
+    KeyboardInterrupt in the worker and print its traceback)."""
+    die_with_parent()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _context(start_method: str | None = None):
@@ -71,7 +87,7 @@ class LocalExecutor:
         if self._pool is not None:
             self._pool.shutdown(wait=False, cancel_futures=True)
         self._pool = ProcessPoolExecutor(self.workers, mp_context=_context(self.start_method),
-                                         initializer=die_with_parent)
+                                         initializer=_worker_start)
         return self._pool
 
     def __enter__(self) -> LocalExecutor:
@@ -146,10 +162,24 @@ class LocalExecutor:
             for fut in pending:
                 fut.cancel()
 
-    def close(self) -> None:
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
+    def close(self, grace_s: float = CLOSE_GRACE_S) -> None:
+        """Stop the pool: cancel the batches not started, give the running ones ``grace_s``
+        to finish, then kill their workers (SIGTERM, then SIGKILL), and join them all."""
+        pool, self._pool = self._pool, None
+        if pool is None:
+            return
+        procs = list((getattr(pool, "_processes", None) or {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        deadline = time.monotonic() + grace_s
+        for proc in procs:
+            proc.join(max(deadline - time.monotonic(), 0.0))
+        for stop in ("terminate", "kill"):
+            alive = [proc for proc in procs if proc.is_alive()]
+            for proc in alive:
+                getattr(proc, stop)()
+            for proc in alive:
+                proc.join(grace_s)
+        pool.shutdown(wait=True)
 
 
 class RayExecutor:

@@ -9,6 +9,8 @@ import importlib
 from collections.abc import Callable
 from types import ModuleType
 
+from parksuite.models.interrupts import held
+
 
 class Deferred:
     """Stands for the module ``name``: the first attribute asked for imports it (after
@@ -21,7 +23,8 @@ class Deferred:
         if self._module is None:
             if self._before is not None:
                 self._before()
-            self._module = importlib.import_module(self._name)
+            with held():  # an import cut short by Ctrl-C leaves the import system unwell
+                self._module = importlib.import_module(self._name)
         return self._module
 
     def __getattr__(self, attr: str):

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from parksuite.experiments.cli.main import build_parser
+from parksuite.experiments.cli.commands import build_parser
 
 ROOT = Path(__file__).resolve().parent.parent
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]

@@ -21,6 +21,9 @@ LAZY = {
     "run and the CLI's one-line RenderError need it not imported before gl.configure()",
     ("experiments.executors", "ray"): "Ray is the optional `cluster` extra",
     ("experiments.cli.view", "mujoco.viewer"): "the viewer needs a display; only `view` opens it",
+    ("experiments.cli", "experiments.cli.commands"): "the commands load after the console script "
+    "has taken SIGINT and SIGTERM, so a signal while they load ends it cleanly (build_parser "
+    "too, read from the package by name)",
 }
 
 

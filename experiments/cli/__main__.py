@@ -2,6 +2,6 @@
 
 import sys
 
-from parksuite.experiments.cli.main import main
+from parksuite.experiments.cli import main
 
 sys.exit(main())

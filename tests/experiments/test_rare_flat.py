@@ -10,6 +10,7 @@ confident wrong number: it spends its budget, or is flagged."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -164,3 +165,37 @@ def test_monte_carlo_estimate_carries_the_exact_interval():
     e = monte_carlo(g, 1, 2000, np.random.default_rng(0))
     k = int((e.margins <= 0).sum())
     assert e.ci95 == clopper_pearson(k, 2000) and e.diagnostics.values["failures"] == k
+
+
+def test_the_command_says_unreliable_beside_the_number(tmp_path, capsys, monkeypatch):
+    """``parksuite rare`` prints each reason on its own UNRELIABLE line after the estimate,
+    and its JSON carries ``reliable`` and the diagnostics (an estimate of ramp-1d at 1e-4,
+    flagged for its few seeds, stands in for a parking run's)."""
+    from parksuite.experiments.cli import rare as cli_rare
+    from parksuite.experiments.cli.commands import main
+
+    flagged = _subset("ramp-1d", 1e-4, 1)
+    assert not flagged.reliable
+
+    class Sweep:
+        records: list = []
+        reused = 0
+
+    monkeypatch.setattr(cli_rare, "estimate", lambda *a, **k: (flagged, Sweep()))
+    monkeypatch.setattr(cli_rare, "summary", lambda est, sweep: {
+        "method": est.method, "p": est.p, "cov": est.cov, "ci95": list(est.ci95),
+        "reliable": est.reliable, "failures": 1, "diagnostics": est.diagnostics.to_dict()})
+    spec = tmp_path / "spec.toml"
+    spec.write_text('scenario = "apollo-kit"\n[params."start.y_m"]\ndist = "normal"\n'
+                    'mean = 0.0\nsigma = 0.03\n')
+    main(["rare", "--spec", str(spec), "--workers", "1"])
+    lines = capsys.readouterr().out.splitlines()
+    assert "subset" in lines[0]
+    bad = [x for x in lines if x.startswith("UNRELIABLE: ")]
+    assert [x.removeprefix("UNRELIABLE: ") for x in bad] == list(
+        flagged.diagnostics.unreliable)
+    assert lines.index(bad[0]) == 1
+    main(["rare", "--spec", str(spec), "--workers", "1", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert out["reliable"] is False
+    assert out["diagnostics"]["unreliable"] == list(flagged.diagnostics.unreliable)

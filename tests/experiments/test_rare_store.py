@@ -10,7 +10,7 @@ import json
 import numpy as np
 import pytest
 
-from parksuite.experiments.cli.main import main
+from parksuite.experiments.cli.commands import main
 
 SPEC = ('name = "kit-latency"\nscenario = "apollo-kit"\ncontrollers = ["pp"]\n'
         'sim = "kinematic"\nerrors = "ideal"\nseed = 3\n'

@@ -11,7 +11,7 @@ import pytest
 from scipy import stats
 
 from parksuite.experiments.campaign.spec import spec_from_dict
-from parksuite.experiments.cli.main import main
+from parksuite.experiments.cli.commands import main
 from parksuite.experiments.executors import LocalExecutor
 from parksuite.experiments.rare.monte_carlo import monte_carlo
 from parksuite.experiments.rare.sweep import RareSweep, estimate, summary

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import shapely
 
-from parksuite.experiments.cli.main import main
+from parksuite.experiments.cli.commands import main
 from parksuite.models import ScenarioError, load_scenario
 from parksuite.models.mjcf.obstacles import geom_names
 from parksuite.models.mjcf.scene import write_model

@@ -9,9 +9,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
-import signal
 import sys
-import threading
 from collections.abc import Iterator, Sequence
 from typing import TextIO
 
@@ -31,6 +29,7 @@ from parksuite.experiments.cli import (
 from parksuite.experiments.cli import map as map_cmd
 from parksuite.experiments.cli.common import EXIT_BAD_INPUT, EXIT_NEGATIVE, InputError, Parser
 from parksuite.models import ScenarioError
+from parksuite.models.interrupts import interrupts_raise
 from parksuite.planner import PlannerError
 from parksuite.sim.physics import gl
 from parksuite.sim.physics.gl import RenderError
@@ -80,20 +79,10 @@ def results_stream() -> Iterator[TextIO]:
         os.close(saved)
 
 
-def _terminate(signum, frame) -> None:
-    raise KeyboardInterrupt
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     gl.configure()  # MUJOCO_GL must be chosen before anything imports mujoco
-    main_thread = threading.current_thread() is threading.main_thread()
-    # SIGTERM as Ctrl-C: the pools are closed and what finished is kept
-    previous = signal.signal(signal.SIGTERM, _terminate) if main_thread else None
-    try:
+    with interrupts_raise():  # SIGTERM as Ctrl-C: the pools closed, what finished kept
         return _run(build_parser(), argv)
-    finally:
-        if main_thread:
-            signal.signal(signal.SIGTERM, previous)
 
 
 def _run(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:
