@@ -12,6 +12,7 @@ gl.configure()
 # starting last while the other worker idles.
 LONGEST_FIRST = ("tests/experiments/test_ray.py", "tests/experiments/test_validate.py",
                  "tests/test_docs.py", "tests/experiments/test_campaign.py",
+                 "tests/experiments/test_signals.py",
                  "tests/models/test_scenarios.py")
 
 

@@ -55,11 +55,15 @@ def prepare(phase: dict, common: dict, work: Path) -> None:
             shutil.copytree(src, dst, ignore=shutil.ignore_patterns("__pycache__"))
         else:
             shutil.copy2(src, dst)
-    cfg = {**common, "source_paths": [f"parksuite/{p}" for p in ("models", "planner", "control",
-                                                                  "sim")],
+    # experiments is mutated only where a phase names one of its modules (else only copied)
+    sources = ["models", "planner", "control", "sim"]
+    if any(m.startswith("experiments/") for m in phase["mutate"]):
+        sources.append("experiments")
+    cfg = {**common, "source_paths": [f"parksuite/{p}" for p in sources],
            "only_mutate": [f"parksuite/{m}" for m in phase["mutate"]],
            "pytest_add_cli_args_test_selection": phase["tests"],
-           "also_copy": ["parksuite/experiments", "parksuite/examples", "examples"]}
+           "also_copy": [f"parksuite/{p}" for p in ("experiments", "examples")
+                         if p not in sources] + ["examples"]}
     text = "\n[tool.mutmut]\n" + "".join(f"{k} = {_toml_value(v)}\n" for k, v in cfg.items())
     with open(work / "pyproject.toml", "a", encoding="utf-8") as fh:
         fh.write(text)

@@ -199,3 +199,22 @@ def test_the_command_says_unreliable_beside_the_number(tmp_path, capsys, monkeyp
     out = json.loads(capsys.readouterr().out)
     assert out["reliable"] is False
     assert out["diagnostics"]["unreliable"] == list(flagged.diagnostics.unreliable)
+
+
+def test_the_report_marks_an_unreliable_estimate_with_its_reasons():
+    from parksuite.experiments.report.sections_rare import rare_section
+
+    flagged = _subset("ramp-1d", 1e-4, 1)
+    trusted = _subset("ramp-1d", 1e-3, 0)
+    assert trusted.reliable and not flagged.reliable
+
+    def entry(e):
+        return {"method": "subset", "runs": e.runs, "p": e.p, "cov": e.cov,
+                "ci95": list(e.ci95), "failures": 1, "levels": list(e.levels),
+                "diagnostics": e.diagnostics.to_dict()}
+    r = {"level_size": N, "max_levels": 19,
+         "estimates": {"kit/pp": entry(flagged), "paper/mpc": entry(trusted)}}
+    rows = [x for x in rare_section(r, {}) if x.startswith("| kit") or x.startswith("| paper")]
+    kit, paper = rows
+    assert kit.rstrip(" |").endswith("UNRELIABLE: " + "; ".join(flagged.diagnostics.unreliable))
+    assert "| reliable" in paper and "UNRELIABLE" not in paper
