@@ -32,7 +32,9 @@ longer than the run's per-step budget ends its run with a status
 (:mod:`parksuite.sim.plugin_guard`).
 
 Plugins are given as ``NAME`` (a built-in below or an entry point of the group
-``parksuite.controllers``), ``FILE.py:ATTR`` or ``module:ATTR``.
+``parksuite.controllers``), ``FILE.py:ATTR`` or ``module:ATTR``; a controller in any language is
+``exec:PROGRAM [ARGS]``, a program speaking the line protocol
+(:mod:`parksuite.control.exec_controller`, docs/protocol.md).
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ import inspect
 import math
 
 from parksuite.control.base import Command, Observation
+from parksuite.control.exec_controller import exec_controller_class, is_exec
 from parksuite.control.mpc import MPCConfig, MPCController
 from parksuite.control.pure_pursuit import PurePursuit
 from parksuite.control.reference import Reference
@@ -110,6 +113,12 @@ def check_controller(cls: type, spec: str) -> str | None:
 
 def resolve_controller(spec: str | type) -> PluginRef:
     """The controller plugin ``spec`` names (a class is taken as it is, after the check)."""
+    if is_exec(spec):
+        try:
+            cls = exec_controller_class(spec)
+        except ValueError as exc:
+            raise PluginSpecError(f"controller {exc}") from None
+        return PluginRef(spec, cls, f"exec {cls.argv[0]}")
     if isinstance(spec, type):
         why = check_controller(spec, spec.__name__)
         if why:

@@ -95,7 +95,10 @@ class Reference:
     """Reference states and controls along ``path`` for a car of ``wheelbase`` m.
 
     ``speed`` is signed (negative: reversing); states are (x, y, yaw), controls (v, delta).
+    ``segment`` is its index in the manoeuvre (set by :class:`SegmentedReference`).
     """
+
+    segment = 0
 
     def __init__(self, path: Path, speed: float, accel: float, wheelbase: float) -> None:
         self.path = path

@@ -27,6 +27,8 @@ class SegmentedReference:
         if not refs:
             raise ValueError("refs: need at least one segment")
         self.refs = refs
+        for k, r in enumerate(refs):
+            r.segment = k
         self.offsets = [0.0]
         for r in refs[:-1]:
             self.offsets.append(self.offsets[-1] + r.path.length)

@@ -31,23 +31,22 @@ Plugins are given as ``NAME`` (a built-in planner or an entry point of the group
 
 from __future__ import annotations
 
-import contextlib
 import inspect
 import math
-import os
-import signal
-import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from parksuite.models import Scenario
+from parksuite.models.child import ChildFault, call_isolated
+from parksuite.models.program import ProgramFault
 from parksuite.planner import plugin_loader
+from parksuite.planner.exec_planner import exec_planner_class
 from parksuite.planner.geometry.footprint import Clearance, clearance
 from parksuite.planner.paper.curves import PlannerError
 from parksuite.planner.path import Path
-from parksuite.planner.plugin_loader import PluginRef, load_plugin
+from parksuite.planner.plugin_loader import PluginRef, PluginSpecError, load_plugin
 from parksuite.planner.segments import Segment, SegmentedPlan
 
 ENTRY_POINT_GROUP = "parksuite.planners"
@@ -112,6 +111,12 @@ def check_planner(cls: type, spec: str) -> str | None:
 
 
 def resolve_planner(spec: str, builtins: dict[str, type]) -> PluginRef:
+    if isinstance(spec, str) and spec.startswith("exec:"):
+        try:
+            cls = exec_planner_class(spec)
+        except ValueError as exc:
+            raise PluginSpecError(f"planner {exc}") from None
+        return PluginRef(spec, cls, f"exec {cls.argv[0]}")
     return load_plugin(spec, kind="planner", group=ENTRY_POINT_GROUP, builtins=builtins,
                        check=check_planner)
 
@@ -158,49 +163,31 @@ def densify(path) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     return tuple(a[i] + u * (a[i + 1] - a[i]) for a in (x, y, yaw))
 
 
-@contextlib.contextmanager
-def _signals_seen():
-    """The interrupts (SIGINT, SIGTERM) the process receives while the block runs, each still
-    handled as before; None outside the main thread, where no handler can be set."""
-    if threading.current_thread() is not threading.main_thread():
-        yield None
-        return
-    seen: list[int] = []
-    previous = {}
-
-    def handler(signum, frame):
-        seen.append(signum)
-        old = previous[signum]
-        if callable(old):
-            old(signum, frame)
-        elif old == signal.SIG_DFL:  # the default: end as it would have
-            signal.signal(signum, old)
-            os.kill(os.getpid(), signum)
-
-    for s in (signal.SIGINT, signal.SIGTERM):
-        previous[s] = signal.signal(s, handler)
-    try:
-        yield seen
-    finally:
-        for s, h in previous.items():
-            signal.signal(s, h)
+PLAN_BUDGET_S = 60.0  # how long a planner plugin may plan, s
 
 
-def plan_plugin(ref: PluginRef, scenario: Scenario, *, seed: int = 0) -> PluginPlan:
-    """Run the planner plugin ``ref`` on ``scenario`` (canonical: slot on the right) and check
-    its segments; a plugin that raises or returns the wrong type is a :class:`PlannerError`."""
-    with _signals_seen() as seen:
+def _planned(ref: PluginRef, scenario: Scenario, seed: int, budget_s: float):
+    """The plugin's segments: a Python plugin planned in a process of its own (on its copy of
+    the scenario), an ``exec:`` program asked over the protocol; its faults as PlannerError."""
+    if ref.source.startswith("exec"):
         try:
-            segs = ref.cls().plan(scenario, seed=seed)
-        except KeyboardInterrupt:
-            if seen is None or seen:  # the user's Ctrl-C or a SIGTERM: the command ends
-                raise
-            raise PlannerError(f"planner {ref.name} raised KeyboardInterrupt itself (no "
-                               "interrupt reached the suite): its failure, not the command's "
-                               "end") from None
-        except BaseException as exc:  # noqa: BLE001 - sys.exit() in a plugin is its failure
-            raise PlannerError(f"planner {ref.name} raised {type(exc).__name__}: {exc}") \
-                from exc
+            return ref.cls().plan(scenario, seed=seed)
+        except ProgramFault as exc:
+            raise PlannerError(f"planner {ref.name}: {exc}") from None
+    try:
+        return call_isolated(lambda: ref.cls().plan(scenario, seed=seed), budget_s)
+    except ChildFault as exc:
+        if exc.kind == "raised":
+            raise PlannerError(f"planner {ref.name} raised {exc.remote_type}: {exc}") from None
+        raise PlannerError(f"planner {ref.name} {exc}") from None
+
+
+def plan_plugin(ref: PluginRef, scenario: Scenario, *, seed: int = 0,
+                budget_s: float = PLAN_BUDGET_S) -> PluginPlan:
+    """Run the planner plugin ``ref`` on ``scenario`` (canonical: slot on the right) and check
+    its segments against the caller's own ``scenario``; a plugin that raises, ends, plans past
+    ``budget_s`` s or returns the wrong type is a :class:`PlannerError`."""
+    segs = _planned(ref, scenario, seed, budget_s)
     if not isinstance(segs, list | tuple) or not segs or not all(
             isinstance(s, Segment) and s.direction in (1, -1) and _is_path(s.path)
             for s in segs):

@@ -15,6 +15,7 @@ import time
 import traceback
 
 from parksuite.control.base import Command, Observation
+from parksuite.models.program import ProgramFault
 from parksuite.sim.plugin_process import RemoteFault
 
 PLUGIN_ERROR = "plugin_error"
@@ -58,6 +59,8 @@ class GuardedController:
 
     def _fault(self, what: str, exc: BaseException, t: float | None) -> PluginFault:
         when = f"step {self.k}" + (f" (t = {t:.2f} s)" if t is not None else "")
+        if isinstance(exc, ProgramFault):  # an external program (exec:)
+            return PluginFault(PLUGIN_ERROR, f"controller {self.name}: {exc} at {when}")
         if isinstance(exc, RemoteFault):  # the plugin ran in its own process
             if exc.kind == "raised":
                 return PluginFault(PLUGIN_ERROR, f"controller {self.name} raised "
@@ -79,7 +82,8 @@ class GuardedController:
         self.k = 0
         if self.build_error is not None:
             exc = self.build_error
-            if isinstance(exc, RemoteFault) and exc.kind != "raised":
+            if isinstance(exc, ProgramFault) or (isinstance(exc, RemoteFault)
+                                                 and exc.kind != "raised"):
                 raise PluginFault(PLUGIN_ERROR, f"controller {self.name}: {exc} when built")
             name = exc.remote_type if isinstance(exc, RemoteFault) else type(exc).__name__
             tb = (exc.remote_traceback if isinstance(exc, RemoteFault)

@@ -17,7 +17,6 @@ step; ``benchmarks/bench_plugins.py`` measures it).
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import multiprocessing
 import os
 import pickle
@@ -30,9 +29,9 @@ from collections.abc import Callable
 from typing import Any
 
 from parksuite.control.base import Command, Observation
+from parksuite.models.child import die_with_parent
 
 HANG_S = 30.0  # a step (or build, reset, advance) that takes longer without a budget, s
-PR_SET_PDEATHSIG = 1  # Linux prctl option: a signal for the child when its parent dies
 _LEN = struct.Struct("<I")  # a message's length, ahead of its pickle
 
 
@@ -45,12 +44,6 @@ class RemoteFault(Exception):
     def __init__(self, kind: str, message: str, remote_type: str = "", tb: str = "") -> None:
         super().__init__(message)
         self.kind, self.remote_type, self.remote_traceback = kind, remote_type, tb
-
-
-def die_with_parent() -> None:
-    """Ask Linux to kill this process when its parent dies (a killed driver takes it along)."""
-    with contextlib.suppress(OSError, AttributeError):
-        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
 
 
 class _Channel:

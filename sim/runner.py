@@ -10,10 +10,12 @@ import time
 import numpy as np
 
 from parksuite.control import MPCConfig, Observation, Reference
+from parksuite.control.exec_controller import exec_controller_class
 from parksuite.control.latency import LatencyCompensated
 from parksuite.control.plugin import DEFAULT_LD_M, option_names, resolve_controller
 from parksuite.control.segments import SegmentedReference, SegmentSequencer
 from parksuite.models import Scenario
+from parksuite.models.program import ProgramFault
 from parksuite.planner import PlannerError, PlanResult, PoseCheck, clearance
 from parksuite.planner.planners import plan_with
 from parksuite.planner.plugin_loader import PluginRef
@@ -222,6 +224,13 @@ def _controller(rq: TrackRequest, plan_result: PlanResult):
     build_error = None
     if ref.source == "built-in":  # the built-ins' option checks are input errors
         ctrl = make_controller(ref, rq.scenario, plan_result, options=opts)
+    elif ref.source.startswith("exec"):  # a program of its own already: no fork needed
+        ref = PluginRef(ref.name, exec_controller_class(ref.name, rq.step_budget_s),
+                        ref.source)
+        try:
+            ctrl = make_controller(ref, rq.scenario, plan_result, options=opts)
+        except ProgramFault as exc:
+            ctrl, build_error = None, exc
     else:  # a plugin runs in a process of its own (parksuite.sim.plugin_process)
         try:
             ctrl = PluginProcess(lambda: make_controller(ref, rq.scenario, plan_result,

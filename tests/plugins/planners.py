@@ -61,13 +61,62 @@ class Interrupts:
 
 
 class InterruptedByTheUser:
-    """Sends the process a real SIGINT while it plans: the user's Ctrl-C, which ends the
-    command."""
+    """While it plans (in its own process), the suite's process gets a real SIGINT: the
+    user's Ctrl-C, which ends the command."""
 
     def plan(self, scenario, *, seed=0):
         import os
         import signal
         import time
-        os.kill(os.getpid(), signal.SIGINT)
-        time.sleep(1.0)  # the handler raises KeyboardInterrupt here
+        os.kill(os.getppid(), signal.SIGINT)
+        time.sleep(5.0)  # the suite kills this process as its KeyboardInterrupt unwinds
         raise AssertionError("not interrupted")
+
+
+class ExitsHard:
+    """Calls os._exit(3): its process ends, the suite's does not."""
+
+    def plan(self, scenario, *, seed=0):
+        import os
+        os._exit(3)
+
+
+class Crashes:
+    """A crash in native code (SIGSEGV)."""
+
+    def plan(self, scenario, *, seed=0):
+        import os
+        import signal
+        os.kill(os.getpid(), signal.SIGSEGV)
+
+
+class Loops:
+    """Never returns."""
+
+    def plan(self, scenario, *, seed=0):
+        while True:
+            pass
+
+
+class NaNPoses(PaperSegments):
+    """The paper's path with one NaN heading."""
+
+    def plan(self, scenario, *, seed=0):
+        seg = super().plan(scenario, seed=seed)[0]
+        yaw = seg.path.yaw.copy()
+        yaw[len(yaw) // 2] = np.nan
+        return [dataclasses.replace(seg, path=dataclasses.replace(seg.path, yaw=yaw))]
+
+
+class MovesTheGoal:
+    """Sets the scenario's goal to its start and returns a 5 mm path there: judged against
+    the suite's own scenario, it ends far from the goal."""
+
+    def plan(self, scenario, *, seed=0):
+        from parksuite.planner.path import Path
+        from parksuite.planner.segments import Segment
+        x0, y0 = scenario.start
+        object.__setattr__(scenario, "goal_xy", (x0 + 0.005, y0))
+        s = np.array([0.0, 0.005])
+        path = Path(x=x0 + s, y=np.full(2, y0), yaw=np.zeros(2), kappa=np.zeros(2), s=s)
+        return [Segment(1, path)]

@@ -155,7 +155,7 @@ def test_a_planner_plugins_own_keyboard_interrupt_is_its_failure(capsys):
     rc = main(["plan", "--planner", f"{PLANNERS}:Interrupts", "--json"])
     out = json.loads(capsys.readouterr().out)
     assert rc == 1 and not out["feasible"]
-    assert "raised KeyboardInterrupt itself" in out["reason"]
+    assert "raised KeyboardInterrupt" in out["reason"]
 
 
 def test_a_real_interrupt_while_a_planner_plugin_plans_still_ends_the_command():
