@@ -25,6 +25,7 @@ import os
 import select
 import shlex
 import shutil
+import signal
 import subprocess
 import time
 from pathlib import Path
@@ -72,7 +73,7 @@ class Program:
 
     def __init__(self, argv: tuple[str, ...], role: str) -> None:
         self.argv, self.role = argv, role
-        self.label = f"exec:{Path(argv[0]).name}"
+        self.label = "the program"
         self._buf = b""
         self.proc = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                      bufsize=0, preexec_fn=die_with_parent)
@@ -145,7 +146,8 @@ class Program:
         with contextlib.suppress(subprocess.TimeoutExpired):
             self.proc.wait(1.0)
         code = self.proc.returncode
-        how = (f"by signal {-code}" if code is not None and code < 0 else f"with code {code}")
+        how = (f"by signal {signal.Signals(-code).name}" if code is not None and code < 0
+               else f"with code {code}")
         self.close()
         return ProgramFault("exited", f"{self.label}: ended {how} before answering {what}")
 

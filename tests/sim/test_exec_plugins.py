@@ -1,0 +1,138 @@
+"""Programs in the loop (``exec:``, docs/protocol.md): the C pure-pursuit example builds with
+the system compiler, parks the paper car in MuJoCo and drives exactly as the built-in pure
+pursuit (the same law, written again in C); a program's faults (another protocol version, no
+hello, the wrong role, a line that is not JSON, a missing field, NaN, an exit, a crash, a hang)
+end the run with ``plugin_error`` and a one-line reason; a program is started once per process
+and reused, and dies with its process; a campaign with it gives the same records on 1 and 2
+workers."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from parksuite.experiments.campaign.driver import run_campaign
+from parksuite.experiments.campaign.records import RUNS_FILE, read_records
+from parksuite.experiments.campaign.spec import spec_from_dict
+from parksuite.experiments.executors import LocalExecutor
+from parksuite.models import get_scenario
+from parksuite.models.program import PROTOCOL, _RUNNING
+from parksuite.sim import track
+from parksuite.sim.request import TrackRequest
+
+ROOT = Path(__file__).resolve().parents[2]
+C_CONTROLLER = ROOT / "examples" / "pp_controller"
+FAULTS = ROOT / "tests" / "plugins" / "protocol_faults.py"
+
+
+@pytest.fixture(scope="module")
+def c_controller() -> str:
+    subprocess.run(["make", "-C", str(ROOT / "examples"), "--quiet"], check=True)
+    assert os.access(C_CONTROLLER, os.X_OK)
+    return f"exec:{C_CONTROLLER}"
+
+
+def _faulty(fault: str) -> str:
+    return f"exec:{sys.executable} {FAULTS} --fault {fault}"
+
+
+@pytest.mark.parametrize("sim", ["kinematic", "mujoco"])
+def test_the_c_controller_drives_as_the_builtin_pure_pursuit(c_controller, sim):
+    sc = get_scenario("paper")
+    c = track(TrackRequest(sc, c_controller, sim=sim))
+    py = track(TrackRequest(sc, "pp", sim=sim))
+    assert c.status.value == "ok" and c.verdict.passed
+    for key in ("final_position_error_m", "max_lateral_error_m", "duration_s"):
+        assert c.metrics[key] == pytest.approx(py.metrics[key], rel=1e-12, abs=1e-15), key
+
+
+@pytest.mark.parametrize(("fault", "says"), [
+    ("version", f"speaks protocol 2, this suite speaks {PROTOCOL}"),
+    ("no-hello", "answered hello with"),
+    ("role", "not the controller it is given as"),
+    ("not-json", "not a JSON object"),
+    ("no-steer", "steer_rad is None; give a finite number"),
+    ("nan", "steer_rad is nan"),
+    ("exits", "ended with code 4 before answering step"),
+    ("crashes", "ended by signal SIGSEGV before answering step"),
+    ("hangs", "no answer to step within 0.5 s; it was stopped"),
+])
+def test_a_program_that_breaks_the_protocol_ends_its_run(fault, says):
+    res = track(TrackRequest(get_scenario("paper"), _faulty(fault), step_budget_s=0.5))
+    assert res.status.value == "plugin_error"
+    assert says in res.reason and "\n" not in res.reason
+    assert res.reason.startswith(f"controller {_faulty(fault)}: the program")
+
+
+def test_a_program_is_started_once_and_reused_across_runs():
+    spec = _faulty("none")
+    sc = get_scenario("paper")
+    track(TrackRequest(sc, spec))
+    mine = [k for k in _RUNNING if str(FAULTS) in k[0] and k[0][-1] == "none"]
+    pids = {_RUNNING[k].proc.pid for k in mine}
+    track(TrackRequest(sc, spec))
+    again = {_RUNNING[k].proc.pid for k in mine}
+    assert len(pids) == 1 and again == pids
+
+
+def test_after_a_fault_the_next_run_starts_the_program_again(c_controller):
+    sc = get_scenario("paper")
+    assert track(TrackRequest(sc, _faulty("exits"))).status.value == "plugin_error"
+    assert track(TrackRequest(sc, _faulty("exits"))).status.value == "plugin_error"
+    ok = track(TrackRequest(sc, c_controller))
+    assert ok.status.value == "ok"
+
+
+@pytest.mark.subprocess
+def test_a_program_dies_with_its_process(c_controller, tmp_path):
+    script = ("import sys, os\n"
+              "from parksuite.models.program import Program, parse_exec\n"
+              f"p = Program(parse_exec({c_controller!r}), 'controller')\n"
+              "print(p.proc.pid, flush=True)\n"
+              "os._exit(0)\n")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         check=True)
+    pid = int(out.stdout.split()[0])
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline and Path(f"/proc/{pid}").exists() and "zombie" not in \
+            Path(f"/proc/{pid}/status").read_text().lower():
+        time.sleep(0.05)
+    assert not Path(f"/proc/{pid}").exists() or "zombie" in Path(
+        f"/proc/{pid}/status").read_text().lower()
+
+
+def _records(folder: Path) -> dict:
+    out = {}
+    for r in read_records(folder / RUNS_FILE):
+        r = json.loads(json.dumps(r))
+        r.get("metrics", {}).pop("wall_s", None)
+        for k in ("wall_s", "provenance"):
+            r.pop(k, None)
+        out[(r["index"], r["controller"])] = r
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.subprocess
+def test_a_campaign_with_the_c_controller_is_the_same_on_one_worker_or_two(c_controller,
+                                                                            tmp_path):
+    spec = spec_from_dict({"name": "c", "scenario": "apollo-kit", "controllers": [c_controller],
+                           "sim": "kinematic", "errors": "apollo-kit-start-offset", "seed": 5,
+                           "sampler": {"kind": "random", "n": 24},
+                           "params": {"start.y_m": {"dist": "uniform", "low": -0.2,
+                                                    "high": 0.1}}})
+    runs = {}
+    for label, workers in (("one", 1), ("two", 2), ("two again", 2)):
+        with LocalExecutor(workers) as ex:
+            run_campaign(spec, tmp_path / label, executor=ex)
+        runs[label] = _records(tmp_path / label)
+    assert len(runs["one"]) == 24
+    assert runs["one"] == runs["two"] == runs["two again"]
+    statuses = {r["status"] for r in runs["one"].values()}
+    assert "ok" in statuses
