@@ -35,5 +35,6 @@ nav:
   - Error profiles and the real car: errors.md
   - Campaigns and rare events: campaigns.md
   - Plugins: plugins.md
+  - The line protocol: protocol.md
   - Benchmarks: benchmarks.md
   - Testing: testing.md

@@ -2,7 +2,8 @@
 """A parallel-parking planner as a separate program, speaking parksuite's line protocol
 (version 1, docs/protocol.md) with the standard library alone: it imports nothing of the suite.
 
-    parksuite plan --scenario examples/iso-slot.toml --planner "exec:python3 examples/protocol_planner.py"
+    parksuite plan --scenario examples/iso-slot.toml \
+        --planner "exec:python3 examples/protocol_planner.py"
 
 The method is the reversed trials of the classic multi-move parallel parking (as in Jiang,
 Seneviratne et al., "A practical method for parallel parking", and the suite's own

@@ -98,6 +98,7 @@ class Program:
             raise ProgramFault("protocol", f"{self.label} plays {roles!r}, not the {role} it "
                                f"is given as; list \"{role}\" in its hello's roles")
         self.name = str(hello.get("name", self.label))
+        self.roles = tuple(r for r in roles if isinstance(r, str))
 
     @property
     def alive(self) -> bool:

@@ -41,20 +41,22 @@ def plan_summary(d: dict) -> str:
 
 
 def search_summary(d: dict) -> str:
-    se = d["search"]
+    """A segmented plan as text: the search's, or a planner plugin's (no search to report)."""
+    se = d.get("search")
     lines = [
         f"scenario {d['scenario']}: start ({d['start'][0]:.3f}, {d['start'][1]:.3f}) m, "
         f"{d['start_yaw']:+.3f} rad -> goal ({d['goal'][0]:.3f}, {d['goal'][1]:.3f}) m "
         f"(goal from {d['goal_source']})",
         f"planner {d['planner']}: {se['stop']} after {se['expansions']} expansions in "
-        f"{se['time_s']:.2f} s",
+        f"{se['time_s']:.2f} s" if se else f"planner {d['planner']} (a plugin)",
     ]
     if d["segments"]:
         lines.append(f"{len(d['segments'])} segments, {d['gear_changes']} gear changes, "
                      f"path length {d['path_length_m']:.3f} m, max |kappa| "
                      f"{d['kappa_max']:.4f} of {d['kappa_limit']:.4f} 1/m, min clearance "
                      f"{d['min_clearance_m']:.3f} m ({d['nearest_obstacle']})")
-        for k, (seg, how) in enumerate(zip(d["segments"], d["smoothing"], strict=True)):
+        hows = d.get("smoothing") or [""] * len(d["segments"])
+        for k, (seg, how) in enumerate(zip(d["segments"], hows, strict=True)):
             lines.append(f"  {k + 1:2d} {seg['direction']:8s} {seg['length_m']:6.3f} m  {how}")
     lines.append(f"feasible: {d['feasible']}" + (f" ({d['reason']})" if d["reason"] else ""))
     if "plot" in d:

@@ -11,7 +11,7 @@ import sys
 import time
 
 FAULTS = ("none", "version", "no-hello", "not-json", "no-steer", "exits", "hangs", "crashes",
-          "role", "nan")
+          "role", "nan", "no-path")
 
 
 def reply(obj) -> None:
@@ -19,12 +19,35 @@ def reply(obj) -> None:
     sys.stdout.flush()
 
 
+def plan(msg, fault: str) -> None:
+    """A planner's answer: a straight line from the start to the goal, or the fault."""
+    s, g = msg["scene"]["start"], msg["scene"]["goal"]
+    if fault == "not-json":
+        sys.stdout.write("a path\n")
+        sys.stdout.flush()
+        return
+    if fault == "exits":
+        os._exit(4)
+    if fault == "hangs":
+        time.sleep(3600)
+    if fault == "crashes":
+        os.kill(os.getpid(), signal.SIGSEGV)
+    if fault == "no-path":
+        reply({"type": "no_path", "reason": "the slot is too short for me"})
+        return
+    poses = [[s["x_m"], s["y_m"], 0.0], [g["x_m"], g["y_m"], 0.0]]
+    if fault == "nan":
+        poses.insert(1, [float("nan"), 0.0, 0.0])
+    reply({"type": "plan", "segments": [{"direction": -1, "poses": poses}]})
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--fault", choices=FAULTS, default="none")
     ap.add_argument("--after", type=int, default=5, help="steps before the fault")
-    fault = ap.parse_args().fault
-    after = ap.parse_args().after
+    ap.add_argument("--role", choices=("controller", "planner"), default="controller")
+    args = ap.parse_args()
+    fault, after, role = args.fault, args.after, args.role
     steps = 0
     path = None
     for line in sys.stdin:
@@ -35,8 +58,11 @@ def main() -> None:
                 reply({"type": "greetings"})
             else:
                 reply({"type": "hello", "protocol": 2 if fault == "version" else 1,
-                       "name": "faults", "roles": ["planner"] if fault == "role"
-                       else ["controller"]})
+                       "name": "faults", "roles": [
+                           ("controller" if role == "planner" else "planner")
+                           if fault == "role" else role]})
+        elif kind == "plan":
+            plan(msg, fault)
         elif kind == "segment":
             path = msg["path"]
             reply({"type": "ready"})

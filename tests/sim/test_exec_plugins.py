@@ -22,7 +22,7 @@ from parksuite.experiments.campaign.records import RUNS_FILE, read_records
 from parksuite.experiments.campaign.spec import spec_from_dict
 from parksuite.experiments.executors import LocalExecutor
 from parksuite.models import get_scenario
-from parksuite.models.program import PROTOCOL, _RUNNING
+from parksuite.models.program import _RUNNING, PROTOCOL
 from parksuite.sim import track
 from parksuite.sim.request import TrackRequest
 
@@ -136,3 +136,62 @@ def test_a_campaign_with_the_c_controller_is_the_same_on_one_worker_or_two(c_con
     assert runs["one"] == runs["two"] == runs["two again"]
     statuses = {r["status"] for r in runs["one"].values()}
     assert "ok" in statuses
+
+
+EXAMPLE_PLANNER = f"exec:{sys.executable} {ROOT / 'examples' / 'protocol_planner.py'}"
+
+
+def test_the_example_planner_plans_the_iso_slot_within_the_gear_changes():
+    """examples/protocol_planner.py (no suite import) on ISO 16787's slot for the paper car:
+    checked by the suite as every plugin's plan (ends, obstacles, curvature)."""
+    from parksuite.models.criteria import MAX_GEAR_CHANGES
+    from parksuite.models.scenario_file import load_scenario
+    from parksuite.planner.planners import plan_with
+
+    sc = load_scenario(str(ROOT / "examples" / "iso-slot.toml"))
+    assert sc.slot.length == pytest.approx(1.25 * sc.vehicle.length)
+    res = plan_with(sc, EXAMPLE_PLANNER)
+    assert res.feasible, res.reason
+    assert 2 <= res.gear_changes <= MAX_GEAR_CHANGES
+    assert res.clearance.min_clearance_m > 0.0
+
+
+def _faulty_planner(fault: str) -> str:
+    return f"exec:{sys.executable} {FAULTS} --role planner --fault {fault}"
+
+
+@pytest.mark.parametrize(("fault", "says"), [
+    ("version", f"speaks protocol 2, this suite speaks {PROTOCOL}"),
+    ("role", "not the planner it is given as"),
+    ("not-json", "not a JSON object"),
+    ("nan", "segment 0 has a non-finite pose"),
+    ("exits", "ended with code 4 before answering plan"),
+    ("crashes", "ended by signal SIGSEGV before answering plan"),
+    ("no-path", "no path (the slot is too short for me)"),
+])
+def test_a_planner_program_that_fails_is_no_path(fault, says):
+    from parksuite.planner import PlannerError
+    from parksuite.planner.planners import plan_with
+
+    with pytest.raises(PlannerError) as exc:
+        plan_with(get_scenario("paper"), _faulty_planner(fault))
+    assert says in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_a_planner_program_past_its_budget_is_stopped():
+    from parksuite.planner import PlannerError
+    from parksuite.planner.exec_planner import exec_planner_class
+    from parksuite.planner.plugin import plan_plugin
+    from parksuite.planner.plugin_loader import PluginRef
+
+    cls = exec_planner_class(_faulty_planner("hangs"))
+    cls.budget_s = 0.5
+    with pytest.raises(PlannerError, match="no answer to plan within 0.5 s; it was stopped"):
+        plan_plugin(PluginRef("hangs", cls, "exec"), get_scenario("paper").canonical)
+
+
+def test_a_straight_line_through_the_parked_car_is_infeasible():
+    from parksuite.planner.planners import plan_with
+
+    res = plan_with(get_scenario("paper"), _faulty_planner("none"))
+    assert not res.feasible and "obstacle" in res.reason
