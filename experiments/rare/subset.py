@@ -59,7 +59,7 @@ def subset_simulation(g: LimitState, dim: int, n: int, rng: np.random.Generator,
     the level with probability p0 counts a flat region as p0 of itself, level after level:
     measured, estimates 10^4 to 10^17 times too small with tight intervals.)"""
     nc = int(round(p0 * n))
-    ns = n // nc
+    ns = n // nc if nc >= 1 else 0
     if nc < 1 or nc * ns != n:
         raise ValueError(f"n: {n} runs per level must be a multiple of 1 / p0 = {1 / p0:g}")
     u = rng.standard_normal((n, dim))
