@@ -6,9 +6,10 @@ grace period, then killed), what finished is kept, and it exits 130 with one lin
 a signal's handler in the main thread at the next bytecode, wherever that is, and two places
 cannot take an exception there:
 
-- a fork's Python hooks (``logging`` registers some): an exception there is printed as
-  "Exception ignored" and dropped, so an interrupt while a pool forked its workers was lost and
-  the command went on. While the main thread forks, the handler raises nothing and asks for
+- a fork's Python hooks (``logging`` registers some), a finaliser (``__del__``) and the import
+  system's own frames: an exception there is printed as "Exception ignored" and dropped, so an
+  interrupt while a pool forked its workers was lost and the command went on. There (the main
+  thread forking, or one of those frames on the stack) the handler raises nothing and asks for
   the signal again :data:`RETRY_S` later, from a timer thread (``_thread.interrupt_main``).
 - an import: one cut short leaves the import system's locks and half-made modules behind, and
   the interpreter then ended by SIGINT (exit -2) although the command had said it was
@@ -53,10 +54,30 @@ os.register_at_fork(before=_STATE.before_fork, after_in_parent=_STATE.after_fork
                     after_in_child=_STATE.after_fork)
 
 
+# where an exception raised by the handler would be printed and dropped ("Exception ignored
+# in"): a finaliser, the fork hooks of the standard library, the import system
+UNSAFE_FUNCTIONS = frozenset({"__del__", "_releaseLock", "_after_fork", "_at_fork_reinit"})
+UNSAFE_FILES = ("<frozen importlib._bootstrap>", "<frozen importlib._bootstrap_external>")
+FRAMES_LOOKED_AT = 12  # how far up the stack the handler looks for those
+
+
+def _unsafe(frame) -> bool:
+    """Whether ``frame`` (where the signal interrupted) or one of its callers is a place that
+    drops exceptions."""
+    for _ in range(FRAMES_LOOKED_AT):
+        if frame is None:
+            return False
+        code = frame.f_code
+        if code.co_name in UNSAFE_FUNCTIONS or code.co_filename in UNSAFE_FILES:
+            return True
+        frame = frame.f_back
+    return False
+
+
 def _handler(signum: int, frame) -> None:
     if _STATE.deferring:
         _STATE.pending = signum
-    elif _STATE.forking:
+    elif _STATE.forking or _unsafe(frame):
         threading.Timer(RETRY_S, _thread.interrupt_main, args=(signum,)).start()
     else:
         raise KeyboardInterrupt

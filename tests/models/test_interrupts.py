@@ -59,3 +59,23 @@ def test_a_real_fork_in_between_does_not_lose_it():
             os._exit(0)
         os.waitpid(pid, 0)
         assert interrupts._STATE.forking == 0
+
+
+def test_an_interrupt_inside_a_finaliser_is_raised_again_after_it():
+    """A signal that lands in a __del__ (where Python would print and drop the exception)
+    raises nothing there and comes back a moment later."""
+    reached = []
+
+    class Finalised:
+        def __del__(self):
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(0.001)  # the handler runs here, inside __del__
+            reached.append("finaliser done")
+
+    with pytest.raises(KeyboardInterrupt), interrupts_raise():
+        obj = Finalised()
+        del obj
+        reached.append("after")
+        time.sleep(1)
+        reached.append("never")
+    assert reached == ["finaliser done", "after"]
