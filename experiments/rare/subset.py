@@ -58,6 +58,9 @@ def subset_simulation(g: LimitState, dim: int, n: int, rng: np.random.Generator,
     stops there, "stuck", with that level's Monte Carlo answer. (Taking the tied quantile as
     the level with probability p0 counts a flat region as p0 of itself, level after level:
     measured, estimates 10^4 to 10^17 times too small with tight intervals.)"""
+    if not 0 < p0 <= 0.5:
+        raise ValueError(f"p0: the levels' conditional probability must be in (0, 0.5], got "
+                         f"{p0}")
     nc = int(round(p0 * n))
     ns = n // nc if nc >= 1 else 0
     if nc < 1 or nc * ns != n:
@@ -96,7 +99,7 @@ def subset_simulation(g: LimitState, dim: int, n: int, rng: np.random.Generator,
         pts += prop[0]
         mar += prop[1]
         lev += [np.full(nc, j + 1)] * (ns - 1)
-        acceptance.append(accepted / (nc * (ns - 1)) if ns > 1 else math.nan)
+        acceptance.append(accepted / (nc * (ns - 1)))  # ns >= 2: p0 <= 0.5
     points, margins = np.concatenate(pts), np.concatenate(mar)
     # p = p0^j * (failing states) / n: each failing state carries p0^j / n, so an evaluated
     # point's weight is that times the states it is

@@ -12,6 +12,7 @@ import pytest
 from scipy import stats
 
 from parksuite.experiments.rare import diagnostics
+from parksuite.experiments.rare import subset as subset_module
 from parksuite.experiments.rare.estimate import clopper_pearson, lognormal_interval, zero_bound
 from parksuite.experiments.rare.monte_carlo import FEW_FAILURES, monte_carlo
 from parksuite.experiments.rare.subset import _chains, _gamma, _threshold, subset_simulation
@@ -70,6 +71,13 @@ def test_a_chains_repeats_are_one_run_not_a_tie():
     # two distinct runs tied there are
     idx2 = np.array([7, 8, 7, 2])
     assert _threshold(m, idx2, np.argsort(m, kind="stable"), 2) == (0.1, 1, 2)
+
+
+def test_a_margin_exactly_the_tolerance_below_the_level_is_in_the_tie():
+    """b = 2e-12 (the 2nd smallest) and 1e-12 exactly TIE below it: all four tie, none lies
+    below, stuck."""
+    m = np.array([1e-12, 2e-12, 2e-12, 2e-12])
+    assert _threshold(m, np.arange(4), np.argsort(m, kind="stable"), 2) == (2e-12, 0, 4)
 
 
 def test_nothing_below_the_tie_is_stuck():
@@ -166,6 +174,7 @@ def test_subset_bookkeeping_from_its_own_levels():
     assert e.ci95 == (pytest.approx(e.p * math.exp(-Z * s)), pytest.approx(e.p * math.exp(Z * s)))
     assert e.method == "subset" and e.zero_bound == pytest.approx(
         math.prod(pj) * zero_bound(n))
+    assert d["cov"] == e.cov
 
 
 def test_subset_with_no_failure_gives_the_bound_of_its_last_level():
@@ -174,8 +183,8 @@ def test_subset_with_no_failure_gives_the_bound_of_its_last_level():
     n = 50
     e = subset_simulation(_linear(12.0), 1, n, np.random.default_rng(0))
     assert e.p == 0 and len(e.levels) == 21 and e.runs == n + 20 * (n - 5)
-    assert e.ci95 == (0.0, pytest.approx(0.1**20 * zero_bound(n), rel=1e-9))
-    assert e.zero_bound == pytest.approx(0.1**20 * zero_bound(n), rel=1e-9)
+    assert e.ci95 == (0.0, pytest.approx(0.1**20 * zero_bound(n), rel=1e-9, abs=0))
+    assert e.zero_bound == pytest.approx(0.1**20 * zero_bound(n), rel=1e-9, abs=0)
 
 
 def test_a_first_level_that_fails_enough_is_monte_carlo_with_its_exact_interval():
@@ -188,7 +197,55 @@ def test_a_first_level_that_fails_enough_is_monte_carlo_with_its_exact_interval(
 def test_a_margin_exactly_zero_is_a_failure():
     g = lambda u: np.where(u[:, 0] > 0, 0.0, 1.0)  # noqa: E731
     e = subset_simulation(g, 1, 10, np.random.default_rng(0))
-    assert e.p == float((e.margins <= 0).mean()) > 0
+    k = int((e.margins <= 0).sum())
+    assert e.p == k / 10 > 0 and e.ci95 == clopper_pearson(k, 10)
+
+
+def test_failures_exactly_at_zero_past_the_first_level():
+    """max(0, 3.09 - u): every failure's margin is exactly 0 (p = 1e-3, two levels or more):
+    they carry the weight and the lineages."""
+    g = lambda u: np.maximum(0.0, 3.09 - u[:, 0])  # noqa: E731
+    e = subset_simulation(g, 1, 100, np.random.default_rng(1))
+    assert len(e.levels) >= 3 and e.p > 0
+    assert e.weight.sum() == pytest.approx(e.p, rel=1e-12)
+    failing = int((e.weight > 0).sum())
+    assert 1 <= e.diagnostics.values["lineages"] <= failing
+
+
+def test_margins_are_floats_and_stages_integers_whatever_g_returns():
+    """A limit state that returns integers (0 fails, 1 passes), stopping at the first level;
+    and Monte Carlo's."""
+    g = lambda u: [int(x > 0.5) for x in u[:, 0]]  # noqa: E731
+    e = subset_simulation(g, 1, 10, np.random.default_rng(0))
+    assert e.margins.dtype == np.float64 and e.stage.dtype.kind == "i"
+    mc = monte_carlo(g, 1, 10, np.random.default_rng(0))
+    assert mc.margins.dtype == np.float64
+
+
+def test_gamma_is_given_each_levels_own_indicators(monkeypatch):
+    """Each call's indicators average to the probability it is given: an intermediate level's
+    k / n (its threshold state included: m <= b), the last level's failing share (m <= 0)."""
+    calls = []
+
+    def spy(ind, p):
+        calls.append((ind.copy(), p))
+        return _gamma(ind, p)
+    monkeypatch.setattr(subset_module, "_gamma", spy)
+    e = subset_simulation(_linear(3.09), 1, 100, np.random.default_rng(2))
+    assert len(calls) == len(e.levels) - 1 >= 2
+    for ind, p in calls:
+        assert ind.mean() == pytest.approx(p, abs=1e-12)
+    assert calls[-1][1] == pytest.approx(e.p / math.prod(k / 100 for k in
+                                                         e.diagnostics.values["seeds"]))
+
+
+def test_p0_outside_its_range_is_refused():
+    for p0 in (0.0, 0.6, 1.0):
+        with pytest.raises(ValueError, match=r"^p0: the levels' conditional probability must be "
+                           r"in \(0, 0.5\]"):
+            subset_simulation(_linear(3.0), 1, 10, np.random.default_rng(0), p0=p0)
+    e = subset_simulation(_linear(2.0), 1, 10, np.random.default_rng(0), p0=0.5)
+    assert all(0 <= a <= 1 for a in e.diagnostics.values["acceptance"])  # ns = 2: one move
 
 
 def test_a_level_size_that_p0_does_not_divide_is_refused():
@@ -206,6 +263,7 @@ def test_diagnostics_of_a_run_stuck_past_the_first_level():
     e = subset_simulation(g, 1, 100, np.random.default_rng(4))
     d = e.diagnostics
     assert d.values["stuck_level"] == 1 and e.p == 0
+    assert any(" of 100 runs tie at the margin's quantile" in n for n in d.notes)
     assert any(r.startswith("level 1: every state of its chains ties on a plateau")
                for r in d.unreliable)
     assert any(n.startswith("level 1: no run lies below the tie") for n in d.notes)
@@ -234,6 +292,21 @@ def test_monte_carlo_in_chunks_is_one_stream_and_the_budget_binds():
     parts = monte_carlo(g, 2, 25, np.random.default_rng(1), chunk=10)
     assert parts.runs == 25 and np.array_equal(parts.points, whole.points)
     assert list(np.bincount(parts.stage)) == [10, 10, 5] and parts.p == whole.p
+
+
+def test_monte_carlo_counts_a_zero_margin_as_a_failure_when_it_stops():
+    """Chunks of ten: 2 zero margins (failures) then 5; the passes' margins are 0.5. CoV after
+    the first chunk sqrt(0.8 / 2) = 0.63, after the second sqrt(0.65 / 7) = 0.30: a target of
+    0.5 stops at 20 runs."""
+    class Chunks:
+        calls = 0
+
+        def __call__(self, u):
+            fails = (2, 5)[min(self.calls, 1)] if self.calls < 2 else 0
+            self.calls += 1
+            return np.array([0.0] * fails + [0.5] * (len(u) - fails))
+    e = monte_carlo(Chunks(), 1, 1000, np.random.default_rng(0), chunk=10, target_cov=0.5)
+    assert e.runs == 20 and e.p == 7 / 20
 
 
 def test_monte_carlo_stops_at_a_cov_equal_to_its_target():
@@ -280,7 +353,7 @@ def test_zero_bound_and_clopper_pearson_at_zero():
 
 
 # ------------------------------------------------------------------ the diagnostics' rules
-RARE = 1e-6  # a rare event's weights: each run's share of p is what the rules read
+RARE = 2.0**-20  # a rare event's weight (a power of two: the sums below are exact)
 
 
 def test_importance_rules_at_their_limits_with_rare_weights():
