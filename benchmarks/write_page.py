@@ -2,9 +2,10 @@
 the date and the machine's CPU, the one place where machine-dependent figures live.
 
 The page is the text of ``benchmarks/page.md`` (what each benchmark measures and its target)
-followed by each benchmark's own report. It is written atomically once all have run; a
-benchmark that fails is reported on the page with its exit status and the end of its stderr,
-and the others still run.
+followed by each benchmark's own report, headed by when it ran. It is written atomically once
+all have run; a benchmark that fails is reported on the page with its exit status and the end
+of its stderr, and the others still run. ``python benchmarks/write_page.py NAME...`` reruns
+those benchmarks alone and keeps the others' reports as the page has them.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from __future__ import annotations
 import datetime
 import os
 import platform
+import re
 import subprocess
 import sys
 import tempfile
@@ -22,7 +24,7 @@ HERE = Path(__file__).resolve().parent
 PAGE = HERE.parent / "docs" / "benchmarks.md"
 BENCHMARKS = ("bench_planner.py", "bench_mpc.py", "bench_mujoco.py", "bench_clearance.py",
               "bench_errors.py", "bench_campaign.py", "bench_search.py", "bench_rare.py",
-              "bench_plugins.py")
+              "bench_plugins.py", "bench_protocol.py")
 
 
 def cpu_name() -> str:
@@ -50,6 +52,22 @@ def run(name: str) -> tuple[str, float]:
     return out, wall
 
 
+def kept_sections() -> dict[str, list[str]]:
+    """The page's reports by benchmark, as it has them now (none where it has no page)."""
+    if not PAGE.exists():
+        return {}
+    out: dict[str, list[str]] = {}
+    name = None
+    for line in PAGE.read_text(encoding="utf-8").splitlines():
+        m = re.match(r"^### `([\w.]+)`", line)
+        if m:
+            name = m.group(1)
+            out[name] = []
+        if name is not None:
+            out[name].append(line)
+    return out
+
+
 def main() -> None:
     names = sys.argv[1:] or BENCHMARKS
     unknown = [n for n in names if n not in BENCHMARKS]
@@ -57,20 +75,20 @@ def main() -> None:
         sys.stderr.write(f"write_page: unknown benchmark {unknown[0]!r}; the benchmarks are "
                          f"{', '.join(BENCHMARKS)}\n")
         raise SystemExit(2)
-    started = datetime.datetime.now(datetime.UTC)
-    sections = []
-    total = 0.0
+    kept = kept_sections() if sys.argv[1:] else {}
+    fresh: dict[str, list[str]] = {}
     for name in names:
+        when = datetime.datetime.now(datetime.UTC)
         out, wall = run(name)
-        total += wall
-        sections += [f"### `{name}` ({wall:.0f} s)", "", "```text", out, "```", ""]
+        fresh[name] = [f"### `{name}` ({wall:.0f} s, {when:%Y-%m-%d %H:%M} UTC)", "",
+                       "```text", out, "```", ""]
+    sections = [line for name in BENCHMARKS for line in fresh.get(name, kept.get(name, []))]
     head = (HERE / "page.md").read_text(encoding="utf-8").rstrip()
     text = "\n".join([
         head, "", "## Results", "",
-        f"From `make bench` on {started:%Y-%m-%d %H:%M} UTC, {os.cpu_count()} cores of "
-        f"{cpu_name()}, Python {platform.python_version()}; {total / 60:.1f} min in all. "
-        "Each benchmark prints its own ratios against a baseline measured in the same run.", "",
-        *sections])
+        f"On {os.cpu_count()} cores of {cpu_name()}, Python {platform.python_version()}; each "
+        "report says when its benchmark ran. Each benchmark prints its own ratios against a "
+        "baseline measured in the same run.", "", *sections])
     with tempfile.NamedTemporaryFile("w", dir=PAGE.parent, delete=False, encoding="utf-8",
                                      suffix=".partial") as fh:
         fh.write(text)

@@ -143,3 +143,8 @@ def test_the_start_at_the_goal_is_an_empty_plan_that_says_so(tmp_path):
     far = f.read_text().replace("goal_yaw = 0.305", "goal_yaw = 0.32")  # 0.02 rad: not there
     f.write_text(far)
     assert plan_search(load_scenario(str(f))).search.stop.value != "at_goal"
+
+
+def test_a_scenario_error_carries_its_field():
+    err = ScenarioError("goal_yaw", "must be finite")
+    assert err.field == "goal_yaw" and str(err) == "goal_yaw: must be finite"
