@@ -5,7 +5,8 @@ A ``step`` message as :class:`parksuite.control.exec_controller.ExecController` 
 the answer a controller gives, each way through the child's stdin and stdout: JSON lines (the
 protocol's encoding) and msgpack (length-prefixed, the ``msgpack`` package), both with a
 Python peer that decodes the request and encodes its answer, and JSON lines with the C example
-controller (``examples/pp_controller``, built with ``make -C examples``). Medians and 99th
+controller (``examples/pp_controller``, built with ``make -C examples``), the request encoded by
+``json.dumps`` each time and encoded once. Medians and 99th
 percentiles of ``ROUNDS`` round trips, interleaved in blocks so that drift in the machine's
 speed hits all alike; the 60 us budget is the issue's.
 
@@ -105,9 +106,23 @@ class _C:
         self.prog.request(STEP, 1.0)
 
 
+class _CLine(_C):
+    """The C example with the request encoded once: the transport and the answer's decoding
+    alone (the controller writes its step line with a format string, a third of json.dumps'
+    time; bench_plugins.py times its whole step)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.line = json.dumps(STEP, separators=(",", ":")).encode() + b"\n"
+
+    def trip(self) -> None:
+        self.prog.request_line(self.line, "step", 1.0)
+
+
 def main() -> None:
     peers = {"JSON lines, Python peer": _Json(), "msgpack, Python peer": _Msgpack(),
-             "JSON lines, C example (Program.request)": _C()}
+             "JSON lines, C example (Program.request, json.dumps)": _C(),
+             "JSON lines, C example (Program.request_line, encoded once)": _CLine()}
     times: dict[str, list[float]] = {k: [] for k in peers}
     for _ in range(ROUNDS // BLOCK):
         for name, peer in peers.items():

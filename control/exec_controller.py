@@ -14,6 +14,8 @@ which ends the run with ``plugin_error`` and its reason (:mod:`parksuite.sim.plu
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from parksuite.control.base import Command, Observation
@@ -56,7 +58,7 @@ class ExecController:
     def _segment(self) -> None:
         p = self.ref.path
         reply = self.program.request({
-            "type": "segment", "segment": self.ref.segment, "direction": self.ref.direction,
+            "type": "segment", "segment": self.ref.segment, "direction": int(self.ref.direction),
             "dt_s": self.dt, "vehicle": vehicle_fields(self.vehicle), "options": self.options,
             "cruise_speed_mps": self.ref.profile.cruise,
             "path": {"s_m": p.s.tolist(), "x_m": p.x.tolist(), "y_m": p.y.tolist(),
@@ -72,14 +74,22 @@ class ExecController:
             self._segment()
         i, s, lat = self.ref.nearest(obs.x, obs.y)
         end = int(np.searchsorted(self._s, self._s[i] + WINDOW_M, side="right"))
-        reply = self.program.request({
-            "type": "step", "t_s": obs.t, "x_m": obs.x, "y_m": obs.y, "yaw_rad": obs.yaw,
-            "v_mps": obs.v, "steer_rad": obs.steer, "segment": self.ref.segment,
-            "direction": self.ref.direction,
-            "nearest": {"index": i, "s_m": s, "lateral_m": lat},
-            "window": {"first": i, "count": max(end - i, 1)},
-            "speed_ref_mps": self.ref.speed_command(s, self.dt)}, self.budget_s)
+        numbers = (float(obs.t), float(obs.x), float(obs.y), float(obs.yaw), float(obs.v),
+                   float(obs.steer), float(s), float(lat),
+                   float(self.ref.speed_command(s, self.dt)))
         who = f"{self.program.label} step at t = {obs.t:.2f} s"
+        if not all(map(math.isfinite, numbers)):
+            raise ProgramFault("protocol", f"{who}: the state to send is not finite "
+                               f"{numbers[:6]}; the protocol carries finite numbers only")
+        t, x, y, yaw, v, steer, s, lat, speed = numbers
+        # the step's line written directly (repr is the shortest float that reads back the
+        # same, as json.dumps writes it): a third of json.dumps' time on this message
+        line = (f'{{"type":"step","t_s":{t!r},"x_m":{x!r},"y_m":{y!r},"yaw_rad":{yaw!r},'
+                f'"v_mps":{v!r},"steer_rad":{steer!r},"segment":{self.ref.segment},'
+                f'"direction":{self.ref.direction:.0f},"nearest":{{"index":{i},"s_m":{s!r},'
+                f'"lateral_m":{lat!r}}},"window":{{"first":{i},"count":{max(end - i, 1)}}},'
+                f'"speed_ref_mps":{speed!r}}}\n')
+        reply = self.program.request_line(line.encode(), "step", self.budget_s)
         status = reply.get("status", "ok")
         if status not in STATUSES:
             raise ProgramFault("protocol", f"{who}: status {status!r}; use one of "

@@ -106,11 +106,17 @@ class Program:
 
     def request(self, msg: dict, budget_s: float) -> dict:
         """Send ``msg`` and return the program's answer, within ``budget_s`` s."""
+        return self.request_line(json.dumps(msg, allow_nan=False, separators=(",", ":"))
+                                 .encode() + b"\n", msg["type"], budget_s)
+
+    def request_line(self, data: bytes, what: str, budget_s: float) -> dict:
+        """Send one line already encoded (``data``, ending in a newline) of the request
+        ``what`` and return the program's answer, within ``budget_s`` s."""
         try:
-            self.proc.stdin.write(json.dumps(msg, allow_nan=False, separators=(",", ":"))
-                                  .encode() + b"\n")
+            self.proc.stdin.write(data)
         except (BrokenPipeError, OSError):
-            raise self._ended(msg["type"]) from None
+            raise self._ended(what) from None
+        msg = {"type": what}
         line = self._line(budget_s, msg["type"])
         try:
             reply = json.loads(line)

@@ -195,3 +195,36 @@ def test_a_straight_line_through_the_parked_car_is_infeasible():
 
     res = plan_with(get_scenario("paper"), _faulty_planner("none"))
     assert not res.feasible and "obstacle" in res.reason
+
+
+def test_the_step_line_is_the_protocols_json(c_controller, monkeypatch):
+    """The step message is written directly, not through json.dumps: it must read back as the
+    documented object, every number as given."""
+    from parksuite.control import Observation
+    from parksuite.planner import plan
+    from parksuite.sim import make_controller
+
+    sc = get_scenario("paper")
+    ctrl = make_controller(c_controller, sc, plan(sc))
+    ctrl.reset()
+    obs = Observation(1.25, 7.9, 3.5, 0.0213, -0.93, 0.104)
+    ctrl.step(obs)  # the segment goes first
+    sent = []
+    real = ctrl.program.request_line
+
+    def spy(data, what, budget):
+        sent.append(data)
+        return real(data, what, budget)
+    monkeypatch.setattr(ctrl.program, "request_line", spy)
+    ctrl.step(obs)
+    msg = json.loads(sent[0])
+    assert sent[0].endswith(b"\n") and sent[0].count(b"\n") == 1
+    assert {k: msg[k] for k in ("t_s", "x_m", "y_m", "yaw_rad", "v_mps", "steer_rad")} == \
+        dict(zip(("t_s", "x_m", "y_m", "yaw_rad", "v_mps", "steer_rad"), obs, strict=True))
+    i, s, lat = ctrl.ref.nearest(obs.x, obs.y)
+    assert msg["type"] == "step" and msg["segment"] == 0 and msg["direction"] == -1
+    assert msg["nearest"] == {"index": i, "s_m": s, "lateral_m": lat}
+    assert msg["window"]["first"] == i and msg["window"]["count"] >= 1
+    assert msg["speed_ref_mps"] == ctrl.ref.speed_command(s, ctrl.dt)
+    with pytest.raises(Exception, match="not finite"):
+        ctrl.step(Observation(1.3, float("nan"), 3.5, 0.0, -0.9, 0.1))
