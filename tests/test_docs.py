@@ -76,9 +76,10 @@ def _how(cmd: str) -> str:
 
 @pytest.fixture(scope="module")
 def scratch(tmp_path_factory):
-    """One folder per page, each with examples/ (the C example built) and the stand-in TPCAP
-    case."""
+    """One folder per page, each with examples/ (the C example built once, then copied) and
+    the stand-in TPCAP case."""
     folders = {}
+    subprocess.run(["make", "-C", str(ROOT / "examples"), "--quiet"], check=True)  # copied
 
     def get(page: Path) -> Path:
         if page not in folders:
@@ -86,7 +87,6 @@ def scratch(tmp_path_factory):
             shutil.copytree(ROOT / "examples", d / "examples",
                             ignore=shutil.ignore_patterns("__pycache__"))
             shutil.copy(TPCAP_CASE, d / "Case1.csv")
-            subprocess.run(["make", "-C", str(d / "examples"), "--quiet"], check=True)
             folders[page] = d
         return folders[page]
 

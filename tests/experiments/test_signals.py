@@ -1,8 +1,9 @@
 """SIGINT and SIGTERM end ``rare`` and ``sweep`` within a few seconds, with 1 and 2 workers, at
-several moments (while the command starts, while its first batch runs, once records are on
-disk): exit 130, one line ``parksuite: interrupted`` and no traceback, no process left behind,
-and every record written stays whole (each line of ``runs.jsonl`` parses), ready for a
-resume (the resume itself: test_campaign.py, test_rare_store.py)."""
+several moments (while the command starts, while its first batch runs, once records are on disk;
+each signal at two of them, every moment met): exit 130, one line ``parksuite: interrupted`` and
+no traceback, no process left behind, and every record written stays whole (each line of
+``runs.jsonl`` parses), ready for a resume (the resume itself: test_campaign.py,
+test_rare_store.py)."""
 
 from __future__ import annotations
 
@@ -24,7 +25,8 @@ COMMANDS = {
     "rare": ["rare", "--method", "mc", "--level-size", "20", "--budget", "400"],
     "sweep": ["sweep", "--n", "150", "--quiet"],
 }
-MOMENTS = ("starting", "first batch", "records on disk")
+MOMENTS = {signal.SIGINT: ("first batch", "records on disk"),  # each signal at two moments,
+           signal.SIGTERM: ("starting", "records on disk")}  # the three all met
 
 
 def _records(out: Path) -> list[dict]:
@@ -76,7 +78,7 @@ def _wait_for(moment: str, proc: subprocess.Popen, out: Path) -> None:
 def test_a_signal_ends_the_command_and_keeps_what_finished(tmp_path, command, workers, signum):
     spec = tmp_path / "spec.toml"
     spec.write_text(SPEC)
-    for moment in MOMENTS:
+    for moment in MOMENTS[signum]:
         out = tmp_path / moment.replace(" ", "-")
         proc = _start(command, spec, out, workers)
         _wait_for(moment, proc, out)

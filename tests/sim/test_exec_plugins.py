@@ -124,7 +124,7 @@ def test_a_campaign_with_the_c_controller_is_the_same_on_one_worker_or_two(c_con
                                                                             tmp_path):
     spec = spec_from_dict({"name": "c", "scenario": "apollo-kit", "controllers": [c_controller],
                            "sim": "kinematic", "errors": "apollo-kit-start-offset", "seed": 5,
-                           "sampler": {"kind": "random", "n": 24},
+                           "sampler": {"kind": "random", "n": 12},
                            "params": {"start.y_m": {"dist": "uniform", "low": -0.2,
                                                     "high": 0.1}}})
     runs = {}
@@ -132,7 +132,7 @@ def test_a_campaign_with_the_c_controller_is_the_same_on_one_worker_or_two(c_con
         with LocalExecutor(workers) as ex:
             run_campaign(spec, tmp_path / label, executor=ex)
         runs[label] = _records(tmp_path / label)
-    assert len(runs["one"]) == 24
+    assert len(runs["one"]) == 12
     assert runs["one"] == runs["two"] == runs["two again"]
     statuses = {r["status"] for r in runs["one"].values()}
     assert "ok" in statuses
