@@ -40,6 +40,7 @@ DEFERRED = {
     ("experiments.rare.falsify", "cma"): "0.2 s; only falsification needs it",
     ("experiments.rare.sweep", "scipy.stats"): "0.5 s at every command's start",
     ("experiments.rare.estimate", "scipy.stats"): "as above",
+    ("experiments.compare.paired", "scipy.stats"): "as above",
     ("models.mjcf.car", "trimesh"): "0.1 s; only the car's meshes need it",
     ("models.mjcf.obstacles", "trimesh"): "as above: only the obstacles' meshes",
     ("models.scene", "shapely"): "0.1 s; only a scene with polygons needs it",

@@ -1,0 +1,50 @@
+"""``parksuite compare``, the command: did a change make it worse? Two campaign folders (or one
+with two controllers) compared run by run (:mod:`parksuite.experiments.compare.campaigns`)."""
+
+from __future__ import annotations
+
+import argparse
+
+from parksuite.experiments.cli.common import EXIT_NEGATIVE, EXIT_OK, InputError, add_json
+from parksuite.experiments.compare import outputs
+from parksuite.experiments.compare.campaigns import ALPHA, CompareError, compare
+from parksuite.experiments.io import to_json
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    new = args.new_dir or args.base_dir
+    try:
+        r = compare(args.base_dir, new, base_controller=args.base, new_controller=args.new,
+                    alpha=args.alpha)
+    except CompareError as exc:
+        raise InputError(str(exc)) from None
+    for flag, fn in (("markdown", outputs.markdown), ("junit", outputs.junit)):
+        target = getattr(args, flag)
+        if target:
+            try:
+                outputs.write_atomic(target, fn(r))
+            except OSError as exc:
+                raise InputError(f"--{flag}: cannot write {target} ({exc.strerror})") from None
+    args.stdout.write(to_json(r) + "\n" if args.json else outputs.text(r))
+    return EXIT_NEGATIVE if args.fail_on == "regression" and r["regression"] else EXIT_OK
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("compare", help="two versions on the same runs: did the new one get "
+                       "worse (paired, McNemar's exact test)", allow_abbrev=False)
+    p.add_argument("base_dir", metavar="BASE", help="the base version's campaign folder")
+    p.add_argument("new_dir", metavar="NEW", nargs="?",
+                   help="the new version's campaign folder (default: BASE, comparing two of "
+                   "its controllers)")
+    p.add_argument("--base", metavar="CONTROLLER", help="the base controller in a folder that "
+                   "ran several")
+    p.add_argument("--new", metavar="CONTROLLER", help="the new controller, likewise")
+    p.add_argument("--alpha", type=float, default=ALPHA,
+                   help=f"one-sided level of the regression test (default {ALPHA})")
+    p.add_argument("--fail-on", choices=("regression", "never"), default="never",
+                   help="exit 1 on a regression (for CI); default never")
+    p.add_argument("--markdown", metavar="FILE.md", help="also write the comparison as Markdown")
+    p.add_argument("--junit", metavar="FILE.xml", help="also write it as JUnit XML, one test "
+                   "case per criterion")
+    add_json(p)
+    p.set_defaults(func=cmd_compare)

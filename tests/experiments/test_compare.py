@@ -1,0 +1,190 @@
+"""``parksuite compare``: the paired statistics against independent computations, the gate
+on folders written by hand (a known regression, none, inputs that are not pairs), its outputs,
+the false-alarm rate of the test under no difference, and one real pair of versions."""
+
+from __future__ import annotations
+
+import json
+import math
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from parksuite.experiments.campaign.intervals import wilson
+from parksuite.experiments.cli import main
+from parksuite.experiments.compare.campaigns import ALPHA, compare
+from parksuite.experiments.compare.paired import Paired, mcnemar, median_shift, paired_difference
+
+SPEC = {"name": "gate", "scenario": "apollo-kit", "controllers": ["pp"], "sim": "kinematic",
+        "planner": "paper", "errors": "ideal", "seed": 3, "sampler": "random", "n": 40,
+        "params": [{"name": "start.y_m", "dist": "normal", "mean": 0.0, "sigma": 0.05}]}
+
+
+def _record(i: int, controller: str, passed: bool, margin: float) -> dict:
+    crit = [{"name": "no_contact", "actual": 0.0, "limit": 0.0, "unit": "m", "pass": passed,
+             "required": True, "slack": margin},
+            {"name": "final_yaw", "actual": 0.01, "limit": 0.05, "unit": "rad", "pass": True,
+             "required": True, "slack": 0.04}]
+    return {"index": i, "seed": i, "controller": controller, "params": {"start.y_m": 0.0},
+            "status": "ok" if passed else "collision", "reason": None,
+            "verdict": "pass" if passed else "fail", "margin": margin,
+            "tracking_margin": margin, "criteria": crit, "metrics": {}}
+
+
+def _folder(tmp_path, name, runs: dict[str, list[tuple[bool, float]]], **spec):
+    d = tmp_path / name
+    d.mkdir()
+    (d / "spec.json").write_text(json.dumps({**SPEC, "controllers": list(runs), **spec}))
+    lines = [json.dumps(_record(i, c, p, m)) for c, rs in runs.items()
+             for i, (p, m) in enumerate(rs)]
+    (d / "runs.jsonl").write_text("\n".join(lines) + "\n")
+    return d
+
+
+def test_mcnemar_is_the_exact_binomial_on_the_discordant_runs():
+    for fixed, broke in ((0, 10), (3, 9), (7, 7), (12, 2)):
+        one, two = mcnemar(fixed, broke)
+        ref = stats.binomtest(broke, fixed + broke, 0.5, alternative="greater").pvalue
+        assert one == pytest.approx(ref, rel=1e-12)
+        assert two == pytest.approx(stats.binomtest(broke, fixed + broke, 0.5).pvalue,
+                                    rel=1e-9)
+    assert mcnemar(0, 0) == (1.0, 1.0)
+    assert mcnemar(0, 10)[0] == pytest.approx(2.0**-10)
+
+
+def test_newcombe_with_uncorrelated_pairs_is_the_square_and_add_of_two_wilsons():
+    """a d = b c gives phi = 0: the interval is the difference -/+ sqrt of the two Wilson
+    half-distances squared (Newcombe's unpaired method 10)."""
+    p = Paired(both=40, fixed=20, broke=20, neither=10)  # 40 * 10 = 20 * 20
+    diff, (lo, hi) = paired_difference(p)
+    p1, p2 = 60 / 90, 60 / 90
+    l1, u1 = wilson(60, 90)
+    l2, u2 = wilson(60, 90)
+    assert diff == 0.0
+    assert lo == pytest.approx(-math.hypot(p2 - l2, u1 - p1))
+    assert hi == pytest.approx(math.hypot(u2 - p2, p1 - l1))
+
+
+def test_correlated_pairs_narrow_the_interval():
+    """The same rates from concordant pairs (each run alike in both) give a narrower interval
+    than from independent ones: the point of pairing."""
+    paired = paired_difference(Paired(both=55, fixed=5, broke=0, neither=30))[1]
+    loose = paired_difference(Paired(both=36, fixed=24, broke=19, neither=11))[1]
+    assert paired[1] - paired[0] < loose[1] - loose[0]
+    assert paired[0] > 0  # 5 fixed, none broke: a clear improvement
+
+
+def test_median_shift():
+    base = np.linspace(0.0, 1.0, 50)
+    s = median_shift(base, base - 0.1)
+    assert s.median == pytest.approx(-0.1) and s.ci95 == (pytest.approx(-0.1),
+                                                         pytest.approx(-0.1))
+    assert s.wilcoxon_p < 1e-6 and s.n == 50
+    same = median_shift(base, base)
+    assert same.median == 0.0 and same.wilcoxon_p == 1.0
+
+
+def test_a_known_regression_is_found_and_listed(tmp_path, capsys):
+    """10 of 40 runs go from pass to fail, none back: McNemar p = 2^-10 < 0.05."""
+    base = _folder(tmp_path, "base", {"pp": [(True, 0.2)] * 40})
+    new = _folder(tmp_path, "new", {"pp-new": [(False, -0.1)] * 10 + [(True, 0.2)] * 30})
+    r = compare(base, new)
+    assert r["regression"] and r["verdict"]["pass_to_fail"] == 10
+    assert r["verdict"]["p_worse"] == pytest.approx(2.0**-10)
+    assert r["worse_criteria"] == ["no_contact"]
+    assert [x["index"] for x in r["pass_to_fail"]] == list(range(10))
+    assert r["pass_to_fail"][0]["replay"] == f"parksuite replay {new} --run 0"
+    assert main(["compare", str(base), str(new), "--fail-on", "regression"]) == 1
+    out = capsys.readouterr().out
+    assert "REGRESSION: verdict, no_contact" in out
+    assert main(["compare", str(base), str(new)]) == 0  # the gate is asked for
+
+
+def test_a_version_against_itself_is_no_regression(tmp_path, capsys):
+    runs = [(i % 3 != 0, 0.1) for i in range(40)]
+    base = _folder(tmp_path, "base", {"pp": runs})
+    new = _folder(tmp_path, "new", {"pp": runs})
+    r = compare(base, new)
+    assert not r["regression"] and r["verdict"]["pass_to_fail"] == 0
+    assert main(["compare", str(base), str(new), "--fail-on", "regression"]) == 0
+
+
+def test_one_folder_with_both_versions(tmp_path):
+    d = _folder(tmp_path, "both", {"a": [(True, 0.2)] * 20, "b": [(True, 0.2)] * 20})
+    r = compare(d, d, base_controller="a", new_controller="b")
+    assert not r["regression"] and r["runs"] == 20
+
+
+@pytest.mark.parametrize(("key", "value"), [("seed", 4), ("scenario", "paper"),
+                                            ("errors", "apollo-kit-real")])
+def test_runs_that_are_not_pairs_are_refused(tmp_path, capsys, key, value):
+    base = _folder(tmp_path, "base", {"pp": [(True, 0.2)] * 5})
+    new = _folder(tmp_path, "new", {"pp": [(True, 0.2)] * 5}, **{key: value})
+    assert main(["compare", str(base), str(new)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"parksuite: error: spec: {key} differs") and err.count("\n") == 1
+
+
+def test_a_folder_that_is_no_campaign_and_an_unnamed_controller(tmp_path, capsys):
+    assert main(["compare", str(tmp_path), str(tmp_path)]) == 2
+    assert "is not a campaign folder" in capsys.readouterr().err
+    both = _folder(tmp_path, "both", {"a": [(True, 0.2)] * 3, "b": [(True, 0.2)] * 3})
+    assert main(["compare", str(both)]) == 2
+    assert "ran 2 controllers (a, b); name one with --base" in capsys.readouterr().err
+
+
+def test_markdown_and_junit(tmp_path, capsys):
+    base = _folder(tmp_path, "base", {"pp": [(True, 0.2)] * 40})
+    new = _folder(tmp_path, "new", {"pp2": [(False, -0.1)] * 10 + [(True, 0.2)] * 30})
+    md, xml = tmp_path / "c.md", tmp_path / "c.xml"
+    main(["compare", str(base), str(new), "--markdown", str(md), "--junit", str(xml), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert out["regression"] is True
+    assert "**REGRESSION.**" in md.read_text()
+    suite = ET.parse(xml).getroot()
+    cases = {c.get("name"): c for c in suite.iter("testcase")}
+    assert set(cases) == {"verdict", "no_contact", "final_yaw"}
+    assert cases["no_contact"].find("failure") is not None
+    assert cases["final_yaw"].find("failure") is None and suite.get("failures") == "2"
+
+
+def test_the_false_alarm_rate_under_no_difference_is_at_most_alpha():
+    """400 simulated gates of 200 runs each, where runs change both ways alike (5 % each):
+    McNemar's exact test calls a regression in at most alpha of them (it is conservative:
+    measured 2-3 %; the bound with three standard errors of 400 is 0.05 + 0.033)."""
+    rng = np.random.default_rng(7)
+    alarms = 0
+    for _ in range(400):
+        u = rng.random(200)
+        broke, fixed = int((u < 0.05).sum()), int(((u >= 0.05) & (u < 0.10)).sum())
+        one, _ = mcnemar(fixed, broke)
+        alarms += broke > fixed and one < ALPHA
+    assert alarms / 400 <= ALPHA
+
+
+@pytest.mark.slow
+@pytest.mark.subprocess
+def test_a_shorter_preview_is_found_worse_than_the_papers_pure_pursuit(tmp_path):
+    """The kit, 16 runs: pure pursuit at the paper's preview against the examples' preview
+    of a fifth of the wheelbase, which the suite's own campaigns show failing more."""
+    from pathlib import Path
+
+    from parksuite.experiments.campaign.driver import run_campaign
+    from parksuite.experiments.campaign.spec import spec_from_dict
+    from parksuite.experiments.executors import LocalExecutor
+
+    short = str(Path(__file__).resolve().parents[2] / "examples" / "short_preview.py")
+    folders = {}
+    for name, ctrl in (("base", "pp"), ("new", f"{short}:ShortPreview")):
+        spec = spec_from_dict({"name": "gate", "scenario": "apollo-kit", "controllers": [ctrl],
+                               "sim": "kinematic", "errors": "apollo-kit-start-offset",
+                               "seed": 5, "sampler": {"kind": "random", "n": 16},
+                               "params": {"start.y_m": {"dist": "uniform", "low": -0.2,
+                                                        "high": 0.1}}})
+        with LocalExecutor(2) as ex:
+            run_campaign(spec, tmp_path / name, executor=ex)
+        folders[name] = tmp_path / name
+    r = compare(folders["base"], folders["new"])
+    assert r["regression"] and r["verdict"]["pass_to_fail"] > r["verdict"]["fail_to_pass"]
