@@ -145,6 +145,7 @@ def test_every_command_in_the_docs_runs_as_shown(page, cmd, scratch, capsys):
 NOT_FILES = {
     "results/report.md": "what `make run` writes",
     "examples/missing.py": "a test's plugin file that does not exist on purpose",
+    "FILE.md": "a placeholder: the Markdown file a user names (compare --markdown)",
 }
 CITED = re.compile(r"(?<![\w./:-])((?:\.\./)*[\w.-]+(?:/[\w.-]+)*\.(?:py|md|toml|txt|yml|csv))\b")
 
