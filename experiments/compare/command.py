@@ -1,18 +1,27 @@
 """``parksuite compare``, the command: did a change make it worse? Two campaign folders (or one
-with two controllers) compared run by run (:mod:`parksuite.experiments.compare.campaigns`)."""
+with two controllers) compared run by run (:mod:`parksuite.experiments.compare.campaigns`), or
+two rare-event estimates by the ratio of their probabilities
+(:mod:`parksuite.experiments.compare.rare`)."""
 
 from __future__ import annotations
 
 import argparse
 
 from parksuite.experiments.cli.common import EXIT_NEGATIVE, EXIT_OK, InputError, add_json
-from parksuite.experiments.compare import outputs
+from parksuite.experiments.compare import outputs, rare
 from parksuite.experiments.compare.campaigns import ALPHA, CompareError, compare
 from parksuite.experiments.io import to_json
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
     new = args.new_dir or args.base_dir
+    if rare.is_rare_folder(args.base_dir) or rare.is_rare_folder(new):
+        try:
+            r = rare.compare_rare(args.base_dir, new)
+        except CompareError as exc:
+            raise InputError(str(exc)) from None
+        args.stdout.write(to_json(r) + "\n" if args.json else rare.text(r))
+        return EXIT_NEGATIVE if args.fail_on == "regression" and r["regression"] else EXIT_OK
     try:
         r = compare(args.base_dir, new, base_controller=args.base, new_controller=args.new,
                     alpha=args.alpha)
@@ -32,7 +41,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
 def add_parser(sub) -> None:
     p = sub.add_parser("compare", help="two versions on the same runs: did the new one get "
                        "worse (paired, McNemar's exact test)", allow_abbrev=False)
-    p.add_argument("base_dir", metavar="BASE", help="the base version's campaign folder")
+    p.add_argument("base_dir", metavar="BASE", help="the base version's campaign folder (sweep "
+                   "--out) or rare-event folder (rare --out)")
     p.add_argument("new_dir", metavar="NEW", nargs="?",
                    help="the new version's campaign folder (default: BASE, comparing two of "
                    "its controllers)")

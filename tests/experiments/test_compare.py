@@ -188,3 +188,42 @@ def test_a_shorter_preview_is_found_worse_than_the_papers_pure_pursuit(tmp_path)
         folders[name] = tmp_path / name
     r = compare(folders["base"], folders["new"])
     assert r["regression"] and r["verdict"]["pass_to_fail"] > r["verdict"]["fail_to_pass"]
+
+
+def _rare_folder(tmp_path, name, p, ci, reliable=True, **spec):
+    d = tmp_path / name
+    d.mkdir()
+    (d / "spec.json").write_text(json.dumps({**SPEC, **spec}))
+    (d / "rare.json").write_text(json.dumps({"method": "subset"}))
+    (d / "estimate.json").write_text(json.dumps({"method": "subset", "p": p, "ci95": ci,
+                                                 "controller": "pp", "reliable": reliable}))
+    return d
+
+
+def test_two_rare_estimates_by_the_ratio_of_their_probabilities(tmp_path, capsys):
+    """Intervals p exp(+-z s): base 1e-4 with s = 0.2, new 4e-4 with s = 0.3; the ratio 4 has
+    the interval 4 exp(+-z sqrt(0.2^2 + 0.3^2)) = [1.99, 8.05]: above 1, worse."""
+    from parksuite.experiments.compare.rare import Z95, compare_rare
+
+    def ci(p, s):
+        return [p * math.exp(-Z95 * s), p * math.exp(Z95 * s)]
+    base = _rare_folder(tmp_path, "base", 1e-4, ci(1e-4, 0.2))
+    new = _rare_folder(tmp_path, "new", 4e-4, ci(4e-4, 0.3))
+    r = compare_rare(base, new)
+    half = Z95 * math.hypot(0.2, 0.3)
+    assert r["ratio"] == pytest.approx(4.0)
+    assert r["ratio_ci95"] == [pytest.approx(4 * math.exp(-half)),
+                               pytest.approx(4 * math.exp(half))]
+    assert r["regression"] is True
+    assert main(["compare", str(base), str(new), "--fail-on", "regression"]) == 1
+    assert "REGRESSION" in capsys.readouterr().out
+    same = _rare_folder(tmp_path, "same", 1.2e-4, ci(1.2e-4, 0.3))
+    assert compare_rare(base, same)["regression"] is False
+    shaky = _rare_folder(tmp_path, "shaky", 4e-4, ci(4e-4, 0.3), reliable=False)
+    r = compare_rare(base, shaky)
+    assert r["regression"] is None and r["caveats"] == ["new is flagged unreliable"]
+    none = _rare_folder(tmp_path, "none", 0.0, [0.0, 3e-3])
+    assert compare_rare(base, none)["ratio"] is None
+    other = _rare_folder(tmp_path, "other", 4e-4, ci(4e-4, 0.3), seed=9)
+    assert main(["compare", str(base), str(other)]) == 2
+    assert "spec: seed differs" in capsys.readouterr().err
