@@ -1,7 +1,8 @@
 """``parksuite compare``, the command: did a change make it worse? Two campaign folders (or one
 with two controllers) compared run by run (:mod:`parksuite.experiments.compare.campaigns`), or
 two rare-event estimates by the ratio of their probabilities
-(:mod:`parksuite.experiments.compare.rare`)."""
+(:mod:`parksuite.experiments.compare.rare`), or two ``validate`` outputs claim by claim
+(:mod:`parksuite.experiments.compare.validate_outputs`)."""
 
 from __future__ import annotations
 
@@ -10,11 +11,24 @@ import argparse
 from parksuite.experiments.cli.common import EXIT_NEGATIVE, EXIT_OK, InputError, add_json
 from parksuite.experiments.compare import outputs, rare
 from parksuite.experiments.compare.campaigns import ALPHA, CompareError, compare
+from parksuite.experiments.compare.validate_outputs import compare_validate, results_path
+from parksuite.experiments.compare.validate_outputs import text as validate_text
 from parksuite.experiments.io import to_json
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
     new = args.new_dir or args.base_dir
+    base_results, new_results = results_path(args.base_dir), results_path(new)
+    if base_results is not None or new_results is not None:
+        if base_results is None or new_results is None or args.new_dir is None:
+            raise InputError("NEW: compare two validate outputs (results.json or the folders "
+                             "that hold one)")
+        try:
+            r = compare_validate(base_results, new_results)
+        except CompareError as exc:
+            raise InputError(str(exc)) from None
+        args.stdout.write(to_json(r) + "\n" if args.json else validate_text(r))
+        return EXIT_NEGATIVE if args.fail_on == "regression" and r["regression"] else EXIT_OK
     if rare.is_rare_folder(args.base_dir) or rare.is_rare_folder(new):
         try:
             r = rare.compare_rare(args.base_dir, new)
@@ -42,7 +56,8 @@ def add_parser(sub) -> None:
     p = sub.add_parser("compare", help="two versions on the same runs: did the new one get "
                        "worse (paired, McNemar's exact test)", allow_abbrev=False)
     p.add_argument("base_dir", metavar="BASE", help="the base version's campaign folder (sweep "
-                   "--out) or rare-event folder (rare --out)")
+                   "--out), rare-event folder (rare --out) or validate output (results.json "
+                   "or its folder)")
     p.add_argument("new_dir", metavar="NEW", nargs="?",
                    help="the new version's campaign folder (default: BASE, comparing two of "
                    "its controllers)")

@@ -227,3 +227,26 @@ def test_two_rare_estimates_by_the_ratio_of_their_probabilities(tmp_path, capsys
     other = _rare_folder(tmp_path, "other", 4e-4, ci(4e-4, 0.3), seed=9)
     assert main(["compare", str(base), str(other)]) == 2
     assert "spec: seed differs" in capsys.readouterr().err
+
+
+def test_two_validate_outputs_claim_by_claim(tmp_path, capsys):
+    """The paper's MPC figure 0.0072 m: 0.0073 matches (within 5 %), 0.0090 differs and moved
+    by 23 %: that claim got worse."""
+    from parksuite.experiments.compare.validate_outputs import compare_validate
+
+    def results(name, mpc_m):
+        d = tmp_path / name
+        d.mkdir()
+        (d / "results.json").write_text(json.dumps(
+            {"stages": {}, "tracking": {"mpc": {"max_lateral_error_m": mpc_m}}}))
+        return d
+    base, near, far = results("base", 0.0073), results("near", 0.0074), results("far", 0.0090)
+    assert compare_validate(base / "results.json", near / "results.json")["regression"] is False
+    r = compare_validate(base / "results.json", far / "results.json")
+    assert r["regression"] and r["changed"][0]["base"] == "matches"
+    assert r["moved"][0]["new"] == "0.0090"
+    assert main(["compare", str(base), str(far), "--fail-on", "regression"]) == 1
+    assert "WORSE: MPC max lateral error" in capsys.readouterr().out
+    (tmp_path / "bad.json").write_text("{}")
+    assert main(["compare", str(tmp_path / "bad.json"), str(far)]) == 2
+    assert "is not a validate results.json" in capsys.readouterr().err
