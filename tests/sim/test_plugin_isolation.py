@@ -158,10 +158,24 @@ def test_a_planner_plugins_own_keyboard_interrupt_is_its_failure(capsys):
     assert "raised KeyboardInterrupt" in out["reason"]
 
 
+@pytest.mark.subprocess
 def test_a_real_interrupt_while_a_planner_plugin_plans_still_ends_the_command():
-    """A SIGINT that reaches the process while the plugin plans is the user's Ctrl-C."""
-    with pytest.raises(KeyboardInterrupt):
-        plan_with(get_scenario("paper"), f"{PLANNERS}:InterruptedByTheUser")
+    """A SIGINT that reaches the process while the plugin plans is the user's Ctrl-C: the
+    plan ends with KeyboardInterrupt within a second, not after the plugin's 5 s. Run in a
+    process of its own (Python's own SIGINT handling, one thread: a test runner's worker may
+    take SIGINT on another thread or not at all)."""
+    script = ("import time\n"
+              "from parksuite.models import get_scenario\n"
+              "from parksuite.planner.planners import plan_with\n"
+              "t0 = time.monotonic()\n"
+              "try:\n"
+              f"    plan_with(get_scenario('paper'), {PLANNERS + ':InterruptedByTheUser'!r})\n"
+              "    print('planned')\n"
+              "except KeyboardInterrupt:\n"
+              "    print('interrupted', round(time.monotonic() - t0, 2))\n")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=60, check=True).stdout.split()
+    assert out[0] == "interrupted" and float(out[1]) < 4.0, out
 
 
 @pytest.mark.slow
