@@ -162,9 +162,11 @@ def test_a_planner_plugins_own_keyboard_interrupt_is_its_failure(capsys):
 def test_a_real_interrupt_while_a_planner_plugin_plans_still_ends_the_command():
     """A SIGINT that reaches the process while the plugin plans is the user's Ctrl-C: the
     plan ends with KeyboardInterrupt within a second, not after the plugin's 5 s. Run in a
-    process of its own (Python's own SIGINT handling, one thread: a test runner's worker may
-    take SIGINT on another thread or not at all)."""
-    script = ("import time\n"
+    process of its own with Python's own SIGINT handler and one thread (a test runner's
+    worker may ignore SIGINT, or take it on another thread)."""
+    script = ("import signal, time\n"
+              # as an interactive process has it (a test runner may start us ignoring SIGINT)
+              "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
               "from parksuite.models import get_scenario\n"
               "from parksuite.planner.planners import plan_with\n"
               "t0 = time.monotonic()\n"
