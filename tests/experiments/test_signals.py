@@ -98,7 +98,7 @@ def test_a_signal_ends_the_command_and_keeps_what_finished(tmp_path, command, wo
             continue
         assert proc.returncode == 130, (moment, proc.returncode, err)
         assert err.strip().splitlines()[-1] == "parksuite: interrupted", (moment, err)
-        time.sleep(0.5)
+        time.sleep(0.2)  # the workers are joined or killed before the command exits
         assert not [k for k in kids if Path(f"/proc/{k}").exists()
                     and "zombie" not in Path(f"/proc/{k}/status").read_text().lower()], moment
         kept = _records(out)  # every line parses: what finished is whole
