@@ -13,7 +13,7 @@ from parksuite.experiments.compare import outputs, rare
 from parksuite.experiments.compare.campaigns import ALPHA, CompareError, compare
 from parksuite.experiments.compare.validate_outputs import compare_validate, results_path
 from parksuite.experiments.compare.validate_outputs import text as validate_text
-from parksuite.experiments.io import to_json
+from parksuite.experiments.io import to_json, write_atomic
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -30,6 +30,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
         args.stdout.write(to_json(r) + "\n" if args.json else validate_text(r))
         return EXIT_NEGATIVE if args.fail_on == "regression" and r["regression"] else EXIT_OK
     if rare.is_rare_folder(args.base_dir) or rare.is_rare_folder(new):
+        if rare.is_rare_folder(args.base_dir) != rare.is_rare_folder(new):
+            raise InputError("NEW: one folder holds a rare-event estimate and the other not; "
+                             "compare two campaigns or two estimates")
         try:
             r = rare.compare_rare(args.base_dir, new)
         except CompareError as exc:
@@ -45,7 +48,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
         target = getattr(args, flag)
         if target:
             try:
-                outputs.write_atomic(target, fn(r))
+                write_atomic(target, fn(r))
             except OSError as exc:
                 raise InputError(f"--{flag}: cannot write {target} ({exc.strerror})") from None
     args.stdout.write(to_json(r) + "\n" if args.json else outputs.text(r))

@@ -3,10 +3,7 @@ failing where it regressed, so that a CI system shows it)."""
 
 from __future__ import annotations
 
-import os
-import tempfile
 import xml.etree.ElementTree as ET
-from pathlib import Path
 
 
 def _pct(x: float | None) -> str:
@@ -73,11 +70,3 @@ def junit(r: dict) -> str:
                 f"{c['pass_to_fail']} runs pass -> fail, {c['fail_to_pass']} fail -> pass; "
                 f"McNemar p {c['p_worse']:.3g} < {r['alpha']:g}"))
     return ET.tostring(suite, encoding="unicode") + "\n"
-
-
-def write_atomic(path: str | Path, text_: str) -> None:
-    path = Path(path)
-    with tempfile.NamedTemporaryFile("w", dir=path.parent or ".", delete=False,
-                                     encoding="utf-8", suffix=".partial") as fh:
-        fh.write(text_)
-    os.replace(fh.name, path)

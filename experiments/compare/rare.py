@@ -17,8 +17,8 @@ import math
 from pathlib import Path
 
 from parksuite.experiments.compare.campaigns import CompareError, check_same_inputs
+from parksuite.experiments.rare.estimate import Z95
 
-Z95 = 1.959963984540054
 ESTIMATE_FILE, SETTINGS_FILE = "estimate.json", "rare.json"
 
 

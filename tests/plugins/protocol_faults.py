@@ -19,6 +19,16 @@ def reply(obj) -> None:
     sys.stdout.flush()
 
 
+def misbehave(fault: str) -> None:
+    """The faults of the process itself: exit, hang, crash (else nothing)."""
+    if fault == "exits":
+        os._exit(4)
+    if fault == "hangs":
+        time.sleep(3600)
+    if fault == "crashes":
+        os.kill(os.getpid(), signal.SIGSEGV)
+
+
 def plan(msg, fault: str) -> None:
     """A planner's answer: a straight line from the start to the goal, or the fault."""
     s, g = msg["scene"]["start"], msg["scene"]["goal"]
@@ -26,12 +36,7 @@ def plan(msg, fault: str) -> None:
         sys.stdout.write("a path\n")
         sys.stdout.flush()
         return
-    if fault == "exits":
-        os._exit(4)
-    if fault == "hangs":
-        time.sleep(3600)
-    if fault == "crashes":
-        os.kill(os.getpid(), signal.SIGSEGV)
+    misbehave(fault)
     if fault == "no-path":
         reply({"type": "no_path", "reason": "the slot is too short for me"})
         return
@@ -76,12 +81,7 @@ def main() -> None:
                 if fault == "no-steer":
                     reply({"speed_mps": -0.5})
                     continue
-                if fault == "exits":
-                    os._exit(4)
-                if fault == "hangs":
-                    time.sleep(3600)
-                if fault == "crashes":
-                    os.kill(os.getpid(), signal.SIGSEGV)
+                misbehave(fault)
             # follow the reference's heading (a crude tracker: enough to move)
             i = msg["nearest"]["index"]
             steer = 0.0 if path is None else math.atan(2.6 * path["kappa_1pm"][i])
