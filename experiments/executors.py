@@ -23,6 +23,9 @@ in the iterator takes effect at once and the driver holds only the batches in fl
   ``~/.ray/auth_token``, as Ray reads it). Ray retries a task whose worker died
   (``max_retries``); an exception inside a run is already a failed record, so exceptions are
   never retried.
+
+Each worker steps ``batch`` cars together (:mod:`parksuite.sim.batch`): the unit of work a
+command sizes for an executor holds at least that many runs.
 """
 
 from __future__ import annotations
@@ -38,6 +41,7 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Protocol
 
 from parksuite.models.process.child import die_with_parent
+from parksuite.sim.batch import BATCH_CARS
 
 CLOSE_GRACE_S = 1.0  # how long close waits for running batches before it kills their workers, s
 MAX_ATTEMPTS = 3  # tries of a batch whose worker died, before it is split / given up
@@ -48,6 +52,7 @@ Lost = Callable[[list, str], list]
 
 class Executor(Protocol):
     workers: int
+    batch: int  # cars each worker steps together (parksuite.sim.batch)
 
     def imap(self, fn: Callable[[list], list], batches: Iterable[list], *, lost: Lost
              ) -> Iterator[list]: ...
@@ -76,10 +81,12 @@ class LocalExecutor:
     platform allows (``start_method`` ``"spawn"`` for work that renders: a process forked
     from one that has rendered inherits the GL driver's threads' locks and can hang)."""
 
-    def __init__(self, workers: int | None = None, start_method: str | None = None) -> None:
+    def __init__(self, workers: int | None = None, start_method: str | None = None, *,
+                 batch: int = BATCH_CARS) -> None:
         if workers is not None and workers < 1:
             raise ValueError(f"workers: must be >= 1, got {workers}")
         self.workers = workers or os.cpu_count() or 1
+        self.batch = _cars(batch)
         self.start_method = start_method
         self._pool: ProcessPoolExecutor | None = None
 
@@ -186,7 +193,9 @@ class RayExecutor:
     """Ray tasks. ``address=None`` starts a private local Ray with ``workers`` CPUs bound to
     127.0.0.1; an address (``HOST:PORT``) joins that cluster and uses its CPUs."""
 
-    def __init__(self, workers: int | None = None, address: str | None = None) -> None:
+    def __init__(self, workers: int | None = None, address: str | None = None, *,
+                 batch: int = BATCH_CARS) -> None:
+        self.batch = _cars(batch)
         loopback = address is None or address.split(":")[0] in ("127.0.0.1", "localhost")
         if loopback:
             # Ray reads this when it is imported: without it a node advertises the machine's
@@ -273,12 +282,18 @@ def _call(fn, batch):
     return fn(batch)
 
 
-def make_executor(kind: str, workers: int | None = None, address: str | None = None
-                  ) -> Executor:
+def _cars(batch: int) -> int:
+    if batch < 1:
+        raise ValueError(f"batch: must be >= 1 car, got {batch}")
+    return batch
+
+
+def make_executor(kind: str, workers: int | None = None, address: str | None = None,
+                  batch: int = BATCH_CARS) -> Executor:
     if kind == "local":
         if address is not None:
             raise ValueError("address: joins a Ray cluster; only with the ray executor")
-        return LocalExecutor(workers)
+        return LocalExecutor(workers, batch=batch)
     if kind == "ray":
-        return RayExecutor(workers, address)
+        return RayExecutor(workers, address, batch=batch)
     raise ValueError(f"kind: unknown executor {kind!r}; use local or ray")

@@ -38,15 +38,16 @@ import numpy as np
 
 from parksuite.experiments.campaign.records import RecordStatus
 from parksuite.experiments.io import write_json
-from parksuite.experiments.plots import plot_matrix
 from parksuite.models import Scenario, load_scenario
 from parksuite.models.criteria import MAX_GEAR_CHANGES
 from parksuite.models.paper_numbers import length_scale
 from parksuite.planner.planners import plan_with
 from parksuite.planner.search.exit_first import ExitConfig
 from parksuite.planner.search.reversed_trials import reversed_trials
-from parksuite.sim import VerdictLabel, track
+from parksuite.sim import VerdictLabel
+from parksuite.sim.batch import BATCH_CARS
 from parksuite.sim.request import TrackRequest
+from parksuite.sim.runner import track_many
 
 D_PAPER_M: tuple[float | str, ...] = (2.7, 1.5, "iso", 1.2, 1.0, 0.8, 0.7, 0.6, 0.5, 0.4)
 GAPS_PAPER_M = (0.5, 1.0, 1.5)
@@ -193,11 +194,19 @@ def trials_count(geometry: Scenario) -> tuple[int | None, str]:
 def run_cell(cell: Cell, *, video: str | None = None, video_fps: float | None = None
              ) -> CellRecord:
     """Plan and track one cell: its record (JSON-safe)."""
+    given = {k: v for k, v in (("video", video), ("video_fps", video_fps)) if v is not None}
+    return run_cells([{**cell, **given}])[0]
+
+
+def _planned_cell(cell: Cell) -> tuple[dict, TrackRequest | None, float]:
+    """A cell planned: its record so far, the request to track it (None where nothing was
+    planned: the record is whole) and the time it started (s, ``perf_counter``)."""
     t0 = time.perf_counter()
     base = load_scenario(cell["vehicle"])
     sc = base if cell.get("own_start") else cell_scenario(
         base, cell["d_m"], cell["depth"], cell["gap_m"], cell["side"], cell["kerb"])
-    out = {**cell, "vehicle_length_m": sc.vehicle.length,
+    out = {**{k: v for k, v in cell.items() if k != "video_fps"},  # an argument, not a field
+           "vehicle_length_m": sc.vehicle.length,
            "slot_length_m": sc.slot.length, "slot_depth_m": sc.slot.depth,
            "has_kerb": sc.slot.kerb, "start": list(sc.start), "goal": list(sc.goal),
            "goal_source": sc.goal_source}
@@ -221,15 +230,22 @@ def run_cell(cell: Cell, *, video: str | None = None, video_fps: float | None = 
                    beyond_trials=out.get("trials_gear_changes") is not None)
         if plan is not None and hasattr(plan, "search"):
             out["expansions"] = plan.search.expansions
-        return out
+        return out, None, t0
     out.update(planned=True, planned_by=plan.planner, plan_gear_changes=plan.gear_changes,
                plan_kappa_max=plan.kappa_max,
                smoothing=list(getattr(plan, "smoothing", ())) or None,
-               expansions=plan.search.expansions if hasattr(plan, "search") else None)
-    options = {"video": video, "video_fps": video_fps} if video else None  # plant seed as without
-    res = track(TrackRequest(sc, cell["controller"], sim=cell["sim"], plan_result=plan,
-                             seed=cell["seed"],
-                plant_options=options))
+               expansions=plan.search.expansions if hasattr(plan, "search") else None,
+               plan_obj=plan)
+    video = cell.get("video")
+    # the plant's seed as without a video
+    options = {"video": video, "video_fps": cell.get("video_fps")} if video else None
+    return out, TrackRequest(sc, cell["controller"], sim=cell["sim"], plan_result=plan,
+                             seed=cell["seed"], plant_options=options), t0
+
+
+def _tracked_cell(out: dict, res, t0: float) -> CellRecord:
+    """The record of a planned cell from its run's result."""
+    plan = out.pop("plan_obj")
     m = res.metrics
     v = res.verdict
     out.update(
@@ -248,18 +264,41 @@ def run_cell(cell: Cell, *, video: str | None = None, video_fps: float | None = 
     return out
 
 
-def run_cells(cells: list[Cell]) -> list[CellRecord]:
-    """Run ``cells`` in this process (the executors' unit of work); a cell that raises is a
-    failed record with the reason."""
-    out = []
-    for cell in cells:
+def run_cells(cells: list[Cell], batch: int = BATCH_CARS) -> list[CellRecord]:
+    """Run ``cells`` in this process (the executors' unit of work), ``batch`` cars stepping
+    together (:func:`parksuite.sim.runner.track_many`); a cell that raises is a failed record
+    with the reason."""
+    out: list[CellRecord | None] = [None] * len(cells)
+    planned: list[tuple[int, dict, float]] = []
+
+    def requests():  # each cell planned as its car joins the batch
+        for i, cell in enumerate(cells):
+            try:
+                rec, rq, t0 = _planned_cell(cell)
+            except Exception as exc:  # noqa: BLE001 - a crashing cell is data
+                out[i] = _failed_cell(cell, exc)
+                continue
+            if rq is None:
+                out[i] = rec
+                continue
+            planned.append((i, rec, t0))
+            yield rq
+
+    for k, res in track_many(requests(), batch=batch):
+        i, rec, t0 = planned[k]
         try:
-            out.append(run_cell(cell, video=cell.get("video")))
+            if isinstance(res, Exception):
+                raise res
+            out[i] = _tracked_cell(rec, res, t0)
         except Exception as exc:  # noqa: BLE001 - a crashing cell is data
-            out.append({**cell, "planned": None, "status": RecordStatus.ERROR, "passed": False,
-                        "verdict": VerdictLabel.FAIL, "reason": f"{type(exc).__name__}: {exc}",
-                        "criteria": []})
-    return out
+            out[i] = _failed_cell(cells[i], exc)
+    return out  # type: ignore[return-value]
+
+
+def _failed_cell(cell: Cell, exc: Exception) -> CellRecord:
+    return {**cell, "planned": None, "status": RecordStatus.ERROR, "passed": False,
+            "verdict": VerdictLabel.FAIL, "reason": f"{type(exc).__name__}: {exc}",
+            "criteria": []}
 
 
 def lost_cells(cells: list[Cell], reason: str) -> list[CellRecord]:
@@ -310,18 +349,20 @@ def monotone_violations(cells: Iterable[dict]) -> list[str]:
 
 
 def run_matrix(cells: list[Cell], *, executor=None,
-               on_cell: Callable[[dict], None] | None = None) -> dict:
-    """Every cell (on ``executor``, else here), in index order:
+               on_cell: Callable[[dict], None] | None = None, batch: int = BATCH_CARS) -> dict:
+    """Every cell (on ``executor``, its workers stepping ``executor.batch`` cars together;
+    else here, ``batch`` together), in index order:
     ``{cells, smallest_passing_d_m, monotone_violations}``."""
     records: list[dict] = []
     if executor is None:
-        for batch in geometry_batches(cells):
-            for rec in run_cells(batch):
+        for group in geometry_batches(cells):
+            for rec in run_cells(group, batch):
                 records.append(rec)
                 if on_cell:
                     on_cell(rec)
     else:
-        for batch in executor.imap(run_cells, geometry_batches(cells), lost=lost_cells):
+        run = functools.partial(run_cells, batch=executor.batch)
+        for batch in executor.imap(run, geometry_batches(cells), lost=lost_cells):
             for rec in batch:
                 records.append(rec)
                 if on_cell:
@@ -336,64 +377,3 @@ def write_matrix(result: dict, out: str | Path) -> Path:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     return write_json(out / "matrix.json", result)
-
-
-# --------------------------------------------------------------------------- main job
-
-VALIDATE_VEHICLES = ("paper", "apollo-kit")
-VALIDATE_PLANNERS = ("paper", "search-raw", "search")
-CONTINUITY_KEYS = ("verdict", "gear_changes", "time_to_park_s", "max_lateral_error_m",
-                   "mean_lateral_error_m", "max_steer_rate_rad_s", "standstill_steer_rad",
-                   "min_clearance_m")
-
-
-def continuity_cells(seed: int = 0) -> list[Cell]:
-    """What curvature continuity buys: each car's own long slot (the built-in scenario, where
-    the paper's planner parks), from the same start, with the paper's curve, the raw search
-    and the smoothed search, in MuJoCo with MPC. Cells with the shape of :func:`run_cell`."""
-    out = []
-    for veh in VALIDATE_VEHICLES:
-        base = load_scenario(veh)
-        d = base.slot.length - base.vehicle.length
-        for planner in VALIDATE_PLANNERS:
-            out.append({"index": len(out), "vehicle": veh, "d_label": "own", "d_m": d,
-                        "depth": "own", "kerb": "own", "gap_m": None, "side": "right",
-                        "planner": planner, "controller": "mpc", "sim": "mujoco",
-                        "seed": seed, "own_start": True})
-    return out
-
-
-def iso_cell(seed: int = 0) -> Cell:
-    """The paper car's ISO 16787 slot without a kerb, smoothed search, MPC, MuJoCo: the cell
-    of the main job's video."""
-    return cells_of(MatrixSpec(vehicles=("paper",), planners=("search",), sim="mujoco",
-                               depths=("iso",), gaps=(0,), sides=("right",),
-                               kerbs=("without",), d_labels=("iso",), seed=seed))[0]
-
-
-def validation_matrix(out: Path, fig: Path, *, executor, seed: int = 0,
-                      quick: bool = False) -> dict:
-    """The main job's matrix: the paper car and the Apollo kit in MuJoCo with MPC, the ISO
-    depth, the first start gap, the right side, every d (``quick``: 2.7, iso and 0.8), with the
-    scenario's kerb; the paper car's ISO slot again without a kerb (ISO 16787 tests both); and
-    the continuity comparison on each car's own slot. Writes ``matrix.json`` and the figure."""
-    spec = MatrixSpec(vehicles=VALIDATE_VEHICLES, planners=VALIDATE_PLANNERS,
-                      controllers=("mpc",), sim="mujoco", depths=("iso",), gaps=(0,),
-                      sides=("right",), kerbs=("own",), seed=seed,
-                      d_labels=("2.7", "iso", "0.8") if quick else ())
-    cells = cells_of(spec)
-    extra = cells_of(dataclasses.replace(spec, vehicles=("paper",), kerbs=("without",),
-                                         d_labels=("iso",)))
-    cont = continuity_cells(seed)
-    todo = cells + extra + cont
-    for k, c in enumerate(todo):
-        c["index"] = k
-    recs = run_matrix(todo, executor=executor)["cells"]  # in index order
-    main = recs[:len(cells)]
-    result = {"cells": main, "smallest_passing_d_m": smallest_passing(main),
-              "monotone_violations": monotone_violations(main),
-              "iso_without_kerb": recs[len(cells):len(cells) + len(extra)],
-              "continuity": recs[len(cells) + len(extra):]}
-    write_matrix(result, out)
-    plot_matrix(main, fig)
-    return result

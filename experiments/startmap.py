@@ -27,8 +27,10 @@ from parksuite.experiments.executors import Executor, LocalExecutor
 from parksuite.experiments.io import write_json
 from parksuite.models import Scenario, ScenarioError, load_scenario
 from parksuite.planner import PlannerError, StartOutcome, plan, start_cell
-from parksuite.sim import VerdictLabel, track
+from parksuite.sim import VerdictLabel
+from parksuite.sim.batch import BATCH_CARS
 from parksuite.sim.request import TrackRequest
+from parksuite.sim.runner import track_many
 
 OUTCOMES = tuple(StartOutcome)
 MAX_MAP_CELLS = 1_000_000  # cells a map may have (each a plan: 0.01-1 s)
@@ -78,30 +80,40 @@ class MapContext:
     step_budget_s: float | None = None  # wall time a controller step may take, s
 
 
-def map_batch(ctx: MapContext, cells: list[MapPoint]) -> list[dict]:
-    """Evaluate ``cells`` (a unit of executor work)."""
+def map_batch(ctx: MapContext, cells: list[MapPoint], batch: int = BATCH_CARS) -> list[dict]:
+    """Evaluate ``cells`` (a unit of executor work), ``batch`` cars stepping together
+    (:func:`parksuite.sim.runner.track_many`)."""
     sc = _scenario(ctx.scenario)
-    out = []
+    out, tracked = [], []
     for p in cells:
         idx, x, y, yaw = p.index, p.x, p.y, p.yaw
         cell = {"index": idx, "x": x, "y": y, "yaw": yaw}
+        out.append(cell)
         try:
             at = sc.with_start((x, y))
         except ScenarioError as exc:
-            out.append({**cell, "outcome": StartOutcome.INVALID, "reason": str(exc)})
+            cell.update(outcome=StartOutcome.INVALID, reason=str(exc))
             continue
         c = start_cell(at, x, y)
         cell.update(outcome=c.outcome, kappa_max=c.kappa_max, clearance_m=c.clearance_m)
         if ctx.track and c.outcome is StartOutcome.FEASIBLE:
-            try:
-                res = track(TrackRequest(at, ctx.controller, sim=ctx.sim,
-                            plan_result=plan(at, seed=ctx.seed), seed=ctx.seed,
-                            start_offset=(0.0, 0.0, yaw), step_budget_s=ctx.step_budget_s))
-                cell.update(verdict=res.verdict.label, status=res.status.value,
-                            margin=res.verdict.margin)
-            except PlannerError as exc:
-                cell.update(verdict=VerdictLabel.FAIL, status=RecordStatus.NO_PLAN, reason=str(exc))
-        out.append(cell)
+            tracked.append((cell, at))
+
+    def request(at: Scenario, yaw: float):  # planned as its car joins the batch
+        return lambda: TrackRequest(at, ctx.controller, sim=ctx.sim,
+                                    plan_result=plan(at, seed=ctx.seed), seed=ctx.seed,
+                                    start_offset=(0.0, 0.0, yaw),
+                                    step_budget_s=ctx.step_budget_s)
+
+    for k, res in track_many([request(at, cell["yaw"]) for cell, at in tracked], batch=batch):
+        cell = tracked[k][0]
+        if isinstance(res, PlannerError):
+            cell.update(verdict=VerdictLabel.FAIL, status=RecordStatus.NO_PLAN, reason=str(res))
+        elif isinstance(res, Exception):
+            raise res
+        else:
+            cell.update(verdict=res.verdict.label, status=res.status.value,
+                        margin=res.verdict.margin)
     return out
 
 
@@ -133,10 +145,10 @@ def start_map(scenario: str, xs: Axis, ys: Axis, yaws: Axis | None = None, *,
     ctx = MapContext(scenario, track, controller, sim, seed, step_budget_s)
     own = executor is None
     executor = executor or LocalExecutor()
-    size = max(1, math.ceil(len(cells) / (4 * executor.workers)))
+    size = max(1, executor.batch, math.ceil(len(cells) / (4 * executor.workers)))
     try:
         results = []
-        for batch in executor.imap(functools.partial(map_batch, ctx),
+        for batch in executor.imap(functools.partial(map_batch, ctx, batch=executor.batch),
                                    (cells[i:i + size] for i in range(0, len(cells), size)),
                                    lost=_lost):
             results += batch

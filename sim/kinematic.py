@@ -1,4 +1,6 @@
-"""Kinematic plant: Eq. (1) integrated exactly over arcs, with actuator limits.
+"""Kinematic plant: Eq. (1) integrated exactly over arcs, with actuator limits; and the closed
+loop's kinematic plant (:class:`KinematicLoopPlant`), with the footprint check as its collision
+sensor.
 
 Steering follows its command at most ``max_steer_rate`` rad/s and saturates at ``max_steer``;
 the longitudinal model is m dv/dt = F_drive - F_brake sign(v) - c v, with F_drive = drive *
@@ -10,7 +12,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from parksuite.models import Vehicle
+from parksuite.control import Observation
+from parksuite.models import Scenario, Vehicle
+from parksuite.planner import PoseCheck
+from parksuite.sim.sweep import sweep_bound
 
 
 @dataclass
@@ -88,3 +93,59 @@ class KinematicPlant:
             st.t += h
             if on_substep is not None:
                 on_substep(st)
+
+
+class KinematicLoopPlant:
+    """The kinematic plant with the planner's footprint check as its collision sensor.
+
+    Collision is swept: wherever the outline at a control instant lies within
+    :func:`sweep_bound` of an obstacle, the outline is checked after every integration step
+    (5 ms, at most 5 mm of travel at 1 m/s) of the period that follows; elsewhere no point of the
+    car can reach an obstacle before the next instant.
+    """
+
+    def __init__(self, scenario: Scenario, start: tuple[float, float, float],
+                 **plant_kw) -> None:
+        self.scenario = scenario
+        self.plant = KinematicPlant(scenario.vehicle, start, **plant_kw)
+        self._pose_check = PoseCheck(scenario.vehicle, scenario.obstacles())
+        self.step_s = self.plant.dt
+        self._accel = max(self.plant.drive_accel, self.plant.brake_decel)
+        self._clear = math.inf  # clearance at the last control instant, m
+        self._swept = math.inf
+        self._contact = False
+
+    def swept(self) -> tuple[float, bool]:
+        return self._swept, self._contact
+
+    def _check(self, st) -> tuple[float, str]:
+        """The outline's clearance at the plant state ``st``, noted in the swept minimum."""
+        clr, name = self._pose_check(st.x, st.y, st.yaw)
+        if clr < self._swept:
+            self._swept = clr
+        if clr < 0.0:
+            self._contact = True
+        return clr, name
+
+    def observe(self) -> Observation:
+        s = self.plant.state
+        return Observation(s.t, s.x, s.y, s.yaw, s.v, s.steer)
+
+    def advance(self, steer_cmd: float, drive: float, brake: float, duration: float) -> None:
+        near = self._clear < sweep_bound(self.scenario.vehicle, self.plant.state.v, duration,
+                                         self._accel)
+        self.plant.advance(steer_cmd, drive, brake, duration,
+                           on_substep=self._check if near else None)
+
+    def clearance(self) -> tuple[float, str]:
+        clr, name = self._check(self.plant.state)
+        self._clear = clr
+        return clr, name
+
+    def fault(self) -> None:
+        return None
+
+    extra_keys: tuple[str, ...] = ()
+
+    def extra(self) -> tuple[float, ...]:
+        return ()

@@ -120,11 +120,11 @@ def wrap_angle(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, *,
-                    goal: tuple[float, float], dt: float = 0.05, timeout: float | None = None,
-                    pid: PID | None = None, limits: LoopLimits | None = None,
-                    sensing=None, actuators=None, segment_guard=None) -> RunResult:
-    """Drive ``plant`` with ``controller`` until the goal, a fault or ``timeout`` (s).
+class CarLoop:
+    """One car's closed loop, one control period at a time: :meth:`control` senses, decides
+    and records a period (False once the run has ended), :meth:`apply` drives the plant over
+    it, :meth:`result` gives the ended run. :func:`parksuite.sim.batch.run_closed_loop` steps one
+    car, :func:`parksuite.sim.batch.drive` many, through these same methods.
 
     ``reference`` measures the tracking errors (it is not the controller's own instance).
     ``sensing`` (:class:`parksuite.sim.errors.sensors.Sensing`) turns the true state into what
@@ -134,71 +134,120 @@ def run_closed_loop(plant: Plant, controller: Controller, reference: Reference, 
     without either the controller sees the truth and drives the plant directly.
     ``segment_guard`` (:class:`parksuite.sim.cusps.SegmentGuard`) sets the steering at
     standstill before each segment, floors its speed and ends a stalled run."""
-    pid, limits, log = pid or PID(), limits or LoopLimits(), _Log()
-    pid.reset()
-    reference.reset()
-    timeout = _timeout(reference, limits, timeout)
-    status, reason = Status.TIMEOUT, f"did not reach the goal within {timeout:.1f} s"
-    fault_tb = None  # the traceback of a controller that raised (PluginFault)
-    segmented = getattr(reference, "is_segmented", False)
-    end_s = (reference.length if segmented else reference.path.length) - limits.end_tolerance_m
-    belief_ref = reference  # as the car believes it drives it: a copy of its own with sensing
-    if sensing is not None:
-        belief_ref = copy.copy(reference)
-        belief_ref.reset()
-    guard = segment_guard if segmented else None
-    if guard is not None:
-        guard.start_segment(belief_ref.active, 0.0)
-    try:  # a tracker that fails (PluginFault) ends the run with why
-        controller.reset()
-        while True:
-            obs = plant.observe()
-            fault = _fault(plant, obs)
-            if fault is not None:
-                status, reason = fault
-                break
-            _, s, lat = reference.nearest(obs.x, obs.y)
-            _, _, yaw_r, delta_r = reference.point_at(s)
-            clr, clr_name = plant.clearance()
-            seen, s_seen = _sense(obs, s, sensing, belief_ref, log)
-            at_cusp = segmented and _at_cusp(reference, belief_ref, controller, guard, limits,
-                                             obs.t, s_seen, seen.v)
-            settling = guard is not None and guard.settling(obs.t, seen.steer)
-            # while the steering settles at standstill the tracker waits
-            cmd = Command(guard.target, 0.0) if settling else controller.step(seen)
-            if segmented:
-                log.segment.append(reference.k)
-            remaining = belief_ref.segment_end - s_seen if segmented else 0.0
-            at_end = s_seen >= end_s and (not segmented or belief_ref.is_last)
-            v_cmd = _speed_command(cmd.speed, belief_ref, guard if not settling else None,
-                                   remaining, at_end or at_cusp, segmented)
-            # the last: the PID's output, set below when it runs
-            row = [obs.t, obs.x, obs.y, obs.yaw, obs.v, v_cmd, obs.steer, cmd.steer, delta_r,
-                   lat, wrap_angle(obs.yaw - yaw_r), obs.steer - delta_r, s, clr, cmd.solve_ms,
-                   not cmd.failed, cmd.solver_code, 0.0]
-            log.rows.append(row)
-            log.extras.append(plant.extra())
-            end = _ended(obs.t, clr, clr_name, lat, limits, guard, seen.v, remaining, cmd)
-            if end is None and at_end and abs(seen.v) < limits.stop_speed_m_s:
-                end = (Status.OK, None)
-            if end is not None:
-                status, reason = end
-                break
-            if obs.t >= timeout:
-                break
-            u = pid.step(v_cmd, seen.v, dt)
-            row[-1] = u
-            drive, brake = split_longitudinal(u, seen.v)
-            if (at_end or at_cusp or settling) and abs(v_cmd) < 1e-3:
-                drive, brake = 0.0, 1.0  # hold the car at the goal (or the cusp, until it stops)
-            if actuators is None:
-                plant.advance(cmd.steer, drive, brake, dt)
-            else:
-                actuators.apply(obs.t, cmd.steer, drive, brake, dt)
-    except PluginFault as f:
-        status, reason, fault_tb = Status(f.status), f.reason, f.traceback
-    return _result(log, plant, reference, goal, dt, limits, sensing is not None,
-                   (status, reason, fault_tb))
+
+    def __init__(self, plant: Plant, controller: Controller, reference: Reference, *,
+                 goal: tuple[float, float], dt: float = 0.05, timeout: float | None = None,
+                 pid: PID | None = None, limits: LoopLimits | None = None,
+                 sensing=None, actuators=None, segment_guard=None) -> None:
+        self.plant, self.controller, self.reference, self.goal, self.dt = (
+            plant, controller, reference, goal, dt)
+        self.sensing, self.actuators = sensing, actuators
+        self.pid, self.limits, self.log = pid or PID(), limits or LoopLimits(), _Log()
+        self.pid.reset()
+        reference.reset()
+        self.timeout = _timeout(reference, self.limits, timeout)
+        self.status, self.reason = (Status.TIMEOUT,
+                                    f"did not reach the goal within {self.timeout:.1f} s")
+        self.fault_tb = None  # the traceback of a controller that raised (PluginFault)
+        self.segmented = getattr(reference, "is_segmented", False)
+        self.end_s = ((reference.length if self.segmented else reference.path.length)
+                      - self.limits.end_tolerance_m)
+        # as the car believes it drives the reference: a copy of its own with sensing
+        self.belief_ref = reference
+        if sensing is not None:
+            self.belief_ref = copy.copy(reference)
+            self.belief_ref.reset()
+        self.guard = segment_guard if self.segmented else None
+        if self.guard is not None:
+            self.guard.start_segment(self.belief_ref.active, 0.0)
+        self.ended = False
+        self._started = False
+        self._drive: tuple | None = None  # (t, steer, drive, brake) of the period to drive
+
+    def control(self) -> bool:
+        """Sense, decide and record one control period; False once the run has ended (its
+        status and reason set). A tracker that fails (PluginFault) ends the run with why."""
+        if self.ended:
+            return False
+        try:
+            if not self._started:
+                self._started = True
+                self.controller.reset()
+            end = self._period()
+        except PluginFault as f:
+            end = (Status(f.status), f.reason)
+            self.fault_tb = f.traceback
+        if end is not None:
+            if end is not _TIMED_OUT:
+                self.status, self.reason = end
+            self.ended = True
+            self._drive = None
+        return not self.ended
+
+    def apply(self) -> None:
+        """Drive the plant over the period :meth:`control` decided (nothing once ended)."""
+        if self._drive is None:
+            return
+        t, steer, drive, brake = self._drive
+        self._drive = None
+        if self.actuators is None:
+            self.plant.advance(steer, drive, brake, self.dt)
+        else:
+            self.actuators.apply(t, steer, drive, brake, self.dt)
+
+    def _period(self) -> tuple[Status, str | None] | None:
+        """One period up to the plant's advance: how it ends the run, or None (the command to
+        drive set)."""
+        plant, reference, belief_ref, guard, limits, log = (
+            self.plant, self.reference, self.belief_ref, self.guard, self.limits, self.log)
+        segmented = self.segmented
+        obs = plant.observe()
+        fault = _fault(plant, obs)
+        if fault is not None:
+            return fault
+        _, s, lat = reference.nearest(obs.x, obs.y)
+        _, _, yaw_r, delta_r = reference.point_at(s)
+        clr, clr_name = plant.clearance()
+        seen, s_seen = _sense(obs, s, self.sensing, belief_ref, log)
+        at_cusp = segmented and _at_cusp(reference, belief_ref, self.controller, guard, limits,
+                                         obs.t, s_seen, seen.v)
+        settling = guard is not None and guard.settling(obs.t, seen.steer)
+        # while the steering settles at standstill the tracker waits
+        cmd = Command(guard.target, 0.0) if settling else self.controller.step(seen)
+        if segmented:
+            log.segment.append(reference.k)
+        remaining = belief_ref.segment_end - s_seen if segmented else 0.0
+        at_end = s_seen >= self.end_s and (not segmented or belief_ref.is_last)
+        v_cmd = _speed_command(cmd.speed, belief_ref, guard if not settling else None,
+                               remaining, at_end or at_cusp, segmented)
+        # the last: the PID's output, set below when it runs
+        row = [obs.t, obs.x, obs.y, obs.yaw, obs.v, v_cmd, obs.steer, cmd.steer, delta_r,
+               lat, wrap_angle(obs.yaw - yaw_r), obs.steer - delta_r, s, clr, cmd.solve_ms,
+               not cmd.failed, cmd.solver_code, 0.0]
+        log.rows.append(row)
+        log.extras.append(plant.extra())
+        end = _ended(obs.t, clr, clr_name, lat, limits, guard, seen.v, remaining, cmd)
+        if end is None and at_end and abs(seen.v) < limits.stop_speed_m_s:
+            end = (Status.OK, None)
+        if end is not None:
+            return end
+        if obs.t >= self.timeout:
+            return _TIMED_OUT
+        u = self.pid.step(v_cmd, seen.v, self.dt)
+        row[-1] = u
+        drive, brake = split_longitudinal(u, seen.v)
+        if (at_end or at_cusp or settling) and abs(v_cmd) < 1e-3:
+            drive, brake = 0.0, 1.0  # hold the car at the goal (or the cusp, until it stops)
+        self._drive = (obs.t, cmd.steer, drive, brake)
+        return None
+
+    def result(self) -> RunResult:
+        """The ended run's series and metrics."""
+        return _result(self.log, self.plant, self.reference, self.goal, self.dt, self.limits,
+                       self.sensing is not None, (self.status, self.reason, self.fault_tb))
+
+
+_TIMED_OUT = (Status.TIMEOUT, None)  # the run's time limit: its status as set at the start
 
 
 def _fault(plant: Plant, obs: Observation) -> tuple[Status, str] | None:

@@ -1,4 +1,5 @@
-"""Assemble a tracking run: plan, reference, controller and plant for a scenario."""
+"""Assemble a tracking run: plan, reference, controller and plant for a scenario; track one
+request (a batch of one) or many (a batch of K, refilled as runs end)."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import dataclasses
 import functools
 import math
 import time
+from collections.abc import Callable, Iterable, Iterator
 
 import numpy as np
 
@@ -16,76 +18,19 @@ from parksuite.control.plugin import DEFAULT_LD_M, option_names, resolve_control
 from parksuite.control.segments import SegmentedReference, SegmentSequencer
 from parksuite.models import Scenario
 from parksuite.models.process.program import ProgramFault
-from parksuite.planner import PlannerError, PlanResult, PoseCheck, clearance
+from parksuite.planner import PlannerError, PlanResult, clearance
 from parksuite.planner.planners import plan_with
 from parksuite.planner.plugin_loader import PluginRef
+from parksuite.sim.batch import Batch, drive
 from parksuite.sim.cusps import CuspPolicy, SegmentGuard
 from parksuite.sim.errors.actuators import Actuators, draw_per_seed
 from parksuite.sim.errors.sensors import Sensing
-from parksuite.sim.kinematic import KinematicPlant
-from parksuite.sim.loop import LoopLimits, RunResult, Status, run_closed_loop
+from parksuite.sim.kinematic import KinematicLoopPlant
+from parksuite.sim.loop import CarLoop, LoopLimits, RunResult
 from parksuite.sim.plugin_guard import GuardedController
 from parksuite.sim.plugin_process import PluginProcess, RemoteFault
 from parksuite.sim.request import TrackRequest
-from parksuite.sim.sweep import sweep_bound
 from parksuite.sim.verdict import RunFacts, Verdict, judge
-
-
-class KinematicLoopPlant:
-    """The kinematic plant with the planner's footprint check as its collision sensor.
-
-    Collision is swept: wherever the outline at a control instant lies within
-    :func:`sweep_bound` of an obstacle, the outline is checked after every integration step
-    (5 ms, at most 5 mm of travel at 1 m/s) of the period that follows; elsewhere no point of the
-    car can reach an obstacle before the next instant.
-    """
-
-    def __init__(self, scenario: Scenario, start: tuple[float, float, float],
-                 **plant_kw) -> None:
-        self.scenario = scenario
-        self.plant = KinematicPlant(scenario.vehicle, start, **plant_kw)
-        self._pose_check = PoseCheck(scenario.vehicle, scenario.obstacles())
-        self.step_s = self.plant.dt
-        self._accel = max(self.plant.drive_accel, self.plant.brake_decel)
-        self._clear = math.inf  # clearance at the last control instant, m
-        self._swept = math.inf
-        self._contact = False
-
-    def swept(self) -> tuple[float, bool]:
-        return self._swept, self._contact
-
-    def _check(self, st) -> tuple[float, str]:
-        """The outline's clearance at the plant state ``st``, noted in the swept minimum."""
-        clr, name = self._pose_check(st.x, st.y, st.yaw)
-        if clr < self._swept:
-            self._swept = clr
-        if clr < 0.0:
-            self._contact = True
-        return clr, name
-
-    def observe(self) -> Observation:
-        s = self.plant.state
-        return Observation(s.t, s.x, s.y, s.yaw, s.v, s.steer)
-
-    def advance(self, steer_cmd: float, drive: float, brake: float, duration: float) -> None:
-        near = self._clear < sweep_bound(self.scenario.vehicle, self.plant.state.v, duration,
-                                         self._accel)
-        self.plant.advance(steer_cmd, drive, brake, duration,
-                           on_substep=self._check if near else None)
-
-    def clearance(self) -> tuple[float, str]:
-        clr, name = self._check(self.plant.state)
-        self._clear = clr
-        return clr, name
-
-    def fault(self) -> tuple[Status, str] | None:
-        return None
-
-    extra_keys: tuple[str, ...] = ()
-
-    def extra(self) -> tuple[float, ...]:
-        return ()
-
 
 CONTROL_DT_S = 0.05  # control period (20 Hz), s
 ERROR_STREAM = 0x5EED  # second entropy word of the error draws' seed sequence: (seed, this)
@@ -141,46 +86,113 @@ def make_controller(kind: str | type, scenario: Scenario, plan_result: PlanResul
     return ref.cls(reference, v, dt=CONTROL_DT_S, **opts)
 
 
-def track(request: TrackRequest) -> RunResult:
-    """Plan (unless the request carries a plan) and track the request's scenario in its
-    simulator; judge the run against the scenario's criteria (:class:`TrackRequest`)."""
-    rq, errors = request, request.errors
-    plan_result = rq.plan_result or plan_with(rq.scenario, rq.planner, seed=rq.seed)
-    start, sensing, actuation, plan_result = start_state(rq, plan_result)
-    if not plan_result.path_segments:  # the search found no manoeuvre: nothing to track
-        raise PlannerError(plan_result.reason or "no path")
-    ref, opts, ctrl, guarded = _controller(rq, plan_result)
-    plant, not_applied = _plant(rq, plan_result, start)
-    v = rq.scenario.vehicle
-    actuators = None if errors.actuates_exactly else Actuators(plant, actuation)
-    limits = LoopLimits.for_vehicle(v)
-    guard = SegmentGuard(CuspPolicy().for_vehicle(v), v.wheelbase, limits.stop_speed_m_s)
-    wall = time.perf_counter()
-    try:
-        result = run_closed_loop(plant, guarded, make_reference(rq.scenario, plan_result),
-                                 goal=plan_result.goal, dt=CONTROL_DT_S, limits=limits,
-                                 sensing=sensing, actuators=actuators,
-                                 segment_guard=guard)
-    finally:
+class TrackJob:
+    """One request set up to run (:class:`TrackRequest`): planned (unless the request carries a
+    plan), its plant, controller and errors built; :attr:`car` is its closed loop, to step alone
+    (:func:`track`) or in a batch (:func:`track_many`), then :meth:`finish` judges it."""
+
+    def __init__(self, request: TrackRequest) -> None:
+        rq = self.request = request
+        plan_result = rq.plan_result or plan_with(rq.scenario, rq.planner, seed=rq.seed)
+        self.start, sensing, self.actuation, plan_result = start_state(rq, plan_result)
+        if not plan_result.path_segments:  # the search found no manoeuvre: nothing to track
+            raise PlannerError(plan_result.reason or "no path")
+        self.plan_result = plan_result
+        self.ref, self.opts, self.ctrl, guarded = _controller(rq, plan_result)
+        self.plant, self.not_applied = _plant(rq, plan_result, self.start)
+        v = rq.scenario.vehicle
+        actuators = (None if rq.errors.actuates_exactly
+                     else Actuators(self.plant, self.actuation))
+        self.limits = LoopLimits.for_vehicle(v)
+        guard = SegmentGuard(CuspPolicy().for_vehicle(v), v.wheelbase,
+                             self.limits.stop_speed_m_s)
+        self.car = CarLoop(self.plant, guarded, make_reference(rq.scenario, plan_result),
+                           goal=plan_result.goal, dt=CONTROL_DT_S, limits=self.limits,
+                           sensing=sensing, actuators=actuators, segment_guard=guard)
+        self._wall0 = time.perf_counter()
+
+    def close(self) -> None:
+        """Stop the controller's own process, if it has one (a plugin's)."""
+        ctrl = self.ctrl
         if isinstance(ctrl, PluginProcess):
             ctrl.close()
         elif isinstance(getattr(ctrl, "tracker", None), PluginProcess):
             ctrl.tracker.close()  # latency compensation around a plugin
-    wall = time.perf_counter() - wall
-    info = _info(rq, plan_result, ref, opts, ctrl, actuation, start, result)
-    if not_applied:
-        info["errors_not_applied"] = not_applied
-    metrics = dict(result.metrics)
-    metrics.update(_solve_stats(ctrl) if ctrl is not None else {})
-    metrics["wall_s"] = wall
-    if rq.sim == "mujoco":
-        metrics.update(_mujoco_metrics(result, plant, wall))
-        info["video"] = plant.close()
-        info["collision_geoms"] = list(plant.collision[:2]) if plant.collision else None
-        info["plant"] = plant
-    verdict = judge_run(rq.scenario, plan_result, result.status.value, result.series, metrics,
-                        info["contact"], limits)
-    return RunResult(result.status, result.reason, metrics, result.series, info, verdict)
+
+    def finish(self) -> RunResult:
+        """The ended run, its metrics, information and verdict."""
+        self.close()
+        wall = time.perf_counter() - self._wall0
+        rq, plant, ctrl, result = self.request, self.plant, self.ctrl, self.car.result()
+        info = _info(rq, self.plan_result, self.ref, self.opts, ctrl, self.actuation,
+                     self.start, result)
+        if self.not_applied:
+            info["errors_not_applied"] = self.not_applied
+        metrics = dict(result.metrics)
+        metrics.update(_solve_stats(ctrl) if ctrl is not None else {})
+        metrics["wall_s"] = wall
+        if rq.sim == "mujoco":
+            metrics.update(_mujoco_metrics(result, plant, wall))
+            info["video"] = plant.close()
+            info["collision_geoms"] = list(plant.collision[:2]) if plant.collision else None
+            info["plant"] = plant
+        verdict = judge_run(rq.scenario, self.plan_result, result.status.value, result.series,
+                            metrics, info["contact"], self.limits)
+        return RunResult(result.status, result.reason, metrics, result.series, info, verdict)
+
+
+def track(request: TrackRequest) -> RunResult:
+    """Plan (unless the request carries a plan) and track the request's scenario in its
+    simulator; judge the run against the scenario's criteria (:class:`TrackRequest`): a batch
+    of one."""
+    job = TrackJob(request)
+    (ended,) = drive([job.car])
+    if ended.error is not None:
+        job.close()
+        raise ended.error
+    return job.finish()
+
+
+def track_many(requests: Iterable[TrackRequest | Callable[[], TrackRequest]], *,
+               batch: int = 1, threads: int = 1) -> Iterator[tuple[int, RunResult | Exception]]:
+    """Track ``requests`` with up to ``batch`` cars stepping together (their physics on
+    ``threads`` threads), refilled from ``requests`` as runs end: (index, result) as each
+    ends, or (index, exception) where making its request (a callable is called as its car
+    joins), setting it up or a period of its raised (that run alone). Each result is the one
+    :func:`track` gives for its request."""
+    if batch < 1:
+        raise ValueError(f"batch: {batch} cars is not a batch; give 1 or more")
+    todo = enumerate(requests)
+    jobs: dict[int, TrackJob] = {}
+    with Batch(threads) as cars:
+        try:
+            while True:
+                while len(cars) < batch and (nxt := next(todo, None)) is not None:
+                    i, rq = nxt
+                    try:
+                        jobs[i] = TrackJob(rq if isinstance(rq, TrackRequest) else rq())
+                    except Exception as exc:  # noqa: BLE001 - that run's outcome
+                        yield i, exc
+                        continue
+                    cars.add(i, jobs[i].car)
+                if not len(cars):
+                    return
+                for e in cars.step():
+                    job = jobs.pop(e.key)
+                    yield e.key, _finished(job, e.error)
+        finally:
+            for job in jobs.values():
+                job.close()
+
+
+def _finished(job: TrackJob, error: Exception | None) -> RunResult | Exception:
+    if error is not None:
+        job.close()
+        return error
+    try:
+        return job.finish()
+    except Exception as exc:  # noqa: BLE001 - that run's outcome
+        return exc
 
 
 def start_state(rq: TrackRequest, plan_result: PlanResult):

@@ -83,14 +83,15 @@ def tasks_of(spec: CampaignSpec) -> list[Task]:
     return list(iter_tasks(spec))
 
 
-def batch_size(n_tasks: int, workers: int, sim: str, per_sample: int = 1) -> int:
+def batch_size(n_tasks: int, workers: int, sim: str, per_sample: int = 1,
+               cars: int = 1) -> int:
     """Runs per executor task: enough to amortise the task overhead, small enough that every
-    worker gets several batches (load balance, and little lost when a worker dies); a whole
-    number of samples (``per_sample`` runs each, one per controller) where it can, so that a
-    sample's runs share one worker and its plan from the car's first fix
-    (:func:`parksuite.sim.runner.replan_from` caches it)."""
+    worker gets several batches (load balance, and little lost when a worker dies), and at
+    least the ``cars`` a worker steps together; a whole number of samples (``per_sample`` runs
+    each, one per controller) where it can, so that a sample's runs share one worker and its
+    plan from the car's first fix (:func:`parksuite.sim.runner.replan_from` caches it)."""
     cap = MUJOCO_BATCH_CAP if sim == "mujoco" else KINEMATIC_BATCH_CAP
-    size = max(1, min(cap, math.ceil(n_tasks / (4 * max(workers, 1)))))
+    size = max(1, cars, min(cap, math.ceil(n_tasks / (4 * max(workers, 1)))))
     return per_sample * math.ceil(size / per_sample) if per_sample > 1 else size
 
 
@@ -193,7 +194,7 @@ def _run(spec: CampaignSpec, out: Path, executor: Executor | None, force: bool,
     n_todo = spec.runs * len(spec.versions) - len(done)
     own = executor is None
     executor = executor or LocalExecutor()
-    size = batch_size(n_todo, executor.workers, spec.sim, len(spec.versions))
+    size = batch_size(n_todo, executor.workers, spec.sim, len(spec.versions), executor.batch)
     stopped: str | None = None
     t_start = time.monotonic()
 
@@ -211,8 +212,8 @@ def _run(spec: CampaignSpec, out: Path, executor: Executor | None, force: bool,
     appender = Appender(out / RUNS_FILE)
     ran = 0
     try:
-        for recs in executor.imap(functools.partial(run_batch, spec.to_dict()), batches(),
-                                  lost=lost_batch):
+        run = functools.partial(run_batch, spec.to_dict(), batch=executor.batch)
+        for recs in executor.imap(run, batches(), lost=lost_batch):
             for r in recs:
                 appender.write(r)
                 ran += 1

@@ -19,6 +19,7 @@ from parksuite.planner import PlannerError
 from parksuite.planner.planners import plan_with
 from parksuite.sim import VerdictLabel, track
 from parksuite.sim.request import TrackRequest
+from parksuite.sim.runner import track_many
 
 
 @functools.lru_cache(maxsize=32)
@@ -47,18 +48,24 @@ def provenance() -> dict[str, str]:
             "python": platform.python_version(), "cpu": cpu}
 
 
-def run_task(spec: CampaignSpec, task: Task, *, video: str | None = None):
-    """Run one task ``{index, seed, controller, params}``: the :class:`parksuite.sim.RunResult`."""
+def task_request(spec: CampaignSpec, task: Task, *, video: str | None = None) -> TrackRequest:
+    """The :class:`parksuite.sim.TrackRequest` of one task ``{index, seed, controller, params}``:
+    its scenario, profile and plan from the spec and the task's parameters."""
     sc0, prof0 = base_of(spec.scenario, spec.errors)
     sc, profile, offset = apply_params(sc0, prof0, task["params"])
     pr = cached_plan(sc, spec.seed, task.get("planner", spec.planner))
     # the video only: the plant's own seed (its settling perturbation, not an error source)
     # stays the one the run without a video has, so that a rendered replay is the record
     options = {"video": video} if video else None
-    return track(TrackRequest(sc, task["controller"], sim=spec.sim, plan_result=pr, errors=profile,
-                 seed=task["seed"], compensate_latency=spec.compensate_latency or None,
-                 start_offset=offset, plant_options=options,
-                 step_budget_s=spec.step_budget_s or None))
+    return TrackRequest(sc, task["controller"], sim=spec.sim, plan_result=pr, errors=profile,
+                        seed=task["seed"], compensate_latency=spec.compensate_latency or None,
+                        start_offset=offset, plant_options=options,
+                        step_budget_s=spec.step_budget_s or None)
+
+
+def run_task(spec: CampaignSpec, task: Task, *, video: str | None = None):
+    """Run one task: the :class:`parksuite.sim.RunResult`."""
+    return track(task_request(spec, task, video=video))
 
 
 def record_of(task: Task, result, wall_s: float) -> dict:
@@ -81,23 +88,34 @@ def failed_record(task: Task, status: RecordStatus, reason: str, wall_s: float) 
                    "provenance": provenance()})
 
 
-def run_batch(spec_dict: dict, tasks: list[dict]) -> list[dict]:
-    """Run ``tasks`` in this process (the executors' unit of work). A run that raises is a
-    failed record with the reason; it is not retried."""
+def run_batch(spec_dict: dict, tasks: list[dict], batch: int = 1, threads: int = 1) -> list[dict]:
+    """Run ``tasks`` in this process (the executors' unit of work), ``batch`` cars stepping
+    together (:func:`parksuite.sim.runner.track_many`; their physics on ``threads`` threads);
+    the records in the tasks' order. A run that raises is a failed record with the reason;
+    it is not retried."""
     spec = spec_from_stored(spec_dict)
-    out = []
-    for task in tasks:
-        t0 = time.perf_counter()
-        try:
-            res = run_task(spec, task)
-            out.append(record_of(task, res, time.perf_counter() - t0))
-        except PlannerError as exc:
-            out.append(failed_record(task, RecordStatus.NO_PLAN, str(exc),
-                                     time.perf_counter() - t0))
-        except Exception as exc:  # noqa: BLE001 - a crashing run is data, not a crash
-            out.append(failed_record(task, RecordStatus.ERROR, f"{type(exc).__name__}: {exc}",
-                                      time.perf_counter() - t0))
-    return out
+    out: dict[int, dict] = {}
+    started: dict[int, float] = {}
+
+    def request(i: int):  # made as its car joins the batch, its wall time from then
+        def make() -> TrackRequest:
+            started[i] = time.perf_counter()
+            return task_request(spec, tasks[i])
+        return make
+
+    for i, res in track_many([request(i) for i in range(len(tasks))], batch=batch,
+                             threads=threads):
+        out[i] = _record(tasks[i], res, time.perf_counter() - started[i])
+    return [out[i] for i in range(len(tasks))]
+
+
+def _record(task: Task, res, wall_s: float) -> dict:
+    """The record of a run that ended (a result) or raised (an exception)."""
+    if isinstance(res, PlannerError):
+        return failed_record(task, RecordStatus.NO_PLAN, str(res), wall_s)
+    if isinstance(res, Exception):
+        return failed_record(task, RecordStatus.ERROR, f"{type(res).__name__}: {res}", wall_s)
+    return record_of(task, res, wall_s)
 
 
 def lost_batch(tasks: list[dict], reason: str) -> list[dict]:

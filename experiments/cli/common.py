@@ -21,6 +21,7 @@ from parksuite.planner import PlannerError
 from parksuite.planner.planners import BUILTIN_PLANNERS, plan_with
 from parksuite.planner.plugin import resolve_planner
 from parksuite.planner.plugin_loader import PluginSpecError, absolute_spec
+from parksuite.sim.batch import BATCH_CARS
 from parksuite.sim.errors.profiles import ErrorProfile, is_builtin, load_profile
 
 EXIT_OK, EXIT_NEGATIVE, EXIT_BAD_INPUT = 0, 1, 2
@@ -214,13 +215,15 @@ def check_executor(args: argparse.Namespace) -> None:
         raise InputError(f"--workers: must be >= 1, got {args.workers}")
     if args.address is not None and args.executor != "ray":
         raise InputError("--address: joins a Ray cluster; add --executor ray")
+    if args.batch < 1:
+        raise InputError(f"--batch: must be >= 1 car, got {args.batch}")
 
 
 def executor_from(args: argparse.Namespace) -> Executor:
     """The executor the options ask for (checked first)."""
     check_executor(args)
     try:
-        return make_executor(args.executor, args.workers, args.address)
+        return make_executor(args.executor, args.workers, args.address, args.batch)
     except ImportError as exc:
         raise InputError(f"--executor ray: {exc}") from None
     except ValueError as exc:  # an address that is not one
@@ -273,6 +276,9 @@ def add_executor(p: argparse.ArgumentParser) -> None:
                    help="join this Ray cluster (token from RAY_AUTH_TOKEN or "
                    "~/.ray/auth_token); default: a private local Ray on loopback")
     p.add_argument("--workers", type=int, help="worker processes (default: every core)")
+    p.add_argument("--batch", type=int, default=BATCH_CARS, metavar="K",
+                   help="cars each worker steps together, one control period at a time "
+                   f"(default {BATCH_CARS}; the same records at any K)")
 
 
 PAPER_HINT = ("--planner auto (the paper's curve where feasible, else the search) or search "

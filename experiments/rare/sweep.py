@@ -103,11 +103,11 @@ class RareSweep:
         tasks = [Task(index=k0 + i, seed=self.seed_of(zi), controller=self.controller,
                       params=self.values(zi))
                  for i, zi in enumerate(z) if stored[i] is None]
-        size = batch_size(max(len(tasks), 1), self.executor.workers, self.spec.sim)
+        size = batch_size(max(len(tasks), 1), self.executor.workers, self.spec.sim,
+                          cars=self.executor.batch)
         chunks = [tasks[i:i + size] for i in range(0, len(tasks), size)]
-        new = [r for out in self.executor.imap(functools.partial(run_batch,
-                                                                 self.spec.to_dict()),
-                                               chunks, lost=lost_batch) for r in out]
+        run = functools.partial(run_batch, self.spec.to_dict(), batch=self.executor.batch)
+        new = [r for out in self.executor.imap(run, chunks, lost=lost_batch) for r in out]
         for r in new:
             r["batch"], r["z"] = self.batch, z[r["index"] - k0].tolist()
         if new and self.on_batch is not None:

@@ -173,8 +173,8 @@ def _straight_path(length=8.0, y0=0.0, curvature=0.0):
 @pytest.mark.parametrize("curvature", [0.0, 0.1])
 def test_converges_from_offset_start(controller, curvature):
     from parksuite.control import PurePursuit
-    from parksuite.sim.loop import run_closed_loop
-    from parksuite.sim.runner import KinematicLoopPlant
+    from parksuite.sim.batch import run_closed_loop
+    from parksuite.sim.kinematic import KinematicLoopPlant
 
     path = _straight_path(curvature=curvature)
     assert np.hypot(np.diff(path.x), np.diff(path.y)) == pytest.approx(0.01, rel=1e-6)

@@ -19,9 +19,10 @@ from parksuite.models.paper_numbers import length_scale
 from parksuite.planner.arcs import Arc, sample_arcs
 from parksuite.planner.planners import plan_with
 from parksuite.sim import track
+from parksuite.sim.batch import run_closed_loop
 from parksuite.sim.cusps import CuspPolicy, SegmentGuard
 from parksuite.sim.kinematic import KinematicPlant
-from parksuite.sim.loop import LoopLimits, Status, run_closed_loop
+from parksuite.sim.loop import LoopLimits, Status
 from parksuite.sim.request import TrackRequest
 
 SC = get_scenario("paper")

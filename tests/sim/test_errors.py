@@ -19,8 +19,8 @@ from parksuite.models.ackermann import ackermann, steer_rate_headroom
 from parksuite.planner import PoseCheck, plan
 from parksuite.sim import track
 from parksuite.sim.errors.profiles import ErrorProfile, load_profile, profile_from_dict
+from parksuite.sim.kinematic import KinematicLoopPlant
 from parksuite.sim.request import TrackRequest
-from parksuite.sim.runner import KinematicLoopPlant
 
 TIMING = ("wall_s", "mpc_step_ms_median", "mpc_step_ms_p99", "real_time_factor")
 

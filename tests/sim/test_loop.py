@@ -14,11 +14,12 @@ from parksuite.control.plugin import PP
 from parksuite.control.segments import SegmentedReference, SegmentSequencer
 from parksuite.models import get_scenario
 from parksuite.planner import Path
+from parksuite.sim.batch import run_closed_loop
 from parksuite.sim.errors.actuators import Actuators
 from parksuite.sim.errors.profiles import Actuation, ErrorProfile, Localisation
 from parksuite.sim.errors.sensors import Sensing
 from parksuite.sim.kinematic import KinematicPlant
-from parksuite.sim.loop import SERIES_KEYS, LoopLimits, Status, run_closed_loop
+from parksuite.sim.loop import SERIES_KEYS, LoopLimits, Status
 
 CAR = get_scenario("paper").vehicle
 DT = 0.05
