@@ -30,10 +30,18 @@ from parksuite.sim.physics import gl  # noqa: E402
 
 gl.configure()
 
+import mujoco  # noqa: E402
+
 from parksuite.experiments.campaign.driver import run_campaign, tasks_of  # noqa: E402
-from parksuite.experiments.campaign.runner import run_task  # noqa: E402
+from parksuite.experiments.campaign.runner import (  # noqa: E402
+    cached_plan,
+    run_batch,
+    run_task,
+)
 from parksuite.experiments.campaign.spec import spec_from_dict  # noqa: E402
 from parksuite.experiments.executors import LocalExecutor, RayExecutor  # noqa: E402
+from parksuite.models import get_scenario  # noqa: E402
+from parksuite.sim.physics.mujoco_plant import MujocoPlant  # noqa: E402
 
 ROUNDS = 5
 RUNS = {"kinematic": 120, "mujoco": 80}
@@ -124,13 +132,95 @@ def against_baseline(rev: str, rounds: int) -> None:
           f"(per round {min(ratios):.2f}-{max(ratios):.2f}x; target >= 1.5x)")
 
 
+BATCHES = (1, 4, 8, 16)  # cars per worker the batched rows try
+EQUAL_SAMPLES = 100  # samples of the equality check (two controllers: 200 runs per sim)
+
+
+def _physics_rtf(spec) -> float:
+    """Simulated seconds per wall second of the kit's physics alone (no loop), one thread."""
+    sc = get_scenario(spec.scenario)
+    pr = cached_plan(sc, spec.seed)
+    plant = MujocoPlant(sc, pr, (*pr.start, pr.start_yaw))
+    n = round(10.0 / plant.m.opt.timestep)
+    t0 = time.perf_counter()
+    mujoco.mj_step(plant.m, plant.d, nstep=n)
+    return 10.0 / (time.perf_counter() - t0)
+
+
+def _batch_loop_rtf(spec, batch: int) -> float:
+    """Simulated seconds per wall second per car of ``batch`` cars in one process, one
+    thread (the loop's own pace against physics alone)."""
+    tasks = tasks_of(spec)
+    t0 = time.perf_counter()
+    recs = run_batch(spec.to_dict(), tasks, batch=batch)
+    wall = time.perf_counter() - t0
+    return sum(r["metrics"]["duration_s"] for r in recs) / wall
+
+
+def _equal(sim: str) -> str:
+    """K = 8 (two threads) against K = 1 over a 200-run campaign: the records' differences."""
+    spec = spec_from_dict({
+        "name": "bench-equal", "scenario": "apollo-kit", "controllers": ["mpc", "pp"],
+        "sim": sim, "errors": "apollo-kit-real", "seed": 7,
+        "sampler": {"kind": "random", "n": EQUAL_SAMPLES},
+        "params": {"start.y_m": {"dist": "uniform", "low": -0.25, "high": 0.15}}})
+    tasks = tasks_of(spec)
+    one = run_batch(spec.to_dict(), tasks, batch=1)
+    eight = run_batch(spec.to_dict(), tasks, batch=8, threads=2)
+    timing = ("wall_s", "real_time_factor", "mpc_step_ms_median", "mpc_step_ms_p99")
+    exact = worst = 0.0
+    for a, b in zip(one, eight, strict=True):
+        exact += sum(a[k] != b[k] for k in ("status", "reason", "verdict", "criteria"))
+        for k, v in a["metrics"].items():
+            w = b["metrics"][k]
+            if k not in timing and v != w:
+                worst = max(worst, abs(v - w) / max(abs(v), abs(w)))
+    passed = sum(r["verdict"] == "pass" for r in one)
+    return (f"{sim}: {len(tasks)} runs ({passed} pass), K = 8 against K = 1: {int(exact)} "
+            f"verdicts, statuses, reasons or criteria differ; largest relative metric "
+            f"difference {worst:.1e} (target: none, <= 1e-9)")
+
+
+def batched(rounds: int) -> None:
+    """The batched loop: MuJoCo campaign runs per second on two local workers at each K
+    (interleaved rounds), the loop's pace per car against physics alone, and the equality of
+    a 200-run campaign at K = 8 and K = 1."""
+    spec = _spec("mujoco", RUNS["mujoco"])
+    _bare(_spec("mujoco", 4))
+    local = {k: LocalExecutor(2, batch=k).start() for k in BATCHES}
+    rates: dict[int, list[float]] = {}
+    for _ in range(rounds):
+        for k, ex in local.items():
+            rates.setdefault(k, []).append(_campaign(spec, ex)[0])
+    for ex in local.values():
+        ex.close()
+    med = {k: statistics.median(v) for k, v in rates.items()}
+    print(f"batched loop, MuJoCo, {RUNS['mujoco']} runs per campaign, 2 local workers, median "
+          f"of {rounds} interleaved rounds:")
+    for k, v in med.items():
+        print(f"  K = {k:2d}  {v:6.2f} runs/s  ({v / med[1]:.2f}x K = 1; target >= 1.6x)")
+    phys = _physics_rtf(spec)
+    for k in (1, 8):
+        loop = statistics.median(_batch_loop_rtf(_spec("mujoco", 16), k) for _ in range(3))
+        print(f"  one process, K = {k}: {loop:.1f} simulated s per s per car, "
+              f"{loop / phys:.2f} of physics alone ({phys:.1f}; target >= 0.85)")
+    for sim in ("kinematic", "mujoco"):
+        print("  " + _equal(sim))
+    sys.stdout.flush()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--baseline", default=BASELINE_REV,
                     help="revision to time beside this tree (or none)")
     ap.add_argument("--only-baseline", action="store_true",
                     help="the comparison against the baseline alone")
+    ap.add_argument("--only-batch", action="store_true",
+                    help="the batched loop's rows alone")
     args = ap.parse_args()
+    if args.only_batch:
+        batched(ROUNDS)
+        return
     if args.baseline != "none":
         against_baseline(args.baseline, ROUNDS)
     if args.only_baseline:
@@ -177,6 +267,7 @@ def main() -> None:
         if have_ray:
             print(f"  ray 2 / 1 workers: {med['ray x2'] / med['ray x1']:.2f}x (target >= 1.6)")
         sys.stdout.flush()
+    batched(ROUNDS)
 
 
 if __name__ == "__main__":
