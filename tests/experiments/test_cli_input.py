@@ -12,7 +12,8 @@ from parksuite.experiments.cli import main
 UNWRITABLE = "/proc/parksuite-forbidden"  # /proc refuses new entries, even to root
 
 # the example plugin by absolute path (each case runs in a temporary folder)
-STANLEY = f"{Path(__file__).resolve().parents[2] / 'examples' / 'stanley.py'}:Stanley"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+STANLEY = f"{EXAMPLES / 'stanley.py'}:Stanley"
 CASES = [
     # plan
     (["plan", "--seed", "-1"], "--seed"),
@@ -60,7 +61,7 @@ CASES = [
     (["sweep", "--spec", "/tmp"], "--spec"),
     (["sweep", "--workers", "0"], "--workers"),
     (["sweep", "--batch", "0"], "--batch"),
-    (["rare", "--spec", "examples/campaign.toml", "--batch", "-2"], "--batch"),
+    (["rare", "--spec", str(EXAMPLES / "campaign.toml"), "--batch", "-2"], "--batch"),
     (["sweep", "--videos", "-1"], "--videos"),
     (["sweep", "--out", UNWRITABLE], "--out"),
     (["sweep", "--address", "127.0.0.1:1"], "--address"),
