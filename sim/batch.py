@@ -20,9 +20,9 @@ from dataclasses import dataclass
 
 from parksuite.sim.loop import CarLoop, RunResult
 
-# Cars a campaign's worker steps together by default. Measured on this 2-core machine (the kit,
-# MuJoCo, MPC, apollo-kit-real, two workers): K = 4 and 8 ran at 0.9-1.1x the rate of K = 1,
-# within the machine's noise; every car's Python runs on its own, so a batch saves no work.
+# Cars a campaign's worker steps together by default: 1, since every car's Python runs on its
+# own and a batch saves no work; on the 2-core machine this suite is built on no K above 1 ran
+# faster (bench_campaign.py's batched rows, docs/benchmarks.md).
 BATCH_CARS = 1
 
 
