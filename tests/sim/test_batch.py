@@ -127,6 +127,7 @@ def _same_result(a, b) -> None:
         {k: v for k, v in b.metrics.items() if k not in TIMING}
 
 
+@pytest.mark.slow
 def test_track_many_refills_and_gives_what_track_gives():
     """Six real-car runs (sensing, actuation, the plan from the first fix), three cars at a
     time, against each run alone; K = 1 is the same loop."""
