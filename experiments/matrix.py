@@ -234,8 +234,7 @@ def _planned_cell(cell: Cell) -> tuple[dict, TrackRequest | None, float]:
     out.update(planned=True, planned_by=plan.planner, plan_gear_changes=plan.gear_changes,
                plan_kappa_max=plan.kappa_max,
                smoothing=list(getattr(plan, "smoothing", ())) or None,
-               expansions=plan.search.expansions if hasattr(plan, "search") else None,
-               plan_obj=plan)
+               expansions=plan.search.expansions if hasattr(plan, "search") else None)
     video = cell.get("video")
     # the plant's seed as without a video
     options = {"video": video, "video_fps": cell.get("video_fps")} if video else None
@@ -243,9 +242,8 @@ def _planned_cell(cell: Cell) -> tuple[dict, TrackRequest | None, float]:
                              seed=cell["seed"], plant_options=options), t0
 
 
-def _tracked_cell(out: dict, res, t0: float) -> CellRecord:
-    """The record of a planned cell from its run's result."""
-    plan = out.pop("plan_obj")
+def _tracked_cell(out: dict, plan, res, t0: float) -> CellRecord:
+    """The record of a planned cell from its plan and its run's result."""
     m = res.metrics
     v = res.verdict
     out.update(
@@ -269,7 +267,7 @@ def run_cells(cells: list[Cell], batch: int = BATCH_CARS) -> list[CellRecord]:
     together (:func:`parksuite.sim.runner.track_many`); a cell that raises is a failed record
     with the reason."""
     out: list[CellRecord | None] = [None] * len(cells)
-    planned: list[tuple[int, dict, float]] = []
+    planned: list[tuple[int, dict, TrackRequest, float]] = []
 
     def requests():  # each cell planned as its car joins the batch
         for i, cell in enumerate(cells):
@@ -281,15 +279,15 @@ def run_cells(cells: list[Cell], batch: int = BATCH_CARS) -> list[CellRecord]:
             if rq is None:
                 out[i] = rec
                 continue
-            planned.append((i, rec, t0))
+            planned.append((i, rec, rq, t0))
             yield rq
 
     for k, res in track_many(requests(), batch=batch):
-        i, rec, t0 = planned[k]
+        i, rec, rq, t0 = planned[k]
         try:
             if isinstance(res, Exception):
                 raise res
-            out[i] = _tracked_cell(rec, res, t0)
+            out[i] = _tracked_cell(rec, rq.plan_result, res, t0)
         except Exception as exc:  # noqa: BLE001 - a crashing cell is data
             out[i] = _failed_cell(cells[i], exc)
     return out  # type: ignore[return-value]
