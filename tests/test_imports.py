@@ -46,6 +46,10 @@ DEFERRED = {
     ("models.scene", "shapely"): "0.1 s; only a scene with polygons needs it",
     ("planner.paper.objective", "numba"): "0.2 s at every command's start; only a plan needs it",
     ("control.estimator", "control.ekf_kernels"): "numba, as above; only a filter needs it",
+    ("planner.geometry.overlap", "planner.geometry.kernels"): "numba, as above; only a search "
+    "that tests many poses needs it",
+    ("planner.geometry.steer_sweep", "planner.geometry.kernels"): "numba, as above; only a "
+    "tyre check needs it",
 }
 
 

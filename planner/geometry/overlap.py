@@ -18,15 +18,20 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from parksuite.models import Box, Vehicle
+from parksuite.models.deferred import Deferred
 from parksuite.planner.geometry.car_parts import outline, parts_touching
 from parksuite.planner.geometry.convex import Pieces, rect_overlap
 from parksuite.planner.geometry.distance_field import CarCover, DistanceField
+
+# numba: 0.2-0.4 s to import; only a search over polygons does enough pair tests to repay it
+kernels = Deferred("parksuite.planner.geometry.kernels")
 
 
 def is_whole_box(vehicle: Vehicle, obstacle) -> bool:
@@ -111,6 +116,29 @@ def _prepared(vehicle: Vehicle, obstacles: tuple) -> Prepared:
     return prepare(vehicle, obstacles)
 
 
+class KernelSwitch:
+    """Which pass answers :func:`overlaps` (and the search's children,
+    :meth:`parksuite.planner.search.space.SearchSpace.free_children`): numpy's until this
+    process has tested ``numpy_pairs`` (pose, pair) candidates, then the compiled kernels
+    (:mod:`parksuite.planner.geometry.kernels`); at once where numba is loaded already (a
+    plan's tyre check, a filter or the annealing loaded it). The switch is a ski rental:
+    numpy's ~1.5-2.5 us a pair over 100,000 pairs costs about what importing numba and loading
+    the kernels does, so a process that never needs them pays nothing for them and one that
+    does pays at most twice the least. Both give the same answers to the bit
+    (``tests/planner/test_geometry_kernels.py``), so the choice is speed alone."""
+
+    def __init__(self, numpy_pairs: int = 100_000) -> None:
+        self.numpy_pairs, self.tested = numpy_pairs, 0
+
+    def compiled(self) -> bool:
+        """Whether the next candidates go to the kernel (numpy's pass adds its count to
+        ``tested``)."""
+        return self.tested >= self.numpy_pairs or "numba" in sys.modules
+
+
+KERNEL_SWITCH = KernelSwitch()
+
+
 def overlaps(vehicle: Vehicle, obstacles, x: np.ndarray, y: np.ndarray, yaw: np.ndarray,
              margin: float = 0.0) -> np.ndarray:
     """Whether the car grown by ``margin`` (m, on every side) overlaps any obstacle at each
@@ -122,12 +150,21 @@ def overlaps(vehicle: Vehicle, obstacles, x: np.ndarray, y: np.ndarray, yaw: np.
     prep = obstacles if isinstance(obstacles, Prepared) else _prepared(vehicle,
                                                                       tuple(obstacles))
     x, y, yaw = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw))
+    if KERNEL_SWITCH.compiled():
+        return _overlaps_compiled(vehicle, prep, x, y, yaw, margin)
+    return _overlaps_numpy(vehicle, prep, x, y, yaw, margin)
+
+
+def _overlaps_numpy(vehicle: Vehicle, prep: Prepared, x: np.ndarray, y: np.ndarray,
+                    yaw: np.ndarray, margin: float) -> np.ndarray:
+    """:func:`overlaps`' answer through numpy: the cover's lookup, then the boxes' pass and
+    every (pose, pair) within reach in one separating-axis pass."""
     if prep.field is not None and prep.cover.margin_m >= margin:  # type: ignore[union-attr]
         unsure = np.flatnonzero(~prep.cover.clear(prep.field, x, y, yaw))  # type: ignore
         hit = np.zeros(x.shape, dtype=bool)
         if unsure.size:
-            hit[unsure] = overlaps(vehicle, dataclasses.replace(prep, field=None), x[unsure],
-                                   y[unsure], yaw[unsure], margin)
+            hit[unsure] = _overlaps_numpy(vehicle, dataclasses.replace(prep, field=None),
+                                          x[unsure], y[unsure], yaw[unsure], margin)
         return hit
     hit = (_overlaps_boxes(vehicle, prep.boxes, x, y, yaw, margin) if len(prep.boxes)
            else np.zeros(x.shape, dtype=bool))
@@ -138,11 +175,36 @@ def overlaps(vehicle: Vehicle, obstacles, x: np.ndarray, y: np.ndarray, yaw: np.
     near = ((x[:, None] >= pairs.lo[None, :, 0] - r) & (x[:, None] <= pairs.hi[None, :, 0] + r)
             & (y[:, None] >= pairs.lo[None, :, 1] - r) & (y[:, None] <= pairs.hi[None, :, 1] + r)
             & ~hit[:, None])
+    KERNEL_SWITCH.tested += int(near.sum())
     pose, pair = np.nonzero(near)  # every (pose, pair) within reach, tested in one pass
     if pose.size:
         ov = rect_overlap(pairs.rects[pair], x[pose], y[pose], yaw[pose], margin,
                           pairs.pieces.take(pair))
         hit[pose[ov]] = True
+    return hit
+
+
+def _overlaps_compiled(vehicle: Vehicle, prep: Prepared, x: np.ndarray, y: np.ndarray,
+                       yaw: np.ndarray, margin: float) -> np.ndarray:
+    """:func:`overlaps`' answer through the kernels of
+    :mod:`parksuite.planner.geometry.kernels` (the cover's lookup and the pair tests),
+    the boxes through numpy's pass."""
+    x, y = np.ascontiguousarray(x), np.ascontiguousarray(y)
+    c, s = np.cos(yaw), np.sin(yaw)
+    field, cover = prep.field, prep.cover
+    if field is not None and cover.margin_m >= margin:  # type: ignore[union-attr]
+        todo = kernels.cover_unsure(x, y, c, s, cover.lon, cover.radius_m,  # type: ignore
+                                            field.lower, field.x0, field.y0, field.res)
+    else:
+        todo = np.ones(x.shape, dtype=bool)
+    hit = np.zeros(x.shape, dtype=bool)
+    if len(prep.boxes) and todo.any():
+        hit[todo] = _overlaps_boxes(vehicle, prep.boxes, x[todo], y[todo], yaw[todo], margin)
+    pairs = prep.pairs
+    if len(pairs):
+        kernels.pairs_hit(x, y, c, s, float(margin), pairs.rects, pairs.pieces.vertices,
+                                  pairs.pieces.normals, pairs.pieces.lo, pairs.pieces.hi,
+                                  pairs.lo, pairs.hi, pairs.reach_m, todo, hit)
     return hit
 
 

@@ -22,8 +22,10 @@ about its wheel centre by the wheel's Ackermann angle
 sampled every ``SWEEP_STEP_RAD`` and each sample grown by the most a tyre point moves between
 samples, 2 rho sin(step / 4) for the octagon's farthest vertex rho and the wheels' largest angle
 step: so every point of the real sweep is within that of some sample. Tyres touch every obstacle,
-whatever its height (their ground clearance is 0). The test is shapely's (``STRtree.query`` with
-``dwithin``, then its distance), on the obstacles' whole polygons.
+whatever its height (their ground clearance is 0). The distance is the exact one of convex
+polygons, the octagon to each convex piece of each obstacle, in a compiled loop
+(:func:`parksuite.planner.geometry.kernels.nearest_piece`; it agrees with shapely's distance to
+the whole polygon to rounding, tested).
 """
 
 from __future__ import annotations
@@ -36,8 +38,10 @@ import numpy as np
 
 from parksuite.models import Vehicle
 from parksuite.models.ackermann import ackermann_many
-from parksuite.models.scene import shapely
+from parksuite.models.deferred import Deferred
 from parksuite.planner.arcs import Arc, Pose, chain_end
+
+kernels = Deferred("parksuite.planner.geometry.kernels")  # numba: 0.4 s; only a tyre check needs it
 
 SWEEP_STEP_RAD = 0.02  # spacing of the sampled bicycle angles, rad
 _CUT = math.sqrt(2.0) - 1.0  # where the octagon's cut meets the rectangle's side, a share
@@ -51,10 +55,19 @@ def tyre_octagon(vehicle: Vehicle) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=64)
-def _tree(obstacles: tuple):
-    """The obstacles' polygons in shapely's tree, with their names."""
-    polys = [shapely.Polygon(o.polygon) for o in obstacles]
-    return shapely.STRtree(polys), tuple(o.name for o in obstacles)
+def _pieces(obstacles: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                       tuple[str, ...]]:
+    """Every obstacle's convex pieces for :func:`parksuite.planner.geometry.kernels.nearest_piece`:
+    their vertices (p, v, 2, m, padded), vertex counts, bounding boxes' lower and upper
+    corners (p, 2, m), and the name of each piece's obstacle."""
+    pieces = [(np.asarray(piece, dtype=float), o.name) for o in obstacles for piece in o.pieces]
+    width = max(len(v) for v, _ in pieces)
+    verts = np.zeros((len(pieces), width, 2))
+    for j, (v, _) in enumerate(pieces):
+        verts[j, :len(v)] = v
+    return (verts, np.array([len(v) for v, _ in pieces], dtype=np.int64),
+            np.array([v.min(axis=0) for v, _ in pieces]),
+            np.array([v.max(axis=0) for v, _ in pieces]), tuple(name for _, name in pieces))
 
 
 def front_tyres(vehicle: Vehicle, x: np.ndarray, y: np.ndarray, yaw: np.ndarray,
@@ -88,18 +101,16 @@ def _tyres_clearance(vehicle: Vehicle, obstacles: tuple, x: np.ndarray, y: np.nd
     less ``error_m`` (at most ``cutoff_m``), and the nearest one's name."""
     if not obstacles:
         return cutoff_m, "none"
-    tree, names = _tree(obstacles)
+    verts, counts, lo, hi, names = _pieces(obstacles)
     octagon = tyre_octagon(vehicle)
     c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
     ox, oy = octagon[None, :, 0], octagon[None, :, 1]
-    tyres = shapely.polygons(np.stack([x[:, None] + ox * c - oy * s,
-                                       y[:, None] + ox * s + oy * c], axis=-1))
-    frame, ob = tree.query(tyres, predicate="dwithin", distance=cutoff_m + error_m)
-    if not frame.size:
-        return cutoff_m, "none"
-    dist = shapely.distance(tyres[frame], tree.geometries[ob]) - error_m
+    dist, piece = kernels.nearest_piece(x[:, None] + ox * c - oy * s, y[:, None] + ox * s + oy * c,
+                                        verts, counts, lo, hi, cutoff_m + error_m)
     k = int(np.argmin(dist))
-    return min(float(dist[k]), cutoff_m), names[int(ob[k])]
+    if piece[k] < 0:
+        return cutoff_m, "none"
+    return min(float(dist[k]) - error_m, cutoff_m), names[int(piece[k])]
 
 
 def sweep_clearance(vehicle: Vehicle, obstacles: Sequence, pose: Pose, delta0: float,

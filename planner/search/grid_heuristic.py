@@ -38,11 +38,18 @@ class GridHeuristic:
         ny = max(2, int(math.ceil((y_hi - y_lo) / resolution_m)))
         xs = x_lo + (np.arange(nx) + 0.5) * resolution_m
         ys = y_lo + (np.arange(ny) + 0.5) * resolution_m
-        gx, gy = np.meshgrid(xs, ys, indexing="ij")
         occupied = np.zeros((nx, ny), dtype=bool)
         for o in obstacles:
             for piece in o.pieces:
-                occupied |= shapely.contains_xy(shapely.Polygon(piece), gx, gy)
+                # the cells about the piece's box (a cell more each way) hold every centre in it
+                (px0, py0), (px1, py1) = np.min(piece, axis=0), np.max(piece, axis=0)
+                i0, i1 = max(0, int((px0 - x_lo) // resolution_m) - 1), min(
+                    nx, int((px1 - x_lo) // resolution_m) + 2)
+                j0, j1 = max(0, int((py0 - y_lo) // resolution_m) - 1), min(
+                    ny, int((py1 - y_lo) // resolution_m) + 2)
+                if i0 < i1 and j0 < j1:
+                    gx, gy = np.meshgrid(xs[i0:i1], ys[j0:j1], indexing="ij")
+                    occupied[i0:i1, j0:j1] |= shapely.contains_xy(shapely.Polygon(piece), gx, gy)
         clear = ndimage.distance_transform_edt(~occupied) * resolution_m
         free = clear >= radius_m
         self.cost = np.full((nx, ny), np.inf)

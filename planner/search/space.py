@@ -13,7 +13,7 @@ import numpy as np
 from parksuite.models import Box, Scenario
 from parksuite.models.paper_numbers import length_scale
 from parksuite.planner.arcs import Arc, Pose, arc_end, arc_poses, cusp_runs
-from parksuite.planner.geometry.overlap import overlaps, prepare
+from parksuite.planner.geometry.overlap import KERNEL_SWITCH, kernels, overlaps, prepare
 from parksuite.planner.search.grid_heuristic import GridHeuristic
 from parksuite.planner.search.reeds_shepp import shortest, words
 
@@ -57,6 +57,7 @@ class SearchSpace:
         self.v = v = scenario.vehicle
         self.boxes: tuple[Box, ...] = scenario.obstacles()
         self.area = lo_x, hi_x, lo_y, hi_y = bounds(scenario, start, goal)
+        self.area_arr = np.array(self.area, dtype=float)
         pad = v.length + cfg.margin_m  # a disc of the car's cover is at most this far away
         self.box_arr = prepare(v, self.boxes, ((lo_x - pad, hi_x + pad, lo_y - pad, hi_y + pad),
                                                FIELD_RESOLUTION_M * length_scale(v.length),
@@ -74,6 +75,9 @@ class SearchSpace:
         self.sigma = np.array([d for d, _ in self.children], dtype=float)[:, None] \
             * s_sub[None, :]
         self.kap_col = np.array([k for _, k in self.children])[:, None]
+        # each child's turn and chord per substep (the same for every node), rad and m
+        self.dth = self.sigma * self.kap_col
+        self.chord = self.sigma * np.sinc(self.dth / (2.0 * np.pi))
         self.root, self.target = goal, start
         self.grid = GridHeuristic(self.boxes, self.area, start[:2], 0.5 * v.width,
                                   GRID_RESOLUTION_M * length_scale(v.length))
@@ -161,10 +165,20 @@ class SearchSpace:
         the area and clears the obstacles: every child at once, one overlap test."""
         lo_x, hi_x, lo_y, hi_y = self.area
         x0, y0, th0 = node.pose
-        dth = self.sigma * self.kap_col
-        chord = self.sigma * np.sinc(dth / (2.0 * np.pi))
+        dth, chord = self.dth, self.chord
         mid = th0 + 0.5 * dth
         cxs, cys, cths = x0 + chord * np.cos(mid), y0 + chord * np.sin(mid), th0 + dth
+        prep = self.box_arr
+        if KERNEL_SWITCH.compiled() and not len(prep.boxes):
+            field, cover, pairs = prep.field, prep.cover, prep.pairs
+            ok = kernels.rows_free(cxs, cys, cths, np.cos(cths), np.sin(cths), self.area_arr,
+                                   self.max_yaw, self.cfg.margin_m, cover.lon, cover.radius_m,
+                                   field.lower, field.x0, field.y0, field.res, pairs.rects,
+                                   pairs.pieces.vertices, pairs.pieces.normals,
+                                   pairs.pieces.lo, pairs.pieces.hi, pairs.lo, pairs.hi,
+                                   pairs.reach_m)
+            return [(j, (float(cxs[j, -1]), float(cys[j, -1]), float(cths[j, -1])))
+                    for j in np.flatnonzero(ok).tolist()]
         ok = ((cxs.min(axis=1) >= lo_x) & (cxs.max(axis=1) <= hi_x) & (cys.min(axis=1) >= lo_y)
               & (cys.max(axis=1) <= hi_y) & (np.abs(cths).max(axis=1) <= self.max_yaw))
         if ok.any():
