@@ -14,13 +14,15 @@ worst <= 3 s; the TPCAP cases that park, median <= 0.2 s and worst <= 1 s.
 
 The TPCAP case files are not in this repository: fetch them from
 https://github.com/libai1943/TPCAP_benchmarks (``--tpcap`` points at the folder of
-``Case1.csv`` ...). ``--baseline none`` skips the baseline.
+``Case1.csv`` ...; its default is the environment's ``TPCAP_CASES``, so that ``make bench``
+times them where that names a folder). ``--baseline none`` skips the baseline.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import time
 from pathlib import Path
@@ -97,7 +99,9 @@ def baseline_times(rev: str, specs: list[dict]) -> list[dict] | None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--tpcap", type=Path, default=None, help="folder of TPCAP Case*.csv")
+    env = os.environ.get("TPCAP_CASES")
+    ap.add_argument("--tpcap", type=Path, default=Path(env) if env else None,
+                    help="folder of TPCAP Case*.csv (default: $TPCAP_CASES)")
     ap.add_argument("--baseline", default=BASELINE_REV, help="revision to compare (or none)")
     ap.add_argument("--repeats", type=positive_int, default=3, help="runs per case (>= 1)")
     args = ap.parse_args()

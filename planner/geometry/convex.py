@@ -114,7 +114,7 @@ _NEXT = np.array([1, 2, 3, 0])  # each rectangle corner's successor (counter-clo
 
 
 @functools.lru_cache(maxsize=1024)
-def _piece_data(poly: tuple[tuple[float, float], ...]) -> tuple[np.ndarray, ...]:
+def piece_data(poly: tuple[tuple[float, float], ...]) -> tuple[np.ndarray, ...]:
     """:func:`_piece_arrays` of an obstacle's piece, once per piece (pieces are constant)."""
     return _piece_arrays(np.array(poly, dtype=float))
 
@@ -142,7 +142,7 @@ def signed_clearance(corners: np.ndarray,
     the projection clamped to the segment). In plain broadcast arithmetic over (pose, vertex,
     edge): at a few poses a call costs its numpy operations, so there are few.
     """
-    px, py, ex, ey, ee, nx, ny, plo, phi = (_piece_data(poly) if isinstance(poly, tuple)
+    px, py, ex, ey, ee, nx, ny, plo, phi = (piece_data(poly) if isinstance(poly, tuple)
                                             else _piece_arrays(np.asarray(poly, dtype=float)))
     n = corners.shape[0]
     cx, cy = corners[..., 0], corners[..., 1]  # (n, 4)

@@ -20,14 +20,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from parksuite.models import Box, Vehicle
-from parksuite.planner.geometry.car_parts import parts_touching
-from parksuite.planner.geometry.convex import (
-    piece_axes,
-    rect_corners,
-    signed_clearance,
-)
-from parksuite.planner.geometry.distance_field import CarCover
-from parksuite.planner.geometry.overlap import is_whole_box, overlaps
+from parksuite.planner.geometry.car_parts import outline, parts_touching
+from parksuite.planner.geometry.convex import piece_data, rect_corners, signed_clearance
+from parksuite.planner.geometry.overlap import is_whole_box, kernels, overlaps
 from parksuite.planner.geometry.pose_check import pose_clearance  # noqa: F401 - re-exported
 
 
@@ -100,8 +95,8 @@ def clearance(vehicle: Vehicle, obstacles: Sequence, x: np.ndarray, y: np.ndarra
     """Clearance of the car at rear-axle poses (x, y, yaw) to ``obstacles``.
 
     Without ``per_pose`` (``per_pose_m`` None), the same minima, nearest obstacle and first
-    collision, computed exactly but only where they can be (:func:`_least_clearance`): a plan
-    or a run asks for these alone, over thousands of poses."""
+    collision, computed exactly but only where they can be (:func:`_clearance_minima`): a
+    plan or a run asks for these alone, over thousands of poses."""
     if not per_pose:
         return _clearance_minima(vehicle, obstacles, x, y, yaw)
     corners = car_corners(vehicle, x, y, yaw)
@@ -115,67 +110,46 @@ def clearance(vehicle: Vehicle, obstacles: Sequence, x: np.ndarray, y: np.ndarra
                      {o.name: float(per_box[k].min()) for k, o in enumerate(obstacles)})
 
 
-def _least_clearance(vehicle: Vehicle, obstacle, x: np.ndarray, y: np.ndarray,
-                     yaw: np.ndarray, lower: np.ndarray, chunk: int = 64) -> float:
-    """The smallest of :func:`obstacle_clearance` over the poses, exactly, by branch and
-    bound: poses in order of ``lower`` (a lower bound on each pose's clearance wherever it is
-    positive), the exact clearance in chunks (``chunk`` poses, then twice as many each time),
-    until the next bound exceeds the best found (or 0, while the best is an overlap: a
-    penetration depth has no bound here)."""
-    order = np.argsort(lower, kind="stable")
-    best, k = math.inf, 0
-    while k < order.size:
-        idx = order[k:k + chunk]
-        if lower[idx[0]] > max(best, 0.0):
-            break
-        best = min(best, float(obstacle_clearance(vehicle, obstacle, x[idx], y[idx],
-                                                  yaw[idx]).min()))
-        k, chunk = k + chunk, 2 * chunk
-    return best
-
-
-@functools.lru_cache(maxsize=16)
-def _cover(vehicle: Vehicle) -> CarCover:
-    return CarCover(vehicle, 0.0)
-
-
-def _half_plane_gap(obstacle, px: np.ndarray, py: np.ndarray) -> np.ndarray:
-    """A lower bound on the distance (m) from points to a polygon obstacle: for each convex
-    piece the largest signed distance to one of its edges' lines (the piece lies inside every
-    edge's half-plane), the smallest over the pieces; 0 inside."""
-    out = np.full(px.shape, np.inf)
-    for piece in obstacle.pieces:
-        nrm, _, hi = piece_axes(np.asarray(piece, dtype=float))
-        d = px[..., None] * nrm[:, 0] + py[..., None] * nrm[:, 1] - hi  # (..., edges)
-        out = np.minimum(out, np.maximum(d.max(axis=-1), 0.0))
-    return out
+@functools.lru_cache(maxsize=64)
+def _pair_table(vehicle: Vehicle, obstacles: tuple) -> tuple:
+    """Every (car part, convex piece) pair of ``obstacles`` for
+    :func:`parksuite.planner.geometry.kernels.obstacle_minima`: the parts (p, 4), each pair's
+    obstacle, the pieces' vertex counts and :func:`~parksuite.planner.geometry.convex.piece_data`
+    rows (padded to one width), their bounding boxes' corners (p, 2, m) and the parts' reach
+    from the rear axle, m."""
+    pairs = []
+    for k, o in enumerate(obstacles):
+        if is_whole_box(vehicle, o):
+            pairs.append((outline(vehicle), o.polygon, k))
+        else:
+            pairs += [(r, piece, k) for r in parts_touching(vehicle, o.height_m)
+                      for piece in o.pieces]
+    data = [piece_data(tuple(map(tuple, piece))) for _, piece, _ in pairs]
+    width = max(len(d[0]) for d in data)
+    rows = [np.zeros((len(pairs), width)) for _ in range(9)]
+    for j, d in enumerate(data):
+        for row, a in zip(rows, d, strict=True):
+            row[j, :len(a)] = a
+    verts = [np.asarray(piece, dtype=float) for _, piece, _ in pairs]
+    return (np.array([r for r, _, _ in pairs], dtype=float),
+            np.array([k for _, _, k in pairs], dtype=np.int64),
+            np.array([len(d[0]) for d in data], dtype=np.int64), *rows,
+            np.array([v.min(axis=0) for v in verts]), np.array([v.max(axis=0) for v in verts]),
+            np.array([max(math.hypot(a, b) for a in r[:2] for b in r[2:]) for r, _, _ in pairs]))
 
 
 def _clearance_minima(vehicle: Vehicle, obstacles: Sequence, x: np.ndarray, y: np.ndarray,
                       yaw: np.ndarray) -> Clearance:
-    """:func:`clearance` without ``per_pose_m``: each obstacle's minimum by
-    :func:`_least_clearance`, its bound the distance from the nearest disc of the car's cover
-    (:class:`~parksuite.planner.geometry.distance_field.CarCover`, outline and tyres) to the
-    obstacle's bounding box, less the disc's radius; the first collision from the overlap test,
-    confirmed by the clearance's sign."""
-    x, y, yaw = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw))
-    cover = _cover(vehicle)
-    cx = x[:, None] + cover.lon[None, :] * np.cos(yaw)[:, None]
-    cy = y[:, None] + cover.lon[None, :] * np.sin(yaw)[:, None]
-    per_obstacle: dict[str, float] = {}
-    for o in obstacles:
-        x0, x1, y0, y1 = (o.xmin, o.xmax, o.ymin, o.ymax) if isinstance(o, Box) else o.bounds
-        gap = np.hypot(np.maximum(np.maximum(x0 - cx, cx - x1), 0.0),
-                       np.maximum(np.maximum(y0 - cy, cy - y1), 0.0))
-        lower = gap.min(axis=1) - cover.radius_m
-        if not isinstance(o, Box):
-            # a turned polygon's box is loose: its pieces' half-planes bound the poses the
-            # search may reach (those within 1 m of the nearest by the box), the rest keep
-            # the box's bound (any valid bound gives the same exact minimum)
-            near = np.flatnonzero(lower < lower.min() + 1.0)
-            lower[near] = np.maximum(gap[near], _half_plane_gap(o, cx[near], cy[near])).min(
-                axis=1) - cover.radius_m
-        per_obstacle[o.name] = _least_clearance(vehicle, o, x, y, yaw, lower)
+    """:func:`clearance` without ``per_pose_m``: each obstacle's minimum by the compiled
+    branch and bound (:func:`parksuite.planner.geometry.kernels.obstacle_minima`, the same
+    arithmetic as :func:`~parksuite.planner.geometry.convex.signed_clearance`, so the same
+    minima to the bit); the first collision from the overlap test, confirmed by the
+    clearance's sign."""
+    x, y, yaw = (np.ascontiguousarray(np.atleast_1d(np.asarray(v, dtype=float)))
+                 for v in (x, y, yaw))
+    minima = kernels.obstacle_minima(x, y, np.cos(yaw), np.sin(yaw),
+                                     *_pair_table(vehicle, tuple(obstacles)), len(obstacles))
+    per_obstacle = {o.name: float(minima[k]) for k, o in enumerate(obstacles)}
     name = min(per_obstacle, key=per_obstacle.__getitem__)  # the first at the minimum
     first = None
     for i in np.flatnonzero(overlaps(vehicle, obstacles, x, y, yaw, 0.0)).tolist():

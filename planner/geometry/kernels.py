@@ -218,3 +218,86 @@ def nearest_piece(ax: np.ndarray, ay: np.ndarray, vertices: np.ndarray, counts: 
         if arg >= 0:
             dist[i], which[i] = best, arg
     return dist, which
+
+
+@jit
+def _signed_clearance(cx: np.ndarray, cy: np.ndarray, p: int, px: np.ndarray,
+                      py: np.ndarray, ex: np.ndarray, ey: np.ndarray, ee: np.ndarray,
+                      nx: np.ndarray, ny: np.ndarray, plo: np.ndarray, phi: np.ndarray,
+                      m: int) -> float:
+    """:func:`parksuite.planner.geometry.convex.signed_clearance` of one rectangle (corners
+    ``cx, cy``, counter-clockwise) to piece ``p`` (its first ``m`` vertices of the
+    ``_piece_arrays`` rows), in the same arithmetic."""
+    ov = np.inf
+    for k in range(2):  # the rectangle's two axes
+        ax, ay = cy[k + 1] - cy[k], -(cx[k + 1] - cx[k])
+        norm = np.sqrt(ax * ax + ay * ay)
+        ax, ay = ax / norm, ay / norm
+        c_lo, c_hi, p_lo, p_hi = np.inf, -np.inf, np.inf, -np.inf
+        for q in range(4):
+            pr = cx[q] * ax + cy[q] * ay
+            c_lo, c_hi = min(c_lo, pr), max(c_hi, pr)
+        for v in range(m):
+            pr = px[p, v] * ax + py[p, v] * ay
+            p_lo, p_hi = min(p_lo, pr), max(p_hi, pr)
+        ov = min(ov, min(c_hi, p_hi) - max(c_lo, p_lo))
+    for e in range(m):  # the piece's axes
+        c_lo, c_hi = np.inf, -np.inf
+        for q in range(4):
+            pr = cx[q] * nx[p, e] + cy[q] * ny[p, e]
+            c_lo, c_hi = min(c_lo, pr), max(c_hi, pr)
+        ov = min(ov, min(c_hi, phi[p, e]) - max(c_lo, plo[p, e]))
+    if ov > 0.0:
+        return -ov
+    d = np.inf
+    for v in range(m):  # the piece's vertices to the rectangle's edges
+        for q in range(4):
+            r = (q + 1) % 4
+            bx, by = cx[r] - cx[q], cy[r] - cy[q]
+            t = ((px[p, v] - cx[q]) * bx + (py[p, v] - cy[q]) * by) / max(bx * bx + by * by,
+                                                                           1e-300)
+            t = min(max(t, 0.0), 1.0)
+            dx, dy = px[p, v] - (cx[q] + t * bx), py[p, v] - (cy[q] + t * by)
+            d = min(d, dx * dx + dy * dy)
+    for q in range(4):  # the rectangle's vertices to the piece's edges
+        for e in range(m):
+            t = ((cx[q] - px[p, e]) * ex[p, e] + (cy[q] - py[p, e]) * ey[p, e]) / ee[p, e]
+            t = min(max(t, 0.0), 1.0)
+            dx, dy = cx[q] - (px[p, e] + t * ex[p, e]), cy[q] - (py[p, e] + t * ey[p, e])
+            d = min(d, dx * dx + dy * dy)
+    return np.sqrt(d)
+
+
+@jit
+def obstacle_minima(x: np.ndarray, y: np.ndarray, c: np.ndarray, s: np.ndarray,
+                    rects: np.ndarray, owner: np.ndarray, counts: np.ndarray, px: np.ndarray,
+                    py: np.ndarray, ex: np.ndarray, ey: np.ndarray, ee: np.ndarray,
+                    nx: np.ndarray, ny: np.ndarray, plo: np.ndarray, phi: np.ndarray,
+                    box_lo: np.ndarray, box_hi: np.ndarray, reach_m: np.ndarray,
+                    n_obstacles: int) -> np.ndarray:
+    """Each obstacle's least signed clearance (m) over the rear-axle poses (x, y in m; c, s
+    the heading's cosine and sine) and over its (car part ``rects[p]``, convex piece p) pairs
+    (``owner[p]`` the obstacle), exactly, by branch and bound: a pair is measured at a pose
+    unless the rear axle's distance to the piece's box less the part's reach (a lower bound,
+    less 1e-9 m for rounding) exceeds the obstacle's least so far, or 0 while that is an
+    overlap (a penetration depth has no bound)."""
+    best = np.full(n_obstacles, np.inf)
+    cx = np.empty(4)
+    cy = np.empty(4)
+    for i in range(x.shape[0]):
+        xi, yi, ci, si = x[i], y[i], c[i], s[i]
+        for p in range(rects.shape[0]):
+            o = owner[p]
+            gx = max(box_lo[p, 0] - xi, xi - box_hi[p, 0], 0.0)
+            gy = max(box_lo[p, 1] - yi, yi - box_hi[p, 1], 0.0)
+            if np.sqrt(gx * gx + gy * gy) - reach_m[p] - 1e-9 > max(best[o], 0.0):
+                continue
+            lon0, lon1, lat0, lat1 = rects[p, 0], rects[p, 1], rects[p, 2], rects[p, 3]
+            for q in range(4):  # rect_corners' order: (lon1, lat1), (lon0, lat1), ...
+                lon = lon1 if q == 0 or q == 3 else lon0
+                lat = lat1 if q < 2 else lat0
+                cx[q] = xi + lon * ci - lat * si
+                cy[q] = yi + lon * si + lat * ci
+            best[o] = min(best[o], _signed_clearance(cx, cy, p, px, py, ex, ey, ee, nx, ny,
+                                                     plo, phi, counts[p]))
+    return best

@@ -13,6 +13,7 @@ from parksuite.planner import (
     pose_clearance,
     scan_start_range,
 )
+from parksuite.planner.geometry.footprint import obstacle_clearance
 from parksuite.planner.geometry.overlap import overlaps
 
 V = get_scenario("paper").vehicle
@@ -176,38 +177,13 @@ def test_the_minima_alone_are_the_full_checks_minima(name):
     assert firsts[0] is None and any(f is not None for f in firsts[1:])
 
 
-def test_branch_and_bound_goes_on_through_overlaps_whatever_their_bound():
-    # a penetration depth has no bound: after an overlap the search stops only at a positive
-    # bound, so a deeper overlap behind a higher (negative) bound is still found
-    from parksuite.planner.geometry.footprint import _least_clearance, obstacle_clearance
+def test_the_minima_go_on_through_overlaps_whichever_comes_first():
+    # a penetration depth has no bound: after a shallow overlap the branch and bound still
+    # measures a deeper one, in either order
     box = Box("b", 0.0, 2.0, 0.0, 1.0, height_m=1.0)
     x, y, yaw = np.array([-3.25, -2.8]), np.array([0.5, 0.5]), np.array([0.0, 0.0])
     exact = obstacle_clearance(V, box, x, y, yaw)
     assert -0.2 < exact[0] < 0.0 and exact[1] < exact[0] - 0.3  # shallow, then deep
-    got = _least_clearance(V, box, x, y, yaw, np.array([-0.5, -0.05]), chunk=1)
-    assert got == exact[1]
-
-
-def test_the_half_plane_bound_never_exceeds_the_distance_and_meets_it_off_the_corners():
-    # the branch and bound's bound for turned polygons (TPCAP's parked cars): at most
-    # shapely's distance everywhere, equal to it where the nearest point is inside an edge
-    import shapely
-
-    from parksuite.planner.geometry.footprint import _half_plane_gap
-    rng = np.random.default_rng(9)
-    c, s = np.cos(0.6), np.sin(0.6)
-    car = [(2.0 + c * u - s * v, 1.0 + s * u + c * v) for u, v in
-           ((-2.3, -0.9), (2.3, -0.9), (2.3, 0.9), (-2.3, 0.9))]  # a parked car, turned
-    for pts in (car, [(1.0, 3.0), (3.0, 3.0), (3.0, 4.0), (2.0, 3.5), (1.0, 4.0)]):
-        ob = Obstacle("o", check_polygon(pts), 1.0)
-        px, py = rng.uniform(-6, 10, 4000), rng.uniform(-6, 9, 4000)
-        bound = _half_plane_gap(ob, px, py)
-        true = shapely.distance(shapely.Polygon(pts), shapely.points(px, py))
-        assert (bound <= true + 1e-12).all()
-        assert (bound == 0.0).sum() < len(px)  # it bounds something
-    # off the corners of the (convex) car: the distance itself
-    ob = Obstacle("car", check_polygon(car), 1.0)
-    centre, normal = np.array([2.0, 1.0]), np.array([-s, c])  # the car's left side
-    p = centre + 0.5 * normal * np.arange(1, 6)[:, None] + 0.9 * normal
-    got = _half_plane_gap(ob, p[:, 0], p[:, 1])
-    np.testing.assert_allclose(got, 0.5 * np.arange(1, 6), atol=1e-12)
+    for order in ([0, 1], [1, 0]):
+        got = clearance(V, [box], x[order], y[order], yaw[order], per_pose=False)
+        assert got.min_clearance_m == exact[1]

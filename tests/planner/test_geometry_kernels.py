@@ -19,6 +19,7 @@ import shapely
 from parksuite.models import Box, Obstacle, ObstacleKind, Scenario, get_scenario
 from parksuite.models.scene import check_polygon
 from parksuite.planner.geometry import kernels
+from parksuite.planner.geometry.footprint import clearance
 from parksuite.planner.geometry.overlap import (
     KERNEL_SWITCH,
     _overlaps_compiled,
@@ -157,3 +158,20 @@ def test_a_search_with_few_pair_tests_does_not_load_numba():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.split()
     assert out == ["True", "False"]
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_the_compiled_minima_are_the_full_checks_to_the_bit(seed):
+    # each obstacle's least clearance by the compiled branch and bound against every pose's
+    # numpy clearance, among random polygons, a kerb and boxes, on poses touching them
+    rng = np.random.default_rng(seed)
+    obs = _obstacles(rng, boxes=True)
+    x, y, yaw = _poses(rng, obs, 2000)
+    full = clearance(CAR, obs, x, y, yaw)
+    fast = clearance(CAR, obs, x, y, yaw, per_pose=False)
+    assert fast.per_obstacle_m == full.per_obstacle_m
+    assert fast.min_clearance_m == full.min_clearance_m < 0.0
+    assert fast.nearest_obstacle == full.nearest_obstacle
+    assert fast.first_collision == full.first_collision
+    near = np.sort(full.per_pose_m)
+    assert (np.abs(near) < 1e-9).sum() > 100  # the touching poses are among them
