@@ -22,7 +22,7 @@ import numpy as np
 from parksuite.models import Box, Vehicle
 from parksuite.planner.geometry.car_parts import outline, parts_touching
 from parksuite.planner.geometry.convex import piece_data, rect_corners, signed_clearance
-from parksuite.planner.geometry.overlap import is_whole_box, kernels, overlaps
+from parksuite.planner.geometry.overlap import KERNEL_SWITCH, is_whole_box, kernels, overlaps
 from parksuite.planner.geometry.pose_check import pose_clearance  # noqa: F401 - re-exported
 
 
@@ -142,13 +142,20 @@ def _clearance_minima(vehicle: Vehicle, obstacles: Sequence, x: np.ndarray, y: n
                       yaw: np.ndarray) -> Clearance:
     """:func:`clearance` without ``per_pose_m``: each obstacle's minimum by the compiled
     branch and bound (:func:`parksuite.planner.geometry.kernels.obstacle_minima`, the same
-    arithmetic as :func:`~parksuite.planner.geometry.convex.signed_clearance`, so the same
-    minima to the bit); the first collision from the overlap test, confirmed by the
+    arithmetic as :func:`~parksuite.planner.geometry.convex.signed_clearance`), or where the
+    kernels are not in use yet (:class:`~parksuite.planner.geometry.overlap.KernelSwitch`: a
+    paper plan need not import numba) every pose's :func:`obstacle_clearance`: the same minima
+    to the bit either way. The first collision from the overlap test, confirmed by the
     clearance's sign."""
     x, y, yaw = (np.ascontiguousarray(np.atleast_1d(np.asarray(v, dtype=float)))
                  for v in (x, y, yaw))
-    minima = kernels.obstacle_minima(x, y, np.cos(yaw), np.sin(yaw),
-                                     *_pair_table(vehicle, tuple(obstacles)), len(obstacles))
+    table = _pair_table(vehicle, tuple(obstacles))
+    if KERNEL_SWITCH.compiled():
+        minima = kernels.obstacle_minima(x, y, np.cos(yaw), np.sin(yaw), *table,
+                                         len(obstacles))
+    else:
+        KERNEL_SWITCH.tested += x.size * len(table[0])
+        minima = [float(obstacle_clearance(vehicle, o, x, y, yaw).min()) for o in obstacles]
     per_obstacle = {o.name: float(minima[k]) for k, o in enumerate(obstacles)}
     name = min(per_obstacle, key=per_obstacle.__getitem__)  # the first at the minimum
     first = None

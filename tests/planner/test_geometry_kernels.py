@@ -148,27 +148,32 @@ def test_the_tyres_distance_is_shapelys(seed):
     assert name == obs[int(true[:, k].argmin())].name
 
 
-def test_a_search_with_few_pair_tests_does_not_load_numba():
+def test_a_paper_plan_and_a_search_with_few_pair_tests_do_not_load_numba():
     code = ("import sys\n"
             "from parksuite.models import get_scenario\n"
+            "from parksuite.planner import plan\n"
             "from parksuite.planner.search.search import search\n"
             "sc = get_scenario('paper')\n"
+            "p = plan(sc)\n"
             "r = search(sc, (*sc.start, sc.start_yaw), (*sc.goal, sc.goal_yaw))\n"
-            "print(r.found, 'numba' in sys.modules)\n")
+            "print(p.feasible, r.found, 'numba' in sys.modules)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.split()
-    assert out == ["True", "False"]
+    assert out == ["True", "True", "False"]
 
 
 @pytest.mark.parametrize("seed", [0, 1])
-def test_the_compiled_minima_are_the_full_checks_to_the_bit(seed):
+def test_the_compiled_minima_are_the_full_checks_to_the_bit(seed, monkeypatch):
     # each obstacle's least clearance by the compiled branch and bound against every pose's
-    # numpy clearance, among random polygons, a kerb and boxes, on poses touching them
+    # numpy clearance, among random polygons, a kerb and boxes, on poses touching them; and
+    # the minima without the kernels (a process that has not loaded numba)
     rng = np.random.default_rng(seed)
     obs = _obstacles(rng, boxes=True)
     x, y, yaw = _poses(rng, obs, 2000)
     full = clearance(CAR, obs, x, y, yaw)
     fast = clearance(CAR, obs, x, y, yaw, per_pose=False)
+    monkeypatch.setattr(KERNEL_SWITCH, "compiled", lambda: False)
+    assert clearance(CAR, obs, x, y, yaw, per_pose=False) == fast
     assert fast.per_obstacle_m == full.per_obstacle_m
     assert fast.min_clearance_m == full.min_clearance_m < 0.0
     assert fast.nearest_obstacle == full.nearest_obstacle
