@@ -20,7 +20,7 @@ from parksuite.planner.search.exit_first import ExitConfig
 EXTRA_GEARS = 2  # the search's allowance over the construction (module docstring)
 
 
-@pytest.mark.parametrize("name", ["paper", "apollo-kit"])
+@pytest.mark.parametrize("name", ["paper", pytest.param("apollo-kit", marks=pytest.mark.slow)])
 def test_the_search_needs_at_most_two_more_gear_changes_than_the_construction(name):
     base = get_scenario(name)
     small = base.vehicle.length < 4

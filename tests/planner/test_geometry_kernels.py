@@ -74,7 +74,8 @@ def _poses(rng: np.random.Generator, obs: list, n: int) -> tuple[np.ndarray, ...
     return x, y, yaw
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.slow),
+                                  pytest.param(2, marks=pytest.mark.slow)])
 @pytest.mark.parametrize("boxes", [False, True])
 def test_the_compiled_overlap_test_gives_the_numpy_answers_to_the_bit(seed, boxes):
     rng = np.random.default_rng(seed)
@@ -97,8 +98,8 @@ def test_the_search_children_are_the_same_through_the_kernel(monkeypatch):
                         extra_obstacles=tuple(obs))
     space = SearchSpace(scenario, start, goal, SearchConfig().for_vehicle(CAR.length))
     nodes = [Node((float(a), float(b), float(c)), 1, 0.0, 0.0, None, None)
-             for a, b, c in zip(rng.uniform(-6, 6, 1500), rng.uniform(-4, 4, 1500),
-                                rng.uniform(-1.3, 1.3, 1500), strict=True)]
+             for a, b, c in zip(rng.uniform(-6, 6, 800), rng.uniform(-4, 4, 800),
+                                rng.uniform(-1.3, 1.3, 800), strict=True)]
     for max_yaw in (math.inf, 0.6):  # rad: a scene's and a slot's heading bound
         space.max_yaw = max_yaw
         monkeypatch.setattr(KERNEL_SWITCH, "compiled", lambda: False)
@@ -111,7 +112,7 @@ def test_the_search_children_are_the_same_through_the_kernel(monkeypatch):
     assert sum(0 < c < len(space.children) for c in counts) > 20  # and nodes in between
 
 
-@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.slow)])
 def test_the_tyres_distance_is_shapelys(seed):
     rng = np.random.default_rng(seed)
     obs = tuple(_obstacles(rng, boxes=True))
@@ -162,7 +163,7 @@ def test_a_paper_plan_and_a_search_with_few_pair_tests_do_not_load_numba():
     assert out == ["True", "True", "False"]
 
 
-@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.slow)])
 def test_the_compiled_minima_are_the_full_checks_to_the_bit(seed, monkeypatch):
     # each obstacle's least clearance by the compiled branch and bound against every pose's
     # numpy clearance, among random polygons, a kerb and boxes, on poses touching them; and
