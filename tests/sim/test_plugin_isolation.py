@@ -175,8 +175,10 @@ def test_a_real_interrupt_while_a_planner_plugin_plans_still_ends_the_command():
               "    print('planned')\n"
               "except KeyboardInterrupt:\n"
               "    print('interrupted', round(time.monotonic() - t0, 2))\n")
-    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                         timeout=60, check=True).stdout.split()
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=60, check=False)
+    assert run.returncode == 0, run.stderr[-3000:]  # the child's traceback, should it fail
+    out = run.stdout.split()
     assert out[0] == "interrupted" and float(out[1]) < 4.0, out
 
 
