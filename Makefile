@@ -4,6 +4,12 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
+# cache the suite's bytecode (__pycache__, ignored by git) even where the environment says not
+# to: every command, worker and test process would compile the package from source again, and
+# pytest rewrite every test module's asserts again (collection 13.7 s against 7.8 s cached;
+# `make test-fast` 61-74 s against 51-57 s, on this 2-core machine)
+export PYTHONDONTWRITEBYTECODE :=
+
 .PHONY: run test test-fast mutate bench clean
 
 $(BIN)/python:
