@@ -24,6 +24,7 @@ import argparse
 import json
 import os
 import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -106,7 +107,8 @@ def main() -> None:
     ap.add_argument("--repeats", type=positive_int, default=3, help="runs per case (>= 1)")
     args = ap.parse_args()
     if args.tpcap is not None and not any(args.tpcap.glob("Case*.csv")):
-        ap.error(f"--tpcap {args.tpcap}: no Case*.csv there; fetch them from "
+        given = "--tpcap" if "--tpcap" in sys.argv else "TPCAP_CASES"
+        ap.error(f"{given} {args.tpcap}: no Case*.csv there; fetch them from "
                  "https://github.com/libai1943/TPCAP_benchmarks")
     todo = cases(args.tpcap)
     base = None if args.baseline == "none" else baseline_times(args.baseline,

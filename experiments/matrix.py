@@ -284,9 +284,10 @@ def run_cells(cells: list[Cell], batch: int = BATCH_CARS) -> list[CellRecord]:
 
     for k, res in track_many(requests(), batch=batch):
         i, rec, rq, t0 = planned[k]
+        if isinstance(res, Exception):
+            out[i] = _failed_cell(cells[i], res)
+            continue
         try:
-            if isinstance(res, Exception):
-                raise res
             out[i] = _tracked_cell(rec, rq.plan_result, res, t0)
         except Exception as exc:  # noqa: BLE001 - a crashing cell is data
             out[i] = _failed_cell(cells[i], exc)

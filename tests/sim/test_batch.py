@@ -10,8 +10,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from empty_world import EmptyWorldPlant
 
-from parksuite.control import Observation, Reference
+from parksuite.control import Reference
 from parksuite.control.plugin import PP
 from parksuite.experiments.campaign.driver import tasks_of
 from parksuite.experiments.campaign.runner import run_batch
@@ -21,7 +22,6 @@ from parksuite.planner import Path as PlanPath
 from parksuite.sim import Status, TrackRequest, track
 from parksuite.sim.batch import Batch, drive
 from parksuite.sim.errors.profiles import load_profile
-from parksuite.sim.kinematic import KinematicPlant
 from parksuite.sim.loop import CarLoop
 from parksuite.sim.runner import track_many
 
@@ -32,38 +32,22 @@ STANLEY = str(Path(__file__).resolve().parents[2] / "examples" / "stanley.py") +
 TIMING = ("wall_s", "real_time_factor", "mpc_step_ms_median", "mpc_step_ms_p99", "solve_ms")
 
 
-class Plant:
+class Plant(EmptyWorldPlant):
     """The kinematic plant in an empty world; from ``raise_at`` s its advance raises, from
     ``nan_at`` s its state reads NaN."""
 
-    extra_keys: tuple[str, ...] = ()
-
     def __init__(self, start, raise_at: float = math.inf, nan_at: float = math.inf) -> None:
-        self.p = KinematicPlant(CAR, start)
-        self.step_s = self.p.dt
+        super().__init__(CAR, start)
         self.raise_at, self.nan_at = raise_at, nan_at
 
-    def swept(self):
-        return 10.0, False
-
     def observe(self):
-        s = self.p.state
-        x = math.nan if s.t >= self.nan_at else s.x
-        return Observation(s.t, x, s.y, s.yaw, s.v, s.steer)
+        obs = super().observe()
+        return obs._replace(x=math.nan) if obs.t >= self.nan_at else obs
 
     def advance(self, steer_cmd, drive, brake, duration):
         if self.p.state.t >= self.raise_at:
             raise RuntimeError("the plant broke")
-        self.p.advance(steer_cmd, drive, brake, duration)
-
-    def clearance(self):
-        return 10.0, "nothing"
-
-    def fault(self):
-        return None
-
-    def extra(self):
-        return ()
+        super().advance(steer_cmd, drive, brake, duration)
 
 
 def _car(length_m: float, **plant_kw) -> CarLoop:

@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 import pytest
+from empty_world import EmptyWorldPlant
 
 from parksuite.control import Reference
 from parksuite.control.plugin import MPC, PP
@@ -21,7 +22,6 @@ from parksuite.planner.planners import plan_with
 from parksuite.sim import track
 from parksuite.sim.batch import run_closed_loop
 from parksuite.sim.cusps import CuspPolicy, SegmentGuard
-from parksuite.sim.kinematic import KinematicPlant
 from parksuite.sim.loop import LoopLimits, Status
 from parksuite.sim.request import TrackRequest
 
@@ -32,36 +32,16 @@ POLICY = CuspPolicy().for_vehicle(CAR)
 KAPPA = 0.8 * CAR.kappa_limit  # 1/m
 
 
-class Plant:
+class Plant(EmptyWorldPlant):
     """The kinematic plant in an empty world (``stuck``: it never moves)."""
 
-    extra_keys: tuple[str, ...] = ()
-
     def __init__(self, start, stuck: bool = False, car=CAR) -> None:
-        self.p = KinematicPlant(car, start)
-        self.step_s, self.stuck = self.p.dt, stuck
-
-    def swept(self):
-        return 10.0, False
-
-    def observe(self):
-        from parksuite.control import Observation
-
-        s = self.p.state
-        return Observation(s.t, s.x, s.y, s.yaw, s.v, s.steer)
+        super().__init__(car, start)
+        self.stuck = stuck
 
     def advance(self, steer_cmd, drive, brake, duration):
         self.p.advance(steer_cmd, 0.0 if self.stuck else drive, 1.0 if self.stuck else brake,
                        duration)
-
-    def clearance(self):
-        return 10.0, "nothing"
-
-    def fault(self):
-        return None
-
-    def extra(self):
-        return ()
 
 
 def _manoeuvre(middle_m: float, car=CAR):
