@@ -44,7 +44,8 @@ DEFERRED = {
     ("models.mjcf.car", "trimesh"): "0.1 s; only the car's meshes need it",
     ("models.mjcf.obstacles", "trimesh"): "as above: only the obstacles' meshes",
     ("models.scene", "shapely"): "0.1 s; only a scene with polygons needs it",
-    ("planner.paper.objective", "numba"): "0.2 s at every command's start; only a plan needs it",
+    ("planner.paper.objective", "planner.paper.j1_kernels"): "numba: 0.2 s at every command's "
+    "start; only a plan needs it",
     ("control.estimator", "control.ekf_kernels"): "numba, as above; only a filter needs it",
     ("planner.geometry.overlap", "planner.geometry.kernels"): "numba, as above; only a search "
     "that tests many poses needs it",

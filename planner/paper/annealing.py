@@ -18,6 +18,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+# Table 1's schedule
+T0 = 100.0  # initial temperature (in the energy's units)
+ALPHA = 0.9  # cooling factor per temperature step
+N_TEMPERATURES = 50  # M, temperature steps
+N_TRIALS = 50  # L, trials per temperature step
+MIN_STEP = 0.01  # smallest trial-step width, as a share of the search range
+
 
 class StopReason(enum.Enum):
     """Why the annealer stopped."""
@@ -53,18 +60,30 @@ class AnnealResult:
     stop: StopReason
 
 
+def checked(bounds: tuple[float, float], t0: float, alpha: float, n_temperatures: int,
+            n_trials: int) -> tuple[float, float]:
+    """The search interval (lower, upper) of :func:`anneal`'s arguments, once they are checked
+    (ValueError naming what is wrong)."""
+    lo, hi = float(bounds[0]), float(bounds[1])
+    if not lo < hi:
+        raise ValueError(f"bounds: need lower < upper, got {bounds!r}")
+    if not (t0 > 0 and 0 < alpha < 1 and n_temperatures >= 1 and n_trials >= 1):
+        raise ValueError("t0 > 0, 0 < alpha < 1, n_temperatures >= 1 and n_trials >= 1 required")
+    return lo, hi
+
+
 def anneal(
     energy: Callable[[float], float],
     bounds: tuple[float, float],
     *,
     seed: int = 0,
     x0: float | None = None,
-    t0: float = 100.0,
-    alpha: float = 0.9,
-    n_temperatures: int = 50,
-    n_trials: int = 50,
+    t0: float = T0,
+    alpha: float = ALPHA,
+    n_temperatures: int = N_TEMPERATURES,
+    n_trials: int = N_TRIALS,
     integer: bool = False,
-    min_step: float = 0.01,
+    min_step: float = MIN_STEP,
 ) -> AnnealResult:
     """Minimise a scalar ``energy`` on ``bounds`` by simulated annealing.
 
@@ -84,11 +103,7 @@ def anneal(
     min_step : float
         Smallest trial-step width as a share of the search range.
     """
-    lo, hi = float(bounds[0]), float(bounds[1])
-    if not lo < hi:
-        raise ValueError(f"bounds: need lower < upper, got {bounds!r}")
-    if not (t0 > 0 and 0 < alpha < 1 and n_temperatures >= 1 and n_trials >= 1):
-        raise ValueError("t0 > 0, 0 < alpha < 1, n_temperatures >= 1 and n_trials >= 1 required")
+    lo, hi = checked(bounds, t0, alpha, n_temperatures, n_trials)
     rng = np.random.default_rng(seed)
     span = hi - lo
 

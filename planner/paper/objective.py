@@ -7,7 +7,6 @@ Algorithm", section 3, Eq. (16): J1 = w2 (|k_start| + |k_goal|) + w3 k_max.
 
 from __future__ import annotations
 
-import functools
 import sys
 from dataclasses import dataclass
 
@@ -15,9 +14,21 @@ import numpy as np
 from scipy import optimize
 
 from parksuite.models.deferred import Deferred
+from parksuite.planner.paper.annealing import (
+    ALPHA,
+    MIN_STEP,
+    N_TEMPERATURES,
+    N_TRIALS,
+    T0,
+    AnnealResult,
+    StopReason,
+    anneal,
+    checked,
+)
 from parksuite.planner.paper.curves import Hybrid, Quintic, Sigmoid, curvature
 
-numba = Deferred("numba")  # 0.2 s at every command's start otherwise; only a plan needs it
+# numba: 0.2 s at every command's start otherwise; only a plan needs it
+j1_kernels = Deferred("parksuite.planner.paper.j1_kernels")
 
 W2 = 2.0  # Eq. (16) weight of the end curvatures
 W3 = 13.0  # Eq. (16) weight of the maximum curvature
@@ -34,44 +45,18 @@ class CurveStats:
     kappa_max: float
 
 
-def _j1_points(rows: np.ndarray, w1: float, w2: float, w3: float) -> float:
-    """J1 over the grid points whose (g', f' - g', g'', f'' - g'') are the columns of ``rows``
-    (the first and last the curve's ends): the operations of
-    :func:`parksuite.planner.paper.curves.curvature` on h = w1 f + (1 - w1) g, point by point, in
-    the same order, so the same numbers."""
-    n = rows.shape[1]
-    k_max, k_first, k_last = 0.0, 0.0, 0.0
-    for i in range(n):
-        h1 = rows[1, i] * w1
-        h1 += rows[0, i]  # h' = g' + w1 (f' - g')
-        t = h1 * h1
-        t += 1.0
-        t *= np.sqrt(t)  # (1 + h'^2)^(3/2)
-        h2 = rows[3, i] * w1
-        h2 += rows[2, i]
-        k = abs(h2 / t)
-        if i == 0:
-            k_first = k
-        if i == n - 1:
-            k_last = k
-        if k > k_max:
-            k_max = k
-    return w2 * (k_first + k_last) + w3 * k_max
-
-
 def _j1_numpy(rows: np.ndarray, w1: float, w2: float, w3: float) -> float:
-    """:func:`_j1_points` through numpy's :func:`~parksuite.planner.paper.curves.curvature`."""
+    """:func:`parksuite.planner.paper.j1_kernels.j1_points` through numpy's
+    :func:`~parksuite.planner.paper.curves.curvature`: the same numbers."""
     g1, d1, g2, d2 = rows
     k = np.abs(curvature(d1 * w1 + g1, d2 * w1 + g2))
     return w2 * (k[0] + k[-1]) + w3 * k.max()
 
 
-@functools.cache
 def _kernel():
-    """:func:`_j1_points` compiled by numba (on first use, and cached on disk): the annealing's
-    2,500 evaluations a plan cost 2 us each instead of numpy's 9 us of call overhead on a few
-    hundred points (scipy and numpy have no fused kernel for it)."""
-    return numba.njit(cache=True, nogil=True)(_j1_points)
+    """J1's compiled pass (:mod:`parksuite.planner.paper.j1_kernels`, imported on first use
+    and cached on disk)."""
+    return j1_kernels.j1_points
 
 
 class _Evaluators:
@@ -105,7 +90,7 @@ class J1Objective:
 
     f and g do not depend on w1, so their first and second derivatives are computed once;
     each evaluation is one compiled curvature pass over the grid points that can hold the
-    maximum for that w1 (:meth:`_band`).
+    maximum for that w1 (:meth:`_band`). :meth:`anneal` minimises it.
     """
 
     def __init__(self, f: Quintic, g: Sigmoid, x_start: float, x_goal: float,
@@ -124,7 +109,7 @@ class J1Objective:
         return curvature(self.g1 + w1 * self.d1, self.g2 + w1 * self.d2)
 
     def __call__(self, w1: float) -> float:
-        # the annealing calls it some 2,500 times a plan: compiled (``_j1_points``, after a
+        # the annealing calls it some 2,500 times a plan: compiled (``j1_points``, after a
         # process's first few objectives: ``_Evaluators``), on the grid points that can hold
         # the maximum for a w1 in this band (``_band``): the full grid's J1 to the bit
         if 0.0 <= w1 <= 1.0:
@@ -135,6 +120,38 @@ class J1Objective:
         else:
             band = self._full
         return self._eval(band, w1, W2, W3)
+
+    def anneal(self, bounds: tuple[float, float] = (0.0, 1.0), *, seed: int = 0,
+               x0: float | None = None, t0: float = T0, alpha: float = ALPHA,
+               n_temperatures: int = N_TEMPERATURES, n_trials: int = N_TRIALS,
+               min_step: float = MIN_STEP) -> AnnealResult:
+        """:func:`parksuite.planner.paper.annealing.anneal` of J1 (arguments as there): in one
+        compiled loop where the objective's pass is compiled
+        (:func:`parksuite.planner.paper.j1_kernels.anneal_bands`, ~2 ms against 30-35 ms),
+        else that function itself; the same result to the bit either way."""
+        if self._eval is _j1_numpy:
+            return anneal(self, bounds, seed=seed, x0=x0, t0=t0, alpha=alpha,
+                          n_temperatures=n_temperatures, n_trials=n_trials, min_step=min_step)
+        lo, hi = checked(bounds, t0, alpha, n_temperatures, n_trials)
+        x = min(max(0.5 * (lo + hi) if x0 is None else float(x0), lo), hi)
+        # anneal's generator and its draws: one a trial, one more where the trial is worse
+        draws = np.random.default_rng(seed).random(2 * n_temperatures * n_trials)
+        rows, starts = self._banded()
+        x, e, it, history, n = j1_kernels.anneal_bands(
+            rows, starts, W2, W3, lo, hi, x, float(t0), float(alpha), int(n_temperatures),
+            int(n_trials), float(min_step), draws)
+        return AnnealResult(float(x), float(e), int(it), tuple(history.tolist()), int(n),
+                            StopReason.SCHEDULE_DONE)
+
+    def _banded(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every band's columns (:meth:`_band`) and then the whole grid's, side by side, and
+        where each starts (a last entry for the end)."""
+        for j in range(N_BANDS):
+            if j not in self._bands:
+                self._bands[j] = self._band(j)
+        parts = [self._bands[j] for j in range(N_BANDS)] + [self._full]
+        starts = np.cumsum([0] + [p.shape[1] for p in parts]).astype(np.int64)
+        return np.ascontiguousarray(np.concatenate(parts, axis=1)), starts
 
     def _band(self, j: int) -> np.ndarray:
         """The grid points whose |kappa| can be the largest for some w1 in band ``j``

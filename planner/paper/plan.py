@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from parksuite.models import Scenario
 from parksuite.models.criteria import gear_changes
 from parksuite.planner.geometry.footprint import Clearance, clearance
-from parksuite.planner.paper.annealing import AnnealResult, anneal
+from parksuite.planner.paper.annealing import AnnealResult
 from parksuite.planner.paper.approach import ApproachInfo, plan_approach
 from parksuite.planner.paper.curves import Hybrid, PlannerError, Quintic, Sigmoid, fit_curves
 from parksuite.planner.paper.objective import CurveStats, J1Objective, curve_stats
@@ -220,7 +220,7 @@ def _plan_curve(scenario: Scenario, seed: int, ds: float) -> PlanResult:
                            f"{goal[0]:.3f} m: the paper's reverse curve cannot start there")
     f, g = fit_curves(start, goal)
     obj = J1Objective(f, g, start[0], goal[0])
-    sa = anneal(obj, (0.0, 1.0), seed=seed)
+    sa = obj.anneal((0.0, 1.0), seed=seed)
     hybrid = Hybrid(f, g, sa.x)
     curves = {
         "quintic": curve_stats(obj.f1, obj.f2),

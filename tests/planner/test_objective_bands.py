@@ -8,6 +8,7 @@ import pytest
 
 from parksuite.models import get_scenario
 from parksuite.planner.paper import objective
+from parksuite.planner.paper.annealing import anneal
 from parksuite.planner.paper.curves import Quintic, Sigmoid, curvature
 from parksuite.planner.paper.objective import N_BANDS, J1Objective
 
@@ -40,3 +41,38 @@ def test_pruned_j1_is_the_full_grids_to_the_bit(name, shift, compiled, monkeypat
     assert np.array_equal(got, want), f"{np.sum(got != want)} of {ws.size} differ"
     # and it prunes: fewer points than the grid in every band the scan visited
     assert all(b[0].size < obj.x.size for b in obj._bands.values())
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+@pytest.mark.parametrize("name, shift", [("paper", 0.0), ("paper", 1.5), ("apollo-kit", 0.6),
+                                         ("paper", -0.4)])
+def test_the_objectives_annealing_is_annealings_to_the_bit(name, shift, compiled, monkeypatch):
+    # J1Objective.anneal runs annealing.anneal's loop compiled where J1's pass is compiled:
+    # the same result, history and count as the Python loop on the same objective, for the
+    # schedules a plan uses and for others (a start, a short schedule, bounds past [0, 1])
+    monkeypatch.setattr(objective, "_EVALUATORS",
+                        objective._Evaluators(numpy_first=0 if compiled else 10**9))
+    sc = get_scenario(name)
+    start = (sc.start[0] + shift, sc.start[1])
+    obj = J1Objective(Quintic.fit(start, sc.goal), Sigmoid.fit(start, sc.goal), start[0],
+                      sc.goal[0])
+    settings = [dict(seed=s) for s in range(4)] + [
+        dict(seed=9, x0=0.05, t0=3.0, alpha=0.5, n_temperatures=7, n_trials=13,
+             min_step=0.2),
+        dict(seed=2, bounds=(-0.3, 1.4), n_temperatures=20, n_trials=10)]
+    for kw in settings:
+        bounds = kw.pop("bounds", (0.0, 1.0))
+        want = anneal(obj, bounds, **kw)
+        got = obj.anneal(bounds, **kw)
+        assert got == want, (kw, got.x, want.x)
+        assert got.n_evaluations == 1 + len(got.history) * kw.get("n_trials", 50)
+
+
+def test_the_objectives_annealing_checks_its_schedule_as_annealing_does():
+    sc = get_scenario("paper")
+    obj = J1Objective(Quintic.fit(sc.start, sc.goal), Sigmoid.fit(sc.start, sc.goal),
+                      sc.start[0], sc.goal[0])
+    with pytest.raises(ValueError, match="bounds"):
+        obj.anneal((1.0, 0.0))
+    with pytest.raises(ValueError, match="alpha"):
+        obj.anneal(alpha=1.5)
