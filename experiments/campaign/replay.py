@@ -40,9 +40,11 @@ def compare_records(a: dict, b: dict) -> list[str]:
 
 
 def replay(out: str | Path, index: int, controller: str | None = None,
-           video: str | None = None) -> tuple[RunRecord, RunResult, RunRecord]:
+           video: str | None = None, video_fps: float | None = None
+           ) -> tuple[RunRecord, RunResult, RunRecord]:
     """Re-run run ``index`` of the campaign in ``out``: (its stored record, the new
-    :class:`parksuite.sim.RunResult`, the new record)."""
+    :class:`parksuite.sim.RunResult`, the new record); with ``video``, rendered to that MP4 at
+    ``video_fps`` frames per simulated second (None: the video's default)."""
     out = Path(out)
     spec_path = out / SPEC_FILE
     if not spec_path.is_file():
@@ -73,5 +75,5 @@ def replay(out: str | Path, index: int, controller: str | None = None,
     if "planner" in rec:  # a campaign's record names its planner; a rare-event run's is the spec's
         task["planner"] = rec["planner"]
     t0 = time.perf_counter()
-    res = run_task(spec, task, video=video)
+    res = run_task(spec, task, video=video, video_fps=video_fps)
     return rec, res, record_of(task, res, time.perf_counter() - t0)

@@ -48,24 +48,27 @@ def provenance() -> dict[str, str]:
             "python": platform.python_version(), "cpu": cpu}
 
 
-def task_request(spec: CampaignSpec, task: Task, *, video: str | None = None) -> TrackRequest:
+def task_request(spec: CampaignSpec, task: Task, *, video: str | None = None,
+                 video_fps: float | None = None) -> TrackRequest:
     """The :class:`parksuite.sim.TrackRequest` of one task ``{index, seed, controller, params}``:
-    its scenario, profile and plan from the spec and the task's parameters."""
+    its scenario, profile and plan from the spec and the task's parameters; with ``video``, its
+    MP4 at ``video_fps`` frames per simulated second (None: the video's default)."""
     sc0, prof0 = base_of(spec.scenario, spec.errors)
     sc, profile, offset = apply_params(sc0, prof0, task["params"])
     pr = cached_plan(sc, spec.seed, task.get("planner", spec.planner))
     # the video only: the plant's own seed (its settling perturbation, not an error source)
     # stays the one the run without a video has, so that a rendered replay is the record
-    options = {"video": video} if video else None
+    options = {"video": video, "video_fps": video_fps} if video else None
     return TrackRequest(sc, task["controller"], sim=spec.sim, plan_result=pr, errors=profile,
                         seed=task["seed"], compensate_latency=spec.compensate_latency or None,
                         start_offset=offset, plant_options=options,
                         step_budget_s=spec.step_budget_s or None)
 
 
-def run_task(spec: CampaignSpec, task: Task, *, video: str | None = None):
+def run_task(spec: CampaignSpec, task: Task, *, video: str | None = None,
+             video_fps: float | None = None):
     """Run one task: the :class:`parksuite.sim.RunResult`."""
-    return track(task_request(spec, task, video=video))
+    return track(task_request(spec, task, video=video, video_fps=video_fps))
 
 
 def record_of(task: Task, result, wall_s: float) -> dict:

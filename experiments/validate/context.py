@@ -10,7 +10,7 @@ from pathlib import Path
 from parksuite.models import Scenario, get_scenario
 from parksuite.planner import PlanResult, plan
 
-QUICK_VIDEO_FPS = 5.0  # frames/s of every video of a quick run (a smoke test of the videos)
+QUICK_VIDEO_FPS = 2.0  # frames/s of every video of a quick run (a smoke test of the videos)
 VIDEO_FPS_LONG = 10.0  # frames/s of the videos of manoeuvres with cusps (18-25 s of simulated
 #                        time; a frame costs ~40 ms to render on the CPU)
 

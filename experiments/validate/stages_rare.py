@@ -21,6 +21,7 @@ from parksuite.experiments.executors import LocalExecutor
 from parksuite.experiments.rare import store as rare_store
 from parksuite.experiments.validate.context import StageContext
 from parksuite.experiments.validate.stages_campaign import real_model
+from parksuite.sim.physics.video import FPS
 
 LEVEL_SIZE = 50  # runs per subset level (quick: 10, a smoke test: one seed per level)
 MAX_LEVELS = 2  # levels past the first (quick: 1)
@@ -72,8 +73,9 @@ def stage_rare_video(ctx: StageContext) -> dict:
     name = f"rare_worst_{CASES[0][0]}.mp4"
     video = ctx.out / name if ctx.video else None
     stored, run, _ = replay(ctx.out / fal["folder"], worst["index"],
-                            video=str(video) if video else None)
+                            video=str(video) if video else None, video_fps=ctx.fps())
     return {"index": worst["index"], "params": worst["params"],
             "tracking_margin": worst["tracking_margin"], "verdict": run.verdict.label,
             "same_as_record": run.verdict.label == stored["verdict"],
-            "file": name if video else None}
+            "file": name if video else None, "fps": ctx.fps() or FPS,
+            "duration_s": run.metrics["duration_s"]}

@@ -5,6 +5,7 @@ import re
 
 import pytest
 
+from parksuite.experiments.validate.context import QUICK_VIDEO_FPS
 from parksuite.experiments.validate.registry import BY_NAME, STAGE_NAMES
 from parksuite.experiments.validate.run import LaneJob, Validation, run_lane
 
@@ -12,7 +13,7 @@ from parksuite.experiments.validate.run import LaneJob, Validation, run_lane
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
     out = tmp_path_factory.mktemp("val")
-    Validation(out, quick=True, video=True).run()  # quick: every video at 5 frames/s
+    Validation(out, quick=True, video=True).run()  # quick: every video at 2 frames/s
     return out
 
 
@@ -165,6 +166,11 @@ def test_videos_hold_the_frames_the_runs_lasted(quick):
         assert frames == vid["frames"], stage
         duration = res[stage]["mpc"]["duration_s"] + 0.05  # the last period is simulated too
         assert abs(frames - (math.floor(duration * vid["fps"]) + 1)) <= 1, stage
+    # the rare-event case's replay renders at the quick run's rate as well
+    rare = res["rare_video"]
+    assert rare["fps"] == QUICK_VIDEO_FPS
+    frames = iio.imread(quick / rare["file"], index=None).shape[0]
+    assert abs(frames - (math.floor((rare["duration_s"] + 0.05) * rare["fps"]) + 1)) <= 1
 
 
 @pytest.mark.slow
