@@ -44,6 +44,7 @@ from parksuite.models.process.child import die_with_parent
 from parksuite.sim.batch import BATCH_CARS
 
 CLOSE_GRACE_S = 1.0  # how long close waits for running batches before it kills their workers, s
+MANAGER_JOIN_S = 5.0  # how long close waits for a closed pool's manager thread to end, s
 MAX_ATTEMPTS = 3  # tries of a batch whose worker died, before it is split / given up
 WINDOW_PER_WORKER = 2  # batches in flight per worker
 
@@ -91,8 +92,11 @@ class LocalExecutor:
         self._pool: ProcessPoolExecutor | None = None
 
     def _fresh_pool(self) -> ProcessPoolExecutor:
-        if self._pool is not None:
+        if self._pool is not None:  # broken: its workers are gone; its manager thread ends
+            manager = getattr(self._pool, "_executor_manager_thread", None)
             self._pool.shutdown(wait=False, cancel_futures=True)
+            if manager is not None:  # (see close)
+                manager.join(MANAGER_JOIN_S)
         self._pool = ProcessPoolExecutor(self.workers, mp_context=_context(self.start_method),
                                          initializer=_worker_start)
         return self._pool
@@ -176,6 +180,12 @@ class LocalExecutor:
         if pool is None:
             return
         procs = list((getattr(pool, "_processes", None) or {}).values())
+        # the pool's manager thread, joined last: shutdown(wait=False) drops the pool's
+        # reference to it, so the shutdown(wait=True) below would not wait for it, and a
+        # manager still closing its wake-up pipe at interpreter exit races Python 3.11's
+        # exit hook (concurrent.futures.process._python_exit writes to that pipe without the
+        # pool's lock: "OSError: [Errno 9] Bad file descriptor" printed at exit)
+        manager = getattr(pool, "_executor_manager_thread", None)
         pool.shutdown(wait=False, cancel_futures=True)
         deadline = time.monotonic() + grace_s
         for proc in procs:
@@ -187,6 +197,8 @@ class LocalExecutor:
             for proc in alive:
                 proc.join(grace_s)
         pool.shutdown(wait=True)
+        if manager is not None:
+            manager.join(MANAGER_JOIN_S)
 
 
 class RayExecutor:

@@ -56,5 +56,7 @@ def write_json(path: str | Path, obj: Any) -> Path:
 
 
 def save_figure(fig: Any, path: str | Path) -> Path:
-    """Save a matplotlib figure atomically (format from the suffix)."""
-    return _atomic(path, lambda tmp: fig.savefig(tmp, dpi=120, bbox_inches="tight"))
+    """Save a matplotlib figure atomically (format from the suffix), at its size: the plots lay
+    their figures out first (``tight_layout``, legends beside the axes included), so a second
+    layout pass to crop it (``bbox_inches="tight"``, a sixth of a figure's time) is left out."""
+    return _atomic(path, lambda tmp: fig.savefig(tmp, dpi=120))

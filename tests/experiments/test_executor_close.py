@@ -47,6 +47,25 @@ def test_close_kills_a_batch_that_outlives_the_grace_period():
 
 
 @pytest.mark.subprocess
+@pytest.mark.parametrize("busy", [False, True])
+def test_close_leaves_no_pool_thread_for_the_interpreters_exit(busy):
+    # a pool's manager thread still closing its wake-up pipe when the interpreter exits
+    # races Python 3.11's exit hook (it writes to that pipe unlocked): close ends it first,
+    # whether the workers were idle or killed in the middle of a batch
+    ex = LocalExecutor(2)
+    if busy:
+        it = ex.imap(_sleep, [[60.0], [60.0]], lost=_lost)
+        with pytest.raises(TimeoutError):
+            _wait_for_workers(ex, it)
+    else:
+        ex.start()
+    manager = ex._pool._executor_manager_thread
+    assert manager is not None and manager.is_alive()
+    ex.close(grace_s=0.1)
+    assert not manager.is_alive()
+
+
+@pytest.mark.subprocess
 def test_close_waits_for_a_batch_that_ends_within_the_grace_period():
     ex = LocalExecutor(1)
     ex.start()
