@@ -109,7 +109,7 @@ class Sigmoid:
         (x1, y1), (x2, y2) = start, goal
         dx, xm = x1 - x2, 0.5 * (x1 + x2)
 
-        def coefficients(c: float) -> tuple[float, float, float, float]:
+        def coefficients(c: float | np.ndarray) -> tuple:  # elementwise on an array
             b1 = -2.0 * c / dx
             sig1 = 1.0 / (1.0 + np.exp(-c))
             s1 = sig1 * (1.0 - sig1)
@@ -122,7 +122,8 @@ class Sigmoid:
             return b0 + b3 * (x1 + x2) - (y1 + y2)
 
         grid = np.geomspace(1e-2, 40.0, 400)
-        vals = np.array([sum_residual(c) for c in grid])
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            vals = sum_residual(grid)  # elementwise: each the scalar call's value
         finite = np.isfinite(vals)
         sign_change = np.nonzero(finite[:-1] & finite[1:] & (np.sign(vals[:-1]) !=
                                                              np.sign(vals[1:])))[0]

@@ -98,3 +98,42 @@ def anneal_bands(rows: np.ndarray, starts: np.ndarray, w2: float, w3: float, lo:
         history[k - 1] = best_e
         temp *= alpha
     return best_x, best_e, best_it, history, n_eval
+
+
+@jit
+def j1_many(rows: np.ndarray, starts: np.ndarray, ws: np.ndarray, w2: float,
+            w3: float) -> np.ndarray:
+    """J1 at each of ``ws`` on its band's columns (as :func:`anneal_bands` evaluates it): a
+    scan's values in one call."""
+    out = np.empty(ws.size)
+    for i in range(ws.size):
+        out[i] = _banded_j1(rows, starts, ws[i], w2, w3)
+    return out
+
+
+@jit
+def band_keep(full: np.ndarray, a: float, b: float) -> np.ndarray:
+    """Which columns of ``full`` (rows g', f' - g', g'', f'' - g'') can hold the largest
+    |kappa| for some w1 in [a, b], and the two ends: ``J1Objective._band``'s bounds, point by
+    point in its order of operations."""
+    n = full.shape[1]
+    lower = np.empty(n)
+    upper = np.empty(n)
+    lower_max = -np.inf
+    for i in range(n):
+        na = full[2, i] + a * full[3, i]
+        nb = full[2, i] + b * full[3, i]
+        ha = full[0, i] + a * full[1, i]
+        hb = full[0, i] + b * full[1, i]
+        num_lo = 0.0 if na * nb <= 0.0 else min(abs(na), abs(nb))
+        num_hi = max(abs(na), abs(nb))
+        h_lo = 0.0 if ha * hb <= 0.0 else min(abs(ha), abs(hb))
+        h_hi = max(abs(ha), abs(hb))
+        lower[i] = num_lo / (1.0 + h_hi * h_hi) ** 1.5
+        upper[i] = num_hi / (1.0 + h_lo * h_lo) ** 1.5
+        if lower[i] > lower_max:
+            lower_max = lower[i]
+    keep = upper >= lower_max * (1.0 - 1e-6)
+    keep[0] = True
+    keep[n - 1] = True
+    return keep

@@ -53,6 +53,23 @@ def _j1_numpy(rows: np.ndarray, w1: float, w2: float, w3: float) -> float:
     return w2 * (k[0] + k[-1]) + w3 * k.max()
 
 
+def _band_keep(full: np.ndarray, a: float, b: float) -> np.ndarray:
+    """Which columns of ``full`` (rows g', f' - g', g'', f'' - g'') can hold the largest
+    |kappa| for some w1 in [a, b], and the two ends (``J1Objective._band``)."""
+    g1, d1, g2, d2 = full
+    na, nb = g2 + a * d2, g2 + b * d2
+    ha, hb = g1 + a * d1, g1 + b * d1
+    num_lo = np.where(na * nb <= 0.0, 0.0, np.minimum(np.abs(na), np.abs(nb)))
+    num_hi = np.maximum(np.abs(na), np.abs(nb))
+    h_lo = np.where(ha * hb <= 0.0, 0.0, np.minimum(np.abs(ha), np.abs(hb)))
+    h_hi = np.maximum(np.abs(ha), np.abs(hb))
+    lower = num_lo / (1.0 + h_hi * h_hi) ** 1.5
+    upper = num_hi / (1.0 + h_lo * h_lo) ** 1.5
+    keep = upper >= lower.max() * (1.0 - 1e-6)
+    keep[0] = keep[-1] = True
+    return keep
+
+
 def _kernel():
     """J1's compiled pass (:mod:`parksuite.planner.paper.j1_kernels`, imported on first use
     and cached on disk)."""
@@ -165,30 +182,26 @@ class J1Objective:
         most max |kappa| for every w1 of the band, so a point whose upper bound is below it
         (less a relative 1e-6 for rounding) never holds the maximum."""
         a, b = j / N_BANDS, (j + 1) / N_BANDS
-        na, nb = self.g2 + a * self.d2, self.g2 + b * self.d2
-        ha, hb = self.g1 + a * self.d1, self.g1 + b * self.d1
-        num_lo = np.where(na * nb <= 0.0, 0.0, np.minimum(np.abs(na), np.abs(nb)))
-        num_hi = np.maximum(np.abs(na), np.abs(nb))
-        h_lo = np.where(ha * hb <= 0.0, 0.0, np.minimum(np.abs(ha), np.abs(hb)))
-        h_hi = np.maximum(np.abs(ha), np.abs(hb))
-        lower = num_lo / (1.0 + h_hi * h_hi) ** 1.5
-        upper = num_hi / (1.0 + h_lo * h_lo) ** 1.5
-        keep = upper >= lower.max() * (1.0 - 1e-6)
-        keep[0] = keep[-1] = True
+        # the same mask, compiled where the objective's pass is
+        keep = (_band_keep if self._eval is _j1_numpy else j1_kernels.band_keep)(self._full, a, b)
         return np.ascontiguousarray(self._full[:, keep])
 
     def exact(self, w1: float) -> float:
         """J1 with k_max refined off the grid by a bounded scalar maximisation."""
-        return W2 * (abs(self.kappa(w1)[0]) + abs(self.kappa(w1)[-1])) + W3 * self.kappa_max(w1)
+        k = self.kappa(w1)
+        return W2 * (abs(k[0]) + abs(k[-1])) + W3 * self.kappa_max(w1, k)
 
     def stats(self, w1: float) -> CurveStats:
         """The blend's curvature summary at ``w1`` (its maximum refined off the grid; the grid
         runs from the goal to the start)."""
-        k = np.abs(self.kappa(w1))
-        return CurveStats(float(k[-1]), float(k[0]), float(self.kappa_max(w1)))
+        signed = self.kappa(w1)
+        k = np.abs(signed)
+        return CurveStats(float(k[-1]), float(k[0]), float(self.kappa_max(w1, signed)))
 
-    def kappa_max(self, w1: float) -> float:
-        k = np.abs(self.kappa(w1))
+    def kappa_max(self, w1: float, kappa: np.ndarray | None = None) -> float:
+        """The largest |curvature| of the blend at ``w1``, refined off the grid around the
+        grid's largest (``kappa``: the grid's signed curvature at ``w1``, if already known)."""
+        k = np.abs(self.kappa(w1) if kappa is None else kappa)
         i = int(np.argmax(k))
         lo, hi = self.x[max(i - 1, 0)], self.x[min(i + 1, self.x.size - 1)]
         h = Hybrid(self.f, self.g, w1)
@@ -201,7 +214,11 @@ class J1Objective:
         J1 with k_max refined off the grid (``exact``), or of J1 on the grid after a scan of a
         quarter the density (a fifth of the cost)."""
         ws = np.linspace(0.0, 1.0, 401 if exact else 101)
-        vals = [self(w) for w in ws]
+        if self._eval is _j1_numpy:
+            vals = [self(w) for w in ws]
+        else:  # the same values in one compiled call
+            rows, starts = self._banded()
+            vals = j1_kernels.j1_many(rows, starts, ws, W2, W3)
         i = int(np.argmin(vals))
         lo, hi = ws[max(i - 1, 0)], ws[min(i + 1, ws.size - 1)]
         res = optimize.minimize_scalar(self.exact if exact else self, bounds=(lo, hi),

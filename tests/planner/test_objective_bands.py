@@ -76,3 +76,54 @@ def test_the_objectives_annealing_checks_its_schedule_as_annealing_does():
         obj.anneal((1.0, 0.0))
     with pytest.raises(ValueError, match="alpha"):
         obj.anneal(alpha=1.5)
+
+
+@pytest.mark.parametrize("name, shift", [("paper", 0.0), ("paper", 1.5), ("apollo-kit", 0.6),
+                                         ("max-vehicle", 0.3)])
+def test_compiled_bands_and_scans_are_numpys(name, shift, monkeypatch):
+    # the compiled band mask and the compiled dense scan of minimise_exact give what numpy's
+    # pass gives, to the bit: the same points kept, the same minimiser and value
+    sc = get_scenario(name)
+    start = (sc.start[0] + shift, sc.start[1])
+    objs = {}
+    for compiled in (False, True):
+        monkeypatch.setattr(objective, "_EVALUATORS",
+                            objective._Evaluators(numpy_first=0 if compiled else 10**9))
+        objs[compiled] = J1Objective(Quintic.fit(start, sc.goal), Sigmoid.fit(start, sc.goal),
+                                     start[0], sc.goal[0])
+    for j in range(N_BANDS):
+        assert np.array_equal(objs[True]._band(j), objs[False]._band(j)), j
+    for exact in (False, True):
+        assert objs[True].minimise_exact(exact) == objs[False].minimise_exact(exact), exact
+
+
+def test_the_band_mask_keeps_every_maximiser_and_is_numpys_compiled():
+    # random derivative rows, h' and h'' changing sign inside the band at some points, bands
+    # from nearly a point (where the slack for rounding decides) to all of [0, 1] (where the
+    # sign changes do): the compiled mask is numpy's, and for any w1 in the band the point
+    # of largest |kappa| (from the curvature's definition, on the whole row) is kept
+    from parksuite.planner.paper import j1_kernels
+
+    rng = np.random.default_rng(3)
+    pruned = 0
+    for trial in range(40):
+        n = 301
+        full = rng.normal(size=(4, n)) * rng.choice([0.2, 1.0, 5.0], size=(4, 1))
+        full[2] += np.linspace(-1.0, 1.0, n) * trial / 10
+        width = (1e-9, 1e-3, 0.1, 1.0)[trial % 4]
+        a = rng.uniform(0.0, 1.0 - width)
+        b = a + width
+        keep = objective._band_keep(full, a, b)
+        assert np.array_equal(j1_kernels.band_keep(full, a, b), keep), trial
+        assert keep[0] and keep[-1], trial
+        pruned += keep.sum() < n
+        for w in np.linspace(a, b, 17):
+            k = np.abs(curvature(full[0] + w * full[1], full[2] + w * full[3]))
+            assert keep[int(np.argmax(k))], (trial, w)
+    assert pruned >= 30  # and it prunes
+    # h'' of one point swinging from -5 to +5 over the band (its |kappa| 0 in the middle),
+    # another's constant at 4: the latter holds the maximum at w1 = 0.5 and is kept
+    full = np.array([[0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.1, -5.0, 4.0, 0.1],
+                     [0.0, 10.0, 0.0, 0.0]])
+    for keep in (objective._band_keep(full, 0.0, 1.0), j1_kernels.band_keep(full, 0.0, 1.0)):
+        assert keep.tolist() == [True, True, True, True]
