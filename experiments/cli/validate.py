@@ -59,7 +59,9 @@ def add_parser(sub) -> None:
                        "kit in MuJoCo and robustness sweeps; write a report", allow_abbrev=False)
     p.add_argument("--out", default="results", help="output folder (default results)")
     add_seed(p)
-    p.add_argument("--quick", action="store_true", help="skip the SA tuning of Np and ld")
+    p.add_argument("--quick", action="store_true",
+                   help="a smoke test: smaller sweeps and campaigns, no SA tuning of Np and ld, "
+                   "videos at 2 frames/s")
     p.add_argument("--no-video", action="store_true", help="do not render MP4s")
     add_quiet(p)
     p.add_argument("--only", metavar="STAGE[,STAGE]",
