@@ -1,4 +1,4 @@
-"""The report's WebM copies: one beside every MP4, several encoded at a time; an MP4 with a
+"""The report's WebM copies: one beside every MP4; an MP4 with a
 fresh copy is left alone; a broken MP4 is an error once the others are done, with no partial
 file left in its place."""
 
@@ -23,7 +23,7 @@ def _mp4(path, frames: int, shade: int) -> None:
 def test_every_mp4_gets_its_webm_and_a_fresh_one_is_kept(tmp_path):
     for i, n in enumerate((3, 5, 4)):
         _mp4(tmp_path / f"v{i}.mp4", n, 40 * i)
-    made = webm_copies(tmp_path, jobs=2)
+    made = webm_copies(tmp_path)
     assert sorted(p.name for p in made) == ["v0.webm", "v1.webm", "v2.webm"]
     for i, n in enumerate((3, 5, 4)):
         assert len(imageio.mimread(tmp_path / f"v{i}.webm")) == n
@@ -39,6 +39,6 @@ def test_a_broken_mp4_fails_after_the_others_and_leaves_no_webm(tmp_path):
     (tmp_path / "b.mp4").write_bytes(b"not a video")
     _mp4(tmp_path / "c.mp4", 3, 99)
     with pytest.raises(subprocess.CalledProcessError):
-        webm_copies(tmp_path, jobs=2)
+        webm_copies(tmp_path)
     assert (tmp_path / "a.webm").is_file() and (tmp_path / "c.webm").is_file()
     assert not (tmp_path / "b.webm").exists()
