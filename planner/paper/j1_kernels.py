@@ -1,10 +1,11 @@
 """J1 (paper Eq. 16) and its simulated annealing (section 3.3, Table 1) compiled by numba.
 
 Why kernels: a plan anneals w1 over 2,501 evaluations of J1, each a curvature pass over the few
-hundred grid points that can hold the maximum (``J1Objective._band``). Through Python each
-evaluation costs ~10 us of call overhead and the annealing loop as much again, 30-35 ms a plan,
-where the arithmetic is under 2 ms; numpy and scipy have no fused kernel for either, and
-scipy's annealers follow other schedules than the paper's Table 1.
+hundred grid points that can hold the maximum (``J1Objective._band``), and a start scan bounds
+and scans J1 for hundreds of curves. Through Python, the call overhead of each evaluation and
+the annealing loop's own steps cost several times the arithmetic (``bench_planner.py``); numpy
+and scipy have no fused kernel for either, and scipy's annealers follow other schedules than
+the paper's Table 1.
 
 :func:`j1_points` does :func:`parksuite.planner.paper.curves.curvature`'s operations in the same
 order; :func:`anneal_bands` is :func:`parksuite.planner.paper.annealing.anneal`'s loop step for

@@ -144,8 +144,8 @@ class J1Objective:
                min_step: float = MIN_STEP) -> AnnealResult:
         """:func:`parksuite.planner.paper.annealing.anneal` of J1 (arguments as there): in one
         compiled loop where the objective's pass is compiled
-        (:func:`parksuite.planner.paper.j1_kernels.anneal_bands`, ~2 ms against 30-35 ms),
-        else that function itself; the same result to the bit either way."""
+        (:func:`parksuite.planner.paper.j1_kernels.anneal_bands`; ``bench_planner.py`` times
+        both), else that function itself; the same result to the bit either way."""
         if self._eval is _j1_numpy:
             return anneal(self, bounds, seed=seed, x0=x0, t0=t0, alpha=alpha,
                           n_temperatures=n_temperatures, n_trials=n_trials, min_step=min_step)
