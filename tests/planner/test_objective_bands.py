@@ -20,18 +20,24 @@ def _full_j1(obj: J1Objective, w1: float) -> float:
     return W2 * (k[0] + k[-1]) + W3 * k.max()
 
 
+def _objective(name: str, shift: float, compiled: bool, monkeypatch) -> J1Objective:
+    """J1 of scenario ``name``'s curves from its start moved ``shift`` m along x, through the
+    compiled pass or numpy's (a process's first objectives use numpy's, later ones numba's)."""
+    monkeypatch.setattr(objective, "_EVALUATORS",
+                        objective._Evaluators(numpy_first=0 if compiled else 10**9))
+    sc = get_scenario(name)
+    start = (sc.start[0] + shift, sc.start[1])
+    return J1Objective(Quintic.fit(start, sc.goal), Sigmoid.fit(start, sc.goal), start[0],
+                       sc.goal[0])
+
+
 @pytest.mark.parametrize("compiled", [False, True])
 @pytest.mark.parametrize("name, shift", [("paper", 0.0), ("paper", 1.5), ("apollo-kit", 0.0),
                                          ("apollo-kit", 0.6), ("paper", -0.4)])
 def test_pruned_j1_is_the_full_grids_to_the_bit(name, shift, compiled, monkeypatch):
     # numpy's pass for a process's first objectives, numba's after: each must be the full
     # grid's to the bit, so that which one ran never shows in a result
-    monkeypatch.setattr(objective, "_EVALUATORS",
-                        objective._Evaluators(numpy_first=0 if compiled else 10**9))
-    sc = get_scenario(name)
-    start = (sc.start[0] + shift, sc.start[1])
-    obj = J1Objective(Quintic.fit(start, sc.goal), Sigmoid.fit(start, sc.goal), start[0],
-                      sc.goal[0])
+    obj = _objective(name, shift, compiled, monkeypatch)
     rng = np.random.default_rng(7)
     edges = np.arange(N_BANDS + 1) / N_BANDS  # band edges, and points just either side
     ws = np.concatenate([rng.random(3000), edges, np.clip(edges + 1e-12, 0, 1),
@@ -50,12 +56,7 @@ def test_the_objectives_annealing_is_annealings_to_the_bit(name, shift, compiled
     # J1Objective.anneal runs annealing.anneal's loop compiled where J1's pass is compiled:
     # the same result, history and count as the Python loop on the same objective, for the
     # schedules a plan uses and for others (a start, a short schedule, bounds past [0, 1])
-    monkeypatch.setattr(objective, "_EVALUATORS",
-                        objective._Evaluators(numpy_first=0 if compiled else 10**9))
-    sc = get_scenario(name)
-    start = (sc.start[0] + shift, sc.start[1])
-    obj = J1Objective(Quintic.fit(start, sc.goal), Sigmoid.fit(start, sc.goal), start[0],
-                      sc.goal[0])
+    obj = _objective(name, shift, compiled, monkeypatch)
     settings = [dict(seed=s) for s in range(4)] + [
         dict(seed=9, x0=0.05, t0=3.0, alpha=0.5, n_temperatures=7, n_trials=13,
              min_step=0.2),
@@ -68,10 +69,8 @@ def test_the_objectives_annealing_is_annealings_to_the_bit(name, shift, compiled
         assert got.n_evaluations == 1 + len(got.history) * kw.get("n_trials", 50)
 
 
-def test_the_objectives_annealing_checks_its_schedule_as_annealing_does():
-    sc = get_scenario("paper")
-    obj = J1Objective(Quintic.fit(sc.start, sc.goal), Sigmoid.fit(sc.start, sc.goal),
-                      sc.start[0], sc.goal[0])
+def test_the_objectives_annealing_checks_its_schedule_as_annealing_does(monkeypatch):
+    obj = _objective("paper", 0.0, True, monkeypatch)
     with pytest.raises(ValueError, match="bounds"):
         obj.anneal((1.0, 0.0))
     with pytest.raises(ValueError, match="alpha"):
@@ -83,14 +82,7 @@ def test_the_objectives_annealing_checks_its_schedule_as_annealing_does():
 def test_compiled_bands_and_scans_are_numpys(name, shift, monkeypatch):
     # the compiled band mask and the compiled dense scan of minimise_exact give what numpy's
     # pass gives, to the bit: the same points kept, the same minimiser and value
-    sc = get_scenario(name)
-    start = (sc.start[0] + shift, sc.start[1])
-    objs = {}
-    for compiled in (False, True):
-        monkeypatch.setattr(objective, "_EVALUATORS",
-                            objective._Evaluators(numpy_first=0 if compiled else 10**9))
-        objs[compiled] = J1Objective(Quintic.fit(start, sc.goal), Sigmoid.fit(start, sc.goal),
-                                     start[0], sc.goal[0])
+    objs = {c: _objective(name, shift, c, monkeypatch) for c in (False, True)}
     for j in range(N_BANDS):
         assert np.array_equal(objs[True]._band(j), objs[False]._band(j)), j
     for exact in (False, True):
