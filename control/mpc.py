@@ -41,8 +41,6 @@ import math
 import time
 
 import numpy as np
-import osqp
-import scipy.sparse as sp
 
 from parksuite.control.base import Command, Observation
 from parksuite.control.mpc_qp import (  # noqa: F401 - the QP's parts, re-exported for their callers
@@ -60,6 +58,11 @@ from parksuite.control.mpc_qp import (  # noqa: F401 - the QP's parts, re-export
 from parksuite.control.osqp_ext import OSQP_TESTED, ext_solver  # noqa: F401 - OSQP_TESTED re-exported
 from parksuite.control.reference import Reference
 from parksuite.control.solve_stats import SolveStats
+from parksuite.models.deferred import Deferred
+
+# osqp and scipy.sparse: only an MPC's set-up needs them, not every command's start
+osqp = Deferred("osqp")
+sp = Deferred("scipy.sparse")
 
 _SOLVED = "solved"
 

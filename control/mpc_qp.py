@@ -12,9 +12,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 
+from parksuite.models.deferred import Deferred
 from parksuite.models.paper_numbers import PAPER_NC, PAPER_NP
+
+sp = Deferred("scipy.sparse")  # only an MPC's set-up needs it, not every command's start
 
 OSQP_INF = 1e30  # OSQP_INFTY
 

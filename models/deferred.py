@@ -1,7 +1,7 @@
 """Modules imported on first use, for the few heavy ones that every ``parksuite`` command would
-otherwise pay for at start while only some steps use them (matplotlib about 0.7 s, scipy.stats
-about 0.5 s, trimesh about 0.1 s on this project's machine). ``tests/test_imports.py`` lists
-each deferred module with its reason, as it lists the lazy imports."""
+otherwise pay for at start while only some steps use them (matplotlib, scipy and its optimizers,
+osqp, numba, trimesh). ``tests/test_imports.py`` lists each deferred module with its reason, as
+it lists the lazy imports."""
 
 from __future__ import annotations
 

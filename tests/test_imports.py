@@ -51,6 +51,17 @@ DEFERRED = {
     "that tests many poses needs it",
     ("planner.geometry.steer_sweep", "planner.geometry.kernels"): "numba, as above; only a "
     "tyre check needs it",
+    ("planner.paper.curves", "scipy.optimize"): "scipy.optimize pulls in most of scipy at every "
+    "command's start (--help, a bad input's one line); only a plan needs it",
+    ("planner.paper.objective", "scipy.optimize"): "as above",
+    ("planner.geometry.distance_field", "scipy.ndimage"): "only a distance field needs it (not "
+    "the paper planner's runs)",
+    ("planner.search.grid_heuristic", "scipy.ndimage"): "as above; only a search's heuristic",
+    ("planner.search.grid_heuristic", "scipy.sparse"): "as above",
+    ("planner.search.grid_heuristic", "scipy.sparse.csgraph"): "as above",
+    ("control.mpc_qp", "scipy.sparse"): "only an MPC's set-up needs it",
+    ("control.mpc", "scipy.sparse"): "as above",
+    ("control.mpc", "osqp"): "as above",
 }
 
 

@@ -26,11 +26,13 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from scipy import ndimage
 
 from parksuite.models import Vehicle
+from parksuite.models.deferred import Deferred
 from parksuite.models.scene import shapely
 from parksuite.planner.geometry.car_parts import outline, tyres
+
+ndimage = Deferred("scipy.ndimage")  # only a distance field needs it
 
 
 class DistanceField:

@@ -11,7 +11,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize
+
+from parksuite.models.deferred import Deferred
+
+optimize = Deferred("scipy.optimize")  # most of scipy comes with it; only a plan needs it
 
 
 class PlannerError(RuntimeError):

@@ -11,7 +11,6 @@ import sys
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize
 
 from parksuite.models.deferred import Deferred
 from parksuite.planner.paper.annealing import (
@@ -29,6 +28,7 @@ from parksuite.planner.paper.curves import Hybrid, Quintic, Sigmoid, curvature
 
 # numba: 0.2 s at every command's start otherwise; only a plan needs it
 j1_kernels = Deferred("parksuite.planner.paper.j1_kernels")
+optimize = Deferred("scipy.optimize")  # as in curves.py
 
 W2 = 2.0  # Eq. (16) weight of the end curvatures
 W3 = 13.0  # Eq. (16) weight of the maximum curvature

@@ -20,10 +20,14 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from scipy import ndimage, sparse
-from scipy.sparse import csgraph
 
+from parksuite.models.deferred import Deferred
 from parksuite.models.scene import shapely
+
+# imported by a search's heuristic, not at every command's start
+ndimage = Deferred("scipy.ndimage")
+sparse = Deferred("scipy.sparse")
+csgraph = Deferred("scipy.sparse.csgraph")
 
 
 class GridHeuristic:

@@ -1,9 +1,9 @@
-"""SIGINT and SIGTERM end ``rare`` and ``sweep`` within a few seconds, with 1 and 2 workers, at
-several moments (while the command starts, while its first batch runs, once records are on disk;
-each signal at two of them, every moment met): exit 130, one line ``parksuite: interrupted`` and
-no traceback, no process left behind, and every record written stays whole (each line of
-``runs.jsonl`` parses), ready for a resume (the resume itself: test_campaign.py,
-test_rare_store.py)."""
+"""SIGINT and SIGTERM end ``rare`` and ``sweep`` within a few seconds, with 1 and 2 workers
+(every pair of those factors met), at several moments (while the command starts, while its
+first batch runs, once records are on disk; each signal at two of them, every moment met): exit
+130, one line ``parksuite: interrupted`` and no traceback, no process left behind, and every
+record written stays whole (each line of ``runs.jsonl`` parses), ready for a resume (the resume
+itself: test_campaign.py, test_rare_store.py)."""
 
 from __future__ import annotations
 
@@ -70,11 +70,23 @@ def _wait_for(moment: str, proc: subprocess.Popen, out: Path) -> None:
     raise AssertionError(f"{moment!r} never came")
 
 
+# (signal, command, workers): every pair of any two of the three factors met once (a covering
+# array of strength 2: 4 cases, not the 8 of every combination)
+CASES = [(signal.SIGINT, "rare", 1), (signal.SIGINT, "sweep", 2),
+         (signal.SIGTERM, "rare", 2), (signal.SIGTERM, "sweep", 1)]
+
+
+def test_the_cases_meet_every_pair_of_factors():
+    for i, j in ((0, 1), (0, 2), (1, 2)):
+        levels = ([signal.SIGINT, signal.SIGTERM], list(COMMANDS), [1, 2])
+        want = {(a, b) for a in levels[i] for b in levels[j]}
+        assert {(c[i], c[j]) for c in CASES} == want, (i, j)
+
+
 @pytest.mark.slow
 @pytest.mark.subprocess
-@pytest.mark.parametrize("workers", [1, 2])
-@pytest.mark.parametrize("command", COMMANDS)
-@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["INT", "TERM"])
+@pytest.mark.parametrize(("signum", "command", "workers"), CASES,
+                         ids=[f"{s.name[3:]}-{c}-{w}" for s, c, w in CASES])
 def test_a_signal_ends_the_command_and_keeps_what_finished(tmp_path, command, workers, signum):
     spec = tmp_path / "spec.toml"
     spec.write_text(SPEC)
