@@ -27,6 +27,7 @@ from parksuite.experiments.campaign.records import (
 )
 from parksuite.experiments.campaign.replay import compare_records, replay
 from parksuite.experiments.campaign.spec import SpecError, spec_from_dict
+from parksuite.experiments.cli import main
 from parksuite.experiments.executors import LocalExecutor
 from parksuite.models import get_scenario
 from parksuite.planner import plan
@@ -253,15 +254,28 @@ def test_spec_errors_name_the_field(data, field):
         spec_from_dict(data)
 
 
-@pytest.mark.slow
-@pytest.mark.subprocess
-@pytest.mark.parametrize("text, field", [
+BAD_SPECS = [
     ('colour = "red"\n', "colour"),
     ('[params."start.x_m"]\ndist = "uniform"\nlow = 0.2\nhigh = 0.1\n', "low"),
     ('[params."start.x_m"]\ndist = "normal"\nmean = 0.0\nsigma = nan\n', "sigma"),
     ('[params."slot.colour"]\ndist = "fixed"\nvalue = 1.0\n', "slot.colour"),
-])
-def test_cli_spec_errors(tmp_path, text, field):
+]
+
+
+@pytest.mark.parametrize("text, field", BAD_SPECS)
+def test_cli_spec_errors(tmp_path, capsys, text, field):
+    """Through the command line's entry in this process; as a process: the test below."""
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    assert main(["sweep", "--spec", str(f), "--out", str(tmp_path / "c")]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and field in err and "Traceback" not in err
+    assert not (tmp_path / "c" / RUNS_FILE).exists()
+
+
+@pytest.mark.subprocess
+def test_a_spec_error_is_one_line_and_exit_2_as_a_process(tmp_path):
+    text, field = BAD_SPECS[0]
     f = tmp_path / "bad.toml"
     f.write_text(text)
     p = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli",

@@ -7,6 +7,7 @@ import sys
 
 import pytest
 
+from parksuite.experiments.cli import main
 from parksuite.models import ScenarioError, builtin_names, get_scenario, load_scenario
 from parksuite.models.scenario_file import scenario_from_dict
 
@@ -93,10 +94,22 @@ def _toml(d):
     return "\n".join(out) + "\n"
 
 
-@pytest.mark.slow
-@pytest.mark.subprocess
 @pytest.mark.parametrize("data,field", BAD)
-def test_cli_bad_input_exit_2(tmp_path, data, field):
+def test_cli_bad_input_exit_2(tmp_path, capsys, data, field):
+    """In this process, through the command line's own entry (its exit code, its streams); the
+    process itself: the test after this one."""
+    f = tmp_path / "bad.toml"
+    f.write_text(_toml(data))
+    assert main(["plan", "--scenario", str(f)]) == 2
+    out, err = capsys.readouterr()
+    assert out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and field in lines[0] and "Traceback" not in err
+
+
+@pytest.mark.subprocess
+def test_cli_bad_input_is_one_line_and_exit_2_as_a_process(tmp_path):
+    data, field = BAD[0]
     f = tmp_path / "bad.toml"
     f.write_text(_toml(data))
     r = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli",
@@ -108,14 +121,22 @@ def test_cli_bad_input_exit_2(tmp_path, data, field):
     assert len(lines) == 1 and field in lines[0] and "Traceback" not in r.stderr
 
 
+BAD_ARGV = [["plan", "--start", "8,x"], ["plan", "--nope"], ["plan", "--scenario", "missing.toml"],
+            ["plan", "--seed", "a"]]
+
+
+@pytest.mark.parametrize("argv", BAD_ARGV)
+def test_cli_bad_arguments_exit_2(capsys, argv):
+    assert main(argv) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
 @pytest.mark.slow
 @pytest.mark.subprocess
-@pytest.mark.parametrize("argv", [["plan", "--start", "8,x"], ["plan", "--nope"],
-                                  ["plan", "--scenario", "missing.toml"], ["plan", "--seed", "a"]])
-def test_cli_bad_arguments_exit_2(argv):
-    r = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli",
-                        *argv], capture_output=True,
-                       text=True)
+def test_cli_bad_arguments_exit_2_as_a_process():
+    r = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli", *BAD_ARGV[0]],
+                       capture_output=True, text=True)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
 
 

@@ -14,6 +14,7 @@ import sys
 import numpy as np
 import pytest
 
+from parksuite.experiments.cli import main
 from parksuite.models import Box, get_scenario
 from parksuite.models.ackermann import ackermann, steer_rate_headroom
 from parksuite.planner import PoseCheck, plan
@@ -166,17 +167,29 @@ def test_noisy_runs_are_deterministic_across_processes():
     assert here["max_lateral_error_m"] == outs[0]["max_lateral_error_m"]
 
 
-@pytest.mark.slow
-@pytest.mark.subprocess
-@pytest.mark.parametrize("text, field", [
+BAD_PROFILES = [
     ("[localisation]\nposition_sigma = 0.1\n", "localisation.position_sigma"),
     ("[localisation]\nposition_sigma_m = -0.1\n", "localisation.position_sigma_m"),
     ("[odometry]\nspeed_sigma_m_s = nan\n", "odometry.speed_sigma_m_s"),
     ("[noise]\nx = 1\n", "noise"),
     ("[road]\nslope_deg = 3.0\n", "road.slope_deg"),  # MuJoCo only, on a kinematic run
     ("[actuation]\nlatency_s = \"fast\"\n", "actuation.latency_s"),
-])
-def test_bad_profile_files_are_one_line_errors(tmp_path, text, field):
+]
+
+
+@pytest.mark.parametrize("text, field", BAD_PROFILES)
+def test_bad_profile_files_are_one_line_errors(tmp_path, capsys, text, field):
+    """Through the command line's entry in this process; as a process: the test below."""
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    assert main(["track", "--errors", str(path)]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and field in err and "Traceback" not in err
+
+
+@pytest.mark.subprocess
+def test_a_bad_profile_file_is_one_line_and_exit_2_as_a_process(tmp_path):
+    text, field = BAD_PROFILES[0]
     path = tmp_path / "bad.toml"
     path.write_text(text)
     r = subprocess.run([sys.executable, "-m", "parksuite.experiments.cli",
