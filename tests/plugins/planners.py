@@ -68,6 +68,11 @@ class InterruptedByTheUser:
         import os
         import signal
         import time
+        # a user's Ctrl-C comes while it plans, not in the microseconds the suite's process
+        # spends in os.fork's hooks after starting this one: a SIGINT there, under Python's own
+        # handler (the test's), is printed as "Exception ignored in ... after_fork" and dropped
+        # (seen on a loaded machine, where this process can run before its parent's hooks end)
+        time.sleep(0.5)
         os.kill(os.getppid(), signal.SIGINT)
         time.sleep(5.0)  # the suite kills this process as its KeyboardInterrupt unwinds
         raise AssertionError("not interrupted")
