@@ -9,6 +9,8 @@ from __future__ import annotations
 import ast
 import functools
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -287,3 +289,20 @@ def test_no_package_holds_more_than_15_modules(package):
     modules = [p.name for p in (ROOT / package).glob("*.py")
                if p.name not in ("__init__.py", "__main__.py")]
     assert len(modules) <= MAX_MODULES_PER_PACKAGE, f"{package}: {len(modules)} modules"
+
+
+# what the command line's start may not load: each is deferred (DEFERRED) or imported by the
+# step that needs it, so that --help and a bad input's one line cost the interpreter, numpy and
+# the suite's own modules only
+HEAVY = ("scipy", "osqp", "numba", "mujoco", "matplotlib", "shapely", "trimesh", "openturns",
+         "cma", "ray")
+
+
+@pytest.mark.subprocess
+def test_the_command_line_starts_without_the_heavy_libraries():
+    script = ("import sys\nfrom parksuite.experiments.cli.commands import build_parser\n"
+              "build_parser()\n"
+              f"print(sorted({{m.partition('.')[0] for m in sys.modules}} & {set(HEAVY)!r}))\n")
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                       check=True)
+    assert r.stdout.strip() == "[]", r.stdout

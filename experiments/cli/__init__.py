@@ -2,9 +2,10 @@
 checks in :mod:`.common`, the text summaries in :mod:`.text`.
 
 :func:`main` here is the console script's entry: it takes SIGINT and SIGTERM as Ctrl-C from the
-first moment (:mod:`parksuite.models.process.interrupts`) and only then imports the commands (a
-second or so of numpy, scipy and mujoco), so that a signal while they load ends the command with one
-line, exit 130, and no traceback."""
+first moment (:mod:`parksuite.models.process.interrupts`) and only then imports the commands
+(numpy and the suite's own modules; scipy, osqp, numba, MuJoCo and matplotlib load when a command
+first uses them, :class:`parksuite.models.deferred.Deferred`), so that a signal while they load
+ends the command with one line, exit 130, and no traceback."""
 
 from __future__ import annotations
 
