@@ -30,6 +30,7 @@ command sizes for an executor holds at least that many runs.
 
 from __future__ import annotations
 
+import importlib
 import multiprocessing
 import os
 import signal
@@ -41,12 +42,18 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Protocol
 
 from parksuite.models.process.child import die_with_parent
+from parksuite.models.process.interrupts import held
 from parksuite.sim.batch import BATCH_CARS
 
 CLOSE_GRACE_S = 1.0  # how long close waits for running batches before it kills their workers, s
 MANAGER_JOIN_S = 5.0  # how long close waits for a closed pool's manager thread to end, s
 MAX_ATTEMPTS = 3  # tries of a batch whose worker died, before it is split / given up
 WINDOW_PER_WORKER = 2  # batches in flight per worker
+# what every worker's closed-loop run imports (the plan's optimiser, the MPC's solver), loaded
+# in the driver before a pool forks so that the workers inherit it: the command line defers
+# these to their first use (parksuite.models.deferred), which in a campaign is in the workers,
+# each of which would import its own
+FORK_PRELOAD = ("scipy.optimize", "scipy.sparse", "osqp")
 
 Lost = Callable[[list, str], list]
 
@@ -97,7 +104,12 @@ class LocalExecutor:
             self._pool.shutdown(wait=False, cancel_futures=True)
             if manager is not None:  # (see close)
                 manager.join(MANAGER_JOIN_S)
-        self._pool = ProcessPoolExecutor(self.workers, mp_context=_context(self.start_method),
+        context = _context(self.start_method)
+        if context.get_start_method() == "fork":
+            with held():  # an import cut short by Ctrl-C leaves the import system unwell
+                for name in FORK_PRELOAD:
+                    importlib.import_module(name)
+        self._pool = ProcessPoolExecutor(self.workers, mp_context=context,
                                          initializer=_worker_start)
         return self._pool
 
